@@ -1,0 +1,1 @@
+"""The glue: transforms, training and evaluation loops, reports."""

@@ -1,0 +1,72 @@
+"""Top-down pictures of an episode (paper Figures 11 and 12): route red, bumps blue, start orange,
+dirt brown (filled when still dirty, a ring once visited), obstacles grey."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import cv2
+import numpy as np
+from tensordict import TensorDictBase
+
+from cleannav.io import atomic_write_bytes
+from envs.geometry import polygon
+from envs.layouts import VISIT_RADIUS
+from envs.world import Cylinder, World
+
+# BGR colours
+ROUTE, BUMP, START, DIRT, OBSTACLE, WALL = (40, 40, 220), (200, 90, 20), (0, 150, 255), (30, 70, 130), (150, 150, 150), (60, 60, 60)
+MARGIN = 20
+
+
+def route_from_rollout(rollout: TensorDictBase) -> tuple[np.ndarray, np.ndarray]:
+    """The route (N + 1, 3) poses and the bump positions (M, 2) of a single-env rollout."""
+    poses = np.concatenate([rollout["pose"][:1].numpy(), rollout["next", "pose"].numpy()], axis=0)
+    bumps = rollout["next", "bumps"].reshape(-1).numpy()
+    hit = np.flatnonzero(np.diff(np.concatenate([rollout["bumps"][:1].reshape(-1).numpy(), bumps])) > 0)
+    return poses.astype(np.float64), poses[hit + 1, :2].astype(np.float64)
+
+
+def draw_route_map(world: World, poses: np.ndarray, bumps: np.ndarray, px_per_m: float = 60.0,
+                   title: str | None = None) -> np.ndarray:
+    """The picture as a BGR uint8 image; a spot counts as visited when the route came within 0.5 m."""
+    side = int(round(world.size * px_per_m)) + 2 * MARGIN
+    image = np.full((side, side, 3), 255, np.uint8)
+
+    def px(points: np.ndarray) -> np.ndarray:
+        points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+        x = MARGIN + (points[:, 0] + world.size / 2) * px_per_m
+        y = MARGIN + (world.size / 2 - points[:, 1]) * px_per_m
+        return np.round(np.stack([x, y], axis=1)).astype(np.int32)
+
+    half = world.size / 2
+    cv2.rectangle(image, tuple(px([[-half, half]])[0]), tuple(px([[half, -half]])[0]), WALL, 3)
+    for obstacle in world.obstacles:
+        if isinstance(obstacle, Cylinder):
+            cv2.circle(image, tuple(px([[obstacle.x, obstacle.y]])[0]), int(obstacle.radius * px_per_m), OBSTACLE, -1)
+        else:
+            cv2.fillPoly(image, [px(polygon(obstacle))], OBSTACLE)
+    centers = world.dirt_centers
+    for cx, cy in centers:
+        visited = len(poses) and np.hypot(poses[:, 0] - cx, poses[:, 1] - cy).min() < VISIT_RADIUS
+        corner = world.tile / 2
+        a, b = px([[cx - corner, cy + corner]])[0], px([[cx + corner, cy - corner]])[0]
+        cv2.rectangle(image, tuple(a), tuple(b), DIRT, 2 if visited else -1)
+    if len(poses) > 1:
+        cv2.polylines(image, [px(poses[:, :2])], False, ROUTE, 2)
+    for point in px(bumps):
+        cv2.circle(image, tuple(point), 4, BUMP, -1)
+    if len(poses):
+        cv2.circle(image, tuple(px(poses[:1, :2])[0]), 7, START, -1)
+    if title:
+        cv2.putText(image, title, (MARGIN, MARGIN - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
+    return image
+
+
+def save_route_map(path: str | Path, world: World, poses: np.ndarray, bumps: np.ndarray,
+                   title: str | None = None) -> Path:
+    """Draw the picture and write it as a PNG, atomically."""
+    ok, png = cv2.imencode(".png", draw_route_map(world, poses, bumps, title=title))
+    if not ok:
+        raise RuntimeError(f"{path}: PNG encoding failed")
+    return atomic_write_bytes(path, png.tobytes())

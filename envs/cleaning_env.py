@@ -1,0 +1,201 @@
+"""`CleaningEnv`: the paper's cleaning task (Sections III-A, III-G, IV-B, IV-D) as a TorchRL environment."""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from pathlib import Path
+
+import numpy as np
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import Bounded, Categorical, Composite, Unbounded
+from torchrl.envs import EnvBase
+
+from envs.layouts import VISIT_RADIUS, LayoutSchedule
+from envs.reward import DirtReward, DriveReward
+from envs.robot import DT, INITIAL_VELOCITY, N_ACTIONS, apply_action, integrate
+from envs.scene import Scene
+from envs.world import World, load_world
+
+DIRT_CROP_TOP = 0.4
+"""The top 40 % of every dirt image is blank: walls, not floor (Section III-F)."""
+MODES = ("train", "eval")
+DEFAULT_MAX_STEPS = {"train": 500, "eval": 100_000}
+
+
+@dataclasses.dataclass
+class Episode:
+    """The mutable state of one episode (kept off the `nn.Module` attributes, which are slow to set)."""
+
+    pose: np.ndarray
+    centers: np.ndarray
+    visited: np.ndarray
+    v: float = INITIAL_VELOCITY[0]
+    w: float = INITIAL_VELOCITY[1]
+    steps: int = 0
+    bumps: int = 0
+    distance: float = math.inf
+
+    def closest(self) -> float:
+        """Distance from the robot's centre to the closest unvisited dirt spot (inf if none)."""
+        left = self.centers[~self.visited]
+        if len(left) == 0:
+            return math.inf
+        return float(np.hypot(left[:, 0] - self.pose[0], left[:, 1] - self.pose[1]).min())
+
+    def visit(self) -> np.ndarray:
+        """Mark the unvisited spots within the visit radius as visited; return their indices."""
+        near = np.hypot(self.centers[:, 0] - self.pose[0], self.centers[:, 1] - self.pose[1]) < VISIT_RADIUS
+        new = np.flatnonzero(near & ~self.visited)
+        self.visited[new] = True
+        return new
+
+
+class CleaningEnv(EnvBase):
+    """A TurtleBot-like robot with one forward RGB camera looking for floor dirt in a pybullet room.
+
+    Observations: `pixels` (H, W, 3) uint8 when `rgb`; `depth_gt` (1, H, W) metres and `dirt_gt`
+    (1, H, W) in 0..1 (the frame with dirt minus the frame without it, top 40 % blank) when enabled;
+    `pose` (x, y, yaw), `velocity` (v, w), `dirt_left` and `bumps` (the episode's count so far).
+
+    Modes: `train` ends an episode on a bump with reward -10 (Eq. 6). `eval` counts the bump, puts
+    the robot back at its last collision-free position and goes on. In both modes the heading still
+    turns by w * dt on a bump step: a round base turns in place against an obstacle, so a robot that
+    always drives forward (every action keeps v > 0) can free itself. An episode terminates when
+    every dirt spot is visited and is truncated after `max_steps` (500 in train, 100,000 in eval).
+    """
+
+    batch_locked = True
+
+    def __init__(self, world: str | Path | World = "train", mode: str = "train", width: int = 160,
+                 height: int = 128, rgb: bool = True, depth_gt: bool = False, dirt_gt: bool = False,
+                 max_steps: int | None = None, reward: DirtReward | DriveReward | None = None,
+                 layout: LayoutSchedule | None = None, seed: int | None = None, device: str = "cpu") -> None:
+        if mode not in MODES:
+            raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
+        if width < 8 or height < 8:
+            raise ValueError(f"width, height: images need at least 8 x 8 pixels, got {width} x {height}")
+        max_steps = DEFAULT_MAX_STEPS[mode] if max_steps is None else int(max_steps)
+        if max_steps < 1:
+            raise ValueError(f"max_steps: must be at least 1, got {max_steps}")
+        super().__init__(device=device, batch_size=torch.Size([]))
+        self.base_world = world if isinstance(world, World) else load_world(world)
+        self.mode, self.max_steps = mode, max_steps
+        self.rgb, self.depth_gt, self.dirt_gt = rgb, depth_gt, dirt_gt
+        self.reward_fn = reward if reward is not None else DirtReward()
+        self.layout = layout if layout is not None else LayoutSchedule()
+        self.scene = Scene(self.base_world, width, height)
+        self.world = self.base_world
+        self._episode = 0
+        self._rng = np.random.default_rng(seed)
+        self._make_specs(width, height)
+
+    def _make_specs(self, width: int, height: int) -> None:
+        obs = {
+            "pose": Unbounded((3,), dtype=torch.float32),
+            "velocity": Unbounded((2,), dtype=torch.float32),
+            "dirt_left": Unbounded((1,), dtype=torch.int64),
+            "bumps": Unbounded((1,), dtype=torch.int64),
+        }
+        if self.rgb:
+            obs["pixels"] = Bounded(0, 255, (height, width, 3), dtype=torch.uint8)
+        if self.depth_gt:
+            obs["depth_gt"] = Unbounded((1, height, width), dtype=torch.float32)
+        if self.dirt_gt:
+            obs["dirt_gt"] = Bounded(0.0, 1.0, (1, height, width), dtype=torch.float32)
+        self.observation_spec = Composite(obs, device=self.device)
+        self.action_spec = Categorical(N_ACTIONS, device=self.device)
+        self.reward_spec = Unbounded((1,), dtype=torch.float32, device=self.device)
+        flag = Categorical(2, (1,), dtype=torch.bool, device=self.device)
+        self.done_spec = Composite(done=flag, terminated=flag.clone(), truncated=flag.clone(), device=self.device)
+
+    def _set_seed(self, seed: int | None) -> None:
+        self._rng = np.random.default_rng(seed)
+
+    def _visit(self) -> int:
+        """Visit the spots in reach, hide them from the camera, and return how many there were."""
+        new = self._ep.visit()
+        for i in new:
+            self.scene.show_dirt(int(i), False)
+        return len(new)
+
+    def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        world = self.layout.layout(self.base_world, self._episode, self._rng)
+        if world is not self.world:
+            self.scene.set_dirt(world)
+            self.world = world
+        else:
+            for i in range(len(world.dirt)):
+                self.scene.show_dirt(i, True)
+        self._episode += 1
+        start = world.start
+        yaw = start.yaw if start.yaw is not None else float(self._rng.uniform(-math.pi, math.pi))
+        self._ep = Episode(np.array([start.x, start.y, yaw]), world.dirt_centers, np.zeros(len(world.dirt), bool))
+        self._visit()
+        self._ep.distance = self._ep.closest()
+        out = self._observation()
+        out.update(self._flags(False, False))
+        return out
+
+    def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
+        ep = self._ep
+        ep.v, ep.w = apply_action(int(tensordict["action"]), ep.v, ep.w)
+        new_pose = integrate(ep.pose, ep.v, ep.w)
+        bumped = self.scene.collides(new_pose[0], new_pose[1])
+        if bumped:
+            ep.bumps += 1
+            ep.pose = np.array([ep.pose[0], ep.pose[1], new_pose[2]])
+        else:
+            ep.pose = new_pose
+        ep.steps += 1
+        visited = self._visit()
+        distance = ep.closest()
+        reward = self.reward_fn(ep.v, ep.w, ep.distance, distance, visited, bumped)
+        ep.distance = distance
+        terminated = bool(ep.visited.all()) or (bumped and self.mode == "train")
+        truncated = not terminated and ep.steps >= self.max_steps
+        out = self._observation()
+        out.update(self._flags(terminated, truncated))
+        out.set("reward", torch.tensor([reward], dtype=torch.float32, device=self.device))
+        return out
+
+    def _flags(self, terminated: bool, truncated: bool) -> dict[str, torch.Tensor]:
+        def flag(value: bool) -> torch.Tensor:
+            return torch.tensor([value], dtype=torch.bool, device=self.device)
+        return {"terminated": flag(terminated), "truncated": flag(truncated), "done": flag(terminated or truncated)}
+
+    def _observation(self) -> TensorDict:
+        ep = self._ep
+        obs = {
+            "pose": torch.tensor(ep.pose, dtype=torch.float32),
+            "velocity": torch.tensor([ep.v, ep.w], dtype=torch.float32),
+            "dirt_left": torch.tensor([int((~ep.visited).sum())], dtype=torch.int64),
+            "bumps": torch.tensor([ep.bumps], dtype=torch.int64),
+        }
+        if self.rgb or self.depth_gt or self.dirt_gt:
+            rgb, depth = self.scene.render(ep.pose, depth=self.depth_gt)
+            if self.rgb:
+                obs["pixels"] = torch.from_numpy(rgb)
+            if self.depth_gt:
+                obs["depth_gt"] = torch.from_numpy(depth)[None]
+            if self.dirt_gt:
+                obs["dirt_gt"] = torch.from_numpy(self._dirt_image(rgb))[None]
+        return TensorDict(obs, batch_size=[], device=self.device)
+
+    def _dirt_image(self, rgb: np.ndarray) -> np.ndarray:
+        """The paper's dirt truth (Section IV-A): |frame with dirt - frame without|, top 40 % blank."""
+        clean = self.scene.render_clean(self._ep.pose, ~self._ep.visited)
+        diff = np.abs(rgb.astype(np.int16) - clean.astype(np.int16)).max(axis=-1).astype(np.float32) / 255.0
+        diff[: int(round(DIRT_CROP_TOP * diff.shape[0]))] = 0.0
+        return diff
+
+    @property
+    def sim_seconds(self) -> float:
+        """Simulated time of the current episode so far."""
+        return self._ep.steps * DT
+
+    def close(self, *, raise_if_closed: bool = True) -> None:
+        if "scene" in self.__dict__:
+            self.scene.close()
+        super().close(raise_if_closed=raise_if_closed)

@@ -1,0 +1,108 @@
+"""Floor-plan geometry of a world: obstacle footprints, clearances and the reachable free space.
+
+Hand-written because it is 2-D planning geometry on a handful of convex shapes (no well-kept
+library covers exactly this without a heavy dependency); pybullet still decides the collisions.
+"""
+
+from __future__ import annotations
+
+import math
+from collections import deque
+from typing import TYPE_CHECKING, Sequence
+
+import numpy as np
+
+if TYPE_CHECKING:
+    from envs.world import Obstacle, World
+
+
+def triangle(side: float, yaw: float, x: float = 0.0, y: float = 0.0) -> np.ndarray:
+    """(3, 2) counter-clockwise corners of an equilateral triangle centred at (x, y)."""
+    r = side / math.sqrt(3.0)
+    angles = yaw + np.array([0.0, 2 * math.pi / 3, 4 * math.pi / 3])
+    return np.stack([r * np.cos(angles), r * np.sin(angles)], axis=1) + [x, y]
+
+
+def polygon(obstacle: "Obstacle") -> np.ndarray:
+    """(K, 2) counter-clockwise footprint corners of a box or prism."""
+    if hasattr(obstacle, "side"):
+        return triangle(obstacle.side, obstacle.yaw, obstacle.x, obstacle.y)
+    length, width = obstacle.size
+    local = np.array([[1, 1], [-1, 1], [-1, -1], [1, -1]], dtype=np.float64) * [length / 2, width / 2]
+    c, s = math.cos(obstacle.yaw), math.sin(obstacle.yaw)
+    return local @ np.array([[c, s], [-s, c]]) + [obstacle.x, obstacle.y]
+
+
+def signed_distance(points: np.ndarray, obstacle: "Obstacle") -> np.ndarray:
+    """Distance from each point to the obstacle's footprint; negative inside."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    if hasattr(obstacle, "radius"):
+        return np.hypot(points[:, 0] - obstacle.x, points[:, 1] - obstacle.y) - obstacle.radius
+    corners = polygon(obstacle)
+    edges = np.roll(corners, -1, axis=0) - corners
+    normals = np.stack([edges[:, 1], -edges[:, 0]], axis=1) / np.linalg.norm(edges, axis=1, keepdims=True)
+    plane = ((points[:, None, :] - corners[None]) * normals[None]).sum(-1)
+    t = ((points[:, None, :] - corners[None]) * edges[None]).sum(-1) / (edges * edges).sum(-1)
+    closest = corners[None] + np.clip(t, 0.0, 1.0)[..., None] * edges[None]
+    outside = np.linalg.norm(points[:, None, :] - closest, axis=-1).min(axis=1)
+    inside = plane.max(axis=1)
+    return np.where(inside > 0, outside, inside)
+
+
+def extent(obstacle: "Obstacle") -> float:
+    """The largest |x| or |y| the footprint reaches (for the inside-the-room check)."""
+    if hasattr(obstacle, "radius"):
+        return max(abs(obstacle.x), abs(obstacle.y)) + obstacle.radius
+    return float(np.abs(polygon(obstacle)).max())
+
+
+def clearance(points: np.ndarray, obstacles: Sequence["Obstacle"], size: float) -> np.ndarray:
+    """Distance from each point to the nearest wall or obstacle (negative when inside one)."""
+    points = np.asarray(points, dtype=np.float64).reshape(-1, 2)
+    result = size / 2 - np.abs(points).max(axis=1)
+    for obstacle in obstacles:
+        result = np.minimum(result, signed_distance(points, obstacle))
+    return result
+
+
+class FreeSpace:
+    """The cells of a fine grid where the robot's centre may stand, and those reachable from the start."""
+
+    def __init__(self, world: "World", radius: float, resolution: float = 0.05) -> None:
+        self.world = world
+        self.resolution = resolution
+        self.n = int(math.ceil(world.size / resolution))
+        centers = (np.arange(self.n) + 0.5) * resolution - world.size / 2
+        xs, ys = np.meshgrid(centers, centers, indexing="xy")
+        self.centers = np.stack([xs.ravel(), ys.ravel()], axis=1)
+        self.free = (clearance(self.centers, world.obstacles, world.size) >= radius).reshape(self.n, self.n)
+        self.reachable = self._flood(self.cell(world.start.x, world.start.y))
+
+    def cell(self, x: float, y: float) -> tuple[int, int]:
+        """(row, column) of the grid cell holding a point; rows run along y."""
+        col = min(max(int((x + self.world.size / 2) / self.resolution), 0), self.n - 1)
+        row = min(max(int((y + self.world.size / 2) / self.resolution), 0), self.n - 1)
+        return row, col
+
+    def _flood(self, seed: tuple[int, int]) -> np.ndarray:
+        reached = np.zeros_like(self.free)
+        if not self.free[seed]:
+            return reached
+        reached[seed] = True
+        queue = deque([seed])
+        while queue:
+            r, c = queue.popleft()
+            for nr, nc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
+                if 0 <= nr < self.n and 0 <= nc < self.n and self.free[nr, nc] and not reached[nr, nc]:
+                    reached[nr, nc] = True
+                    queue.append((nr, nc))
+        return reached
+
+    def can_reach(self, x: float, y: float) -> bool:
+        """Whether the robot's centre can be brought to this point from the start."""
+        return bool(self.reachable[self.cell(x, y)])
+
+    def can_visit(self, x: float, y: float, radius: float) -> bool:
+        """Whether some reachable centre lies within `radius` of the point (a dirt visit)."""
+        near = np.hypot(self.centers[:, 0] - x, self.centers[:, 1] - y) < radius
+        return bool(self.reachable.ravel()[near].any())

@@ -1,0 +1,71 @@
+"""Dirt layouts for training (paper Section IV-D): the static layout, or new random ones on a schedule."""
+
+from __future__ import annotations
+
+import dataclasses
+
+import numpy as np
+
+from envs.geometry import FreeSpace
+from envs.world import ROBOT_RADIUS, World
+
+VISIT_RADIUS = 0.5
+"""A dirt spot is visited when the robot's centre comes within 0.5 m of its centre (Section III-G)."""
+
+
+def free_dirt_tiles(world: World) -> list[tuple[int, int]]:
+    """Tiles whose centre the robot can reach and that are not visited at the start already."""
+    space = FreeSpace(world, ROBOT_RADIUS)
+    tiles = []
+    for col in range(world.tiles_per_side):
+        for row in range(world.tiles_per_side):
+            x, y = world.tile_center(col, row)
+            if np.hypot(x - world.start.x, y - world.start.y) >= VISIT_RADIUS and space.can_reach(x, y):
+                tiles.append((col, row))
+    return tiles
+
+
+def random_dirt_layout(world: World, rng: np.random.Generator, n_min: int = 15, n_max: int = 25,
+                       tiles: list[tuple[int, int]] | None = None) -> World:
+    """The same room and obstacles with `n_min`..`n_max` dirt spots on free, reachable tiles."""
+    tiles = free_dirt_tiles(world) if tiles is None else tiles
+    if not 0 < n_min <= n_max:
+        raise ValueError(f"layout dirt counts: need 0 < n_min <= n_max, got {n_min}, {n_max}")
+    if n_max > len(tiles):
+        raise ValueError(f"world {world.name!r}: only {len(tiles)} free tiles for up to {n_max} dirt spots")
+    count = int(rng.integers(n_min, n_max + 1))
+    chosen = rng.choice(len(tiles), size=count, replace=False)
+    return world.with_dirt([world.tile_center(*tiles[i]) for i in sorted(chosen)])
+
+
+@dataclasses.dataclass
+class LayoutSchedule:
+    """Which dirt layout each training episode uses.
+
+    `static`: the world's own layout always. `random`: the world's layout for the first
+    `warmup` episodes, then a new random layout every `every` episodes (the paper: 100 and 5).
+    """
+
+    kind: str = "static"
+    warmup: int = 100
+    every: int = 5
+    n_min: int = 15
+    n_max: int = 25
+
+    def __post_init__(self) -> None:
+        if self.kind not in ("static", "random"):
+            raise ValueError(f"layout.kind: expected 'static' or 'random', got {self.kind!r}")
+        if self.warmup < 0 or self.every < 1:
+            raise ValueError(f"layout: need warmup >= 0 and every >= 1, got {self.warmup}, {self.every}")
+        self._tiles: dict[str, list[tuple[int, int]]] = {}
+        self._current: World | None = None
+
+    def layout(self, base: World, episode: int, rng: np.random.Generator) -> World:
+        """The world for episode number `episode` (0-based)."""
+        if self.kind == "static" or episode < self.warmup:
+            return base
+        if self._current is None or (episode - self.warmup) % self.every == 0:
+            if base.name not in self._tiles:
+                self._tiles[base.name] = free_dirt_tiles(base)
+            self._current = random_dirt_layout(base, rng, self.n_min, self.n_max, self._tiles[base.name])
+        return self._current

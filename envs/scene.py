@@ -1,0 +1,202 @@
+"""The pybullet scene of a world: tiled floor, dirt tiles, walls, obstacles, the robot's body and camera.
+
+One `Scene` owns one pybullet DIRECT client, so each `ParallelEnv` worker builds its own. The robot
+is kinematic: its pose is set directly and pybullet's closest-point query decides collisions.
+"""
+
+from __future__ import annotations
+
+import math
+import tempfile
+from pathlib import Path
+
+import cv2
+import numpy as np
+import pybullet as p
+
+from envs.geometry import triangle
+from envs.world import ROBOT_RADIUS, Box, Cylinder, Obstacle, World
+
+CAMERA_HEIGHT = 0.30
+"""Camera height above the floor in metres (TurtleBot 2 with a Kinect, level, anchors.md)."""
+CAMERA_HFOV = 60.0
+"""Horizontal field of view in degrees."""
+NEAR, FAR = 0.05, 20.0
+WALL_HEIGHT, WALL_THICKNESS = 2.5, 0.2
+ROBOT_HEIGHT = 0.11
+FLOOR_RGB = (205, 198, 184)
+GROUT_RGB = (140, 134, 126)
+DIRT_RGBA = (0.36, 0.22, 0.08, 1.0)
+WALL_RGBA = (0.78, 0.80, 0.86, 1.0)
+_HIDDEN_Z = -1.0
+
+
+def _floor_texture(world: World, directory: Path) -> Path:
+    """A floor image with one light square per tile and darker grout lines between them."""
+    px = 16
+    n = world.tiles_per_side
+    image = np.empty((n * px, n * px, 3), np.uint8)
+    image[:] = FLOOR_RGB[::-1]
+    for k in range(n + 1):
+        image[max(k * px - 1, 0):k * px + 1, :] = GROUT_RGB[::-1]
+        image[:, max(k * px - 1, 0):k * px + 1] = GROUT_RGB[::-1]
+    path = directory / "floor.png"
+    cv2.imwrite(str(path), image)
+    return path
+
+
+def _prism_mesh(side: float, yaw: float, height: float) -> tuple[list, list, list]:
+    """Vertices, indices and per-face normals of an upright triangular prism at the origin."""
+    base = triangle(side, yaw)
+    bottom = [(float(x), float(y), 0.0) for x, y in base]
+    top = [(float(x), float(y), height) for x, y in base]
+    vertices, normals, indices = [], [], []
+
+    def face(corners: list, normal: tuple) -> None:
+        start = len(vertices)
+        vertices.extend(corners)
+        normals.extend([normal] * len(corners))
+        for k in range(1, len(corners) - 1):
+            indices.extend([start, start + k, start + k + 1])
+
+    face(top, (0.0, 0.0, 1.0))
+    face(bottom[::-1], (0.0, 0.0, -1.0))
+    for i in range(3):
+        j = (i + 1) % 3
+        edge = np.subtract(base[j], base[i])
+        normal = (float(edge[1]), float(-edge[0]), 0.0)
+        length = math.hypot(*normal[:2])
+        face([bottom[i], bottom[j], top[j], top[i]], (normal[0] / length, normal[1] / length, 0.0))
+    return vertices, indices, normals
+
+
+class Scene:
+    """A world loaded into its own pybullet client, with a camera of `width` x `height` pixels."""
+
+    def __init__(self, world: World, width: int = 160, height: int = 128) -> None:
+        self.client = p.connect(p.DIRECT)
+        self.width, self.height = width, height
+        vfov = 2 * math.degrees(math.atan(math.tan(math.radians(CAMERA_HFOV / 2)) * height / width))
+        self._projection = p.computeProjectionMatrixFOV(vfov, width / height, NEAR, FAR, physicsClientId=self.client)
+        self.world = world
+        self._solids: list[int] = []
+        self._dirt: list[int] = []
+        self._build_static(world)
+        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, height=ROBOT_HEIGHT,
+                                       physicsClientId=self.client)
+        self._robot = p.createMultiBody(0, shape, -1, [0, 0, 0.01 + ROBOT_HEIGHT / 2], physicsClientId=self.client)
+        self.set_dirt(world)
+
+    def _body(self, collision: int, visual: int, position: tuple, yaw: float = 0.0) -> int:
+        orientation = p.getQuaternionFromEuler([0, 0, yaw])
+        return p.createMultiBody(0, collision, visual, position, orientation, physicsClientId=self.client)
+
+    def _build_static(self, world: World) -> None:
+        c = self.client
+        half = world.size / 2
+        with tempfile.TemporaryDirectory() as tmp:
+            texture = p.loadTexture(str(_floor_texture(world, Path(tmp))), physicsClientId=c)
+        quad = [(-half, -half, 0), (half, -half, 0), (half, half, 0), (-half, half, 0)]
+        floor = p.createVisualShape(p.GEOM_MESH, vertices=quad, indices=[0, 1, 2, 0, 2, 3],
+                                    uvs=[(0, 0), (1, 0), (1, 1), (0, 1)], normals=[(0, 0, 1)] * 4,
+                                    physicsClientId=c)
+        floor_body = self._body(-1, floor, (0, 0, 0))
+        p.changeVisualShape(floor_body, -1, textureUniqueId=texture, physicsClientId=c)
+        span = world.size + 2 * WALL_THICKNESS
+        for x, y, lx, ly in [(half + WALL_THICKNESS / 2, 0, WALL_THICKNESS, span),
+                             (-half - WALL_THICKNESS / 2, 0, WALL_THICKNESS, span),
+                             (0, half + WALL_THICKNESS / 2, span, WALL_THICKNESS),
+                             (0, -half - WALL_THICKNESS / 2, span, WALL_THICKNESS)]:
+            extents = [lx / 2, ly / 2, WALL_HEIGHT / 2]
+            self._solids.append(self._body(
+                p.createCollisionShape(p.GEOM_BOX, halfExtents=extents, physicsClientId=c),
+                p.createVisualShape(p.GEOM_BOX, halfExtents=extents, rgbaColor=WALL_RGBA, physicsClientId=c),
+                (x, y, WALL_HEIGHT / 2)))
+        for obstacle in world.obstacles:
+            self._solids.append(self._obstacle(obstacle))
+        boxes = [p.getAABB(body, physicsClientId=c) for body in self._solids]
+        self._aabbs = np.array([[lo[0], lo[1], hi[0], hi[1]] for lo, hi in boxes])
+
+    def _obstacle(self, o: Obstacle) -> int:
+        c = self.client
+        rgba = [*o.color, 1.0]
+        if isinstance(o, Box):
+            extents = [o.size[0] / 2, o.size[1] / 2, o.height / 2]
+            return self._body(p.createCollisionShape(p.GEOM_BOX, halfExtents=extents, physicsClientId=c),
+                              p.createVisualShape(p.GEOM_BOX, halfExtents=extents, rgbaColor=rgba, physicsClientId=c),
+                              (o.x, o.y, o.height / 2), o.yaw)
+        if isinstance(o, Cylinder):
+            return self._body(
+                p.createCollisionShape(p.GEOM_CYLINDER, radius=o.radius, height=o.height, physicsClientId=c),
+                p.createVisualShape(p.GEOM_CYLINDER, radius=o.radius, length=o.height, rgbaColor=rgba,
+                                    physicsClientId=c),
+                (o.x, o.y, o.height / 2))
+        vertices, indices, normals = _prism_mesh(o.side, o.yaw, o.height)
+        return self._body(p.createCollisionShape(p.GEOM_MESH, vertices=vertices, physicsClientId=c),
+                          p.createVisualShape(p.GEOM_MESH, vertices=vertices, indices=indices, normals=normals,
+                                              rgbaColor=rgba, physicsClientId=c),
+                          (o.x, o.y, 0.0))
+
+    def set_dirt(self, world: World) -> None:
+        """Replace the dirt tiles by those of `world` (same room and obstacles), all visible."""
+        for body in self._dirt:
+            p.removeBody(body, physicsClientId=self.client)
+        self.world = world
+        half = world.tile / 2 * 0.96
+        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[half, half, 0.001], rgbaColor=DIRT_RGBA,
+                                     physicsClientId=self.client)
+        self._centers = world.dirt_centers
+        self._dirt = [self._body(-1, visual, (x, y, 0.002)) for x, y in self._centers]
+
+    def show_dirt(self, index: int, visible: bool) -> None:
+        """Show or hide one dirt tile (a visited tile is hidden until the next reset)."""
+        x, y = self._centers[index]
+        p.resetBasePositionAndOrientation(self._dirt[index], [x, y, 0.002 if visible else _HIDDEN_Z], [0, 0, 0, 1],
+                                          physicsClientId=self.client)
+
+    def collides(self, x: float, y: float) -> bool:
+        """Whether the robot's body at (x, y) touches a wall or an obstacle.
+
+        Broad phase: the static 2-D bounding boxes of the solids; narrow phase: pybullet's closest points.
+        """
+        r = ROBOT_RADIUS
+        boxes = self._aabbs
+        near = np.flatnonzero((boxes[:, 0] < x + r) & (boxes[:, 2] > x - r) & (boxes[:, 1] < y + r) & (boxes[:, 3] > y - r))
+        if len(near) == 0:
+            return False
+        p.resetBasePositionAndOrientation(self._robot, [x, y, 0.01 + ROBOT_HEIGHT / 2], [0, 0, 0, 1],
+                                          physicsClientId=self.client)
+        return any(p.getClosestPoints(self._robot, self._solids[i], 0.0, physicsClientId=self.client) for i in near)
+
+    def render(self, pose: np.ndarray, depth: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
+        """The camera's RGB image (H, W, 3) uint8 and, if asked, metric z-depth (H, W) float32 at a pose.
+
+        Depth is 0 where the ray hits nothing (invalid, as a Kinect's NaN that Xie et al. zero).
+        """
+        x, y, yaw = (float(v) for v in pose)
+        eye = [x, y, CAMERA_HEIGHT]
+        target = [x + math.cos(yaw), y + math.sin(yaw), CAMERA_HEIGHT]
+        view = p.computeViewMatrix(eye, target, [0, 0, 1], physicsClientId=self.client)
+        _, _, rgba, buffer, _ = p.getCameraImage(self.width, self.height, view, self._projection, shadow=0,
+                                                  renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
+                                                  physicsClientId=self.client)
+        rgb = cv2.cvtColor(np.asarray(rgba, np.uint8).reshape(self.height, self.width, 4), cv2.COLOR_RGBA2RGB)
+        if not depth:
+            return rgb, None
+        buffer = np.asarray(buffer, np.float32).reshape(self.height, self.width)
+        metric = FAR * NEAR / (FAR - (FAR - NEAR) * buffer)
+        metric[buffer >= 1.0] = 0.0
+        return rgb, metric
+
+    def render_clean(self, pose: np.ndarray, visible: np.ndarray) -> np.ndarray:
+        """The RGB image at a pose with every dirt tile hidden; `visible` is restored after."""
+        for i in np.flatnonzero(visible):
+            self.show_dirt(int(i), False)
+        rgb, _ = self.render(pose, depth=False)
+        for i in np.flatnonzero(visible):
+            self.show_dirt(int(i), True)
+        return rgb
+
+    def close(self) -> None:
+        if p.isConnected(self.client):
+            p.disconnect(self.client)

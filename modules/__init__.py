@@ -1,0 +1,1 @@
+"""Networks: FCRNO2 (perception) and D3QNI2 (navigation) live here."""

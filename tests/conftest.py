@@ -1,0 +1,43 @@
+"""Shared fixtures: tiny worlds and small images keep the suite fast."""
+
+from __future__ import annotations
+
+import copy
+from pathlib import Path
+
+import pytest
+import yaml
+
+TINY = {
+    "name": "tiny",
+    "size": 4.0,
+    "tile": 0.5,
+    "start": {"x": 0.0, "y": 0.0, "yaw": 0.0},
+    "obstacles": [
+        {"shape": "box", "x": 1.0, "y": 1.0, "size": [0.6, 0.4], "yaw": 0.2},
+        {"shape": "cylinder", "x": -1.0, "y": 1.0, "radius": 0.3},
+        {"shape": "prism", "x": -1.0, "y": -1.0, "side": 0.6},
+    ],
+    "dirt": [[1.25, -0.75], [-1.75, 0.25]],
+}
+
+
+@pytest.fixture
+def tiny_raw() -> dict:
+    """A fresh copy of the tiny world's mapping, to edit in a test."""
+    return copy.deepcopy(TINY)
+
+
+@pytest.fixture
+def write_world(tmp_path: Path):
+    """Write a mapping (or raw text) as a world file and return its path."""
+    def write(content, name: str = "world.yaml") -> Path:
+        path = tmp_path / name
+        path.write_text(content if isinstance(content, str) else yaml.safe_dump(content))
+        return path
+    return write
+
+
+@pytest.fixture
+def tiny_path(write_world, tiny_raw) -> Path:
+    return write_world(tiny_raw, "tiny.yaml")
