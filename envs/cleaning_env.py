@@ -64,6 +64,8 @@ class CleaningEnv(EnvBase):
     turns by w * dt on a bump step: a round base turns in place against an obstacle, so a robot that
     always drives forward (every action keeps v > 0) can free itself. An episode terminates when
     every dirt spot is visited and is truncated after `max_steps` (500 in train, 100,000 in eval).
+    A reset tensordict may carry `start_pose` (x, y, yaw) to start somewhere other than the world's
+    start (dataset collection does); the caller makes sure that pose is collision-free.
     """
 
     batch_locked = True
@@ -131,7 +133,10 @@ class CleaningEnv(EnvBase):
         self._episode += 1
         start = world.start
         yaw = start.yaw if start.yaw is not None else float(self._rng.uniform(-math.pi, math.pi))
-        self._ep = Episode(np.array([start.x, start.y, yaw]), world.dirt_centers, np.zeros(len(world.dirt), bool))
+        pose = np.array([start.x, start.y, yaw])
+        if tensordict is not None and "start_pose" in tensordict.keys():
+            pose = tensordict["start_pose"].double().numpy().reshape(3)
+        self._ep = Episode(pose, world.dirt_centers, np.zeros(len(world.dirt), bool))
         self._visit()
         self._ep.distance = self._ep.closest()
         out = self._observation()

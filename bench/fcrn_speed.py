@@ -1,0 +1,87 @@
+"""FCRNO2 speed on this machine: inference ms per image at batch 1 and 8, and training images/s.
+
+Both presets run in this process (channels-last fp32 on the CPU, as the training recipe uses), so
+the `cpu` preset is also given as a speed-up over the `paper` preset. Target: `cpu` at <= 15 ms
+per image at batch 1.
+
+    python bench/fcrn_speed.py [--presets cpu paper] [--repeats 20] [--train-steps 5]
+"""
+
+from __future__ import annotations
+
+import argparse
+import time
+
+import torch
+
+from modules.fcrn import PRESETS, make_fcrn
+
+
+def _inputs(preset: str, batch: int, device: torch.device) -> torch.Tensor:
+    memory = torch.channels_last if device.type == "cpu" else torch.contiguous_format
+    return torch.rand(batch, 3, *PRESETS[preset].input_size, device=device).to(memory_format=memory)
+
+
+def _model(preset: str, device: torch.device) -> torch.nn.Module:
+    model = make_fcrn(preset, L=2).to(device)
+    return model.to(memory_format=torch.channels_last) if device.type == "cpu" else model
+
+
+@torch.no_grad()
+def inference_ms(preset: str, batch: int, repeats: int, device: torch.device) -> float:
+    model, x = _model(preset, device).eval(), _inputs(preset, batch, device)
+    for _ in range(2):
+        model(x)
+    began = time.perf_counter()
+    for _ in range(repeats):
+        model(x)
+    if device.type == "cuda":
+        torch.cuda.synchronize()
+    return (time.perf_counter() - began) / repeats / batch * 1e3
+
+
+def train_images_per_s(preset: str, steps: int, device: torch.device) -> float:
+    model, x = _model(preset, device).train(), _inputs(preset, 16, device)
+    optimizer = torch.optim.Adam(model.parameters(), lr=5e-5)
+
+    def step() -> None:
+        loss = sum(y.abs().mean() for y in model(x).values())
+        optimizer.zero_grad()
+        loss.backward()
+        optimizer.step()
+
+    step()
+    began = time.perf_counter()
+    for _ in range(steps):
+        step()
+    if device.type == "cuda":
+        torch.cuda.synchronize()
+    return steps * 16 / (time.perf_counter() - began)
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--presets", nargs="+", default=["cpu", "paper"])
+    parser.add_argument("--repeats", type=int, default=20)
+    parser.add_argument("--train-steps", type=int, default=5)
+    parser.add_argument("--device", default="cpu")
+    args = parser.parse_args()
+    device = torch.device(args.device)
+    print(f"device {device}, {torch.get_num_threads()} threads")
+    rows = {}
+    for preset in args.presets:
+        repeats = args.repeats if preset == "cpu" else max(2, args.repeats // 5)
+        rows[preset] = (inference_ms(preset, 1, repeats, device), inference_ms(preset, 8, repeats, device),
+                        train_images_per_s(preset, args.train_steps if preset == "cpu" else 2, device))
+        b1, b8, train = rows[preset]
+        print(f"{preset:6s} infer {b1:7.1f} ms/image (batch 1) {b8:7.1f} ms/image (batch 8)   "
+              f"train {train:6.1f} images/s (batch 16)")
+    if "cpu" in rows and "paper" in rows:
+        print(f"cpu preset speed-up over paper: inference x{rows['paper'][0] / rows['cpu'][0]:.1f} (batch 1), "
+              f"training x{rows['cpu'][2] / rows['paper'][2]:.1f}")
+    if "cpu" in rows:
+        print(f"target: cpu preset <= 15 ms/image at batch 1: {'met' if rows['cpu'][0] <= 15 else 'NOT met'}")
+
+
+if __name__ == "__main__":
+    main()

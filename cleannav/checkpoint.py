@@ -1,0 +1,37 @@
+"""Checkpoints: written atomically, read with `weights_only=True`, and checked before use."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+import torch
+
+from cleannav.io import atomic_write
+
+
+class CheckpointError(ValueError):
+    """A checkpoint that cannot be used; the message names the file and the field."""
+
+
+def save_checkpoint(path: str | Path, state: dict[str, Any]) -> Path:
+    """Save `state` (tensors, numbers, strings, lists, dicts) atomically."""
+    return atomic_write(path, lambda tmp: torch.save(state, tmp))
+
+
+def load_checkpoint(path: str | Path, kind: str, required: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Load a checkpoint of the given `kind` and check its required fields."""
+    path = Path(path)
+    if not path.is_file():
+        raise CheckpointError(f"{path}: checkpoint not found")
+    try:
+        state = torch.load(path, map_location="cpu", weights_only=True)
+    except Exception as err:
+        raise CheckpointError(f"{path}: not a readable checkpoint (truncated or not a torch file): {err}") from err
+    if not isinstance(state, dict) or state.get("kind") != kind:
+        found = state.get("kind") if isinstance(state, dict) else type(state).__name__
+        raise CheckpointError(f"{path}: kind is {found!r}, expected a {kind!r} checkpoint")
+    for key in required:
+        if key not in state:
+            raise CheckpointError(f"{path}: field {key!r} is missing")
+    return state

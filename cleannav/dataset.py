@@ -1,0 +1,218 @@
+"""The FCRNO2 dataset (paper Section IV-A): RGB frames with their metric depth and dirt truth.
+
+On disk a dataset is a folder with `meta.json` (the config that made it and the frame counts) and
+one tensordict memmap per split (`train`, `val` from the training world, `test` from the test
+world; splits never share a trajectory). Keys: `rgb` (N, H, W, 3) uint8, `depth` (N, 1, H, W)
+float16 metres (0 = invalid), `dirt` (N, 1, H, W) uint8 (the dirt truth x 255), `trajectory`.
+
+Collection writes into `<out>.partial/` and records its progress after every trajectory; each
+trajectory is seeded by its own index, so a killed run resumes into the same dataset it would have
+made. Only a finished collection is renamed to `<out>`: a folder there is always complete.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+from typing import Iterator
+
+import numpy as np
+import torch
+from tensordict import TensorDict
+from tqdm import tqdm
+
+from cleannav.io import atomic_write_bytes
+from envs import CleaningEnv, LayoutSchedule, load_world
+from envs.geometry import FreeSpace
+from envs.robot import N_ACTIONS
+from envs.world import ROBOT_RADIUS, World
+
+SPLITS = ("train", "val", "test")
+FORMAT = "cleannav-fcrn-dataset/1"
+STRAIGHT, TURN_LEFT, TURN_RIGHT = 4, 2, 6
+
+
+@dataclasses.dataclass(frozen=True)
+class CollectConfig:
+    """What to collect: frame counts, image size, worlds, trajectory shape and the seed."""
+
+    frames: int = 10_000
+    width: int = 160
+    height: int = 128
+    train_world: str = "train"
+    test_world: str = "test"
+    val_fraction: float = 0.1
+    test_fraction: float = 0.1
+    trajectory_steps: int = 40
+    every: int = 2
+    random_layouts: float = 0.5
+    seed: int = 0
+
+    def __post_init__(self) -> None:
+        if self.frames < 3:
+            raise ValueError(f"frames: need at least 3 (one per split), got {self.frames}")
+        for name in ("val_fraction", "test_fraction", "random_layouts"):
+            if not 0.0 <= getattr(self, name) < 1.0:
+                raise ValueError(f"{name}: expected a value in [0, 1), got {getattr(self, name)}")
+        if self.trajectory_steps < 1 or self.every < 1 or self.width < 8 or self.height < 8:
+            raise ValueError("trajectory_steps, every: must be >= 1; width, height: >= 8")
+
+    def counts(self) -> dict[str, int]:
+        test = max(1, round(self.frames * self.test_fraction))
+        val = max(1, round(self.frames * self.val_fraction))
+        return {"train": self.frames - val - test, "val": val, "test": test}
+
+
+class DatasetError(ValueError):
+    """A dataset folder that cannot be used; the message names the file and the field."""
+
+
+def _layout_envs(world: World, cfg: CollectConfig) -> list[CleaningEnv]:
+    """The world with its own dirt layout, and the same world with a new random layout each episode."""
+    kwargs = dict(mode="eval", width=cfg.width, height=cfg.height, depth_gt=True, dirt_gt=True)
+    return [CleaningEnv(world, **kwargs),
+            CleaningEnv(world, layout=LayoutSchedule("random", warmup=0, every=1), **kwargs)]
+
+
+def _wander(depth: np.ndarray, rng: np.random.Generator, turning: int) -> tuple[int, int]:
+    """A scripted cover-the-room motion: straight ahead, turning away while something is close."""
+    h, w = depth.shape
+    ahead = depth[h // 2:, w // 3: 2 * w // 3]
+    valid = ahead[ahead > 0]
+    near = valid.size > 0 and float(valid.min()) < 0.9
+    if near:
+        turning = turning or (TURN_LEFT if rng.random() < 0.5 else TURN_RIGHT)
+        return turning, turning
+    if rng.random() < 0.15:
+        return int(rng.integers(N_ACTIONS)), 0
+    return STRAIGHT, 0
+
+
+def _trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, rng: np.random.Generator
+                ) -> Iterator[TensorDict]:
+    """One seeded trajectory from a random free pose; yields every `every`-th observation."""
+    env = envs[int(rng.random() < cfg.random_layouts)]
+    env.set_seed(int(rng.integers(2 ** 31)))
+    cells = np.flatnonzero(space.reachable.ravel())
+    x, y = space.centers[rng.choice(cells)]
+    start = torch.tensor([x, y, rng.uniform(-math.pi, math.pi)], dtype=torch.float64)
+    td = env.reset(TensorDict({"start_pose": start}, []))
+    scripted, turning = rng.random() < 0.6, 0
+    for step in range(cfg.trajectory_steps):
+        if step % cfg.every == 0:
+            yield td
+        if scripted:
+            action, turning = _wander(td["depth_gt"][0].numpy(), rng, turning)
+        else:
+            action = int(rng.integers(N_ACTIONS))
+        td = env.step(td.set("action", torch.tensor(action)))["next"]
+
+
+def _frame(td: TensorDict) -> dict[str, torch.Tensor]:
+    return {"rgb": td["pixels"], "depth": td["depth_gt"].half(),
+            "dirt": (td["dirt_gt"] * 255).round().to(torch.uint8)}
+
+
+def _empty_split(path: Path, n: int, cfg: CollectConfig) -> TensorDict:
+    h, w = cfg.height, cfg.width
+    template = TensorDict({
+        "rgb": torch.zeros(1, h, w, 3, dtype=torch.uint8).expand(n, h, w, 3),
+        "depth": torch.zeros(1, 1, h, w, dtype=torch.float16).expand(n, 1, h, w),
+        "dirt": torch.zeros(1, 1, h, w, dtype=torch.uint8).expand(n, 1, h, w),
+        "trajectory": torch.zeros(1, dtype=torch.int32).expand(n),
+    }, [n])
+    return template.memmap_like(path)
+
+
+def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
+    """Collect (or resume collecting) a dataset into `out`; returns `out`."""
+    out = Path(out)
+    partial = out.with_name(out.name + ".partial")
+    if out.exists():
+        raise FileExistsError(f"{out}: a finished dataset is already there; choose another `out` or delete it")
+    state = _open_progress(partial, cfg)
+    counts = cfg.counts()
+    splits = {s: (TensorDict.load_memmap(partial / s) if (partial / s).exists() else _empty_split(partial / s, counts[s], cfg))
+              for s in SPLITS}
+    worlds = {"train": load_world(cfg.train_world), "test": load_world(cfg.test_world)}
+    began, new_frames = time.perf_counter(), 0
+    bar = tqdm(total=cfg.frames, initial=sum(state["frames"].values()), desc="collect", unit="frame",
+               disable=not progress)
+    for split_id, split in enumerate(SPLITS):
+        world = worlds["test" if split == "test" else "train"]
+        envs, space = _layout_envs(world, cfg), FreeSpace(world, ROBOT_RADIUS)
+        while state["frames"][split] < counts[split]:
+            k = state["trajectories"][split]
+            rng = np.random.default_rng([cfg.seed, split_id, k])
+            for td in _trajectory(envs, space, cfg, rng):
+                i = state["frames"][split]
+                if i >= counts[split]:
+                    break
+                splits[split][i] = TensorDict({**_frame(td), "trajectory": torch.tensor(k, dtype=torch.int32)}, [])
+                state["frames"][split] = i + 1
+                new_frames += 1
+                bar.update(1)
+            state["trajectories"][split] = k + 1
+            _write_json(partial / "progress.json", state)
+        for env in envs:
+            env.close()
+    bar.close()
+    elapsed = time.perf_counter() - began
+    meta = {"format": FORMAT, "config": dataclasses.asdict(cfg), "counts": counts,
+            "trajectories": state["trajectories"], "frames_per_second": new_frames / max(elapsed, 1e-9)}
+    _write_json(partial / "meta.json", meta)
+    (partial / "progress.json").unlink()
+    partial.rename(out)
+    return out
+
+
+def _open_progress(partial: Path, cfg: CollectConfig) -> dict:
+    """The saved progress of an interrupted collection with the same config, or a fresh start."""
+    wanted = dataclasses.asdict(cfg)
+    path = partial / "progress.json"
+    if not partial.exists():
+        partial.mkdir(parents=True)
+        state = {"config": wanted, "frames": dict.fromkeys(SPLITS, 0), "trajectories": dict.fromkeys(SPLITS, 0)}
+        _write_json(path, state)
+        return state
+    state = _read_json(path)
+    for key, value in wanted.items():
+        if state.get("config", {}).get(key) != value:
+            raise DatasetError(f"{path}: config.{key} is {state.get('config', {}).get(key)!r} on disk but "
+                               f"{value!r} now; resume with the same settings or delete {partial}")
+    return state
+
+
+def _write_json(path: Path, data: dict) -> None:
+    atomic_write_bytes(path, json.dumps(data, indent=2).encode())
+
+
+def _read_json(path: Path) -> dict:
+    try:
+        return json.loads(path.read_text())
+    except FileNotFoundError as err:
+        raise DatasetError(f"{path}: missing") from err
+    except (OSError, json.JSONDecodeError) as err:
+        raise DatasetError(f"{path}: unreadable or not JSON ({err})") from err
+
+
+def load_split(root: str | Path, split: str) -> TensorDict:
+    """One split of a finished dataset, memory-mapped (nothing is read into RAM until indexed)."""
+    root = Path(root)
+    meta = _read_json(root / "meta.json")
+    if meta.get("format") != FORMAT:
+        raise DatasetError(f"{root / 'meta.json'}: format is {meta.get('format')!r}, not a CleanNav FCRN dataset")
+    if split not in meta.get("counts", {}):
+        raise DatasetError(f"{root / 'meta.json'}: counts has no split {split!r}")
+    try:
+        td = TensorDict.load_memmap(root / split)
+    except Exception as err:
+        raise DatasetError(f"{root / split}: cannot load the memmap split ({err})") from err
+    missing = {"rgb", "depth", "dirt"} - set(td.keys())
+    if missing or td.batch_size[0] != meta["counts"][split]:
+        raise DatasetError(f"{root / split}: expected {meta['counts'][split]} frames with rgb, depth, dirt; "
+                           f"found {td.batch_size[0]} frames, missing {sorted(missing)}")
+    return td

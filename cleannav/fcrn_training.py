@@ -1,0 +1,230 @@
+"""FCRNO2 training (paper Sections IV-A, IV-C): batches, per-task losses, evaluation, pictures, the
+training loop, and loading a trained FCRNO2 by path."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import time
+from pathlib import Path
+from typing import Iterator
+
+import cv2
+import numpy as np
+import torch
+from omegaconf import DictConfig, OmegaConf
+from tensordict import TensorDict
+from tqdm import tqdm, trange
+
+from cleannav.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from cleannav.dataset import load_split
+from cleannav.io import atomic_write_bytes
+from cleannav.loggers import log_image, make_logger
+from cleannav.losses import berhu, dirt_loss
+from cleannav.metrics import DepthMetrics, DirtMetrics
+from modules.fcrn import FCRNO2, FCRNConfig, make_fcrn
+
+CHECKPOINT_KIND = "fcrno2"
+DEPTH_VIEW_MAX = 8.0
+"""Depth pictures map 0..8 m onto the colour scale."""
+
+
+def pick_device(name: str = "auto") -> torch.device:
+    """`auto` is CUDA when present, else the CPU."""
+    if name == "auto":
+        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
+    return torch.device(name)
+
+
+def batches(data: TensorDict, batch_size: int, generator: torch.Generator | None = None) -> Iterator[TensorDict]:
+    """Mini-batches of a (memory-mapped) split; shuffled when a generator is given."""
+    n = data.batch_size[0]
+    order = torch.randperm(n, generator=generator) if generator is not None else torch.arange(n)
+    for start in range(0, n, batch_size):
+        index = order[start:start + batch_size].sort().values
+        yield data[index]
+
+
+def prepare(batch: TensorDict, device: torch.device, dirt_threshold: float, hflip: bool = False,
+            generator: torch.Generator | None = None) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+    """RGB (N, 3, H, W) in 0..1, depth (N, 1, H, W) metres, dirt mask (N, 1, H, W) in {0, 1}."""
+    rgb = batch["rgb"].permute(0, 3, 1, 2).float().div_(255)
+    depth = batch["depth"].float()
+    dirt = (batch["dirt"].float() / 255 > dirt_threshold).float()
+    if hflip:
+        flip = torch.rand(rgb.shape[0], generator=generator) < 0.5
+        rgb[flip], depth[flip], dirt[flip] = rgb[flip].flip(-1), depth[flip].flip(-1), dirt[flip].flip(-1)
+    memory = torch.channels_last if device.type == "cpu" else torch.contiguous_format
+    return rgb.to(device, memory_format=memory), depth.to(device), dirt.to(device)
+
+
+def task_losses(raw: dict[str, torch.Tensor], depth: torch.Tensor, dirt: torch.Tensor,
+                dirt_name: str) -> dict[str, torch.Tensor]:
+    """berHu on valid depth pixels; the configured loss on the dirt mask."""
+    losses = {}
+    if "depth" in raw:
+        losses["depth"] = berhu(raw["depth"], depth, depth > 0)
+    if "dirt" in raw:
+        losses["dirt"] = dirt_loss(dirt_name)(raw["dirt"], dirt)
+    return losses
+
+
+@torch.no_grad()
+def evaluate(model: FCRNO2, data: TensorDict, device: torch.device, dirt_name: str, dirt_threshold: float,
+             batch_size: int = 32) -> dict[str, float]:
+    """Mean losses and metrics of a split (depth: `depth/...`, dirt: `dirt/...`)."""
+    model.eval()
+    depth_m, dirt_m = DepthMetrics(), DirtMetrics()
+    totals: dict[str, float] = {}
+    n = 0
+    for batch in batches(data, batch_size):
+        rgb, depth, dirt = prepare(batch, device, dirt_threshold)
+        raw = model(rgb)
+        for task, loss in task_losses(raw, depth, dirt, dirt_name).items():
+            totals[task] = totals.get(task, 0.0) + float(loss) * len(batch)
+        out = model.activate(raw)
+        if "depth" in out:
+            depth_m.update(out["depth"].cpu(), depth.cpu())
+        if "dirt" in out:
+            dirt_m.update(out["dirt"].cpu() > 0.5, dirt.cpu() > 0.5)
+        n += len(batch)
+    result = {f"{task}/loss": total / max(n, 1) for task, total in totals.items()}
+    if "depth" in model.config.tasks:
+        result.update({f"depth/{k}": v for k, v in depth_m.summary().items()})
+    if "dirt" in model.config.tasks:
+        result.update({f"dirt/{k}": v for k, v in dirt_m.summary().items()})
+    return result
+
+
+def _gray(image: np.ndarray) -> np.ndarray:
+    return np.repeat((np.clip(image, 0, 1) * 255).astype(np.uint8)[..., None], 3, axis=-1)
+
+
+def _depth_colour(depth: np.ndarray) -> np.ndarray:
+    coloured = cv2.applyColorMap((np.clip(depth / DEPTH_VIEW_MAX, 0, 1) * 255).astype(np.uint8), cv2.COLORMAP_VIRIDIS)
+    return coloured[..., ::-1]
+
+
+@torch.no_grad()
+def sample_grid(model: FCRNO2, data: TensorDict, device: torch.device, dirt_threshold: float, count: int = 4
+                ) -> np.ndarray:
+    """Rows of RGB | depth truth | depth prediction | dirt truth | dirt prediction (RGB uint8)."""
+    model.eval()
+    batch = data[torch.linspace(0, data.batch_size[0] - 1, count).long()]
+    rgb, depth, dirt = prepare(batch, device, dirt_threshold)
+    out = model.predict(rgb)
+    blank = np.zeros((*depth.shape[-2:], 3), np.uint8)
+    rows = []
+    for i in range(count):
+        image = (rgb[i].permute(1, 2, 0).cpu().numpy() * 255).astype(np.uint8)
+        image = cv2.resize(image, depth.shape[-2:][::-1], interpolation=cv2.INTER_AREA)
+        cells = [image, _depth_colour(depth[i, 0].cpu().numpy())]
+        cells.append(_depth_colour(out["depth"][i, 0].cpu().numpy()) if "depth" in out else blank)
+        cells.append(_gray(dirt[i, 0].cpu().numpy()))
+        cells.append(_gray(out["dirt"][i, 0].cpu().numpy()) if "dirt" in out else blank)
+        rows.append(np.concatenate(cells, axis=1))
+    return np.concatenate(rows, axis=0)
+
+
+def load_fcrno2(path: str | Path, device: str | torch.device = "cpu") -> FCRNO2:
+    """A trained FCRNO2 from its checkpoint, in eval mode; its preset and L come from the file."""
+    state = load_checkpoint(path, CHECKPOINT_KIND, ("model_config", "model"))
+    try:
+        config = dict(state["model_config"])
+        for key in ("input_size", "output_size", "tasks"):
+            config[key] = tuple(config[key])
+        model = FCRNO2(FCRNConfig(**config))
+    except (TypeError, KeyError, ValueError) as err:
+        raise CheckpointError(f"{path}: field 'model_config' is not a valid FCRNO2 config ({err})") from err
+    try:
+        model.load_state_dict(state["model"])
+    except RuntimeError as err:
+        raise CheckpointError(f"{path}: field 'model' does not fit its model_config ({err})") from err
+    return model.to(device).eval()
+
+
+def model_config_dict(model: FCRNO2) -> dict:
+    """The model's config as plain data for a checkpoint."""
+    return dataclasses.asdict(model.config)
+
+
+def _mean(values: list[float]) -> float:
+    return sum(values) / max(len(values), 1)
+
+
+def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
+    """Train FCRNO2 by `cfg` (recipes/config/train_fcrno2.yaml); returns the val and test metrics.
+
+    The network's output size is the dataset's image size; its input size is the preset's.
+    Adam at the paper's 5e-5, batch 16, horizontal flips; one atomic checkpoint per epoch, which
+    `resume=true` continues (model, optimizer, epoch, RNG, logger run). An existing checkpoint is
+    never overwritten by a fresh run.
+    """
+    out, dirt_name = Path(cfg.out), cfg.loss.dirt
+    path = out / "checkpoint.pt"
+    device = pick_device(cfg.device)
+    torch.manual_seed(cfg.seed)
+    train, val = load_split(cfg.data, "train"), load_split(cfg.data, "val")
+    model = make_fcrn(cfg.model.preset, L=cfg.model.L, tasks=list(cfg.model.tasks),
+                      output_size=tuple(train["depth"].shape[-2:]),
+                      dirt_activation="identity" if dirt_name == "berhu" else "sigmoid").to(device)
+    if device.type == "cpu":
+        model = model.to(memory_format=torch.channels_last)
+    weights = {"depth": cfg.loss.depth_weight, "dirt": cfg.loss.dirt_weight}
+    optimizer = torch.optim.Adam(model.parameters(), lr=cfg.optim.lr)
+    epoch, step, history, logger_state = 0, 0, [], None
+    if path.exists() and not cfg.resume:
+        raise FileExistsError(f"{path}: a checkpoint is already there; pass resume=true to continue it "
+                              f"or choose another out")
+    if cfg.resume:
+        state = load_checkpoint(path, CHECKPOINT_KIND, ("model_config", "model", "optimizer", "epoch", "step"))
+        if state["model_config"] != model_config_dict(model):
+            raise CheckpointError(f"{path}: field 'model_config' {state['model_config']} differs from the "
+                                  f"config asked for now {model_config_dict(model)}")
+        model.load_state_dict(state["model"])
+        optimizer.load_state_dict(state["optimizer"])
+        epoch, step, history = state["epoch"], state["step"], list(state.get("history", []))
+        logger_state, _ = state.get("logger"), torch.set_rng_state(state["rng"])
+    logger = make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode,
+                         state=logger_state, config=OmegaConf.to_container(cfg, resolve=True))
+    began, generator = time.perf_counter(), torch.Generator()
+    for epoch in trange(epoch, cfg.optim.epochs, desc="epochs", initial=epoch, total=cfg.optim.epochs):
+        model.train()
+        generator.manual_seed(cfg.seed * 100_003 + epoch)
+        running: dict[str, list[float]] = {}
+        bar = tqdm(batches(train, cfg.optim.batch_size, generator), leave=False, desc=f"epoch {epoch + 1}",
+                   total=math.ceil(len(train) / cfg.optim.batch_size))
+        for batch in bar:
+            rgb, depth, dirt = prepare(batch, device, cfg.loss.dirt_threshold, cfg.augment.hflip, generator)
+            losses = task_losses(model(rgb), depth, dirt, dirt_name)
+            loss = sum(weights[task] * value for task, value in losses.items())
+            optimizer.zero_grad(set_to_none=True)
+            loss.backward()
+            optimizer.step()
+            step += 1
+            for task, value in losses.items():
+                running.setdefault(task, []).append(float(value))
+            bar.set_postfix({task: f"{values[-1]:.4f}" for task, values in running.items()})
+        record = {"epoch": epoch + 1, "step": step, **{f"train/{t}/loss": _mean(v) for t, v in running.items()},
+                  **{f"val/{k}": v for k, v in evaluate(model, val, device, dirt_name, cfg.loss.dirt_threshold).items()}}
+        history.append(record)
+        if logger is not None:
+            logger.log_metrics({k: v for k, v in record.items() if k != "step"}, step=step)
+            log_image(logger, out, "val/samples", sample_grid(model, val, device, cfg.loss.dirt_threshold,
+                                                             cfg.log_images), step)
+        save_checkpoint(path, {
+            "kind": CHECKPOINT_KIND, "model_config": model_config_dict(model), "model": model.state_dict(),
+            "optimizer": optimizer.state_dict(), "epoch": epoch + 1, "step": step, "history": history,
+            "rng": torch.get_rng_state(), "logger": logger.state_dict() if logger is not None else None,
+        })
+        if cfg.time_limit_min and time.perf_counter() - began > 60 * cfg.time_limit_min:
+            break
+    result = {"val": evaluate(model, val, device, dirt_name, cfg.loss.dirt_threshold),
+              "test": evaluate(model, load_split(cfg.data, "test"), device, dirt_name, cfg.loss.dirt_threshold),
+              "epochs": epoch + 1, "train_minutes": (time.perf_counter() - began) / 60}
+    atomic_write_bytes(out / "metrics.json", json.dumps(result, indent=2).encode())
+    if logger is not None:
+        logger.log_metrics({f"test/{k}": v for k, v in result["test"].items()}, step=step)
+        logger.close()
+    return result

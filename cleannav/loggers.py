@@ -1,0 +1,43 @@
+"""Experiment loggers: torchrl's WandbLogger (offline by default) or CSVLogger, plus pictures."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any, Mapping
+
+import numpy as np
+from torchrl.record.loggers import CSVLogger, Logger, WandbLogger
+
+from cleannav.plots import save_png
+
+BACKENDS = ("wandb", "csv", "none")
+
+
+def make_logger(backend: str, out: str | Path, name: str, project: str = "cleannav", mode: str = "offline",
+                state: Mapping[str, Any] | None = None, config: dict | None = None) -> Logger | None:
+    """A logger writing under `out`; `state` (from `logger.state_dict()`) resumes the same run."""
+    if backend not in BACKENDS:
+        raise ValueError(f"logger.backend: unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
+    if mode not in ("offline", "online"):
+        raise ValueError(f"logger.mode: expected 'offline' or 'online', got {mode!r}")
+    out = Path(out)
+    if backend == "none":
+        return None
+    if backend == "csv":
+        logger: Logger = CSVLogger(name, log_dir=str(out / "csv"))
+    else:
+        run_id = state.get("id") if state else None
+        logger = WandbLogger(name, offline=mode == "offline", save_dir=str(out), project=project, id=run_id,
+                             log_env_packages=False, config=config or {})
+    if state:
+        logger.load_state_dict(state)
+    return logger
+
+
+def log_image(logger: Logger | None, out: str | Path, name: str, image: np.ndarray, step: int) -> Path:
+    """Save an RGB uint8 image as `out/images/<name>_<step>.png`, and send it to wandb when in use."""
+    path = save_png(Path(out) / "images" / f"{name.replace('/', '_')}_{step:06d}.png", image)
+    if isinstance(logger, WandbLogger):
+        import wandb
+        logger.log_metrics({name: wandb.Image(image)}, step=step)
+    return path

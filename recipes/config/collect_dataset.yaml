@@ -1,0 +1,25 @@
+# FCRNO2 dataset collection (paper Section IV-A). Override anything, e.g.
+#   python recipes/collect_dataset.py frames=500 out=data/small
+frames: 10000          # total over the three splits
+width: 160
+height: 128            # 304 x 228 for the paper-size FCRN
+train_world: train     # train and val frames: this world, its own layout and random layouts
+test_world: test       # test frames: this world
+val_fraction: 0.1
+test_fraction: 0.1
+trajectory_steps: 40   # steps per trajectory, each from a random free pose
+every: 2               # keep every 2nd frame of a trajectory
+random_layouts: 0.5    # share of trajectories with a random dirt layout
+seed: 0
+out: data/fcrn
+progress: true
+
+defaults:
+  - _self_
+  - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
+
+hydra:
+  run:
+    dir: .
+  output_subdir: null

@@ -1,0 +1,20 @@
+"""Train FCRNO2 on a collected dataset; prints the validation and test metrics at the end."""
+
+from __future__ import annotations
+
+import hydra
+from omegaconf import DictConfig
+
+from cleannav.fcrn_training import train_fcrno2
+
+
+@hydra.main(config_path="config", config_name="train_fcrno2", version_base=None)
+def main(cfg: DictConfig) -> None:
+    result = train_fcrno2(cfg)
+    for split in ("val", "test"):
+        print(split, " ".join(f"{k}={v:.4f}" for k, v in result[split].items()))
+    print(f"checkpoint: {cfg.out}/checkpoint.pt")
+
+
+if __name__ == "__main__":
+    main()

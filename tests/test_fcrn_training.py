@@ -1,0 +1,109 @@
+"""FCRNO2 training: a smoke run that checkpoints and resumes, and clear errors for bad checkpoints."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+
+from cleannav.checkpoint import CheckpointError, save_checkpoint
+from cleannav.dataset import CollectConfig, collect
+from cleannav.fcrn_training import load_fcrno2, train_fcrno2
+
+CONFIG_DIR = str(Path(__file__).resolve().parents[1] / "recipes" / "config")
+
+
+def config(**overrides):
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
+        return compose("train_fcrno2", overrides=[f"{k}={v}" for k, v in overrides.items()])
+
+
+@pytest.fixture(scope="module")
+def data(tmp_path_factory):
+    root = tmp_path_factory.mktemp("fcrn") / "data"
+    from tests.conftest import TINY
+    import yaml
+    world = root.parent / "tiny.yaml"
+    world.write_text(yaml.safe_dump(TINY))
+    cfg = CollectConfig(frames=20, width=40, height=32, train_world=str(world), test_world=str(world),
+                        trajectory_steps=8, every=2, val_fraction=0.2, test_fraction=0.2)
+    return collect(cfg, root, progress=False)
+
+
+def test_training_smoke_checkpoint_and_resume(data, tmp_path):
+    out = tmp_path / "run"
+    common = dict(data=data, out=out, **{"logger.backend": "csv", "optim.batch_size": 4, "log_images": 2})
+    first = train_fcrno2(config(**common, **{"optim.epochs": 1}))
+    assert first["epochs"] == 1 and "depth/delta1" in first["test"] and "dirt/spot_recall" in first["test"]
+    assert json.loads((out / "metrics.json").read_text())["epochs"] == 1
+    assert list((out / "images").glob("val_samples_*.png"))
+    with pytest.raises(FileExistsError, match="pass resume=true"):
+        train_fcrno2(config(**common, **{"optim.epochs": 2}))
+    second = train_fcrno2(config(**common, **{"optim.epochs": 2, "resume": True}))
+    state = torch.load(out / "checkpoint.pt", weights_only=True)
+    assert second["epochs"] == 2 and [h["epoch"] for h in state["history"]] == [1, 2]
+    model = load_fcrno2(out / "checkpoint.pt")
+    assert model.config.L == 2 and model.config.tasks == ("depth", "dirt") and not model.training
+    with pytest.raises(CheckpointError, match="differs from the config asked for now"):
+        train_fcrno2(config(**common, **{"optim.epochs": 3, "resume": True, "model.L": 3}))
+
+
+def test_resume_without_checkpoint_is_clear(data, tmp_path):
+    with pytest.raises(CheckpointError, match="checkpoint.pt: checkpoint not found"):
+        train_fcrno2(config(data=data, out=tmp_path, resume=True, **{"logger.backend": "none"}))
+
+
+def test_paper_dirt_loss_trains_an_intensity_head(data, tmp_path):
+    result = train_fcrno2(config(data=data, out=tmp_path, **{"loss.dirt": "berhu", "optim.epochs": 1,
+                                                            "optim.batch_size": 8, "logger.backend": "none"}))
+    assert load_fcrno2(tmp_path / "checkpoint.pt").config.dirt_activation == "identity"
+    assert result["val"]["dirt/loss"] >= 0
+
+
+def test_bad_checkpoints_are_clear(tmp_path):
+    missing = tmp_path / "none.pt"
+    with pytest.raises(CheckpointError, match="none.pt: checkpoint not found"):
+        load_fcrno2(missing)
+    garbage = tmp_path / "garbage.pt"
+    garbage.write_bytes(b"definitely not a checkpoint")
+    with pytest.raises(CheckpointError, match="garbage.pt: not a readable checkpoint"):
+        load_fcrno2(garbage)
+    foreign = save_checkpoint(tmp_path / "foreign.pt", {"kind": "d3qn", "model": {}})
+    with pytest.raises(CheckpointError, match="foreign.pt: kind is 'd3qn', expected a 'fcrno2'"):
+        load_fcrno2(foreign)
+    good = save_checkpoint(tmp_path / "good.pt", {"kind": "fcrno2", "model_config": {"encoder": "resnet18"},
+                                                  "model": {}})
+    with pytest.raises(CheckpointError, match="field 'model_config' is not a valid"):
+        load_fcrno2(good)
+    truncated = tmp_path / "truncated.pt"
+    from modules.fcrn import make_fcrn
+    from cleannav.fcrn_training import model_config_dict
+    model = make_fcrn("cpu")
+    save_checkpoint(truncated, {"kind": "fcrno2", "model_config": model_config_dict(model),
+                                "model": model.state_dict()})
+    truncated.write_bytes(truncated.read_bytes()[:1000])
+    with pytest.raises(CheckpointError, match="truncated.pt: not a readable checkpoint"):
+        load_fcrno2(truncated)
+    wrong = save_checkpoint(tmp_path / "wrong.pt", {"kind": "fcrno2", "model_config": model_config_dict(model),
+                                                    "model": make_fcrn("cpu", L=3).state_dict()})
+    with pytest.raises(CheckpointError, match="field 'model' does not fit"):
+        load_fcrno2(wrong)
+
+
+def test_ablation_recipe_writes_table_and_loss_curves(data, tmp_path):
+    import subprocess
+    import sys
+    root = Path(__file__).resolve().parents[1]
+    out = subprocess.run([sys.executable, "recipes/ablate_fcrno2.py", f"data={data}", f"out={tmp_path}",
+                          "~variants.L2", "~variants.L3", "~variants.L10", "~variants.depth_only",
+                          "train.optim.epochs=1", "+train.optim.batch_size=8", "+train.logger.backend=none"],
+                         cwd=root, capture_output=True, text=True, timeout=600)
+    assert out.returncode == 0, out.stderr[-2000:]
+    table = (tmp_path / "table.md").read_text()
+    assert "| L1 |" in table and "| dirt_only |" in table
+    results = json.loads((tmp_path / "results.json").read_text())
+    assert "depth/delta1" in results["L1"]["test"] and "depth/delta1" not in results["dirt_only"]["test"]
+    assert (tmp_path / "loss_depth.png").stat().st_size > 0 and (tmp_path / "loss_dirt.png").stat().st_size > 0
