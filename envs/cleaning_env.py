@@ -195,6 +195,15 @@ class CleaningEnv(EnvBase):
         diff[: int(round(DIRT_CROP_TOP * diff.shape[0]))] = 0.0
         return diff
 
+    def rng_state(self) -> dict:
+        """The env's random state (start yaws, layouts), for checkpoints."""
+        return self._rng.bit_generator.state
+
+    def set_rng_state(self, state: dict, episodes: int) -> None:
+        """Restore `rng_state()` and the episode counter that drives the layout schedule."""
+        self._rng.bit_generator.state = state
+        self._episode = episodes
+
     @property
     def sim_seconds(self) -> float:
         """Simulated time of the current episode so far."""

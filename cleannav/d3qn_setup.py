@@ -1,0 +1,98 @@
+"""Factories for D3QNI2 training (TorchRL's dqn recipe layout): `make_env`, `make_model`, `make_loss`,
+`make_replay`, each built from the recipe config (recipes/config/train_d3qn.yaml)."""
+
+from __future__ import annotations
+
+import shutil
+from pathlib import Path
+
+import torch
+from omegaconf import DictConfig
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
+from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictPrioritizedReplayBuffer
+from torchrl.envs import TransformedEnv
+from torchrl.modules import EGreedyModule, QValueModule
+from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
+
+from cleannav.perception import perception_transforms
+from envs import CleaningEnv, LayoutSchedule, make_reward
+from modules.d3qn import D3QNI2, VIEWS
+
+REPLAY_KEYS = ["action", ("next", "reward"), ("next", "done"), ("next", "terminated"), ("next", "truncated")]
+
+
+def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train",
+             world: str | None = None, max_steps: int | None = None) -> TransformedEnv:
+    """The CleaningEnv of the config with the perception chain on top."""
+    ground_truth = cfg.perception == "ground_truth"
+    base = CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
+                       depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
+                       layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
+                       max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None), seed=cfg.seed)
+    return TransformedEnv(base, perception_transforms(cfg.perception, fcrno2, cfg.device_resolved))
+
+
+def make_model(cfg: DictConfig, env: TransformedEnv) -> TensorDictSequential:
+    """D3QNI2 for the config's views, wrapped to write `action_value` and the greedy `action`."""
+    qnet = D3QNI2(list(cfg.model.views), cfg.model.head)
+    module = TensorDictModule(qnet, in_keys=qnet.in_keys, out_keys=["action_value"])
+    return TensorDictSequential(module, QValueModule(spec=env.action_spec, action_space="categorical"))
+
+
+class RandomWarmup(TensorDictModuleBase):
+    """Acts uniformly at random while `active` (the paper's first 10 episodes), else runs `policy`."""
+
+    def __init__(self, policy: TensorDictModuleBase, spec) -> None:
+        super().__init__()
+        self.policy, self.action_spec, self.active = policy, spec, True
+        self.in_keys, self.out_keys = policy.in_keys, policy.out_keys
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        if self.active:
+            return td.set("action", self.action_spec.rand(td.batch_size))
+        return self.policy(td)
+
+
+def make_exploration(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv
+                     ) -> tuple[RandomWarmup, EGreedyModule]:
+    """Random warm-up episodes, then epsilon-greedy annealed linearly (Xie: 0.1 -> 0.0001 over 20,000)."""
+    greedy = EGreedyModule(env.action_spec, eps_init=cfg.exploration.eps_init, eps_end=cfg.exploration.eps_end,
+                           annealing_num_steps=cfg.exploration.annealing_steps)
+    return RandomWarmup(TensorDictSequential(actor, greedy), env.action_spec), greedy
+
+
+def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv) -> tuple[DQNLoss, object]:
+    """Double DQN loss with a delayed target, and its soft (tau) or hard target updater."""
+    loss = DQNLoss(actor, loss_function=cfg.loss.function, delay_value=True, double_dqn=True,
+                   action_space=env.action_spec)
+    loss.make_value_estimator(gamma=cfg.gamma)
+    if cfg.target.kind == "soft":
+        updater = SoftUpdate(loss, eps=1.0 - cfg.target.tau)
+    elif cfg.target.kind == "hard":
+        updater = HardUpdate(loss, value_network_update_interval=cfg.target.hard_interval)
+    else:
+        raise ValueError(f"target.kind: expected 'soft' or 'hard', got {cfg.target.kind!r}")
+    return loss, updater
+
+
+def make_replay(cfg: DictConfig, out: Path) -> TensorDictPrioritizedReplayBuffer:
+    """Prioritized replay of uint8 stacks: in RAM, or memory-mapped on disk under `out/replay`.
+
+    `out/replay` is scratch space, emptied here; a saved buffer lives in `out/replay_state`.
+    """
+    if cfg.replay.storage == "memmap":
+        shutil.rmtree(out / "replay", ignore_errors=True)
+        storage = LazyMemmapStorage(cfg.replay.capacity, scratch_dir=str(out / "replay"))
+    elif cfg.replay.storage == "memory":
+        storage = LazyTensorStorage(cfg.replay.capacity)
+    else:
+        raise ValueError(f"replay.storage: expected 'memmap' or 'memory', got {cfg.replay.storage!r}")
+    return TensorDictPrioritizedReplayBuffer(alpha=cfg.replay.alpha, beta=cfg.replay.beta, storage=storage,
+                                             batch_size=cfg.optim.batch_size, priority_key="td_error")
+
+
+def replay_keys(cfg: DictConfig) -> list:
+    """What a transition keeps in the buffer: the views' stacks now and next, action, reward, flags."""
+    stacks = [VIEWS[v].key for v in cfg.model.views]
+    return stacks + [("next", key) for key in stacks] + REPLAY_KEYS

@@ -1,0 +1,114 @@
+"""Perception as TorchRL transforms (Sections III-C, III-F): FCRNO2 on `pixels`, or the env's ground
+truth, then depth prepared as Xie et al., the dirt image cropped to its bottom 60 %, and stacks of 4.
+
+The images leave this chain as uint8 (depth: metres / 5 x 85, i.e. 5.9 cm steps up to 15 m; dirt:
+x 255), so the replay buffer stores bytes; the Q-network divides by the same scales.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from tensordict import TensorDictBase
+from torchrl.data import Bounded, Composite, Unbounded
+from torchrl.envs import CatFrames, Compose, Crop, RenameTransform, Transform
+
+from cleannav.fcrn_training import load_fcrno2
+from modules.d3qn import DIRT_ROWS, FRAMES, VIEWS
+
+IMAGE_H, IMAGE_W = 128, 160
+MIN_DEPTH = 0.4
+"""Xie et al. zero depth closer than 0.4 m (the Kinect's blind range)."""
+PERCEPTIONS = ("fcrno2", "ground_truth")
+
+
+class FCRNO2Perception(Transform):
+    """Runs a frozen FCRNO2 (eval mode, no grad) on `pixels`, on reset observations too.
+
+    Writes `depth` (1, 128, 160) in metres and `dirt` (1, 128, 160) in 0..1. Leading batch dims are
+    flattened into one forward, so on top of a `ParallelEnv` it runs once for all workers.
+    """
+
+    def __init__(self, model: torch.nn.Module, device: str | torch.device = "cpu") -> None:
+        super().__init__(in_keys=["pixels"], out_keys=["depth", "dirt"])
+        self.model = model.to(device).eval().requires_grad_(False)
+        self.device = torch.device(device)
+
+    def _call(self, td: TensorDictBase) -> TensorDictBase:
+        pixels = td.get("pixels")
+        batch = pixels.shape[:-3]
+        rgb = pixels.reshape(-1, *pixels.shape[-3:]).to(self.device).permute(0, 3, 1, 2).float().div_(255)
+        with torch.no_grad():
+            out = self.model.activate(self.model(rgb))
+        for key in ("depth", "dirt"):
+            td.set(key, out[key].reshape(*batch, 1, IMAGE_H, IMAGE_W).to(pixels.device))
+        return td
+
+    def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
+        return self._call(td_reset)
+
+    def transform_observation_spec(self, spec: Composite) -> Composite:
+        device = spec.device
+        spec["depth"] = Unbounded((1, IMAGE_H, IMAGE_W), dtype=torch.float32, device=device)
+        spec["dirt"] = Bounded(0.0, 1.0, (1, IMAGE_H, IMAGE_W), dtype=torch.float32, device=device)
+        return spec
+
+
+class ToBytes(Transform):
+    """Depth as Xie feeds it (below 0.4 m set to 0, metres / 5) and dirt, both quantised to uint8."""
+
+    def __init__(self, min_depth: float = MIN_DEPTH) -> None:
+        super().__init__(in_keys=["depth", "dirt"], out_keys=["depth", "dirt"])
+        self.min_depth = min_depth
+
+    def _call(self, td: TensorDictBase) -> TensorDictBase:
+        depth = td.get("depth")
+        depth = torch.where(depth < self.min_depth, torch.zeros_like(depth), depth) / 5.0
+        td.set("depth", (depth * VIEWS["depth"].scale).round().clamp(0, 255).to(torch.uint8))
+        td.set("dirt", (td.get("dirt") * VIEWS["dirt"].scale).round().clamp(0, 255).to(torch.uint8))
+        return td
+
+    def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
+        return self._call(td_reset)
+
+    def transform_observation_spec(self, spec: Composite) -> Composite:
+        for key in ("depth", "dirt"):
+            spec[key] = Bounded(0, 255, spec[key].shape, dtype=torch.uint8, device=spec.device)
+        return spec
+
+
+def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None,
+                          device: str | torch.device = "cpu") -> Compose:
+    """The chain from the env's observations to `depth_stack` (4, 128, 160) and `dirt_stack` (4, 77, 160).
+
+    `fcrno2`: the paper's pipeline on `pixels`. `ground_truth`: the env's `depth_gt` / `dirt_gt`
+    through the same preparation, crop and stacks (a privileged upper bound; how Xie et al. trained).
+    CatFrames keeps the newest frame last and fills the stack with the first frame after a reset.
+    """
+    if perception not in PERCEPTIONS:
+        raise ValueError(f"perception: unknown perception {perception!r} (known: {', '.join(PERCEPTIONS)})")
+    if perception == "fcrno2":
+        if fcrno2 is None:
+            raise ValueError("perception: 'fcrno2' needs a trained FCRNO2 (fcrno2_checkpoint)")
+        first: Transform = FCRNO2Perception(fcrno2, device)
+    else:
+        first = RenameTransform(["depth_gt", "dirt_gt"], ["depth", "dirt"], create_copy=True)
+    return Compose(
+        first,
+        ToBytes(),
+        # torchrl 0.15's Crop hands (w, h) to torchvision's crop(top, left, height, width): the
+        # rows go in `w`. tests/test_perception.py checks the cropped rows.
+        Crop(DIRT_ROWS, IMAGE_W, top=IMAGE_H - DIRT_ROWS, left=0, in_keys=["dirt"]),
+        CatFrames(N=FRAMES, dim=-3, in_keys=["depth"], out_keys=["depth_stack"]),
+        CatFrames(N=FRAMES, dim=-3, in_keys=["dirt"], out_keys=["dirt_stack"]),
+    )
+
+
+def load_perception_model(perception: str, checkpoint: str | Path | None, device: str | torch.device):
+    """The FCRNO2 a perception needs (None for ground truth)."""
+    if perception != "fcrno2":
+        return None
+    if not checkpoint:
+        raise ValueError("fcrno2_checkpoint: perception 'fcrno2' needs the path of a trained FCRNO2 checkpoint")
+    return load_fcrno2(checkpoint, device)

@@ -1,0 +1,113 @@
+"""D3QNI2: one CNN per view ("one view, one net", Section III-E), fused into a dueling head (Eq. 3).
+
+Each view's CNN has Xie et al.'s layers: 32@10x14/8, 64@4x4/2, 64@3x3/1, TF-style SAME padding and
+ReLU. The depth view (4 x 128 x 160) gives 16x20x32 after the first conv, the cropped dirt view
+(4 x 77 x 160) 10x20x32. Views arrive as uint8 stacks; each CNN first divides by its view's scale.
+A new view is one entry in `VIEWS`; a new head is one class in `HEADS`.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+
+import torch
+import torch.nn.functional as F
+from torch import nn
+
+from envs.robot import N_ACTIONS
+
+FRAMES = 4
+DIRT_ROWS = 77
+"""The bottom 60 % of a 128-row dirt image: rows 51..127 (Section III-F)."""
+
+
+@dataclasses.dataclass(frozen=True)
+class View:
+    """A stacked image input: its tensordict key, shape (frames, H, W) and uint8 scale."""
+
+    key: str
+    shape: tuple[int, int, int]
+    scale: float
+
+
+VIEWS = {
+    "depth": View("depth_stack", (FRAMES, 128, 160), 85.0),   # uint8 / 85 = metres / 5 (Xie)
+    "dirt": View("dirt_stack", (FRAMES, DIRT_ROWS, 160), 255.0),
+}
+
+
+def _truncated_normal_(module: nn.Module) -> None:
+    """Xie's initialisation: weights truncated normal with std 0.01, biases 0."""
+    if isinstance(module, (nn.Conv2d, nn.Linear)):
+        nn.init.trunc_normal_(module.weight, std=0.01, a=-0.02, b=0.02)
+        nn.init.zeros_(module.bias)
+
+
+class SameConv(nn.Conv2d):
+    """A conv with TensorFlow's SAME padding for any stride: output = ceil(input / stride)."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        pads = []
+        for size, k, s in zip(x.shape[-2:][::-1], self.kernel_size[::-1], self.stride[::-1]):
+            total = max((math.ceil(size / s) - 1) * s + k - size, 0)
+            pads += [total // 2, total - total // 2]
+        return super().forward(F.pad(x, pads))
+
+
+class ViewCNN(nn.Module):
+    """Xie et al.'s three conv layers for one stacked view, flattened."""
+
+    def __init__(self, view: View) -> None:
+        super().__init__()
+        self.scale = view.scale
+        frames = view.shape[0]
+        self.net = nn.Sequential(SameConv(frames, 32, (10, 14), (8, 8)), nn.ReLU(),
+                                 SameConv(32, 64, (4, 4), (2, 2)), nn.ReLU(),
+                                 SameConv(64, 64, (3, 3), (1, 1)), nn.ReLU(), nn.Flatten())
+        h, w = view.shape[1:]
+        self.features = 64 * math.ceil(math.ceil(h / 8) / 2) * math.ceil(math.ceil(w / 8) / 2)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x.float() / self.scale)
+
+
+class DuelingHead(nn.Module):
+    """Value and advantage streams of 512 units; Q = V + A - mean(A) (Eq. 3)."""
+
+    def __init__(self, features: int, actions: int = N_ACTIONS, hidden: int = 512) -> None:
+        super().__init__()
+        self.value = nn.Sequential(nn.Linear(features, hidden), nn.ReLU(), nn.Linear(hidden, 1))
+        self.advantage = nn.Sequential(nn.Linear(features, hidden), nn.ReLU(), nn.Linear(hidden, actions))
+
+    def forward(self, features: torch.Tensor) -> torch.Tensor:
+        advantage = self.advantage(features)
+        return self.value(features) + advantage - advantage.mean(dim=-1, keepdim=True)
+
+
+HEADS = {"dueling": DuelingHead}
+
+
+class D3QNI2(nn.Module):
+    """Q-values (…, 7) from one stacked image per view; `views` picks them by name (`VIEWS`)."""
+
+    def __init__(self, views: list[str] | tuple[str, ...] = ("depth", "dirt"), head: str = "dueling") -> None:
+        super().__init__()
+        unknown = [v for v in views if v not in VIEWS]
+        if not views or unknown:
+            raise ValueError(f"model.views: expected a non-empty list of {list(VIEWS)}, got {list(views)}")
+        if head not in HEADS:
+            raise ValueError(f"model.head: unknown head {head!r} (known: {', '.join(HEADS)})")
+        self.views = tuple(views)
+        self.cnns = nn.ModuleList([ViewCNN(VIEWS[v]) for v in views])
+        self.head = HEADS[head](sum(cnn.features for cnn in self.cnns))
+        self.apply(_truncated_normal_)
+
+    @property
+    def in_keys(self) -> list[str]:
+        return [VIEWS[v].key for v in self.views]
+
+    def forward(self, *stacks: torch.Tensor) -> torch.Tensor:
+        batch = stacks[0].shape[:-3]
+        features = [cnn(s.reshape(-1, *s.shape[-3:])) for cnn, s in zip(self.cnns, stacks)]
+        return self.head(torch.cat(features, dim=-1)).reshape(*batch, -1)

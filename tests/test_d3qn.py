@@ -1,0 +1,185 @@
+"""D3QNI2: the perception stack's specs, crop and stacks; the dueling head; the double-DQN target;
+priorities; view presets; a training smoke run with resume; a bad preset's error."""
+
+from __future__ import annotations
+
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from tensordict import TensorDict
+from torchrl.envs import TransformedEnv
+from torchrl.envs.utils import check_env_specs
+
+from cleannav.checkpoint import save_checkpoint
+from cleannav.d3qn_setup import make_loss, make_model, make_replay
+from cleannav.d3qn_training import train_d3qn
+from cleannav.fcrn_training import load_fcrno2, model_config_dict
+from cleannav.perception import perception_transforms
+from envs import CleaningEnv
+from modules.d3qn import D3QNI2
+from modules.fcrn import make_fcrn
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG_DIR = str(ROOT / "recipes" / "config")
+
+
+def config(*overrides: str):
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
+        return compose("train_d3qn", overrides=list(overrides))
+
+
+def gt_env(world) -> TransformedEnv:
+    return TransformedEnv(CleaningEnv(world, depth_gt=True, dirt_gt=True), perception_transforms("ground_truth"))
+
+
+@pytest.fixture(scope="module")
+def fcrno2_checkpoint(tmp_path_factory) -> Path:
+    model = make_fcrn("cpu")
+    path = tmp_path_factory.mktemp("fcrno2") / "checkpoint.pt"
+    return save_checkpoint(path, {"kind": "fcrno2", "model_config": model_config_dict(model),
+                                  "model": model.state_dict()})
+
+
+def test_specs_through_the_ground_truth_stack(tiny_path):
+    env = gt_env(tiny_path)
+    check_env_specs(env, seed=0)
+    td = env.reset()
+    assert td["depth_stack"].shape == (4, 128, 160) and td["depth_stack"].dtype == torch.uint8
+    assert td["dirt_stack"].shape == (4, 77, 160) and td["dirt_stack"].dtype == torch.uint8
+
+
+def test_specs_through_the_fcrno2_stack(tiny_path, fcrno2_checkpoint):
+    env = TransformedEnv(CleaningEnv(tiny_path), perception_transforms("fcrno2", load_fcrno2(fcrno2_checkpoint)))
+    check_env_specs(env, seed=0)
+    td = env.reset()
+    assert td["depth_stack"].shape == (4, 128, 160) and td["dirt_stack"].shape == (4, 77, 160)
+
+
+def test_crop_keeps_the_bottom_77_rows_and_depth_is_xies(write_world, tiny_raw):
+    tiny_raw["dirt"] = [[1.25, 0.25]]
+    env = gt_env(write_world(tiny_raw))
+    td = env.reset()
+    truth = env.base_env.reset()
+    dirt = (truth["dirt_gt"][0] * 255).round().clamp(0, 255).to(torch.uint8)
+    assert torch.equal(env.reset()["dirt_stack"][-1], dirt[51:])
+    assert dirt[51:].float().sum() == dirt.float().sum()  # nothing was above the crop
+    depth = truth["depth_gt"][0]
+    expected = torch.where(depth < 0.4, torch.zeros_like(depth), depth) / 5 * 85
+    assert (td["depth_stack"][-1].float() - expected.round().clamp(0, 255)).abs().max() <= 1
+
+
+def test_stack_order_and_repetition_at_reset(tiny_path):
+    env = gt_env(tiny_path)
+    td = env.reset()
+    first = td["depth_stack"][-1].clone()
+    assert all(torch.equal(td["depth_stack"][k], first) for k in range(4))
+    td = env.step(td.set("action", torch.tensor(2)))["next"]
+    assert torch.equal(td["depth_stack"][:3], first.expand(3, *first.shape))
+    assert torch.equal(td["depth_stack"][-1], td["depth"][0])  # the newest frame is last
+    assert not torch.equal(td["depth_stack"][-1], first)
+
+
+def test_dueling_identity():
+    net = D3QNI2(["depth"])
+    x = torch.randint(0, 255, (3, 4, 128, 160), dtype=torch.uint8)
+    features = net.cnns[0](x)
+    value, advantage = net.head.value(features), net.head.advantage(features)
+    q = net(x)
+    assert torch.allclose(q, value + advantage - advantage.mean(-1, keepdim=True), atol=1e-6)
+    assert torch.allclose(q.mean(-1, keepdim=True), value, atol=1e-6)
+
+
+@pytest.mark.parametrize("views,flat", [(["depth", "dirt"], 5120 + 3200), (["dirt"], 3200), (["depth"], 5120)])
+def test_each_view_preset(views, flat):
+    net = D3QNI2(views)
+    assert sum(c.features for c in net.cnns) == flat
+    stacks = [torch.zeros(2, 4, 128, 160, dtype=torch.uint8) if v == "depth" else
+              torch.zeros(2, 4, 77, 160, dtype=torch.uint8) for v in views]
+    assert net(*stacks).shape == (2, 7)
+    first = net.cnns[0].net[0](torch.zeros(1, 4, *((128, 160) if views[0] == "depth" else (77, 160))))
+    assert first.shape[-2:] == ((16, 20) if views[0] == "depth" else (10, 20))
+    with pytest.raises(ValueError, match="model.views"):
+        D3QNI2(["sonar"])
+
+
+def test_table1_presets_pick_layout_reward_and_views():
+    cfg = config("experiment=table1_8")
+    assert list(cfg.model.views) == ["dirt"] and cfg.layout.kind == "static" and cfg.reward.k_a == -1
+    cfg = config("experiment=table1_6", "reward.k_a=-3")
+    assert cfg.layout.kind == "random" and cfg.reward.k_a == -3 and list(cfg.model.views) == ["depth", "dirt"]
+
+
+def tiny_batch(env: TransformedEnv) -> TensorDict:
+    """Six transitions with random actions."""
+    torch.manual_seed(0)
+    return env.rollout(6, break_when_any_done=False)
+
+
+def test_double_dqn_target_by_hand(tiny_path):
+    cfg = config("perception=ground_truth", "model.views=[depth]")
+    env = gt_env(tiny_path)
+    actor = make_model(cfg, env)
+    actor(env.reset())
+    loss_module, _ = make_loss(cfg, actor, env)
+    with torch.no_grad():
+        for p in loss_module.target_value_network_params.values(True, True):
+            p.add_(torch.randn_like(p) * 0.05)
+    batch = tiny_batch(env)
+    out = loss_module(batch.clone())
+    net = actor[0].module
+    with torch.no_grad():
+        q_s = net(batch["depth_stack"])
+        q_next_online = net(batch["next", "depth_stack"])
+        with loss_module.target_value_network_params.to_module(actor):
+            q_next_target = net(batch["next", "depth_stack"])
+    a_star = q_next_online.argmax(-1, keepdim=True)
+    not_done = (~batch["next", "terminated"]).float()
+    target = batch["next", "reward"] + 0.99 * not_done * q_next_target.gather(-1, a_star)
+    q_sa = q_s.gather(-1, batch["action"].unsqueeze(-1))
+    assert out["loss"].item() == pytest.approx(((q_sa - target) ** 2).mean().item(), rel=1e-4)
+
+
+def test_priorities_are_updated_after_a_step(tiny_path, tmp_path):
+    cfg = config("perception=ground_truth", "model.views=[depth]", "replay.storage=memory", "replay.capacity=16",
+                 "optim.batch_size=4")
+    env = gt_env(tiny_path)
+    actor = make_model(cfg, env)
+    actor(env.reset())
+    loss_module, _ = make_loss(cfg, actor, env)
+    replay = make_replay(cfg, tmp_path)
+    replay.extend(tiny_batch(env).select("depth_stack", ("next", "depth_stack"), "action", ("next", "reward"),
+                                         ("next", "done"), ("next", "terminated"), ("next", "truncated")))
+    sample = replay.sample()
+    before = [replay.sampler._sum_tree[int(i)] for i in sample["index"]]
+    loss_module(sample)
+    replay.update_tensordict_priority(sample)
+    after = [replay.sampler._sum_tree[int(i)] for i in sample["index"]]
+    assert before != after
+    assert after == pytest.approx([(float(e) + 1e-8) ** 0.6 for e in sample["td_error"]], rel=1e-3)
+
+
+def test_training_smoke_run_and_resume(tiny_path, tmp_path):
+    common = ["perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "logger.backend=csv",
+              "replay.storage=memmap", "replay.capacity=400", "random_episodes=2", "eval.every=3",
+              "checkpoint.every=3", "max_episode_steps=60"]
+    first = train_d3qn(config(*common, "episodes=3"))
+    assert first["episodes"] == 3 and first["frames"] > 0
+    assert all(h["updates"] >= 0 for h in first["history"]) and first["history"][-1]["updates"] > 0
+    assert list((tmp_path / "videos").glob("eval_*.mp4")) and list((tmp_path / "images").glob("eval_route_*.png"))
+    with pytest.raises(FileExistsError, match="pass resume=true"):
+        train_d3qn(config(*common, "episodes=5"))
+    second = train_d3qn(config(*common, "episodes=5", "resume=true"))
+    assert second["episodes"] == 5 and [h["episode"] for h in second["history"]] == [1, 2, 3, 4, 5]
+    assert second["history"][3]["frames"] > first["frames"]
+    assert second["history"][3]["updates"] > first["history"][-1]["updates"]
+
+
+def test_bad_preset_name_is_clear():
+    out = subprocess.run([sys.executable, "recipes/train_d3qn.py", "experiment=table1_9"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=120)
+    assert out.returncode != 0
+    assert "table1_9" in out.stderr and "table1_2" in out.stderr
