@@ -118,7 +118,8 @@ def train_d3qn(cfg: DictConfig) -> dict:
     logger = make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode,
                          state=logger_state, config=OmegaConf.to_container(cfg, resolve=True))
     eval_env = make_env(cfg, fcrno2, world=cfg.world)
-    collector = Collector(env, explore, frames_per_batch=cfg.collector.frames_per_batch, total_frames=-1,
+    total = cfg.max_frames - frames if cfg.max_frames else -1
+    collector = Collector(env, explore, frames_per_batch=cfg.collector.frames_per_batch, total_frames=total,
                           device=device, exploration_type=ExplorationType.RANDOM,
                           auto_register_policy_transforms=True)
     bar = tqdm(total=cfg.episodes, initial=episodes, desc="episodes", unit="ep")
@@ -161,7 +162,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
             if cfg.eval.every and episodes % cfg.eval.every == 0:
                 _log_evaluation(logger, out, eval_env, actor, episodes, frames)
             if episodes % cfg.checkpoint.every == 0 or episodes >= cfg.episodes:
-                _checkpoint(cfg, out, loss_module, optimizer, egreedy, env, replay, logger, history,
+                _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
                             {"episodes": episodes, "frames": frames, "updates": updates})
         if episodes >= cfg.episodes:
             break
@@ -173,14 +174,13 @@ def train_d3qn(cfg: DictConfig) -> dict:
     return {"history": history, "wall_seconds": wall, "episodes": episodes, "frames": frames}
 
 
-def _checkpoint(cfg: DictConfig, out: Path, loss_module, optimizer, egreedy, env, replay, logger, history,
+def _checkpoint(cfg: DictConfig, out: Path, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
                 counters: dict) -> None:
     if cfg.checkpoint.replay:
         replay.dumps(str(out / "replay_state"))
     save_checkpoint(out / "checkpoint.pt", {
-        "kind": CHECKPOINT_KIND, "views": list(cfg.model.views), "head": cfg.model.head,
-        "perception": cfg.perception, "fcrno2_checkpoint": str(cfg.fcrno2_checkpoint or ""),
-        "image": [cfg.image.width, cfg.image.height], "loss": loss_module.state_dict(),
+        "kind": CHECKPOINT_KIND, "config": OmegaConf.to_container(cfg, resolve=True),
+        "actor": actor.state_dict(), "loss": loss_module.state_dict(),
         "optimizer": optimizer.state_dict(), "egreedy": egreedy.state_dict(), "counters": counters,
         "rng": {"torch": torch.get_rng_state(), "env": env.base_env.rng_state()},
         "logger": logger.state_dict() if logger is not None else None, "history": history,

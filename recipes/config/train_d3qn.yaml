@@ -17,6 +17,7 @@ model:
   views: [depth, dirt]          # [dirt] is configuration #8, [depth] Xie's D3QN
   head: dueling
 episodes: 800
+max_frames: null                # also stop after this many env steps (null: no cap)
 random_episodes: 10             # the paper: the first 10 episodes act randomly
 learn_after_episodes: 0         # gradient steps start once the buffer holds a batch and this many episodes ran
 max_episode_steps: 500

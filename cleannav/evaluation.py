@@ -1,0 +1,110 @@
+"""The test protocol (Sections IV-E to IV-H): evaluation-mode runs from the world's start with a
+seeded start orientation each, until all dirt is visited or the step cap ("did not finish")."""
+
+from __future__ import annotations
+
+import json
+import time
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from cleannav.io import atomic_write_bytes
+from cleannav.plots import line_chart, save_png
+from cleannav.policies import make_policy
+from cleannav.route_map import save_route_map
+from envs import World
+from envs.robot import DT
+
+
+def run_episode(env, policy, max_steps: int) -> dict:
+    """One evaluation run; keeps only the route, bump positions and the steps of each dirt visit."""
+    td = env.reset()
+    base = env.base_env if hasattr(env, "base_env") else env
+    total = len(base.world.dirt)
+    poses, bumps, visits = [td["pose"].double().numpy()], [], []
+    last_bumps, left = 0, int(td["dirt_left"])
+    visits += [0] * (total - left)
+    began = time.perf_counter()
+    steps = 0
+    for steps in range(1, max_steps + 1):
+        td = env.step(policy(td))["next"]
+        pose = td["pose"].double().numpy()
+        poses.append(pose)
+        if int(td["bumps"]) > last_bumps:
+            last_bumps = int(td["bumps"])
+            bumps.append(pose[:2])
+        now = int(td["dirt_left"])
+        visits += [steps] * (left - now)
+        left = now
+        if bool(td["done"]):
+            break
+    return {"steps": steps, "bumps": last_bumps, "finished": left == 0, "sim_seconds": steps * DT,
+            "wall_seconds": time.perf_counter() - began, "dirt_visited": total - left, "dirt_total": total,
+            "visit_steps": visits, "route": np.array(poses), "bump_xy": np.array(bumps).reshape(-1, 2)}
+
+
+def averages(runs: list[dict]) -> dict:
+    """Table II's averages; steps and times over the finished runs only (the paper's #6 had none)."""
+    done = [r for r in runs if r["finished"]]
+    mean = lambda key, rows: float(np.mean([r[key] for r in rows])) if rows else None  # noqa: E731
+    return {"runs": len(runs), "finished": len(done), "steps": mean("steps", done), "bumps": mean("bumps", runs),
+            "sim_seconds": mean("sim_seconds", done), "wall_seconds": mean("wall_seconds", runs),
+            "dirt_visited": mean("dirt_visited", runs)}
+
+
+def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: int = 100_000, seed: int = 0,
+             progress=None) -> dict:
+    """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure."""
+    policies = [make_policy(spec, i) for i, spec in enumerate(specs)]
+    results: dict[str, dict] = {}
+    for spec, policy in zip(specs, policies):
+        name = Path(spec).parent.name if spec.endswith(".pt") else spec
+        env, rows = policy.make_env(world, max_steps), []
+        for k in range(runs):
+            env.set_seed(seed + k)
+            policy.reset(seed + k, env.base_env if hasattr(env, "base_env") else env)
+            row = run_episode(env, policy, max_steps)
+            picture = out / "routes" / f"{name}_run{k + 1}.png"
+            save_route_map(picture, world, row.pop("route"), row.pop("bump_xy"),
+                           title=f"{name} run {k + 1}: {row['steps']} steps, {row['bumps']} bumps")
+            rows.append({**row, "route_map": str(picture)})
+            if progress:
+                progress(name, k, row)
+        env.close()
+        results[name] = {"policy": spec, "runs": rows, "averages": averages(rows)}
+    atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
+    atomic_write_bytes(out / "table.md", table(results).encode())
+    save_png(out / "coverage.png", coverage_chart(results))
+    return results
+
+
+def _fmt_time(seconds: float | None) -> str:
+    if seconds is None:
+        return "-"
+    h, rest = divmod(int(round(seconds)), 3600)
+    return f"{h}h {rest // 60:02d}m {rest % 60:02d}s" if h else f"{rest // 60}m {rest % 60:02d}s"
+
+
+def table(results: dict[str, dict]) -> str:
+    """Table II's columns: steps to visit all dirt, bumps, simulated testing time (averages)."""
+    lines = ["| # | policy | finished | Avg. steps | Avg. bumps | Avg. testing time (simulated) | Avg. wall time |",
+             "|---|---|---|---|---|---|---|"]
+    for i, (name, result) in enumerate(results.items(), 1):
+        a = result["averages"]
+        steps = f"{a['steps']:,.0f}" if a["steps"] is not None else "did not finish"
+        lines.append(f"| {i} | {name} | {a['finished']}/{a['runs']} | {steps} | {a['bumps']:,.0f} | "
+                     f"{_fmt_time(a['sim_seconds'])} | {a['wall_seconds']:.1f} s |")
+    return "\n".join(lines) + "\n"
+
+
+def coverage_chart(results: dict[str, dict]) -> np.ndarray:
+    """Dirt visited over steps, the mean over each policy's runs."""
+    horizon = max(r["steps"] for result in results.values() for r in result["runs"])
+    grid = np.linspace(0, horizon, 300)
+    series = {}
+    for name, result in results.items():
+        counts = [np.searchsorted(np.array(r["visit_steps"]), grid, side="right") for r in result["runs"]]
+        series[name] = (grid, np.mean(counts, axis=0))
+    return line_chart(series, "dirt visited over steps (mean of runs)", "steps", "dirt spots visited")

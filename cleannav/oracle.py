@@ -1,0 +1,104 @@
+"""The oracle's planning: shortest free-space paths between the dirt spots and a short tour through them.
+
+Hand-written: grid Dijkstra and a 2-opt tour over a dozen points; no well-kept library in the stack
+does this (no scipy or networkx dependency for one planner).
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+
+import numpy as np
+
+from envs.geometry import FreeSpace
+from envs.world import ROBOT_RADIUS, World
+
+MARGIN = 0.08
+"""Extra clearance the planned paths keep from walls and obstacles, beyond the robot's radius."""
+RESOLUTION = 0.1
+_MOVES = [(dr, dc, math.hypot(dr, dc)) for dr in (-1, 0, 1) for dc in (-1, 0, 1) if dr or dc]
+
+
+class Planner:
+    """Shortest paths for the robot's centre on a free-space grid of the world."""
+
+    def __init__(self, world: World, margin: float = MARGIN, resolution: float = RESOLUTION) -> None:
+        self.space = FreeSpace(world, ROBOT_RADIUS + margin, resolution)
+
+    def _nearest_free(self, x: float, y: float) -> tuple[int, int]:
+        cell = self.space.cell(x, y)
+        if self.space.free[cell]:
+            return cell
+        free = np.argwhere(self.space.free)
+        return tuple(free[np.abs(free - np.array(cell)).sum(axis=1).argmin()])
+
+    def dijkstra(self, x: float, y: float) -> tuple[np.ndarray, dict]:
+        """Distances (m) from a point to every free cell, and each cell's predecessor."""
+        n, free = self.space.n, self.space.free
+        dist = np.full((n, n), np.inf)
+        source = self._nearest_free(x, y)
+        dist[source] = 0.0
+        parent: dict = {source: None}
+        heap = [(0.0, source)]
+        while heap:
+            d, (r, c) = heapq.heappop(heap)
+            if d > dist[r, c]:
+                continue
+            for dr, dc, cost in _MOVES:
+                nr, nc = r + dr, c + dc
+                if not (0 <= nr < n and 0 <= nc < n and free[nr, nc]):
+                    continue
+                if dr and dc and not (free[r + dr, c] and free[r, c + dc]):
+                    continue
+                nd = d + cost * self.space.resolution
+                if nd < dist[nr, nc]:
+                    dist[nr, nc], parent[(nr, nc)] = nd, (r, c)
+                    heapq.heappush(heap, (nd, (nr, nc)))
+        return dist, parent
+
+    def path(self, start: tuple[float, float], goal: tuple[float, float]) -> np.ndarray:
+        """(K, 2) waypoints from start to goal through free space (empty if unreachable)."""
+        dist, parent = self.dijkstra(*start)
+        cell = self._nearest_free(*goal)
+        if not np.isfinite(dist[cell]):
+            return np.zeros((0, 2))
+        cells = []
+        while cell is not None:
+            cells.append(cell)
+            cell = parent[cell]
+        centers = self.space.centers.reshape(self.space.n, self.space.n, 2)
+        return np.array([centers[r, c] for r, c in reversed(cells)] + [list(goal)])
+
+    def distance_matrix(self, points: np.ndarray) -> np.ndarray:
+        """Free-space path lengths between every pair of points."""
+        matrix = np.zeros((len(points), len(points)))
+        for i, (x, y) in enumerate(points):
+            dist, _ = self.dijkstra(x, y)
+            for j, (u, v) in enumerate(points):
+                matrix[i, j] = dist[self._nearest_free(u, v)]
+        return matrix
+
+
+def tour_length(order: list[int], matrix: np.ndarray) -> float:
+    """Length of the open tour start (index 0) -> order[0] -> order[1] -> ..."""
+    path = [0, *order]
+    return float(sum(matrix[a, b] for a, b in zip(path, path[1:])))
+
+
+def plan_tour(matrix: np.ndarray) -> list[int]:
+    """An open tour from point 0 through all the others: nearest neighbour, then 2-opt until no gain."""
+    left, order, here = set(range(1, len(matrix))), [], 0
+    while left:
+        here = min(left, key=lambda j: matrix[here, j])
+        order.append(here)
+        left.remove(here)
+    improved = True
+    while improved:
+        improved = False
+        for i in range(len(order) - 1):
+            for j in range(i + 1, len(order)):
+                candidate = order[:i] + order[i:j + 1][::-1] + order[j + 1:]
+                if tour_length(candidate, matrix) < tour_length(order, matrix) - 1e-9:
+                    order, improved = candidate, True
+    return order

@@ -1,0 +1,176 @@
+"""Test-protocol policies (Section IV-D): the random robot, a bump-and-turn walk, the map-knowing
+oracle, and trained D3QNI2 checkpoints. Each is a callable that writes `action` into a tensordict,
+builds the env it needs (`make_env`) and is reseeded per run (`reset`)."""
+
+from __future__ import annotations
+
+import math
+from pathlib import Path
+
+import numpy as np
+import torch
+from omegaconf import OmegaConf
+from tensordict import TensorDictBase
+from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
+
+from cleannav.checkpoint import CheckpointError, load_checkpoint
+from cleannav.d3qn_setup import make_env, make_model
+from cleannav.d3qn_training import CHECKPOINT_KIND
+from cleannav.perception import load_perception_model
+from cleannav.oracle import Planner, plan_tour
+from envs import VISIT_RADIUS, CleaningEnv, World
+from envs.robot import ACTIONS, N_ACTIONS
+
+STRAIGHT, FAST, SLOW = 4, 0, 1
+TURNS = {2: ACTIONS[2], 3: ACTIONS[3], 4: ACTIONS[4], 5: ACTIONS[5], 6: ACTIONS[6]}
+
+
+def _same(a: float, b: float) -> bool:
+    """Speeds arrive as float32: compare them with a tolerance."""
+    return abs(a - b) < 1e-5
+
+
+class BlindPolicy:
+    """A policy that needs no camera: its env renders nothing."""
+
+    looks = False
+
+    def make_env(self, world: World, max_steps: int) -> EnvBase:
+        return CleaningEnv(world, mode="eval", rgb=False, max_steps=max_steps)
+
+    def reset(self, seed: int, env: EnvBase) -> None:
+        self.rng = np.random.default_rng(seed)
+
+    def _set(self, td: TensorDictBase, action: int) -> TensorDictBase:
+        return td.set("action", torch.tensor(action))
+
+
+class RandomPolicy(BlindPolicy):
+    """A uniformly random action each step (the paper's configuration #1)."""
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        return self._set(td, int(self.rng.integers(N_ACTIONS)))
+
+
+class BumpTurnPolicy(BlindPolicy):
+    """The cheap cleaning robot's walk: straight at full speed; after a bump, turn a random angle."""
+
+    def reset(self, seed: int, env: EnvBase) -> None:
+        super().reset(seed, env)
+        self.bumps, self.turn_steps, self.turn_action = 0, 0, 2
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        bumps = int(td["bumps"])
+        v, w = (float(x) for x in td["velocity"])
+        if bumps > self.bumps and self.turn_steps == 0:
+            angle = self.rng.uniform(math.pi / 4, math.pi)
+            self.turn_action = 2 if self.rng.random() < 0.5 else 6
+            self.turn_steps = int(math.ceil(angle / (ACTIONS[2] * 0.2)))
+        self.bumps = bumps
+        if self.turn_steps > 0:
+            self.turn_steps -= 1
+            if not _same(w, ACTIONS[self.turn_action]):
+                return self._set(td, self.turn_action)
+            return self._set(td, self.turn_action if _same(v, ACTIONS[SLOW]) else SLOW)
+        if not _same(w, 0.0):
+            return self._set(td, STRAIGHT)
+        return self._set(td, FAST)
+
+
+class OraclePolicy(BlindPolicy):
+    """Knows the map and the dirt: a 2-opt tour over free-space path lengths, followed by pure pursuit
+    with the same 7 actions. Its steps are the floor no camera-based policy can beat."""
+
+    lookahead = 0.5
+    """Pure-pursuit carrot distance (m), beyond the 0.38 m turning radius at 0.2 m/s and pi/6 rad/s."""
+
+    def reset(self, seed: int, env: EnvBase) -> None:
+        super().reset(seed, env)
+        world = env.world
+        self.planner = Planner(world)
+        self.spots = world.dirt_centers
+        self.visited = np.zeros(len(self.spots), bool)
+        self.order: list[int] | None = None
+        self.path, self.index, self.bumps, self.target = np.zeros((0, 2)), 0, 0, -1
+
+    def _plan(self, pose: np.ndarray) -> None:
+        points = np.concatenate([pose[None, :2], self.spots])
+        self.order = [i - 1 for i in plan_tour(self.planner.distance_matrix(points))]
+
+    def _replan(self, pose: np.ndarray) -> None:
+        left = [i for i in self.order if not self.visited[i]]
+        self.target = left[0] if left else -1
+        if self.target >= 0:
+            self.path, self.index = self.planner.path(tuple(pose[:2]), tuple(self.spots[self.target])), 0
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        pose = td["pose"].double().numpy()
+        v, w = (float(x) for x in td["velocity"])
+        self.visited |= np.hypot(*(self.spots - pose[:2]).T) < VISIT_RADIUS
+        if self.order is None:
+            self._plan(pose)
+        bumps = int(td["bumps"])
+        if self.target < 0 or self.visited[self.target] or bumps > self.bumps or len(self.path) == 0:
+            self._replan(pose)
+        self.bumps = bumps
+        if self.target < 0 or len(self.path) == 0:
+            return self._set(td, STRAIGHT)
+        ahead = np.hypot(*(self.path[self.index:] - pose[:2]).T)
+        self.index += int(ahead.argmin())
+        beyond = np.flatnonzero(ahead[ahead.argmin():] >= self.lookahead)
+        carrot = self.path[min(self.index + int(beyond[0]), len(self.path) - 1)] if len(beyond) else self.path[-1]
+        dx, dy = carrot - pose[:2]
+        error = math.atan2(math.sin(math.atan2(dy, dx) - pose[2]), math.cos(math.atan2(dy, dx) - pose[2]))
+        want_w = min(TURNS, key=lambda a: abs(TURNS[a] - 2.0 * error))
+        want_v = FAST if abs(error) < 0.3 else SLOW
+        if want_v == SLOW and not _same(v, ACTIONS[SLOW]):
+            return self._set(td, SLOW)
+        if not _same(TURNS[want_w], w):
+            return self._set(td, want_w)
+        if not _same(ACTIONS[want_v], v):
+            return self._set(td, want_v)
+        return self._set(td, want_w)
+
+
+class CheckpointPolicy:
+    """A trained D3QNI2 acting greedily through the same perception stack it was trained with."""
+
+    looks = True
+
+    def __init__(self, path: str | Path, device: str = "cpu") -> None:
+        self.state = load_checkpoint(path, CHECKPOINT_KIND, ("config", "actor"))
+        self.cfg = OmegaConf.create(self.state["config"])
+        self.cfg.device_resolved = device
+        self.fcrno2 = load_perception_model(self.cfg.perception, self.cfg.fcrno2_checkpoint, device)
+        self.path, self.actor = Path(path), None
+
+    def make_env(self, world: World, max_steps: int) -> EnvBase:
+        env = make_env(self.cfg, self.fcrno2, mode="eval", world=world, max_steps=max_steps)
+        if self.actor is None:
+            self.actor = make_model(self.cfg, env)
+            self.actor(env.reset())
+            try:
+                self.actor.load_state_dict(self.state["actor"])
+            except RuntimeError as err:
+                raise CheckpointError(f"{self.path}: field 'actor' does not fit its config ({err})") from err
+        return env
+
+    def reset(self, seed: int, env: EnvBase) -> None:
+        torch.manual_seed(seed)
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            return self.actor(td)
+
+
+BUILTIN = {"random": RandomPolicy, "bump_turn": BumpTurnPolicy, "oracle": OraclePolicy}
+
+
+def make_policy(spec: str, index: int = 0):
+    """A policy by name (`random`, `bump_turn`, `oracle`) or the path of a D3QNI2 checkpoint."""
+    if spec in BUILTIN:
+        return BUILTIN[spec]()
+    if spec.endswith(".pt") or Path(spec).exists():
+        return CheckpointPolicy(spec)
+    raise ValueError(f"policies[{index}]: unknown policy {spec!r} (known: {', '.join(BUILTIN)}, "
+                     f"or the path of a D3QNI2 checkpoint ending in .pt)")

@@ -1,0 +1,29 @@
+"""Evaluate policies in a world by the paper's protocol; writes results.json, table.md, route maps
+and the coverage figure under `out`."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import hydra
+from omegaconf import DictConfig
+
+from cleannav.evaluation import evaluate, table
+from envs import load_world
+
+
+@hydra.main(config_path="config", config_name="evaluate", version_base=None)
+def main(cfg: DictConfig) -> None:
+    world, out = load_world(cfg.world), Path(cfg.out)
+
+    def progress(name: str, k: int, row: dict) -> None:
+        print(f"{name} run {k + 1}: {row['steps']} steps, {row['bumps']} bumps, "
+              f"dirt {row['dirt_visited']}/{row['dirt_total']}, {row['wall_seconds']:.1f} s", flush=True)
+
+    results = evaluate(world, list(cfg.policies), cfg.runs, out, cfg.max_steps, cfg.seed, progress)
+    print(table(results))
+    print(f"written: {out / 'results.json'}, {out / 'table.md'}, {out / 'coverage.png'}, {out / 'routes'}/")
+
+
+if __name__ == "__main__":
+    main()
