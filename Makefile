@@ -12,7 +12,7 @@ $(STAMP): pyproject.toml
 	touch $(STAMP)
 
 demo: $(STAMP)
-	$(PY) recipes/random_episode.py
+	$(PY) recipes/demo.py
 
 test: $(STAMP)
 	$(PY) -m pytest -q tests

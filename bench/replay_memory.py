@@ -48,8 +48,9 @@ def main() -> None:
         cfg = compose("train_d3qn", overrides=[f"replay.capacity={args.capacity}", f"replay.storage={args.storage}"])
         before = status_mb("RssAnon")
         replay = make_replay(cfg, Path(tmp))
+        chunk = transitions(500)
         for start in range(0, args.capacity, 500):
-            replay.extend(transitions(min(500, args.capacity - start)))
+            replay.extend(chunk[: min(500, args.capacity - start)])
         replay.sample()
         disk = sum(f.stat().st_size for f in Path(tmp).rglob("*") if f.is_file()) / 2 ** 20
         print(f"{len(replay)} transitions, storage {args.storage}: RssAnon +{status_mb('RssAnon') - before:.0f} MB "

@@ -5,7 +5,8 @@ The parts are timed in this process on the same inputs; the whole loop is then r
 frames through `train_d3qn`, and the projected time of 800 episodes is given for the mean
 episode length you pass (the paper's episodes end on a bump or after 500 steps).
 
-    python bench/train_speed.py --fcrno2 runs/fcrno2_cpu_L2/checkpoint.pt [--frames 300] [--mean-length 150]
+    python bench/train_speed.py --fcrno2 runs/fcrno2_cpu_L2/checkpoint.pt [--frames 300] [--mean-length 150] \
+        [collector.frames_per_batch=4 optim.batch_size=32 ...]
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from pathlib import Path
 
 import torch
 from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 
 from cleannav.d3qn_setup import make_env, make_loss, make_model, make_replay, replay_keys
 from cleannav.d3qn_training import train_d3qn
@@ -39,11 +41,13 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=300)
     parser.add_argument("--repeats", type=int, default=30)
     parser.add_argument("--mean-length", type=float, default=150.0, help="mean episode length for the projection")
+    parser.add_argument("overrides", nargs="*", help="train_d3qn overrides, e.g. collector.frames_per_batch=4")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp, initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
         cfg = compose("train_d3qn", overrides=["experiment=table1_2", f"fcrno2_checkpoint={args.fcrno2}",
                                                f"out={tmp}", "logger.backend=none", "eval.every=0",
-                                               "checkpoint.every=100000", "device=cpu"])
+                                               "checkpoint.every=100000", "device=cpu", *args.overrides])
+        OmegaConf.set_struct(cfg, False)
         cfg.device_resolved = "cpu"
         fcrno2 = load_perception_model("fcrno2", args.fcrno2, "cpu")
         env = make_env(cfg, fcrno2)
@@ -51,7 +55,7 @@ def main() -> None:
         td = env.reset()
         actor(td)
         loss_module, _ = make_loss(cfg, actor, env)
-        optimizer = torch.optim.Adam(loss_module.parameters(), lr=1e-4)
+        optimizer = torch.optim.Adam(loss_module.parameters(), lr=1e-4, fused=True)
         replay = make_replay(cfg, Path(tmp))
         replay.extend(env.rollout(64, actor, break_when_any_done=False).select(*replay_keys(cfg)))
         base = env.base_env
@@ -60,7 +64,7 @@ def main() -> None:
             base.scene.render(base._ep.pose, depth=False)
 
         def perceive() -> None:
-            env.transform[0](td.clone())
+            env.transform[0]._call(td.clone())
 
         def act() -> None:
             with torch.no_grad():

@@ -100,7 +100,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     actor(env.reset().to(device))
     explore, egreedy = make_exploration(cfg, actor, env)
     loss_module, target = make_loss(cfg, actor, env)
-    optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr)
+    optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)
     replay = make_replay(cfg, out)
     keys = replay_keys(cfg)
     episodes, frames, updates, history, logger_state = 0, 0, 0, [], None
@@ -165,6 +165,10 @@ def train_d3qn(cfg: DictConfig) -> dict:
                 _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
                             {"episodes": episodes, "frames": frames, "updates": updates})
         if episodes >= cfg.episodes:
+            break
+        if cfg.max_minutes and time.perf_counter() - began > 60 * cfg.max_minutes:
+            _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
+                        {"episodes": episodes, "frames": frames, "updates": updates})
             break
     collector.shutdown()
     bar.close()

@@ -89,13 +89,14 @@ def _fmt_time(seconds: float | None) -> str:
 
 def table(results: dict[str, dict]) -> str:
     """Table II's columns: steps to visit all dirt, bumps, simulated testing time (averages)."""
-    lines = ["| # | policy | finished | Avg. steps | Avg. bumps | Avg. testing time (simulated) | Avg. wall time |",
-             "|---|---|---|---|---|---|---|"]
+    lines = ["| # | policy | finished | Avg. steps | Avg. bumps | Avg. testing time (simulated) | Avg. dirt visited "
+             "| Avg. wall time |", "|---|---|---|---|---|---|---|---|"]
     for i, (name, result) in enumerate(results.items(), 1):
         a = result["averages"]
         steps = f"{a['steps']:,.0f}" if a["steps"] is not None else "did not finish"
         lines.append(f"| {i} | {name} | {a['finished']}/{a['runs']} | {steps} | {a['bumps']:,.0f} | "
-                     f"{_fmt_time(a['sim_seconds'])} | {a['wall_seconds']:.1f} s |")
+                     f"{_fmt_time(a['sim_seconds'])} | {a['dirt_visited']:.1f} / {result['runs'][0]['dirt_total']} | "
+                     f"{a['wall_seconds']:.1f} s |")
     return "\n".join(lines) + "\n"
 
 

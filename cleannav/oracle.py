@@ -86,19 +86,33 @@ def tour_length(order: list[int], matrix: np.ndarray) -> float:
     return float(sum(matrix[a, b] for a, b in zip(path, path[1:])))
 
 
+def _neighbours(order: list[int]):
+    """Every 2-opt reversal and every single-spot relocation of an open tour."""
+    for i in range(len(order) - 1):
+        for j in range(i + 1, len(order)):
+            yield order[:i] + order[i:j + 1][::-1] + order[j + 1:]
+    for i in range(len(order)):
+        rest = order[:i] + order[i + 1:]
+        for j in range(len(order)):
+            if j != i:
+                yield rest[:j] + [order[i]] + rest[j:]
+
+
 def plan_tour(matrix: np.ndarray) -> list[int]:
-    """An open tour from point 0 through all the others: nearest neighbour, then 2-opt until no gain."""
+    """An open tour from point 0 through all the others: nearest neighbour, then 2-opt and relocation
+    moves until neither shortens it (the open tour's 2-opt alone misses moving one spot elsewhere)."""
     left, order, here = set(range(1, len(matrix))), [], 0
     while left:
         here = min(left, key=lambda j: matrix[here, j])
         order.append(here)
         left.remove(here)
+    best = tour_length(order, matrix)
     improved = True
     while improved:
         improved = False
-        for i in range(len(order) - 1):
-            for j in range(i + 1, len(order)):
-                candidate = order[:i] + order[i:j + 1][::-1] + order[j + 1:]
-                if tour_length(candidate, matrix) < tour_length(order, matrix) - 1e-9:
-                    order, improved = candidate, True
+        for candidate in _neighbours(order):
+            length = tour_length(candidate, matrix)
+            if length < best - 1e-9:
+                order, best, improved = candidate, length, True
+                break
     return order

@@ -32,13 +32,15 @@ class FCRNO2Perception(Transform):
 
     def __init__(self, model: torch.nn.Module, device: str | torch.device = "cpu") -> None:
         super().__init__(in_keys=["pixels"], out_keys=["depth", "dirt"])
-        self.model = model.to(device).eval().requires_grad_(False)
         self.device = torch.device(device)
+        self.memory = torch.channels_last if self.device.type == "cpu" else torch.contiguous_format
+        self.model = model.to(self.device, memory_format=self.memory).eval().requires_grad_(False)
 
     def _call(self, td: TensorDictBase) -> TensorDictBase:
         pixels = td.get("pixels")
         batch = pixels.shape[:-3]
         rgb = pixels.reshape(-1, *pixels.shape[-3:]).to(self.device).permute(0, 3, 1, 2).float().div_(255)
+        rgb = rgb.contiguous(memory_format=self.memory)
         with torch.no_grad():
             out = self.model.activate(self.model(rgb))
         for key in ("depth", "dirt"):

@@ -78,8 +78,9 @@ class BumpTurnPolicy(BlindPolicy):
 
 
 class OraclePolicy(BlindPolicy):
-    """Knows the map and the dirt: a 2-opt tour over free-space path lengths, followed by pure pursuit
-    with the same 7 actions. Its steps are the floor no camera-based policy can beat."""
+    """Knows the map and the dirt: a tour over free-space path lengths (nearest neighbour improved by
+    2-opt and relocation moves), followed by pure pursuit with the same 7 actions. Its steps are the
+    floor that no camera-based policy can beat."""
 
     lookahead = 0.5
     """Pure-pursuit carrot distance (m), beyond the 0.38 m turning radius at 0.2 m/s and pi/6 rad/s."""

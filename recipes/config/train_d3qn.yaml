@@ -18,6 +18,7 @@ model:
   head: dueling
 episodes: 800
 max_frames: null                # also stop after this many env steps (null: no cap)
+max_minutes: null               # also stop (with a checkpoint) after this much wall time; resume=true goes on
 random_episodes: 10             # the paper: the first 10 episodes act randomly
 learn_after_episodes: 0         # gradient steps start once the buffer holds a batch and this many episodes ran
 max_episode_steps: 500

@@ -1,0 +1,104 @@
+"""The test protocol: metrics of scripted runs, the JSON schema, did-not-finish, the oracle's tour,
+a world by path, trained checkpoints, and clear errors."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+import torch
+
+from cleannav.checkpoint import CheckpointError
+from cleannav.evaluation import averages, evaluate, run_episode
+from cleannav.oracle import Planner, plan_tour, tour_length
+from cleannav.policies import BlindPolicy, make_policy
+from envs import CleaningEnv, load_world, parse_world
+
+ROOT = Path(__file__).resolve().parents[1]
+RUN_KEYS = {"steps", "bumps", "finished", "sim_seconds", "wall_seconds", "dirt_visited", "dirt_total"}
+
+
+class Straight(BlindPolicy):
+    def __call__(self, td):
+        return self._set(td, 4)
+
+
+def test_scripted_run_that_finishes(write_world, tiny_raw):
+    tiny_raw["dirt"] = [[0.75, 0.25]]
+    env = CleaningEnv(write_world(tiny_raw), mode="eval", rgb=False)
+    row = run_episode(env, Straight(), 1000)
+    assert (row["steps"], row["bumps"], row["finished"], row["dirt_visited"]) == (4, 0, True, 1)
+    assert row["sim_seconds"] == pytest.approx(0.8) and row["visit_steps"] == [4]
+
+
+def test_scripted_run_that_does_not_finish(tiny_path):
+    env = CleaningEnv(tiny_path, mode="eval", rgb=False)
+    row = run_episode(env, Straight(), 30)
+    assert (row["steps"], row["bumps"], row["finished"]) == (30, 8, False)  # 22 free steps, 8 against the wall
+    assert len(row["bump_xy"]) == 8 and np.ptp(row["bump_xy"], axis=0).max() < 1e-9  # it stays put, pressing on
+    table = averages([row, {**row, "finished": True, "steps": 10, "sim_seconds": 2.0}])
+    assert table["finished"] == 1 and table["steps"] == 10 and table["bumps"] == 8
+
+
+def test_results_schema_and_files(tiny_path, tmp_path):
+    results = evaluate(load_world(tiny_path), ["random", "bump_turn", "oracle"], 2, tmp_path, max_steps=3000)
+    on_disk = json.loads((tmp_path / "results.json").read_text())
+    assert set(on_disk) == {"random", "bump_turn", "oracle"}
+    for result in on_disk.values():
+        assert len(result["runs"]) == 2 and all(RUN_KEYS <= set(run) for run in result["runs"])
+        assert {"steps", "bumps", "finished", "sim_seconds"} <= set(result["averages"])
+        assert all(Path(run["route_map"]).exists() for run in result["runs"])
+    assert "| oracle |" in (tmp_path / "table.md").read_text()
+    assert (tmp_path / "coverage.png").stat().st_size > 0
+    assert results["oracle"]["averages"]["finished"] == 2
+
+
+def test_oracle_tour_against_a_hand_computed_shortest_tour():
+    world = parse_world({"size": 6.0, "start": {"x": 0.0, "y": 0.0, "yaw": 0.0}, "obstacles": [],
+                         "dirt": [[0.75, 0.25], [-1.25, 0.25], [1.75, 0.25]]})
+    points = np.concatenate([[[0.0, 0.0]], world.dirt_centers])
+    matrix = Planner(world).distance_matrix(points)
+    order = plan_tour(matrix)
+    # nearest neighbour would go 0.75 -> 1.75 -> -1.25 (about 4.79 m); the shortest goes west first
+    assert order == [2, 1, 3]
+    hand = np.hypot(1.25, 0.25) + 2.0 + 1.0
+    assert tour_length(order, matrix) == pytest.approx(hand, rel=0.05)
+    env = CleaningEnv(world, mode="eval", rgb=False)
+    policy = make_policy("oracle")
+    policy.reset(0, env)
+    row = run_episode(env, policy, 2000)
+    assert row["finished"] and row["bumps"] == 0
+
+
+def test_evaluate_recipe_takes_a_world_by_path(tiny_path, tmp_path):
+    out = subprocess.run([sys.executable, "recipes/evaluate.py", f"world={tiny_path}", "policies=[random,oracle]",
+                          "runs=1", "max_steps=2000", f"out={tmp_path}"], cwd=ROOT, capture_output=True, text=True,
+                         timeout=300)
+    assert out.returncode == 0, out.stderr[-2000:]
+    assert "| random |" in out.stdout and (tmp_path / "routes" / "oracle_run1.png").exists()
+
+
+def test_unknown_policy_and_missing_checkpoint_are_clear(tmp_path):
+    with pytest.raises(ValueError, match=r"policies\[1\]: unknown policy 'roomba'"):
+        make_policy("roomba", 1)
+    with pytest.raises(CheckpointError, match="nope.pt: checkpoint not found"):
+        make_policy(str(tmp_path / "nope.pt"))
+
+
+def test_a_trained_checkpoint_acts_through_its_perception_stack(tiny_path, tmp_path):
+    from hydra import compose, initialize_config_dir
+    from cleannav.d3qn_training import train_d3qn
+    with initialize_config_dir(config_dir=str(ROOT / "recipes" / "config"), version_base=None):
+        cfg = compose("train_d3qn", overrides=["perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}",
+                                               "logger.backend=none", "replay.storage=memory", "episodes=2",
+                                               "random_episodes=1", "eval.every=0", "checkpoint.every=1",
+                                               "model.views=[dirt]", "max_episode_steps=30"])
+    train_d3qn(cfg)
+    torch.manual_seed(0)
+    results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], 1, tmp_path / "eval", max_steps=25)
+    run = results[tmp_path.name]["runs"][0]
+    assert run["steps"] <= 25 and run["dirt_total"] == 2
