@@ -7,10 +7,11 @@ import json
 import time
 from pathlib import Path
 
+import cv2
 import numpy as np
-import torch
 
 from cleannav.io import atomic_write_bytes
+from cleannav.loggers import log_image
 from cleannav.plots import line_chart, save_png
 from cleannav.policies import make_policy
 from cleannav.route_map import save_route_map
@@ -78,6 +79,18 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
     atomic_write_bytes(out / "table.md", table(results).encode())
     save_png(out / "coverage.png", coverage_chart(results))
     return results
+
+
+def log_results(logger, results: dict[str, dict], out: Path) -> None:
+    """Send the averages, the coverage figure and the route maps to the logger (wandb or CSV)."""
+    if logger is None:
+        return
+    for name, result in results.items():
+        logger.log_metrics({f"eval/{name}/{k}": v for k, v in result["averages"].items() if v is not None}, step=0)
+        for k, run in enumerate(result["runs"]):
+            log_image(logger, out / "logged", f"eval/{name}_route_run{k + 1}", cv2.imread(run["route_map"])[..., ::-1], 0)
+    log_image(logger, out / "logged", "eval/coverage", cv2.imread(str(out / "coverage.png"))[..., ::-1], 0)
+    logger.close()
 
 
 def _fmt_time(seconds: float | None) -> str:

@@ -8,7 +8,8 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from cleannav.evaluation import evaluate, table
+from cleannav.evaluation import evaluate, log_results, table
+from cleannav.loggers import make_logger
 from envs import load_world
 
 
@@ -21,6 +22,8 @@ def main(cfg: DictConfig) -> None:
               f"dirt {row['dirt_visited']}/{row['dirt_total']}, {row['wall_seconds']:.1f} s", flush=True)
 
     results = evaluate(world, list(cfg.policies), cfg.runs, out, cfg.max_steps, cfg.seed, progress)
+    log_results(make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode),
+                results, out)
     print(table(results))
     print(f"written: {out / 'results.json'}, {out / 'table.md'}, {out / 'coverage.png'}, {out / 'routes'}/")
 

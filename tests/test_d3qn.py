@@ -59,6 +59,23 @@ def test_specs_through_the_fcrno2_stack(tiny_path, fcrno2_checkpoint):
     assert td["depth_stack"].shape == (4, 128, 160) and td["dirt_stack"].shape == (4, 77, 160)
 
 
+def test_fcrno2_runs_once_for_all_parallel_workers(tiny_path, fcrno2_checkpoint):
+    import functools
+    from torchrl.envs import ParallelEnv
+    model = load_fcrno2(fcrno2_checkpoint)
+    calls = []
+    forward = model.forward
+    model.forward = lambda rgb: calls.append(rgb.shape[0]) or forward(rgb)
+    env = TransformedEnv(ParallelEnv(2, functools.partial(CleaningEnv, tiny_path)),
+                         perception_transforms("fcrno2", model))
+    try:
+        out = env.rollout(3, break_when_any_done=False)
+        assert out["next", "depth_stack"].shape == (2, 3, 4, 128, 160)
+        assert set(calls) == {2}  # one forward of both workers' frames, on reset and every step
+    finally:
+        env.close()
+
+
 def test_crop_keeps_the_bottom_77_rows_and_depth_is_xies(write_world, tiny_raw):
     tiny_raw["dirt"] = [[1.25, 0.25]]
     env = gt_env(write_world(tiny_raw))

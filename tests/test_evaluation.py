@@ -76,10 +76,11 @@ def test_oracle_tour_against_a_hand_computed_shortest_tour():
 
 def test_evaluate_recipe_takes_a_world_by_path(tiny_path, tmp_path):
     out = subprocess.run([sys.executable, "recipes/evaluate.py", f"world={tiny_path}", "policies=[random,oracle]",
-                          "runs=1", "max_steps=2000", f"out={tmp_path}"], cwd=ROOT, capture_output=True, text=True,
-                         timeout=300)
+                          "runs=1", "max_steps=2000", f"out={tmp_path}", "logger.backend=csv"], cwd=ROOT,
+                         capture_output=True, text=True, timeout=300)
     assert out.returncode == 0, out.stderr[-2000:]
     assert "| random |" in out.stdout and (tmp_path / "routes" / "oracle_run1.png").exists()
+    assert list((tmp_path / "csv").rglob("*.csv")) and list((tmp_path / "logged" / "images").glob("*coverage*"))
 
 
 def test_unknown_policy_and_missing_checkpoint_are_clear(tmp_path):

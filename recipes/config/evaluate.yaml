@@ -6,6 +6,7 @@ runs: 3
 max_steps: 100000                     # a run still short of all dirt here "did not finish"
 seed: 0
 out: outputs/evaluate
+logger: {backend: none, mode: offline, project: cleannav, name: evaluate}   # wandb or csv to log it too
 
 defaults:
   - _self_
