@@ -51,9 +51,9 @@ class FCRNO2Perception(Transform):
         return self._call(td_reset)
 
     def transform_observation_spec(self, spec: Composite) -> Composite:
-        device = spec.device
-        spec["depth"] = Unbounded((1, IMAGE_H, IMAGE_W), dtype=torch.float32, device=device)
-        spec["dirt"] = Bounded(0.0, 1.0, (1, IMAGE_H, IMAGE_W), dtype=torch.float32, device=device)
+        device, shape = spec.device, (*spec.shape, 1, IMAGE_H, IMAGE_W)
+        spec["depth"] = Unbounded(shape, dtype=torch.float32, device=device)
+        spec["dirt"] = Bounded(0.0, 1.0, shape, dtype=torch.float32, device=device)
         return spec
 
 
