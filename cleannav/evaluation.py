@@ -19,11 +19,15 @@ from envs import World
 from envs.robot import DT
 
 
+def _base(env):
+    """The CleaningEnv under any transforms."""
+    return env.base_env if hasattr(env, "base_env") else env
+
+
 def run_episode(env, policy, max_steps: int) -> dict:
     """One evaluation run; keeps only the route, bump positions and the steps of each dirt visit."""
     td = env.reset()
-    base = env.base_env if hasattr(env, "base_env") else env
-    total = len(base.world.dirt)
+    total = len(_base(env).world.dirt)
     poses, bumps, visits = [td["pose"].double().numpy()], [], []
     last_bumps, left = 0, int(td["dirt_left"])
     visits += [0] * (total - left)
@@ -65,7 +69,7 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
         env, rows = policy.make_env(world, max_steps), []
         for k in range(runs):
             env.set_seed(seed + k)
-            policy.reset(seed + k, env.base_env if hasattr(env, "base_env") else env)
+            policy.reset(seed + k, _base(env))
             row = run_episode(env, policy, max_steps)
             picture = out / "routes" / f"{name}_run{k + 1}.png"
             save_route_map(picture, world, row.pop("route"), row.pop("bump_xy"),

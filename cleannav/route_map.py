@@ -9,7 +9,7 @@ import cv2
 import numpy as np
 from tensordict import TensorDictBase
 
-from cleannav.io import atomic_write_bytes
+from cleannav.plots import save_png
 from envs.geometry import polygon
 from envs.layouts import VISIT_RADIUS
 from envs.world import Cylinder, World
@@ -66,7 +66,4 @@ def draw_route_map(world: World, poses: np.ndarray, bumps: np.ndarray, px_per_m:
 def save_route_map(path: str | Path, world: World, poses: np.ndarray, bumps: np.ndarray,
                    title: str | None = None) -> Path:
     """Draw the picture and write it as a PNG, atomically."""
-    ok, png = cv2.imencode(".png", draw_route_map(world, poses, bumps, title=title))
-    if not ok:
-        raise RuntimeError(f"{path}: PNG encoding failed")
-    return atomic_write_bytes(path, png.tobytes())
+    return save_png(path, draw_route_map(world, poses, bumps, title=title)[..., ::-1])
