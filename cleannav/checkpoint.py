@@ -19,6 +19,13 @@ def save_checkpoint(path: str | Path, state: dict[str, Any]) -> Path:
     return atomic_write(path, lambda tmp: torch.save(state, tmp))
 
 
+def refuse_overwrite(path: str | Path, resume: bool) -> None:
+    """A fresh run (resume=false) never overwrites an existing checkpoint."""
+    if Path(path).exists() and not resume:
+        raise FileExistsError(f"{path}: a checkpoint is already there; pass resume=true to continue it "
+                              f"or choose another out")
+
+
 def load_checkpoint(path: str | Path, kind: str, required: tuple[str, ...] = ()) -> dict[str, Any]:
     """Load a checkpoint of the given `kind` and check its required fields."""
     path = Path(path)

@@ -15,14 +15,13 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector
 from torchrl.envs import ExplorationType, TransformedEnv, set_exploration_type
-from torchrl.record.loggers import WandbLogger
 from tqdm import tqdm
 
-from cleannav.checkpoint import load_checkpoint, save_checkpoint
+from cleannav.checkpoint import load_checkpoint, refuse_overwrite, save_checkpoint
 from cleannav.d3qn_setup import make_env, make_exploration, make_loss, make_model, make_replay, replay_keys
 from cleannav.fcrn_training import pick_device
 from cleannav.io import atomic_write
-from cleannav.loggers import log_image, make_logger
+from cleannav.loggers import log_image, log_video_file, make_logger
 from cleannav.perception import load_perception_model
 from cleannav.route_map import draw_route_map, route_from_rollout
 
@@ -68,13 +67,11 @@ def _log_evaluation(logger, out: Path, env: TransformedEnv, actor, episode: int,
     last = rollout[-1]["next"]
     stats = {"eval/reward": float(rollout["next", "reward"].sum()), "eval/length": len(rollout),
              "eval/dirt_visited": len(env.base_env.world.dirt) - int(last["dirt_left"])}
-    log_image(logger, out, "eval/route", draw_route_map(env.base_env.world, poses, bumps)[..., ::-1], episode)
+    log_image(logger, out, "eval/route", draw_route_map(env.base_env.world, poses, bumps)[..., ::-1], frames)
     video = save_video(out / "videos" / f"eval_{episode:05d}.mp4", episode_video(rollout))
     if logger is not None:
         logger.log_metrics(stats, step=frames)
-        if isinstance(logger, WandbLogger):
-            import wandb
-            logger.log_metrics({"eval/video": wandb.Video(str(video), format="mp4")}, step=frames)
+    log_video_file(logger, "eval/video", video, frames)
     return stats
 
 
@@ -87,9 +84,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     """
     out = Path(cfg.out)
     path = out / "checkpoint.pt"
-    if path.exists() and not cfg.resume:
-        raise FileExistsError(f"{path}: a checkpoint is already there; pass resume=true to continue it "
-                              f"or choose another out")
+    refuse_overwrite(path, cfg.resume)
     device = pick_device(cfg.device)
     OmegaConf.set_struct(cfg, False)
     cfg.device_resolved = str(device)

@@ -17,7 +17,7 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDict
 from tqdm import tqdm, trange
 
-from cleannav.checkpoint import CheckpointError, load_checkpoint, save_checkpoint
+from cleannav.checkpoint import CheckpointError, load_checkpoint, refuse_overwrite, save_checkpoint
 from cleannav.dataset import load_split
 from cleannav.io import atomic_write_bytes
 from cleannav.loggers import log_image, make_logger
@@ -174,9 +174,7 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
     weights = {"depth": cfg.loss.depth_weight, "dirt": cfg.loss.dirt_weight}
     optimizer = torch.optim.Adam(model.parameters(), lr=cfg.optim.lr)
     epoch, step, history, logger_state = 0, 0, [], None
-    if path.exists() and not cfg.resume:
-        raise FileExistsError(f"{path}: a checkpoint is already there; pass resume=true to continue it "
-                              f"or choose another out")
+    refuse_overwrite(path, cfg.resume)
     if cfg.resume:
         state = load_checkpoint(path, CHECKPOINT_KIND, ("model_config", "model", "optimizer", "epoch", "step"))
         if state["model_config"] != model_config_dict(model):

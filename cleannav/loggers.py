@@ -41,3 +41,10 @@ def log_image(logger: Logger | None, out: str | Path, name: str, image: np.ndarr
         import wandb
         logger.log_metrics({name: wandb.Image(image)}, step=step)
     return path
+
+
+def log_video_file(logger: Logger | None, name: str, path: str | Path, step: int) -> None:
+    """Send an MP4 already written at `path` to wandb when in use (other backends keep the file only)."""
+    if isinstance(logger, WandbLogger):
+        import wandb
+        logger.log_metrics({name: wandb.Video(str(path), format="mp4")}, step=step)
