@@ -91,8 +91,8 @@ def main() -> None:
         print(f"  {name:14s} {seconds * 1e3:7.2f} ms  {seconds / total:6.1%}")
     print(f"training loop: {rate:.1f} env steps/s over {frames} frames (configuration #2, cpu FCRNO2, batch "
           f"{cfg.optim.batch_size}, {cfg.optim.updates_per_batch} update per {cfg.collector.frames_per_batch} frame)")
-    hours = 800 * args.mean_length / rate / 60
-    print(f"projected 800 episodes at {args.mean_length:.0f} steps each: {hours:.0f} min (target <= 60 min)")
+    minutes = 800 * args.mean_length / rate / 60
+    print(f"projected 800 episodes at {args.mean_length:.0f} steps each: {minutes:.0f} min (target <= 60 min)")
 
 
 if __name__ == "__main__":

@@ -54,6 +54,27 @@ def save_video(path: Path, frames: np.ndarray, fps: int = 5) -> Path:
     return atomic_write(path, write)
 
 
+class EpisodeTracker:
+    """Sums reward and length over collector batches; `add` returns a record per episode that ended."""
+
+    def __init__(self) -> None:
+        self.reward, self.length, self.dirt_start = 0.0, 0, None
+
+    def add(self, batch: TensorDictBase) -> list[dict]:
+        flat = batch.reshape(-1)
+        columns = zip(*(flat.get(key).reshape(-1).tolist() for key in
+                        (("next", "reward"), ("next", "done"), "dirt_left", ("next", "dirt_left"), ("next", "bumps"))))
+        ended = []
+        for reward, done, dirt_left, dirt_next, bumps in columns:
+            self.reward, self.length = self.reward + reward, self.length + 1
+            self.dirt_start = dirt_left if self.dirt_start is None else self.dirt_start
+            if done:
+                ended.append({"reward": self.reward, "length": self.length,
+                              "dirt_visited": self.dirt_start - dirt_next, "bumps": bumps})
+                self.reward, self.length, self.dirt_start = 0.0, 0, None
+        return ended
+
+
 @torch.no_grad()
 def greedy_episode(env: TransformedEnv, actor) -> TensorDictBase:
     """One greedy episode (the env's rules end it)."""
@@ -98,13 +119,14 @@ def train_d3qn(cfg: DictConfig) -> dict:
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)
     replay = make_replay(cfg, out)
     keys = replay_keys(cfg)
-    episodes, frames, updates, history, logger_state = 0, 0, 0, [], None
+    episodes, frames, updates, seconds, history, logger_state = 0, 0, 0, 0.0, [], None
     if cfg.resume:
         state = load_checkpoint(path, CHECKPOINT_KIND, ("loss", "optimizer", "egreedy", "counters", "rng"))
         loss_module.load_state_dict(state["loss"])
         optimizer.load_state_dict(state["optimizer"])
         egreedy.load_state_dict(state["egreedy"])
         episodes, frames, updates = (state["counters"][k] for k in ("episodes", "frames", "updates"))
+        seconds = state["counters"].get("seconds", 0.0)
         history, logger_state = list(state["history"]), state.get("logger")
         torch.set_rng_state(state["rng"]["torch"])
         env.base_env.set_rng_state(state["rng"]["env"], episodes)
@@ -118,7 +140,12 @@ def train_d3qn(cfg: DictConfig) -> dict:
                           device=device, exploration_type=ExplorationType.RANDOM,
                           auto_register_policy_transforms=True)
     bar = tqdm(total=cfg.episodes, initial=episodes, desc="episodes", unit="ep")
-    began, losses, current = time.perf_counter(), [], {"reward": 0.0, "length": 0}
+    began, start_frames, losses, tracker = time.perf_counter(), frames, [], EpisodeTracker()
+
+    def counters() -> dict:
+        return {"episodes": episodes, "frames": frames, "updates": updates,
+                "seconds": seconds + time.perf_counter() - began}
+
     explore.active = episodes < cfg.random_episodes
     for batch in collector:
         replay.extend(batch.select(*keys).reshape(-1).cpu())
@@ -135,20 +162,14 @@ def train_d3qn(cfg: DictConfig) -> dict:
                 target.step()
                 updates += 1
                 losses.append(float(loss.detach()))
-        for step in batch.reshape(-1):
-            current["reward"] += float(step["next", "reward"])
-            current["length"] += 1
-            current.setdefault("dirt_start", int(step["dirt_left"]))
-            if not bool(step["next", "done"]):
-                continue
+        for record in tracker.add(batch):
             episodes += 1
-            record = {"episode": episodes, "frames": frames, "reward": current["reward"], "length": current["length"],
-                      "dirt_visited": current["dirt_start"] - int(step["next", "dirt_left"]),
-                      "bumps": int(step["next", "bumps"]), "epsilon": float(egreedy.eps),
-                      "loss": float(np.mean(losses)) if losses else float("nan"),
-                      "steps_per_second": frames / (time.perf_counter() - began), "updates": updates}
+            record.update(episode=episodes, frames=frames, epsilon=float(egreedy.eps), updates=updates,
+                          loss=float(np.mean(losses)) if losses else float("nan"),
+                          steps_per_second=(frames - start_frames) / (time.perf_counter() - began),
+                          minutes=(seconds + time.perf_counter() - began) / 60)
             history.append(record)
-            losses, current = [], {"reward": 0.0, "length": 0}
+            losses = []
             explore.active = episodes < cfg.random_episodes
             bar.update(1)
             bar.set_postfix(reward=f"{record['reward']:.2f}", dirt=record["dirt_visited"])
@@ -158,19 +179,30 @@ def train_d3qn(cfg: DictConfig) -> dict:
                 _log_evaluation(logger, out, eval_env, actor, episodes, frames)
             if episodes % cfg.checkpoint.every == 0 or episodes >= cfg.episodes:
                 _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
-                            {"episodes": episodes, "frames": frames, "updates": updates})
+                            counters())
         if episodes >= cfg.episodes:
             break
         if cfg.max_minutes and time.perf_counter() - began > 60 * cfg.max_minutes:
             _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
-                        {"episodes": episodes, "frames": frames, "updates": updates})
+                        counters())
             break
     collector.shutdown()
     bar.close()
     wall = time.perf_counter() - began
     if logger is not None:
         logger.close()
-    return {"history": history, "wall_seconds": wall, "episodes": episodes, "frames": frames}
+    return {"history": history, "wall_seconds": wall, "total_seconds": seconds + wall, "episodes": episodes,
+            "frames": frames}
+
+
+def summarize(result: dict, window: int = 50) -> dict:
+    """Episodes, frames, wall time and the reward curve's start and end (mean of the first/last `window`)."""
+    rewards = [h["reward"] for h in result["history"]]
+    return {"episodes": result["episodes"], "frames": result["frames"],
+            "wall_minutes_this_run": result["wall_seconds"] / 60,
+            "training_minutes_total": result["total_seconds"] / 60,
+            f"reward_first_{window}": float(np.mean(rewards[:window])) if rewards else float("nan"),
+            f"reward_last_{window}": float(np.mean(rewards[-window:])) if rewards else float("nan")}
 
 
 def _checkpoint(cfg: DictConfig, out: Path, actor, loss_module, optimizer, egreedy, env, replay, logger, history,

@@ -11,7 +11,7 @@ from pathlib import Path
 from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
-from cleannav.d3qn_training import train_d3qn
+from cleannav.d3qn_training import summarize, train_d3qn
 from cleannav.dataset import CollectConfig, collect
 from cleannav.evaluation import evaluate, table
 from cleannav.fcrn_training import train_fcrno2
@@ -66,12 +66,7 @@ def ensure_d3qn(settings: dict | DictConfig, **extra) -> Path:
     done = out / "training.json"
     if not done.exists():
         cfg.resume = (out / "checkpoint.pt").exists()
-        result = train_d3qn(cfg)
-        rewards = [h["reward"] for h in result["history"]]
-        summary = {"episodes": result["episodes"], "frames": result["frames"],
-                   "wall_minutes_this_run": result["wall_seconds"] / 60,
-                   "reward_first_50": sum(rewards[:50]) / max(len(rewards[:50]), 1),
-                   "reward_last_50": sum(rewards[-50:]) / max(len(rewards[-50:]), 1)}
+        summary = summarize(train_d3qn(cfg))
         atomic_write_bytes(done, json.dumps(summary, indent=2).encode())
     return out / "checkpoint.pt"
 

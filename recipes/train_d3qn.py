@@ -3,19 +3,17 @@
 from __future__ import annotations
 
 import hydra
-import numpy as np
 from omegaconf import DictConfig
 
-from cleannav.d3qn_training import train_d3qn
+from cleannav.d3qn_training import summarize, train_d3qn
 
 
 @hydra.main(config_path="config", config_name="train_d3qn", version_base=None)
 def main(cfg: DictConfig) -> None:
-    result = train_d3qn(cfg)
-    rewards = [h["reward"] for h in result["history"]]
-    head, tail = np.mean(rewards[:50]) if rewards else float("nan"), np.mean(rewards[-50:]) if rewards else float("nan")
-    print(f"{result['episodes']} episodes, {result['frames']} frames in {result['wall_seconds'] / 60:.1f} min; "
-          f"mean episode reward: first 50 {head:.3f}, last 50 {tail:.3f}")
+    s = summarize(train_d3qn(cfg))
+    print(f"{s['episodes']} episodes, {s['frames']} frames in {s['wall_minutes_this_run']:.1f} min this run "
+          f"({s['training_minutes_total']:.1f} min in all); mean episode reward: first 50 {s['reward_first_50']:.3f}, "
+          f"last 50 {s['reward_last_50']:.3f}")
     print(f"checkpoint: {cfg.out}/checkpoint.pt")
 
 

@@ -16,7 +16,7 @@ from torchrl.envs.utils import check_env_specs
 
 from cleannav.checkpoint import save_checkpoint
 from cleannav.d3qn_setup import make_loss, make_model, make_replay
-from cleannav.d3qn_training import train_d3qn
+from cleannav.d3qn_training import EpisodeTracker, summarize, train_d3qn
 from cleannav.fcrn_training import load_fcrno2, model_config_dict
 from cleannav.perception import perception_transforms
 from envs import CleaningEnv
@@ -193,6 +193,22 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
     assert second["episodes"] == 5 and [h["episode"] for h in second["history"]] == [1, 2, 3, 4, 5]
     assert second["history"][3]["frames"] > first["frames"]
     assert second["history"][3]["updates"] > first["history"][-1]["updates"]
+    assert second["total_seconds"] > first["total_seconds"] > 0
+    assert second["history"][3]["minutes"] * 60 > first["total_seconds"]
+    assert summarize(second)["training_minutes_total"] == pytest.approx(second["total_seconds"] / 60)
+
+
+def test_episode_tracker_spans_batches():
+    def batch(rewards, dones, dirt_before, dirt_after):
+        n = len(rewards)
+        return TensorDict({"dirt_left": torch.tensor(dirt_before),
+                           "next": {"reward": torch.tensor(rewards).reshape(n, 1), "done": torch.tensor(dones).reshape(n, 1),
+                                    "dirt_left": torch.tensor(dirt_after), "bumps": torch.arange(n)}}, [n])
+    tracker = EpisodeTracker()
+    assert tracker.add(batch([1.0, 2.0], [False, False], [5, 5], [5, 4])) == []
+    ended = tracker.add(batch([3.0, -1.0, 0.5], [True, False, True], [4, 7, 7], [3, 7, 6]))
+    assert ended == [{"reward": 6.0, "length": 3, "dirt_visited": 2, "bumps": 0},
+                     {"reward": -0.5, "length": 2, "dirt_visited": 1, "bumps": 2}]
 
 
 def test_bad_preset_name_is_clear():
