@@ -202,7 +202,7 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
             optimizer.step()
             step += 1
             for task, value in losses.items():
-                running.setdefault(task, []).append(float(value))
+                running.setdefault(task, []).append(float(value.detach()))
             bar.set_postfix({task: f"{values[-1]:.4f}" for task, values in running.items()})
         record = {"epoch": epoch + 1, "step": step, **{f"train/{t}/loss": _mean(v) for t, v in running.items()},
                   **{f"val/{k}": v for k, v in evaluate(model, val, device, dirt_name, cfg.loss.dirt_threshold).items()}}
