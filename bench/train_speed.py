@@ -85,8 +85,10 @@ def main() -> None:
         began = time.perf_counter()
         frames = train_d3qn(cfg)["frames"]
         rate = frames / (time.perf_counter() - began)
+    parts["gradient step"] *= cfg.optim.updates_per_batch / cfg.collector.frames_per_batch
     total = sum(parts.values())
-    print(f"parts of one step (ms, share of their sum {total * 1e3:.1f} ms):")
+    print(f"parts of one env step (ms; the gradient step spread over its {cfg.collector.frames_per_batch} frames; "
+          f"sum {total * 1e3:.1f} ms):")
     for name, seconds in parts.items():
         print(f"  {name:14s} {seconds * 1e3:7.2f} ms  {seconds / total:6.1%}")
     print(f"training loop: {rate:.1f} env steps/s over {frames} frames (configuration #2, cpu FCRNO2, batch "
