@@ -121,7 +121,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     keys = replay_keys(cfg)
     episodes, frames, updates, seconds, history, logger_state = 0, 0, 0, 0.0, [], None
     if cfg.resume:
-        state = load_checkpoint(path, CHECKPOINT_KIND, ("loss", "optimizer", "egreedy", "counters", "rng"))
+        state = load_checkpoint(path, CHECKPOINT_KIND, ("loss", "optimizer", "egreedy", "counters", "rng", "history"))
         loss_module.load_state_dict(state["loss"])
         optimizer.load_state_dict(state["optimizer"])
         egreedy.load_state_dict(state["egreedy"])
@@ -142,9 +142,12 @@ def train_d3qn(cfg: DictConfig) -> dict:
     bar = tqdm(total=cfg.episodes, initial=episodes, desc="episodes", unit="ep")
     began, start_frames, losses, tracker = time.perf_counter(), frames, [], EpisodeTracker()
 
-    def counters() -> dict:
-        return {"episodes": episodes, "frames": frames, "updates": updates,
-                "seconds": seconds + time.perf_counter() - began}
+    def trained_seconds() -> float:
+        return seconds + time.perf_counter() - began
+
+    def save() -> None:
+        _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
+                    {"episodes": episodes, "frames": frames, "updates": updates, "seconds": trained_seconds()})
 
     explore.active = episodes < cfg.random_episodes
     for batch in collector:
@@ -167,7 +170,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
             record.update(episode=episodes, frames=frames, epsilon=float(egreedy.eps), updates=updates,
                           loss=float(np.mean(losses)) if losses else float("nan"),
                           steps_per_second=(frames - start_frames) / (time.perf_counter() - began),
-                          minutes=(seconds + time.perf_counter() - began) / 60)
+                          minutes=trained_seconds() / 60)
             history.append(record)
             losses = []
             explore.active = episodes < cfg.random_episodes
@@ -178,13 +181,11 @@ def train_d3qn(cfg: DictConfig) -> dict:
             if cfg.eval.every and episodes % cfg.eval.every == 0:
                 _log_evaluation(logger, out, eval_env, actor, episodes, frames)
             if episodes % cfg.checkpoint.every == 0 or episodes >= cfg.episodes:
-                _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
-                            counters())
+                save()
         if episodes >= cfg.episodes:
             break
         if cfg.max_minutes and time.perf_counter() - began > 60 * cfg.max_minutes:
-            _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
-                        counters())
+            save()
             break
     collector.shutdown()
     bar.close()
@@ -195,14 +196,14 @@ def train_d3qn(cfg: DictConfig) -> dict:
             "frames": frames}
 
 
-def summarize(result: dict, window: int = 50) -> dict:
-    """Episodes, frames, wall time and the reward curve's start and end (mean of the first/last `window`)."""
+def summarize(result: dict) -> dict:
+    """Episodes, frames, wall time and the reward curve's start and end (mean of the first/last 50 episodes)."""
     rewards = [h["reward"] for h in result["history"]]
     return {"episodes": result["episodes"], "frames": result["frames"],
             "wall_minutes_this_run": result["wall_seconds"] / 60,
             "training_minutes_total": result["total_seconds"] / 60,
-            f"reward_first_{window}": float(np.mean(rewards[:window])) if rewards else float("nan"),
-            f"reward_last_{window}": float(np.mean(rewards[-window:])) if rewards else float("nan")}
+            "reward_first_50": float(np.mean(rewards[:50])) if rewards else float("nan"),
+            "reward_last_50": float(np.mean(rewards[-50:])) if rewards else float("nan")}
 
 
 def _checkpoint(cfg: DictConfig, out: Path, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
