@@ -18,6 +18,7 @@ from torchrl.envs import ExplorationType, TransformedEnv, set_exploration_type
 from tqdm import tqdm
 
 from cleannav.checkpoint import load_checkpoint, refuse_overwrite, save_checkpoint
+from cleannav.config_ranges import Range, check_ranges
 from cleannav.d3qn_setup import make_env, make_exploration, make_loss, make_model, make_replay, replay_keys
 from cleannav.fcrn_training import pick_device
 from cleannav.io import atomic_write
@@ -26,6 +27,17 @@ from cleannav.perception import load_perception_model
 from cleannav.route_map import draw_route_map, route_from_rollout
 
 CHECKPOINT_KIND = "d3qni2"
+CONFIG_SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
+COUNT, POSITIVE, FRACTION = Range(1, integer=True), Range(0, open_low=True), Range(0, 1)
+RANGES = {"episodes": COUNT, "max_frames": Range(1, integer=True, optional=True),
+          "max_minutes": Range(0, open_low=True, optional=True), "random_episodes": Range(0, integer=True),
+          "learn_after_episodes": Range(0, integer=True), "max_episode_steps": COUNT,
+          "gamma": Range(0, 1, open_low=True), "optim.lr": POSITIVE, "optim.batch_size": COUNT,
+          "optim.updates_per_batch": COUNT, "collector.frames_per_batch": COUNT, "replay.capacity": COUNT,
+          "replay.alpha": Range(0), "replay.beta": FRACTION, "exploration.eps_init": FRACTION,
+          "exploration.eps_end": FRACTION, "exploration.annealing_steps": COUNT,
+          "target.tau": Range(0, 1, open_low=True), "target.hard_interval": COUNT,
+          "eval.every": Range(0, integer=True), "checkpoint.every": COUNT}
 
 
 def episode_video(rollout: TensorDictBase) -> np.ndarray:
@@ -103,6 +115,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     optimizer, counters, epsilon, RNG states and logger run (and the replay buffer when
     `checkpoint.replay`); `resume=true` continues from it.
     """
+    check_ranges(cfg, CONFIG_SOURCE, RANGES)
     out = Path(cfg.out)
     path = out / "checkpoint.pt"
     refuse_overwrite(path, cfg.resume)

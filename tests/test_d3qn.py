@@ -3,6 +3,7 @@ priorities; view presets; a training smoke run with resume; a bad preset's error
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 from pathlib import Path
@@ -196,6 +197,16 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
     assert second["total_seconds"] > first["total_seconds"] > 0
     assert second["history"][3]["minutes"] * 60 > first["total_seconds"]
     assert summarize(second)["training_minutes_total"] == pytest.approx(second["total_seconds"] / 60)
+
+
+@pytest.mark.parametrize("override, field", [
+    ("collector.frames_per_batch=0", "collector.frames_per_batch"), ("optim.batch_size=-1", "optim.batch_size"),
+    ("gamma=1.5", "gamma"), ("optim.lr=0", "optim.lr"), ("exploration.eps_init=2", "exploration.eps_init"),
+    ("episodes=2.5", "episodes"), ("max_minutes=-3", "max_minutes"), ("checkpoint.every=abc", "checkpoint.every")])
+def test_out_of_range_training_values_name_file_and_field(tmp_path, override, field):
+    with pytest.raises(ValueError, match=rf"train_d3qn\.yaml.*: {re.escape(field)} must be"):
+        train_d3qn(config("perception=ground_truth", f"out={tmp_path}", "logger.backend=none", override))
+    assert not (tmp_path / "checkpoint.pt").exists()
 
 
 def test_episode_tracker_spans_batches():
