@@ -1,4 +1,4 @@
-# `make demo`: the whole pipeline on a small budget (about 20 minutes on a 2-core CPU): a small
+# `make demo`: the whole pipeline on a small budget (about 13 minutes on a 2-core CPU): a small
 # dataset, a short FCRNO2 `cpu` training, a short D3QNI2 training of configuration #2, then the
 # test protocol for that policy, random, bump_turn and oracle. Finished stages are reused.
 out: outputs/demo
