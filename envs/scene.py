@@ -1,4 +1,4 @@
-"""The pybullet scene of a world: tiled floor, dirt tiles, walls, obstacles, the robot's body and camera.
+"""The pybullet scene of a world: tiled floor, dirt tiles, walls, obstacles, the robot's footprint and camera.
 
 One `Scene` owns one pybullet DIRECT client, so each `ParallelEnv` worker builds its own. The robot
 is kinematic: its pose is set directly and pybullet's closest-point query decides collisions.
@@ -82,9 +82,10 @@ class Scene:
         self._solids: list[int] = []
         self._dirt: list[int] = []
         self._build_static(world)
-        shape = p.createCollisionShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, height=ROBOT_HEIGHT,
-                                       physicsClientId=self.client)
-        self._robot = p.createMultiBody(0, shape, -1, [0, 0, 0.01 + ROBOT_HEIGHT / 2], physicsClientId=self.client)
+        # The robot's footprint is a bare collision shape, never a body: pybullet draws a body without a
+        # visual shape by its collision shape, so a body moved to each tested pose would show in the camera.
+        self._probe = p.createCollisionShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, height=ROBOT_HEIGHT,
+                                             physicsClientId=self.client)
         self.set_dirt(world)
 
     def _body(self, collision: int, visual: int, position: tuple, yaw: float = 0.0) -> int:
@@ -157,16 +158,18 @@ class Scene:
     def collides(self, x: float, y: float) -> bool:
         """Whether the robot's body at (x, y) touches a wall or an obstacle.
 
-        Broad phase: the static 2-D bounding boxes of the solids; narrow phase: pybullet's closest points.
+        Broad phase: the static 2-D bounding boxes of the solids; narrow phase: pybullet's closest points
+        between the solid and the robot's collision shape placed at (x, y), which is no body in the scene,
+        so nothing the camera renders depends on which poses were tested.
         """
         r = ROBOT_RADIUS
         boxes = self._aabbs
         near = np.flatnonzero((boxes[:, 0] < x + r) & (boxes[:, 2] > x - r) & (boxes[:, 1] < y + r) & (boxes[:, 3] > y - r))
         if len(near) == 0:
             return False
-        p.resetBasePositionAndOrientation(self._robot, [x, y, 0.01 + ROBOT_HEIGHT / 2], [0, 0, 0, 1],
-                                          physicsClientId=self.client)
-        return any(p.getClosestPoints(self._robot, self._solids[i], 0.0, physicsClientId=self.client) for i in near)
+        where = [x, y, 0.01 + ROBOT_HEIGHT / 2]
+        return any(p.getClosestPoints(-1, self._solids[i], 0.0, collisionShapeA=self._probe,
+                                      collisionShapePositionA=where, physicsClientId=self.client) for i in near)
 
     def render(self, pose: np.ndarray, depth: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """The camera's RGB image (H, W, 3) uint8 and, if asked, metric z-depth (H, W) float32 at a pose.
