@@ -21,10 +21,19 @@ _MOVES = [(dr, dc, math.hypot(dr, dc)) for dr in (-1, 0, 1) for dc in (-1, 0, 1)
 
 
 class Planner:
-    """Shortest paths for the robot's centre on a free-space grid of the world."""
+    """Shortest paths for the robot's centre on a free-space grid of the world.
+
+    Paths keep `margin` beyond the robot's radius where the room allows it; where no cell is that far
+    from everything (a crowded room), they keep the robot's radius only.
+    """
 
     def __init__(self, world: World, margin: float = MARGIN, resolution: float = RESOLUTION) -> None:
         self.space = FreeSpace(world, ROBOT_RADIUS + margin, resolution)
+        if not self.space.free.any():
+            self.space = FreeSpace(world, ROBOT_RADIUS, resolution)
+        if not self.space.free.any():
+            raise ValueError(f"world {world.name!r} ({world.path}): the oracle finds no free floor where the "
+                             f"robot (radius {ROBOT_RADIUS} m) fits on a {resolution} m grid")
 
     def _nearest_free(self, x: float, y: float) -> tuple[int, int]:
         cell = self.space.cell(x, y)

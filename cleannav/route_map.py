@@ -11,8 +11,7 @@ from tensordict import TensorDictBase
 
 from cleannav.plots import save_png
 from envs.geometry import polygon
-from envs.layouts import VISIT_RADIUS
-from envs.world import Cylinder, World
+from envs.world import VISIT_RADIUS, Cylinder, World
 
 # BGR colours
 ROUTE, BUMP, START, DIRT, OBSTACLE, WALL = (40, 40, 220), (200, 90, 20), (0, 150, 255), (30, 70, 130), (150, 150, 150), (60, 60, 60)

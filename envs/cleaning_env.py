@@ -12,11 +12,11 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
-from envs.layouts import VISIT_RADIUS, LayoutSchedule
+from envs.layouts import LayoutSchedule
 from envs.reward import DirtReward, DriveReward
 from envs.robot import DT, INITIAL_VELOCITY, N_ACTIONS, apply_action, integrate
 from envs.scene import Scene
-from envs.world import World, load_world
+from envs.world import VISIT_RADIUS, World, load_world
 
 DIRT_CROP_TOP = 0.4
 """The top 40 % of every dirt image is blank: walls, not floor (Section III-F)."""

@@ -7,10 +7,7 @@ import dataclasses
 import numpy as np
 
 from envs.geometry import FreeSpace
-from envs.world import ROBOT_RADIUS, World
-
-VISIT_RADIUS = 0.5
-"""A dirt spot is visited when the robot's centre comes within 0.5 m of its centre (Section III-G)."""
+from envs.world import ROBOT_RADIUS, VISIT_RADIUS, World
 
 
 def free_dirt_tiles(world: World) -> list[tuple[int, int]]:

@@ -19,6 +19,16 @@ from envs import geometry
 
 ROBOT_RADIUS = 0.18
 """TurtleBot 2 base radius in metres (anchors.md: 0.176 m, rounded as the issue asks)."""
+VISIT_RADIUS = 0.5
+"""A dirt spot is visited when the robot's centre comes within 0.5 m of its centre (Section III-G)."""
+
+MAX_FILE_BYTES = 1 << 20
+"""A world file is a few kB; a larger one is refused before it is parsed (the YAML parser's memory)."""
+MAX_ROOM_SIZE = 30.0
+"""Rooms up to 30 m a side (the paper's are 10 m): the free-space search and the floor texture grow with it."""
+MAX_TILES_PER_SIDE = 200
+MAX_OBSTACLES, MAX_DIRT = 100, 500
+_LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 WORLDS_DIR = Path(__file__).parent / "worlds"
 
@@ -130,11 +140,17 @@ def load_world(path: str | Path) -> World:
     """Read and validate a world file (a name of a shipped world also works)."""
     path = resolve_world_path(path)
     try:
-        text = path.read_text()
+        size = path.stat().st_size
+        if size > MAX_FILE_BYTES:
+            raise WorldError(f"{path}: the file has {size:,} bytes; a world file has at most {MAX_FILE_BYTES:,}")
+        text = path.read_bytes().decode("utf-8")
     except OSError as err:
         raise WorldError(f"{path}: cannot read world file ({err.strerror or err})") from err
+    except UnicodeDecodeError as err:
+        raise WorldError(f"{path}: not a text (UTF-8) file, so not a world file ({err.reason} at byte {err.start})"
+                         ) from err
     try:
-        raw = yaml.safe_load(text)
+        raw = yaml.load(text, Loader=_LOADER)  # a safe loader: plain data only
     except yaml.YAMLError as err:
         raise WorldError(f"{path}: not valid YAML ({err})") from err
     return parse_world(raw, source=path)
@@ -145,30 +161,37 @@ def parse_world(raw: Any, source: Path | str = "<world>") -> World:
     check = _Checker(str(source))
     check.mapping(raw, "", *_TOP_KEYS)
     size = check.positive(raw.get("size", 10.0), "size")
+    if size > MAX_ROOM_SIZE:
+        check.fail("size", f"{size} m is larger than the largest room, {MAX_ROOM_SIZE} m a side")
     tile = check.positive(raw.get("tile", 0.5), "tile")
+    if size / tile > MAX_TILES_PER_SIDE + 1e-6:
+        check.fail("tile", f"{tile} m makes {size / tile:.0f} tiles a side; at most {MAX_TILES_PER_SIDE}")
     if abs(size / tile - round(size / tile)) > 1e-6:
         check.fail("tile", f"{tile} does not divide the room size {size} into whole tiles")
     name = raw.get("name", Path(str(source)).stem)
     if not isinstance(name, str):
         check.fail("name", f"expected a string, got {type(name).__name__}")
-    obstacles = check.sequence(raw["obstacles"], "obstacles")
+    obstacles = check.sequence(raw["obstacles"], "obstacles", MAX_OBSTACLES)
     obstacles = tuple(check.obstacle(o, f"obstacles[{i}]", size) for i, o in enumerate(obstacles))
     start = check.start(raw["start"], size)
-    dirt = tuple(check.point(d, f"dirt[{i}]") for i, d in enumerate(check.sequence(raw["dirt"], "dirt")))
+    dirt = tuple(check.point(d, f"dirt[{i}]") for i, d in enumerate(check.sequence(raw["dirt"], "dirt", MAX_DIRT)))
     world = World(name, size, tile, start, obstacles, dirt, Path(str(source)))
     _check_placement(world, check)
     return world
 
 
 def _check_placement(world: World, check: "_Checker") -> None:
-    """Where things stand relative to each other: inside the room, not inside obstacles."""
+    """Where things stand relative to each other: inside the room, not inside obstacles, every spot reachable."""
     half = world.size / 2
-    points = np.array([[world.start.x, world.start.y]])
-    clear = geometry.clearance(points, world.obstacles, world.size)[0]
-    if clear < ROBOT_RADIUS:
-        where = "outside the room" if max(abs(world.start.x), abs(world.start.y)) >= half else "inside an obstacle"
-        check.fail("start", f"the robot (radius {ROBOT_RADIUS} m) at ({world.start.x}, {world.start.y}) "
-                            f"would be {where} or touch it")
+    x0, y0 = world.start.x, world.start.y
+    wall = half - max(abs(x0), abs(y0))
+    obstacle = min((geometry.signed_distance(np.array([[x0, y0]]), o)[0] for o in world.obstacles), default=np.inf)
+    if wall < ROBOT_RADIUS:
+        where = "outside the room" if wall <= 0 else "touching a wall"
+        check.fail("start", f"the robot (radius {ROBOT_RADIUS} m) at ({x0}, {y0}) would be {where}")
+    if obstacle < ROBOT_RADIUS:
+        check.fail("start", f"the robot (radius {ROBOT_RADIUS} m) at ({x0}, {y0}) would be inside an obstacle "
+                            f"or touch it")
     seen: dict[tuple[int, int], int] = {}
     for i, (x, y) in enumerate(world.dirt):
         if abs(x) >= half or abs(y) >= half:
@@ -180,6 +203,11 @@ def _check_placement(world: World, check: "_Checker") -> None:
         if tile in seen:
             check.fail(f"dirt[{i}]", f"({x}, {y}) is on the same tile as dirt[{seen[tile]}]")
         seen[tile] = i
+    space = geometry.FreeSpace(world, ROBOT_RADIUS)
+    for i, (x, y) in enumerate(world.dirt_centers):
+        if not space.can_visit(x, y, VISIT_RADIUS):
+            check.fail(f"dirt[{i}]", f"the robot (radius {ROBOT_RADIUS} m) cannot come within {VISIT_RADIUS} m "
+                                     f"of the spot's tile centre ({x}, {y}) from the start: it is walled in")
 
 
 class _Checker:
@@ -200,11 +228,13 @@ class _Checker:
         for name in sorted(value.keys() - required - optional, key=str):
             self.fail(prefix + str(name), "unknown key")
 
-    def sequence(self, value: Any, key: str) -> list:
+    def sequence(self, value: Any, key: str, most: int) -> list:
         if value is None:
             return []
         if not isinstance(value, list):
             self.fail(key, f"expected a list, got {type(value).__name__}")
+        if len(value) > most:
+            self.fail(key, f"{len(value)} entries; at most {most}")
         return value
 
     def number(self, value: Any, key: str) -> float:

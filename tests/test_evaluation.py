@@ -103,3 +103,14 @@ def test_a_trained_checkpoint_acts_through_its_perception_stack(tiny_path, tmp_p
     results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], 1, tmp_path / "eval", max_steps=25)
     run = results[tmp_path.name]["runs"][0]
     assert run["steps"] <= 25 and run["dirt_total"] == 2
+
+
+def test_oracle_planner_in_a_crowded_or_impossible_room():
+    from envs import World
+    from envs.world import Start
+    snug = World("snug", 0.5, 0.5, Start(0.0, 0.0, 0.0), (), ())  # no cell keeps the margin, some fit the robot
+    planner = Planner(snug)
+    assert planner.space.free.any()
+    assert planner.path((0.0, 0.0), (0.05, 0.05)).shape[1] == 2
+    with pytest.raises(ValueError, match=r"world 'tight' .*no free floor where the robot \(radius 0.18 m\) fits"):
+        Planner(World("tight", 0.3, 0.3, Start(0.0, 0.0, 0.0), (), ()))
