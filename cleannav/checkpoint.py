@@ -15,8 +15,15 @@ class CheckpointError(ValueError):
 
 
 def save_checkpoint(path: str | Path, state: dict[str, Any]) -> Path:
-    """Save `state` (tensors, numbers, strings, lists, dicts) atomically."""
-    return atomic_write(path, lambda tmp: torch.save(state, tmp))
+    """Save `state` (tensors, numbers, strings, lists, dicts) atomically.
+
+    torch.save writes through a Python file object, so a full disk surfaces as ENOSPC (named by
+    `atomic_write`) instead of the C++ stream's bare "iostream error".
+    """
+    def write(tmp: Path) -> None:
+        with open(tmp, "wb") as f:
+            torch.save(state, f)
+    return atomic_write(path, write)
 
 
 def refuse_overwrite(path: str | Path, resume: bool) -> None:

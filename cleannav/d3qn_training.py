@@ -57,7 +57,7 @@ def episode_video(rollout: TensorDictBase) -> np.ndarray:
 def save_video(path: Path, frames: np.ndarray, fps: int = 5) -> Path:
     """Write RGB frames as an MP4 (OpenCV's mp4v), atomically."""
     def write(tmp: Path) -> None:
-        target = tmp.with_suffix(".mp4")
+        target = tmp.with_name(tmp.name + ".mp4")  # OpenCV picks the container by the extension
         writer = cv2.VideoWriter(str(target), cv2.VideoWriter_fourcc(*"mp4v"), fps, frames.shape[2:0:-1])
         for frame in frames:
             writer.write(np.ascontiguousarray(frame[..., ::-1]))

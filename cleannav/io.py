@@ -1,26 +1,85 @@
-"""Atomic file writes: a temp file in the same folder, then a rename, so nothing is left half-written."""
+"""Atomic file writes: a temp file in the same folder, then a rename, so nothing is left half-written.
+
+Temp files are named `.<name>.<random>.tmp` (a writer that needs an extension may append one); a
+kill leaves one behind, and the next write of the same file removes it. Files get the usual mode
+(0666 less the umask), not `mkstemp`'s 0600. A full disk raises `DiskFullError` naming the file.
+"""
 
 from __future__ import annotations
 
+import errno
 import os
+import shutil
 import tempfile
 from pathlib import Path
 from typing import Callable
+
+
+class DiskFullError(OSError):
+    """No room left on the device for a file; the message names the file and the free space."""
+
+
+def _umask() -> int:
+    mask = os.umask(0)
+    os.umask(mask)
+    return mask
+
+
+_FILE_MODE = 0o666 & ~_umask()
+
+
+def free_bytes(folder: str | Path) -> int:
+    """Free bytes on the file system holding `folder` (or its nearest existing parent)."""
+    folder = Path(folder).absolute()
+    while not folder.exists():
+        folder = folder.parent
+    return shutil.disk_usage(folder).free
+
+
+def disk_full(path: str | Path, needed: int | None = None) -> DiskFullError:
+    """The error for a file that does not fit: names it, the free space and, if known, what it needs."""
+    free = free_bytes(Path(path).parent)
+    need = f"; it needs {needed / 2**20:,.1f} MiB" if needed is not None else ""
+    return DiskFullError(errno.ENOSPC, f"{path}: the disk is full ({free / 2**20:,.1f} MiB free{need}); "
+                                       f"free some space and run again")
+
+
+def remove_stale_temps(path: str | Path) -> None:
+    """Delete temp files of `path` left by a writer that was killed."""
+    path = Path(path)
+    for stale in path.parent.glob(f".{path.name}.*.tmp*"):
+        if stale.is_dir():
+            shutil.rmtree(stale, ignore_errors=True)
+        else:
+            stale.unlink(missing_ok=True)
 
 
 def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     """Call `write(tmp)` on a temp path next to `path`, then rename it over `path`."""
     path = Path(path)
     path.parent.mkdir(parents=True, exist_ok=True)
+    remove_stale_temps(path)
     fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
     os.close(fd)
     try:
+        os.chmod(tmp, _FILE_MODE)
         write(Path(tmp))
         os.replace(tmp, path)
-    except BaseException:
+    except BaseException as err:
         Path(tmp).unlink(missing_ok=True)
+        if _is_disk_full(err):
+            raise disk_full(path) from err
         raise
     return path
+
+
+def _is_disk_full(err: BaseException | None) -> bool:
+    """ENOSPC anywhere in the chain (torch.save re-raises it as a RuntimeError when its zip writer closes)."""
+    while err is not None:
+        if isinstance(err, OSError) and err.errno == errno.ENOSPC:
+            return True
+        err = err.__cause__ or err.__context__
+    return False
 
 
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:

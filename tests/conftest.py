@@ -41,3 +41,17 @@ def write_world(tmp_path: Path):
 @pytest.fixture
 def tiny_path(write_world, tiny_raw) -> Path:
     return write_world(tiny_raw, "tiny.yaml")
+
+
+@pytest.fixture
+def small_disk(tmp_path: Path):
+    """A 256 KiB tmpfs to fill, where this process may mount one (root); else None, and the test simulates
+    ENOSPC instead."""
+    import subprocess
+    folder = tmp_path / "small_disk"
+    folder.mkdir()
+    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(folder)],
+                             capture_output=True).returncode == 0
+    yield folder if mounted else None
+    if mounted:
+        subprocess.run(["umount", str(folder)], check=True)
