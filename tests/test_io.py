@@ -47,7 +47,7 @@ def test_a_full_disk_names_the_file_and_keeps_the_old_one(small_disk, tmp_path, 
     big = {"kind": "x", "w": torch.zeros(200_000)}  # 800 kB: more than the 256 kB disk
     if small_disk is None:  # no tmpfs here: the file system answers ENOSPC on the first write
         monkeypatch.setattr(torch, "save", lambda *a, **k: (_ for _ in ()).throw(OSError(errno.ENOSPC, "full")))
-    with pytest.raises(DiskFullError, match=r"checkpoint\.pt: the disk is full \([\d.]+ MiB free\)"):
+    with pytest.raises(DiskFullError, match=r"checkpoint\.pt: the disk is full \([\d.,]+ MiB free\)"):
         save_checkpoint(path, big)
     assert torch.load(path, weights_only=True)["w"].shape == (10,)
     assert [p.name for p in folder.iterdir()] == ["checkpoint.pt"]
