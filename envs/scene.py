@@ -8,6 +8,7 @@ from __future__ import annotations
 
 import math
 import tempfile
+import weakref
 from pathlib import Path
 
 import cv2
@@ -75,6 +76,8 @@ class Scene:
 
     def __init__(self, world: World, width: int = 160, height: int = 128) -> None:
         self.client = p.connect(p.DIRECT)
+        # A scene dropped without close() still frees its client (each holds tens of MB).
+        self._finalizer = weakref.finalize(self, _disconnect, self.client)
         self.width, self.height = width, height
         vfov = 2 * math.degrees(math.atan(math.tan(math.radians(CAMERA_HFOV / 2)) * height / width))
         self._projection = p.computeProjectionMatrixFOV(vfov, width / height, NEAR, FAR, physicsClientId=self.client)
@@ -201,5 +204,9 @@ class Scene:
         return rgb
 
     def close(self) -> None:
-        if p.isConnected(self.client):
-            p.disconnect(self.client)
+        self._finalizer()
+
+
+def _disconnect(client: int) -> None:
+    if p.isConnected(client):
+        p.disconnect(client)

@@ -183,6 +183,18 @@ def test_close_disconnects(tiny_path):
     assert not p.isConnected(client)
 
 
+def test_a_dropped_env_frees_its_client(tiny_path):
+    import gc
+    clients = []
+    for _ in range(5):
+        env = make(tiny_path)
+        env.reset()
+        clients.append(env.scene.client)
+    del env
+    gc.collect()
+    assert not any(p.isConnected(c) for c in clients)
+
+
 def test_bad_arguments_are_clear(tiny_path):
     with pytest.raises(ValueError, match="mode: expected one of"):
         make(tiny_path, mode="test")
