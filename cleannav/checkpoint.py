@@ -34,7 +34,7 @@ def refuse_overwrite(path: str | Path, resume: bool) -> None:
 
 
 def load_checkpoint(path: str | Path, kind: str, required: tuple[str, ...] = ()) -> dict[str, Any]:
-    """Load a checkpoint of the given `kind` and check its required fields."""
+    """Load a checkpoint of the given `kind` and check its required fields (dotted: ``config.model.views``)."""
     path = Path(path)
     if not path.is_file():
         raise CheckpointError(f"{path}: checkpoint not found")
@@ -46,6 +46,34 @@ def load_checkpoint(path: str | Path, kind: str, required: tuple[str, ...] = ())
         found = state.get("kind") if isinstance(state, dict) else type(state).__name__
         raise CheckpointError(f"{path}: kind is {found!r}, expected a {kind!r} checkpoint")
     for key in required:
-        if key not in state:
-            raise CheckpointError(f"{path}: field {key!r} is missing")
+        node = state
+        for part in key.split("."):
+            if not isinstance(node, dict) or part not in node:
+                raise CheckpointError(f"{path}: field {key!r} is missing (a {kind!r} checkpoint of another "
+                                      f"version, or not written by CleanNav)")
+            node = node[part]
     return state
+
+
+def _leaves(tree: Any, prefix: str = "") -> dict[str, Any]:
+    if not isinstance(tree, dict) or not tree:
+        return {prefix: tree}
+    return {k: v for key, value in tree.items() for k, v in _leaves(value, f"{prefix}{key}.").items()}
+
+
+def check_same_config(path: str | Path, saved: dict, current: dict, may_change: tuple[str, ...]) -> None:
+    """A resume goes on with the settings it was started with: any other difference names the field.
+
+    `may_change` lists the dotted fields (or their parents) that a resume may set anew (a longer run,
+    another logger, another device).
+    """
+    saved_leaves, current_leaves = _leaves(saved), _leaves(current)
+    for key in sorted(saved_leaves.keys() | current_leaves.keys()):
+        name = key.rstrip(".")
+        if any(name == field or name.startswith(field + ".") for field in may_change):
+            continue
+        before, now = saved_leaves.get(key, "<not set>"), current_leaves.get(key, "<not set>")
+        if before != now:
+            raise CheckpointError(f"{path}: config.{name} is {before!r} in the checkpoint but {now!r} now; a resume "
+                                  f"keeps the run's settings (only {', '.join(may_change)} may change): drop the "
+                                  f"override, or start a new run in another out")

@@ -5,6 +5,10 @@ Readable top to bottom in `train_d3qn`; the parts come from `cleannav.d3qn_setup
 
 from __future__ import annotations
 
+import errno
+import random
+import secrets
+import shutil
 import time
 from pathlib import Path
 
@@ -17,11 +21,11 @@ from torchrl.collectors import Collector
 from torchrl.envs import ExplorationType, TransformedEnv, set_exploration_type
 from tqdm import tqdm
 
-from cleannav.checkpoint import load_checkpoint, refuse_overwrite, save_checkpoint
+from cleannav.checkpoint import CheckpointError, check_same_config, load_checkpoint, refuse_overwrite, save_checkpoint
 from cleannav.config_ranges import Range, check_ranges
 from cleannav.d3qn_setup import make_env, make_exploration, make_loss, make_model, make_replay, replay_keys
 from cleannav.fcrn_training import pick_device
-from cleannav.io import atomic_write
+from cleannav.io import atomic_write, disk_full
 from cleannav.loggers import log_image, log_video_file, make_logger
 from cleannav.perception import load_perception_model
 from cleannav.route_map import draw_route_map, route_from_rollout
@@ -112,8 +116,9 @@ def train_d3qn(cfg: DictConfig) -> dict:
     """Train D3QNI2 by `cfg`; returns the per-episode history and the wall time.
 
     Every `checkpoint.every` episodes an atomic checkpoint holds the networks (online and target),
-    optimizer, counters, epsilon, RNG states and logger run (and the replay buffer when
-    `checkpoint.replay`); `resume=true` continues from it.
+    optimizer, counters, epsilon, every RNG state and the logger run (and, when `checkpoint.replay`,
+    names the replay buffer saved beside it); `resume=true` continues from it, and with the replay
+    saved and one collector frame per batch a killed and resumed run repeats an uninterrupted one.
     """
     check_ranges(cfg, CONFIG_SOURCE, RANGES)
     out = Path(cfg.out)
@@ -122,9 +127,20 @@ def train_d3qn(cfg: DictConfig) -> dict:
     device = pick_device(cfg.device)
     OmegaConf.set_struct(cfg, False)
     cfg.device_resolved = str(device)
-    torch.manual_seed(cfg.seed)
+    state = _load_resume(path, cfg) if cfg.resume else None
+    seed_everything(cfg.seed)
     fcrno2 = load_perception_model(cfg.perception, cfg.fcrno2_checkpoint, device)
     env = make_env(cfg, fcrno2)
+    eval_env = make_env(cfg, fcrno2, world=cfg.world)
+    try:
+        return _train(cfg, out, state, device, env, eval_env)
+    finally:
+        env.close(raise_if_closed=False)
+        eval_env.close(raise_if_closed=False)
+
+
+def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device, env: TransformedEnv,
+           eval_env: TransformedEnv) -> dict:
     actor = make_model(cfg, env).to(device)
     actor(env.reset().to(device))
     explore, egreedy = make_exploration(cfg, actor, env)
@@ -133,25 +149,25 @@ def train_d3qn(cfg: DictConfig) -> dict:
     replay = make_replay(cfg, out)
     keys = replay_keys(cfg)
     episodes, frames, updates, seconds, history, logger_state = 0, 0, 0, 0.0, [], None
-    if cfg.resume:
-        state = load_checkpoint(path, CHECKPOINT_KIND, ("loss", "optimizer", "egreedy", "counters", "rng", "history"))
+    if state is not None:
         loss_module.load_state_dict(state["loss"])
         optimizer.load_state_dict(state["optimizer"])
         egreedy.load_state_dict(state["egreedy"])
         episodes, frames, updates = (state["counters"][k] for k in ("episodes", "frames", "updates"))
         seconds = state["counters"].get("seconds", 0.0)
         history, logger_state = list(state["history"]), state.get("logger")
-        torch.set_rng_state(state["rng"]["torch"])
-        env.base_env.set_rng_state(state["rng"]["env"], episodes)
-        if state.get("replay_saved") and (out / "replay_state").exists():
-            replay.loads(str(out / "replay_state"))
+        env.base_env.load_resume_state(state["rng"]["env"])
+        eval_env.base_env.load_resume_state(state["rng"]["eval_env"])
+        _load_replay(replay, out, out / "checkpoint.pt", state.get("replay"))
     logger = make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode,
-                         state=logger_state, config=OmegaConf.to_container(cfg, resolve=True))
-    eval_env = make_env(cfg, fcrno2, world=cfg.world)
+                         state=logger_state, config=OmegaConf.to_container(cfg, resolve=True),
+                         resume_step=frames if state is not None else None)
     total = cfg.max_frames - frames if cfg.max_frames else -1
     collector = Collector(env, explore, frames_per_batch=cfg.collector.frames_per_batch, total_frames=total,
                           device=device, exploration_type=ExplorationType.RANDOM,
                           auto_register_policy_transforms=True)
+    if state is not None:  # after the collector's start-up reset, which replays the saved episode start
+        set_rng_states(state["rng"])
     bar = tqdm(total=cfg.episodes, initial=episodes, desc="episodes", unit="ep")
     began, start_frames, losses, tracker = time.perf_counter(), frames, [], EpisodeTracker()
 
@@ -159,7 +175,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
         return seconds + time.perf_counter() - began
 
     def save() -> None:
-        _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
+        _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, (env, eval_env), replay, logger, history,
                     {"episodes": episodes, "frames": frames, "updates": updates, "seconds": trained_seconds()})
 
     explore.active = episodes < cfg.random_episodes
@@ -219,15 +235,94 @@ def summarize(result: dict) -> dict:
             "reward_last_50": float(np.mean(rewards[-50:])) if rewards else float("nan")}
 
 
-def _checkpoint(cfg: DictConfig, out: Path, actor, loss_module, optimizer, egreedy, env, replay, logger, history,
+def seed_everything(seed: int) -> None:
+    """Seed every global RNG the loop draws from: torch (exploration), numpy (torchrl's prioritized
+    sampler draws from the global numpy RNG) and Python's."""
+    torch.manual_seed(seed)
+    np.random.seed(seed)
+    random.seed(seed)
+
+
+def rng_states() -> dict:
+    """The global RNG states as checkpoint data that `weights_only=True` loads (tensors, ints, lists)."""
+    kind, keys, pos, has_gauss, gauss = np.random.get_state()
+    return {"torch": torch.get_rng_state(), "python": random.getstate(),
+            "numpy": {"keys": torch.from_numpy(keys.astype(np.int64)), "pos": int(pos), "has_gauss": int(has_gauss),
+                      "gauss": float(gauss)}}
+
+
+def set_rng_states(states: dict) -> None:
+    """Restore `rng_states()`."""
+    torch.set_rng_state(states["torch"])
+    random.setstate(_as_tuple(states["python"]))
+    n = states["numpy"]
+    np.random.set_state(("MT19937", n["keys"].numpy().astype(np.uint32), n["pos"], n["has_gauss"], n["gauss"]))
+
+
+def _as_tuple(value):
+    """random.getstate() is nested tuples; a checkpoint may hand them back as lists."""
+    return tuple(_as_tuple(v) for v in value) if isinstance(value, (list, tuple)) else value
+
+
+REQUIRED = ("config", "loss", "optimizer", "egreedy", "history", "counters.episodes", "counters.frames",
+            "counters.updates", "rng.torch", "rng.numpy", "rng.python", "rng.env", "rng.eval_env")
+MAY_CHANGE = ("episodes", "max_frames", "max_minutes", "eval", "checkpoint.every", "logger", "device",
+              "device_resolved", "resume", "out")
+"""Settings a resume may set anew; every other one must be the run's own (shapes, rewards, schedules)."""
+
+
+def _load_resume(path: Path, cfg: DictConfig) -> dict:
+    """The checkpoint to resume, checked field by field and against the settings asked for now."""
+    state = load_checkpoint(path, CHECKPOINT_KIND, REQUIRED)
+    check_same_config(path, state["config"], OmegaConf.to_container(cfg, resolve=True), MAY_CHANGE)
+    return state
+
+
+def _load_replay(replay, out: Path, path: Path, saved: dict | None) -> None:
+    """Load the replay buffer the checkpoint names, and check that it is the one saved with it."""
+    if saved is None:
+        return
+    folder = out / saved["dir"]
+    if not folder.is_dir():
+        raise CheckpointError(f"{path}: field 'replay.dir' names {folder}, which is missing; restore that folder "
+                              f"or start a new run in another out")
+    try:
+        replay.loads(str(folder))
+    except Exception as err:
+        raise CheckpointError(f"{folder}: cannot load the replay buffer saved with {path} ({err})") from err
+    if len(replay) != saved["length"]:
+        raise CheckpointError(f"{folder}: holds {len(replay)} transitions, but {path} field 'replay.length' says "
+                              f"{saved['length']}: the two were not saved together")
+
+
+def _save_replay(replay, out: Path) -> dict:
+    """Dump the replay buffer into a new folder of its own (a temp name, then a rename)."""
+    name = f"replay_state-{secrets.token_hex(4)}"
+    tmp = out / f".{name}.tmp"
+    try:
+        replay.dumps(str(tmp))
+    except BaseException as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if isinstance(err, OSError) and err.errno == errno.ENOSPC:
+            raise disk_full(out / name) from err
+        raise
+    tmp.rename(out / name)
+    return {"dir": name, "length": len(replay)}
+
+
+def _checkpoint(cfg: DictConfig, out: Path, actor, loss_module, optimizer, egreedy, envs, replay, logger, history,
                 counters: dict) -> None:
-    if cfg.checkpoint.replay:
-        replay.dumps(str(out / "replay_state"))
+    """Write the replay buffer (when asked) and then the checkpoint that names it; only then remove the
+    older buffers. A kill at any moment leaves a checkpoint and the buffer saved with it."""
+    saved = _save_replay(replay, out) if cfg.checkpoint.replay else None
+    env, eval_env = envs
     save_checkpoint(out / "checkpoint.pt", {
         "kind": CHECKPOINT_KIND, "config": OmegaConf.to_container(cfg, resolve=True),
         "actor": actor.state_dict(), "loss": loss_module.state_dict(),
         "optimizer": optimizer.state_dict(), "egreedy": egreedy.state_dict(), "counters": counters,
-        "rng": {"torch": torch.get_rng_state(), "env": env.base_env.rng_state()},
-        "logger": logger.state_dict() if logger is not None else None, "history": history,
-        "replay_saved": bool(cfg.checkpoint.replay),
+        "rng": {**rng_states(), "env": env.base_env.resume_state(), "eval_env": eval_env.base_env.resume_state()},
+        "logger": logger.state_dict() if logger is not None else None, "history": history, "replay": saved,
     })
+    for old in out.glob("*replay_state*"):
+        if saved is None or old.name != saved["dir"]:
+            shutil.rmtree(old, ignore_errors=True)

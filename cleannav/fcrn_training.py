@@ -17,7 +17,8 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDict
 from tqdm import tqdm, trange
 
-from cleannav.checkpoint import CheckpointError, load_checkpoint, refuse_overwrite, save_checkpoint
+from cleannav.checkpoint import (CheckpointError, check_same_config, load_checkpoint, refuse_overwrite,
+                                 save_checkpoint)
 from cleannav.dataset import load_split
 from cleannav.io import atomic_write_bytes
 from cleannav.loggers import log_image, make_logger
@@ -26,6 +27,8 @@ from cleannav.metrics import DepthMetrics, DirtMetrics
 from modules.fcrn import FCRNO2, FCRNConfig, make_fcrn
 
 CHECKPOINT_KIND = "fcrno2"
+MAY_CHANGE = ("optim.epochs", "time_limit_min", "log_images", "logger", "device", "resume", "out", "data")
+"""Settings a resume may set anew (a longer run, the dataset moved); the others must be the run's own."""
 DEPTH_VIEW_MAX = 8.0
 """Depth pictures map 0..8 m onto the colour scale."""
 
@@ -176,16 +179,19 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
     epoch, step, history, logger_state = 0, 0, [], None
     refuse_overwrite(path, cfg.resume)
     if cfg.resume:
-        state = load_checkpoint(path, CHECKPOINT_KIND, ("model_config", "model", "optimizer", "epoch", "step"))
+        state = load_checkpoint(path, CHECKPOINT_KIND, ("config", "model_config", "model", "optimizer", "epoch", "step",
+                                                        "history", "rng"))
+        check_same_config(path, state["config"], OmegaConf.to_container(cfg, resolve=True), MAY_CHANGE)
         if state["model_config"] != model_config_dict(model):
             raise CheckpointError(f"{path}: field 'model_config' {state['model_config']} differs from the "
                                   f"config asked for now {model_config_dict(model)}")
         model.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
-        epoch, step, history = state["epoch"], state["step"], list(state.get("history", []))
+        epoch, step, history = state["epoch"], state["step"], list(state["history"])
         logger_state, _ = state.get("logger"), torch.set_rng_state(state["rng"])
     logger = make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode,
-                         state=logger_state, config=OmegaConf.to_container(cfg, resolve=True))
+                         state=logger_state, config=OmegaConf.to_container(cfg, resolve=True),
+                         resume_step=step if cfg.resume else None)
     began, generator = time.perf_counter(), torch.Generator()
     for epoch in trange(epoch, cfg.optim.epochs, desc="epochs", initial=epoch, total=cfg.optim.epochs):
         model.train()
@@ -212,7 +218,8 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
             log_image(logger, out, "val/samples", sample_grid(model, val, device, cfg.loss.dirt_threshold,
                                                              cfg.log_images), step)
         save_checkpoint(path, {
-            "kind": CHECKPOINT_KIND, "model_config": model_config_dict(model), "model": model.state_dict(),
+            "kind": CHECKPOINT_KIND, "config": OmegaConf.to_container(cfg, resolve=True),
+            "model_config": model_config_dict(model), "model": model.state_dict(),
             "optimizer": optimizer.state_dict(), "epoch": epoch + 1, "step": step, "history": history,
             "rng": torch.get_rng_state(), "logger": logger.state_dict() if logger is not None else None,
         })

@@ -8,14 +8,20 @@ from typing import Any, Mapping
 import numpy as np
 from torchrl.record.loggers import CSVLogger, Logger, WandbLogger
 
+from cleannav.io import atomic_write_bytes
 from cleannav.plots import save_png
 
 BACKENDS = ("wandb", "csv", "none")
 
 
 def make_logger(backend: str, out: str | Path, name: str, project: str = "cleannav", mode: str = "offline",
-                state: Mapping[str, Any] | None = None, config: dict | None = None) -> Logger | None:
-    """A logger writing under `out`; `state` (from `logger.state_dict()`) resumes the same run."""
+                state: Mapping[str, Any] | None = None, config: dict | None = None,
+                resume_step: int | None = None) -> Logger | None:
+    """A logger writing under `out`; `state` (from `logger.state_dict()`) resumes the same run.
+
+    On a resume from the checkpoint taken at `resume_step`, CSV rows logged after it (by the run that
+    was killed) are dropped, so the resumed run does not log those steps twice.
+    """
     if backend not in BACKENDS:
         raise ValueError(f"logger.backend: unknown backend {backend!r} (known: {', '.join(BACKENDS)})")
     if mode not in ("offline", "online"):
@@ -24,6 +30,8 @@ def make_logger(backend: str, out: str | Path, name: str, project: str = "cleann
     if backend == "none":
         return None
     if backend == "csv":
+        if resume_step is not None:
+            prune_csv_log(out / "csv", resume_step)
         logger: Logger = CSVLogger(name, log_dir=str(out / "csv"))
     else:
         run_id = state.get("id") if state else None
@@ -32,6 +40,15 @@ def make_logger(backend: str, out: str | Path, name: str, project: str = "cleann
     if state:
         logger.load_state_dict(state)
     return logger
+
+
+def prune_csv_log(folder: Path, last_step: int) -> None:
+    """Drop the rows after `last_step` from every scalar file of torchrl's CSVLogger (`step,value` lines)."""
+    for path in folder.rglob("scalars/**/*.csv"):
+        lines = path.read_text().splitlines(keepends=True)
+        kept = [line for line in lines if line.strip() and int(float(line.split(",", 1)[0])) <= last_step]
+        if len(kept) < len(lines):
+            atomic_write_bytes(path, "".join(kept).encode())
 
 
 def log_image(logger: Logger | None, out: str | Path, name: str, image: np.ndarray, step: int) -> Path:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import copy
 import dataclasses
 import math
 from pathlib import Path
@@ -91,6 +92,7 @@ class CleaningEnv(EnvBase):
         self.world = self.base_world
         self._episode = 0
         self._rng = np.random.default_rng(seed)
+        self._before_reset: dict | None = None
         self._make_specs(width, height)
 
     def _make_specs(self, width: int, height: int) -> None:
@@ -123,6 +125,8 @@ class CleaningEnv(EnvBase):
         return len(new)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
+        self._before_reset = {"rng": copy.deepcopy(self._rng.bit_generator.state), "episode": self._episode,
+                              "layout": self.layout.state()}
         world = self.layout.layout(self.base_world, self._episode, self._rng)
         if world is not self.world:
             self.scene.set_dirt(world)
@@ -195,14 +199,19 @@ class CleaningEnv(EnvBase):
         diff[: int(round(DIRT_CROP_TOP * diff.shape[0]))] = 0.0
         return diff
 
-    def rng_state(self) -> dict:
-        """The env's random state (start yaws, layouts), for checkpoints."""
-        return self._rng.bit_generator.state
+    def resume_state(self) -> dict:
+        """What replays the current episode from its reset, for checkpoints: the random state (start yaw,
+        layouts), the episode counter and the layout in use, all as they were just before that reset."""
+        if self._before_reset is None:
+            return {"rng": copy.deepcopy(self._rng.bit_generator.state), "episode": self._episode,
+                    "layout": self.layout.state()}
+        return copy.deepcopy(self._before_reset)
 
-    def set_rng_state(self, state: dict, episodes: int) -> None:
-        """Restore `rng_state()` and the episode counter that drives the layout schedule."""
-        self._rng.bit_generator.state = state
-        self._episode = episodes
+    def load_resume_state(self, state: dict) -> None:
+        """Restore `resume_state()`: the next reset starts the episode it was taken in, as it started then."""
+        self._rng.bit_generator.state = state["rng"]
+        self._episode = state["episode"]
+        self.layout.load_state(self.base_world, state["layout"])
 
     @property
     def sim_seconds(self) -> float:

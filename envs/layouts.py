@@ -66,3 +66,11 @@ class LayoutSchedule:
                 self._tiles[base.name] = free_dirt_tiles(base)
             self._current = random_dirt_layout(base, rng, self.n_min, self.n_max, self._tiles[base.name])
         return self._current
+
+    def state(self) -> list[list[float]] | None:
+        """The random layout now in use (its dirt spots), or None; plain data for a checkpoint."""
+        return None if self._current is None else [list(spot) for spot in self._current.dirt]
+
+    def load_state(self, base: World, state: list[list[float]] | None) -> None:
+        """Use again the layout `state()` described, in the room of `base`."""
+        self._current = None if state is None else base.with_dirt([tuple(spot) for spot in state])

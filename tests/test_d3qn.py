@@ -15,7 +15,7 @@ from tensordict import TensorDict
 from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
-from cleannav.checkpoint import save_checkpoint
+from cleannav.checkpoint import CheckpointError, save_checkpoint
 from cleannav.d3qn_setup import make_loss, make_model, make_replay
 from cleannav.d3qn_training import EpisodeTracker, summarize, train_d3qn
 from cleannav.fcrn_training import load_fcrno2, model_config_dict
@@ -227,3 +227,75 @@ def test_bad_preset_name_is_clear():
                          capture_output=True, text=True, timeout=120)
     assert out.returncode != 0
     assert "table1_9" in out.stderr and "table1_2" in out.stderr
+
+
+RESUME = ["perception=ground_truth", "replay.storage=memmap", "replay.capacity=400", "random_episodes=1",
+          "eval.every=0", "checkpoint.every=2", "checkpoint.replay=true", "max_episode_steps=25",
+          "optim.batch_size=4", "logger.backend=csv", "episodes=4"]
+DETERMINISTIC = ("episode", "frames", "reward", "length", "dirt_visited", "bumps", "updates", "epsilon", "loss")
+
+
+def _curve(result: dict) -> list[tuple]:
+    return [tuple(h[k] for k in DETERMINISTIC) for h in result["history"]]
+
+
+def test_a_kill_during_a_save_then_resume_repeats_the_uninterrupted_run(write_world, tiny_raw, tmp_path, monkeypatch):
+    """The run is killed while it writes its second checkpoint, after its replay buffer is already on
+    disk: the resume finds the first checkpoint with the buffer saved beside it, and goes on exactly as
+    a run that was never stopped (same rewards, lengths, losses), logging each episode once. Random start
+    yaws and a random layout kept over 3 episodes make the env's own state part of what must resume."""
+    import cleannav.d3qn_training as training
+    tiny_raw["start"]["yaw"] = "random"
+    tiny_path = write_world(tiny_raw)
+    common = [*RESUME, f"world={tiny_path}", "layout.kind=random", "layout.warmup=1", "layout.every=3",
+              "layout.n_min=2", "layout.n_max=4"]
+    whole = train_d3qn(config(*common, f"out={tmp_path / 'whole'}"))
+    assert len(whole["history"]) == 4 and whole["frames"] >= 8
+
+    saves, real_save = [], training.save_checkpoint
+
+    def killed_on_the_second_save(path, state):
+        saves.append(state["replay"])
+        if len(saves) == 2:
+            raise KeyboardInterrupt  # the kill: the new replay folder is written, the checkpoint is not
+        return real_save(path, state)
+    out = tmp_path / "killed"
+    monkeypatch.setattr(training, "save_checkpoint", killed_on_the_second_save)
+    with pytest.raises(KeyboardInterrupt):
+        train_d3qn(config(*common, f"out={out}"))
+    monkeypatch.undo()
+    assert (out / saves[1]["dir"]).is_dir() and saves[1]["length"] > saves[0]["length"]
+    state = torch.load(out / "checkpoint.pt", weights_only=True)
+    assert state["counters"]["episodes"] == 2 and state["replay"] == saves[0]
+    resumed = train_d3qn(config(*common, f"out={out}", "resume=true"))
+    assert _curve(resumed) == _curve(whole)
+    assert [p.name for p in out.glob("*replay_state*")] == [torch.load(out / "checkpoint.pt", weights_only=True)["replay"]["dir"]]
+    rows = (next(out.rglob("scalars/train/reward.csv"))).read_text().splitlines()
+    assert [int(r.split(",")[0]) for r in rows] == [h["frames"] for h in whole["history"]]
+
+
+def test_a_mismatched_replay_or_config_is_refused_on_resume(tiny_path, tmp_path):
+    common = [*RESUME, f"world={tiny_path}", f"out={tmp_path}"]
+    train_d3qn(config(*common, "episodes=2"))
+    path = tmp_path / "checkpoint.pt"
+    with pytest.raises(CheckpointError, match=r"checkpoint\.pt: config\.model\.views is \['depth', 'dirt'\] in the "
+                                              r"checkpoint but \['dirt'\] now"):
+        train_d3qn(config(*common, "resume=true", "model.views=[dirt]"))
+    state = torch.load(path, weights_only=True)
+    state["replay"]["length"] += 40
+    save_checkpoint(path, state)
+    with pytest.raises(CheckpointError, match=rf"holds {state['replay']['length'] - 40} transitions, but .*checkpoint"
+                                              r"\.pt field 'replay\.length' says"):
+        train_d3qn(config(*common, "resume=true"))
+    del state["counters"]["frames"]
+    save_checkpoint(path, state)
+    with pytest.raises(CheckpointError, match=r"checkpoint\.pt: field 'counters\.frames' is missing"):
+        train_d3qn(config(*common, "resume=true"))
+
+
+def test_training_closes_its_envs(tiny_path, tmp_path):
+    import pybullet as p
+    before = sum(p.isConnected(i) for i in range(256))
+    train_d3qn(config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "logger.backend=none",
+                      "replay.storage=memory", "episodes=1", "eval.every=0", "max_episode_steps=10"))
+    assert sum(p.isConnected(i) for i in range(256)) == before

@@ -47,7 +47,7 @@ def test_training_smoke_checkpoint_and_resume(data, tmp_path):
     assert second["epochs"] == 2 and [h["epoch"] for h in state["history"]] == [1, 2]
     model = load_fcrno2(out / "checkpoint.pt")
     assert model.config.L == 2 and model.config.tasks == ("depth", "dirt") and not model.training
-    with pytest.raises(CheckpointError, match="differs from the config asked for now"):
+    with pytest.raises(CheckpointError, match=r"checkpoint\.pt: config\.model\.L is 2 in the checkpoint but 3 now"):
         train_fcrno2(config(**common, **{"optim.epochs": 3, "resume": True, "model.L": 3}))
 
 
