@@ -4,6 +4,7 @@ seeded start orientation each, until all dirt is visited or the step cap ("did n
 from __future__ import annotations
 
 import json
+import tempfile
 import time
 from pathlib import Path
 
@@ -59,13 +60,44 @@ def averages(runs: list[dict]) -> dict:
             "dirt_visited": mean("dirt_visited", runs)}
 
 
+def row_names(specs: list[str]) -> list[str]:
+    """A unique table row per policy: its name, a checkpoint's stem (its folder's name for `checkpoint.pt`),
+    and a `-2`, `-3` ... suffix where two would still share one."""
+    names: list[str] = []
+    for spec in specs:
+        path = Path(spec)
+        base = (path.parent.name if path.stem == "checkpoint" else path.stem) if spec.endswith(".pt") else spec
+        name, k = base, 1
+        while name in names:
+            k += 1
+            name = f"{base}-{k}"
+        names.append(name)
+    return names
+
+
+def prepare_out(out: Path) -> None:
+    """Check that `out` takes files before any run, and remove the route maps of an earlier evaluation."""
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+        with tempfile.TemporaryFile(dir=out):
+            pass
+    except OSError as err:
+        raise ValueError(f"out: cannot write into {out} ({err.strerror or err})") from err
+    for old in (out / "routes").glob("*_run*.png"):
+        old.unlink()
+
+
 def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: int = 100_000, seed: int = 0,
              progress=None) -> dict:
     """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure."""
+    if isinstance(specs, str) or not specs:
+        raise ValueError(f"policies: expected a non-empty list of policies, got {specs!r}")
+    if runs < 1 or max_steps < 1:
+        raise ValueError(f"runs, max_steps: need at least 1 each, got {runs}, {max_steps}")
     policies = [make_policy(spec, i) for i, spec in enumerate(specs)]
+    prepare_out(out)
     results: dict[str, dict] = {}
-    for spec, policy in zip(specs, policies):
-        name = Path(spec).parent.name if spec.endswith(".pt") else spec
+    for name, spec, policy in zip(row_names(specs), specs, policies):
         env, rows = policy.make_env(world, max_steps), []
         for k in range(runs):
             env.set_seed(seed + k)

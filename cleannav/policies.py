@@ -14,7 +14,7 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from cleannav.checkpoint import CheckpointError, load_checkpoint
-from cleannav.d3qn_setup import make_env, make_model
+from cleannav.d3qn_setup import ACTING_FIELDS, make_env, make_model
 from cleannav.d3qn_training import CHECKPOINT_KIND
 from cleannav.perception import load_perception_model
 from cleannav.oracle import Planner, plan_tour
@@ -139,7 +139,8 @@ class CheckpointPolicy:
     looks = True
 
     def __init__(self, path: str | Path, device: str = "cpu") -> None:
-        self.state = load_checkpoint(path, CHECKPOINT_KIND, ("config", "actor"))
+        fields = ("actor", *(f"config.{key}" for key in ACTING_FIELDS))
+        self.state = load_checkpoint(path, CHECKPOINT_KIND, fields)
         self.cfg = OmegaConf.create(self.state["config"])
         self.cfg.device_resolved = device
         self.fcrno2 = load_perception_model(self.cfg.perception, self.cfg.fcrno2_checkpoint, device)

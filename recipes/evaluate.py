@@ -8,20 +8,26 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
+from cleannav.config_ranges import Range, check_ranges
 from cleannav.evaluation import evaluate, log_results, table
 from cleannav.loggers import make_logger
 from envs import load_world
 
+RANGES = {"runs": Range(1, integer=True), "max_steps": Range(1, integer=True), "seed": Range(0, integer=True)}
+
 
 @hydra.main(config_path="config", config_name="evaluate", version_base=None)
 def main(cfg: DictConfig) -> None:
+    check_ranges(cfg, "recipes/config/evaluate.yaml (with its overrides)", RANGES)
+    # `policies=random` (no brackets) is one policy, not the letters of its name
+    policies = [cfg.policies] if isinstance(cfg.policies, str) else list(cfg.policies)
     world, out = load_world(cfg.world), Path(cfg.out)
 
     def progress(name: str, k: int, row: dict) -> None:
         print(f"{name} run {k + 1}: {row['steps']} steps, {row['bumps']} bumps, "
               f"dirt {row['dirt_visited']}/{row['dirt_total']}, {row['wall_seconds']:.1f} s", flush=True)
 
-    results = evaluate(world, list(cfg.policies), cfg.runs, out, cfg.max_steps, cfg.seed, progress)
+    results = evaluate(world, policies, cfg.runs, out, cfg.max_steps, cfg.seed, progress)
     log_results(make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode),
                 results, out)
     print(table(results))

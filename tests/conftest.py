@@ -55,3 +55,22 @@ def small_disk(tmp_path: Path):
     yield folder if mounted else None
     if mounted:
         subprocess.run(["umount", str(folder)], check=True)
+
+
+@pytest.fixture
+def read_only_dir(tmp_path: Path):
+    """A folder nothing can be written into: a read-only tmpfs for root (whom modes do not stop), else mode 0555."""
+    import os
+    import subprocess
+    folder = tmp_path / "read_only"
+    folder.mkdir()
+    if os.geteuid() != 0:
+        folder.chmod(0o555)
+        yield folder
+        folder.chmod(0o755)
+        return
+    if subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(folder)],
+                      capture_output=True).returncode != 0:
+        pytest.skip("root without the right to mount a read-only tmpfs: no read-only folder to test with")
+    yield folder
+    subprocess.run(["umount", str(folder)], check=True)

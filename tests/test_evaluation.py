@@ -103,6 +103,13 @@ def test_a_trained_checkpoint_acts_through_its_perception_stack(tiny_path, tmp_p
     results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], 1, tmp_path / "eval", max_steps=25)
     run = results[tmp_path.name]["runs"][0]
     assert run["steps"] <= 25 and run["dirt_total"] == 2
+    import shutil
+    (tmp_path / "a").mkdir()
+    for name in ("x.pt", "y.pt"):  # two checkpoints in one folder: one row each
+        shutil.copy(tmp_path / "checkpoint.pt", tmp_path / "a" / name)
+    both = evaluate(load_world(tiny_path), [str(tmp_path / "a" / "x.pt"), str(tmp_path / "a" / "y.pt")], 1,
+                    tmp_path / "eval2", max_steps=5)
+    assert list(both) == ["x", "y"]
 
 
 def test_oracle_planner_in_a_crowded_or_impossible_room():
@@ -114,3 +121,40 @@ def test_oracle_planner_in_a_crowded_or_impossible_room():
     assert planner.path((0.0, 0.0), (0.05, 0.05)).shape[1] == 2
     with pytest.raises(ValueError, match=r"world 'tight' .*no free floor where the robot \(radius 0.18 m\) fits"):
         Planner(World("tight", 0.3, 0.3, Start(0.0, 0.0, 0.0), (), ()))
+
+
+def test_row_names_are_unique():
+    from cleannav.evaluation import row_names
+    assert row_names(["a/x.pt", "a/y.pt", "runs/t2/checkpoint.pt", "other/t2/checkpoint.pt", "random", "random"]) == \
+        ["x", "y", "t2", "t2-2", "random", "random-2"]
+
+
+def test_bad_runs_and_unbracketed_policies_in_the_recipe(tiny_path, tmp_path):
+    def run(*args):
+        return subprocess.run([sys.executable, "recipes/evaluate.py", f"world={tiny_path}", f"out={tmp_path}",
+                               "max_steps=50", *args], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    for runs in ("0", "-1"):
+        bad = run(f"runs={runs}")
+        assert bad.returncode != 0 and f"evaluate.yaml (with its overrides): runs must be an integer >= 1, got {runs}" \
+            in bad.stderr
+        assert not (tmp_path / "results.json").exists()
+    one = run("policies=random", "runs=1")
+    assert one.returncode == 0, one.stderr[-2000:]
+    assert list(json.loads((tmp_path / "results.json").read_text())) == ["random"]
+
+
+def test_out_is_checked_before_any_run_and_stale_route_maps_go(tiny_path, tmp_path, read_only_dir):
+    world = load_world(tiny_path)
+    with pytest.raises(ValueError, match=rf"out: cannot write into {read_only_dir}/eval"):
+        evaluate(world, ["random"], 1, read_only_dir / "eval", max_steps=20)
+    (tmp_path / "routes").mkdir()
+    (tmp_path / "routes" / "old_policy_run3.png").write_bytes(b"from an earlier evaluation")
+    evaluate(world, ["random"], 1, tmp_path, max_steps=20)
+    assert sorted(p.name for p in (tmp_path / "routes").iterdir()) == ["random_run1.png"]
+
+
+def test_a_checkpoint_with_wrong_content_names_the_field(tmp_path):
+    from cleannav.checkpoint import save_checkpoint
+    path = save_checkpoint(tmp_path / "x.pt", {"kind": "d3qni2", "actor": {}, "config": {"image": {"width": 160}}})
+    with pytest.raises(CheckpointError, match=r"x\.pt: field 'config\.perception' is missing"):
+        make_policy(str(path))
