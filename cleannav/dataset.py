@@ -13,8 +13,11 @@ made. Only a finished collection is renamed to `<out>`: a folder there is always
 from __future__ import annotations
 
 import dataclasses
+import errno
 import json
 import math
+import os
+import shutil
 import time
 from pathlib import Path
 from typing import Iterator
@@ -24,7 +27,7 @@ import torch
 from tensordict import TensorDict
 from tqdm import tqdm
 
-from cleannav.io import atomic_write_bytes
+from cleannav.io import atomic_write_bytes, disk_full, free_bytes
 from envs import CleaningEnv, LayoutSchedule, load_world
 from envs.geometry import FreeSpace
 from envs.robot import N_ACTIONS
@@ -116,7 +119,14 @@ def _frame(td: TensorDict) -> dict[str, torch.Tensor]:
             "dirt": (td["dirt_gt"] * 255).round().to(torch.uint8)}
 
 
+def frame_bytes(cfg: CollectConfig) -> int:
+    """Bytes one frame takes on disk: RGB uint8, depth float16, dirt uint8, the trajectory number."""
+    return cfg.height * cfg.width * (3 + 2 + 1) + 4
+
+
 def _empty_split(path: Path, n: int, cfg: CollectConfig) -> TensorDict:
+    """A split's memmaps with their disk blocks reserved (no sparse files: a full disk fails here, not with a
+    SIGBUS mid-collection), built under a temp name and renamed, so a split folder is always whole."""
     h, w = cfg.height, cfg.width
     template = TensorDict({
         "rgb": torch.zeros(1, h, w, 3, dtype=torch.uint8).expand(n, h, w, 3),
@@ -124,57 +134,120 @@ def _empty_split(path: Path, n: int, cfg: CollectConfig) -> TensorDict:
         "dirt": torch.zeros(1, 1, h, w, dtype=torch.uint8).expand(n, 1, h, w),
         "trajectory": torch.zeros(1, dtype=torch.int32).expand(n),
     }, [n])
-    return template.memmap_like(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        template.memmap_like(tmp)
+        for file in tmp.rglob("*.memmap"):
+            with open(file, "r+b") as f:
+                os.posix_fallocate(f.fileno(), 0, file.stat().st_size)
+    except OSError as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if err.errno == errno.ENOSPC:
+            raise disk_full(path, n * frame_bytes(cfg)) from err
+        raise
+    tmp.rename(path)
+    return TensorDict.load_memmap(path)
+
+
+def _check_room(out: Path, partial: Path, cfg: CollectConfig) -> None:
+    """Refuse a collection the disk cannot hold, before anything is written."""
+    needed = cfg.frames * frame_bytes(cfg)
+    if partial.exists():
+        needed -= sum(f.stat().st_blocks * 512 for f in partial.rglob("*.memmap"))
+    if needed > free_bytes(out.parent):
+        raise disk_full(out, needed)
 
 
 def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
-    """Collect (or resume collecting) a dataset into `out`; returns `out`."""
+    """Collect (or resume collecting) a dataset into `out`; returns `out`.
+
+    Everything is checked before the first file is written (the worlds, the free disk space); a
+    collection killed at any moment resumes, or says what to delete.
+    """
     out = Path(out)
     partial = out.with_name(out.name + ".partial")
     if out.exists():
         raise FileExistsError(f"{out}: a finished dataset is already there; choose another `out` or delete it")
+    worlds = {"train": load_world(cfg.train_world), "test": load_world(cfg.test_world)}
+    if (partial / "meta.json").exists():  # killed while it was being renamed: it is complete
+        return _finish(partial, out)
+    _check_room(out, partial, cfg)
     state = _open_progress(partial, cfg)
     counts = cfg.counts()
-    splits = {s: (TensorDict.load_memmap(partial / s) if (partial / s).exists() else _empty_split(partial / s, counts[s], cfg))
-              for s in SPLITS}
-    worlds = {"train": load_world(cfg.train_world), "test": load_world(cfg.test_world)}
+    splits = {s: _open_split(partial, s, counts[s], state, cfg) for s in SPLITS}
     began, new_frames = time.perf_counter(), 0
     bar = tqdm(total=cfg.frames, initial=sum(state["frames"].values()), desc="collect", unit="frame",
                disable=not progress)
     for split_id, split in enumerate(SPLITS):
         world = worlds["test" if split == "test" else "train"]
         envs, space = _layout_envs(world, cfg), FreeSpace(world, ROBOT_RADIUS)
-        while state["frames"][split] < counts[split]:
-            k = state["trajectories"][split]
-            rng = np.random.default_rng([cfg.seed, split_id, k])
-            for td in _trajectory(envs, space, cfg, rng):
-                i = state["frames"][split]
-                if i >= counts[split]:
-                    break
-                splits[split][i] = TensorDict({**_frame(td), "trajectory": torch.tensor(k, dtype=torch.int32)}, [])
-                state["frames"][split] = i + 1
-                new_frames += 1
-                bar.update(1)
-            state["trajectories"][split] = k + 1
-            _write_json(partial / "progress.json", state)
-        for env in envs:
-            env.close()
+        try:
+            while state["frames"][split] < counts[split]:
+                new_frames += _collect_trajectory(envs, space, cfg, splits[split], state, split, split_id, bar)
+                _write_json(partial / "progress.json", state)
+        finally:
+            for env in envs:
+                env.close()
     bar.close()
     elapsed = time.perf_counter() - began
     meta = {"format": FORMAT, "config": dataclasses.asdict(cfg), "counts": counts,
             "trajectories": state["trajectories"], "frames_per_second": new_frames / max(elapsed, 1e-9)}
     _write_json(partial / "meta.json", meta)
-    (partial / "progress.json").unlink()
+    return _finish(partial, out)
+
+
+def _collect_trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, data: TensorDict,
+                        state: dict, split: str, split_id: int, bar) -> int:
+    """Write the next trajectory of `split` into `data`; returns its number of frames."""
+    k, count, written = state["trajectories"][split], data.batch_size[0], 0
+    rng = np.random.default_rng([cfg.seed, split_id, k])
+    for td in _trajectory(envs, space, cfg, rng):
+        i = state["frames"][split]
+        if i >= count:
+            break
+        data[i] = TensorDict({**_frame(td), "trajectory": torch.tensor(k, dtype=torch.int32)}, [])
+        state["frames"][split] = i + 1
+        written += 1
+        bar.update(1)
+    state["trajectories"][split] = k + 1
+    return written
+
+
+def _finish(partial: Path, out: Path) -> Path:
     partial.rename(out)
+    (out / "progress.json").unlink(missing_ok=True)
     return out
 
 
+def _open_split(partial: Path, split: str, n: int, state: dict, cfg: CollectConfig) -> TensorDict:
+    """A split's memmaps: those on disk, or new ones where none (or a half-made folder) is there."""
+    path = partial / split
+    if (path / "meta.json").exists():
+        try:
+            data = TensorDict.load_memmap(path)
+        except Exception as err:
+            raise DatasetError(f"{path}: cannot load the split being collected ({err}); delete {partial} to "
+                               f"start the collection again") from err
+        if data.batch_size[0] == n and data["rgb"].shape[1:] == (cfg.height, cfg.width, 3):
+            return data
+        if state["frames"][split] > 0:
+            raise DatasetError(f"{path}: holds {tuple(data['rgb'].shape)} images, not {n} of {cfg.height} x "
+                               f"{cfg.width}; delete {partial} to start the collection again")
+    elif state["frames"][split] > 0:
+        raise DatasetError(f"{path / 'meta.json'}: missing, but {partial / 'progress.json'} records "
+                           f"{state['frames'][split]} frames of it; delete {partial} to start the collection again")
+    shutil.rmtree(path, ignore_errors=True)
+    return _empty_split(path, n, cfg)
+
+
 def _open_progress(partial: Path, cfg: CollectConfig) -> dict:
-    """The saved progress of an interrupted collection with the same config, or a fresh start."""
+    """The saved progress of an interrupted collection with the same config, or a fresh start (also when
+    a kill came before the first progress file was written: no frame counts yet)."""
     wanted = dataclasses.asdict(cfg)
     path = partial / "progress.json"
-    if not partial.exists():
-        partial.mkdir(parents=True)
+    if not path.exists():
+        partial.mkdir(parents=True, exist_ok=True)
         state = {"config": wanted, "frames": dict.fromkeys(SPLITS, 0), "trajectories": dict.fromkeys(SPLITS, 0)}
         _write_json(path, state)
         return state

@@ -3,12 +3,14 @@
 from __future__ import annotations
 
 import json
+import os
 
 import pytest
 import torch
 
 from cleannav import dataset as ds
 from cleannav.dataset import CollectConfig, DatasetError, collect, load_split
+from cleannav.io import DiskFullError
 
 TINY = dict(frames=12, width=32, height=24, trajectory_steps=6, every=2, val_fraction=0.25, test_fraction=0.25)
 
@@ -99,3 +101,92 @@ def test_bad_collection_settings():
         CollectConfig(val_fraction=1.5)
     with pytest.raises(ValueError, match="frames: need at least 3"):
         CollectConfig(frames=1)
+
+
+def fresh_equal(cfg, tmp_path, root) -> bool:
+    fresh = collect(cfg, tmp_path / "fresh", progress=False)
+    return all(equal(load_split(root, s), load_split(fresh, s)) for s in ds.SPLITS)
+
+
+def test_a_bad_world_is_refused_before_anything_is_written(cfg, tmp_path):
+    from envs import WorldError
+    with pytest.raises(WorldError, match="nowhere"):
+        collect(CollectConfig(**{**cfg.__dict__, "test_world": str(tmp_path / "nowhere.yaml")}), tmp_path / "data")
+    assert list(tmp_path.glob("data*")) == []
+
+
+def test_a_kill_before_the_first_progress_file(cfg, tmp_path):
+    (tmp_path / "data.partial").mkdir()
+    assert fresh_equal(cfg, tmp_path, collect(cfg, tmp_path / "data", progress=False))
+
+
+def test_a_kill_while_a_split_is_created(cfg, tmp_path, monkeypatch):
+    calls, real = [], os.posix_fallocate
+
+    def dying(fd, offset, length):
+        calls.append(fd)
+        if len(calls) == 6:  # the second split's memmaps, half made
+            raise KeyboardInterrupt
+        return real(fd, offset, length)
+    monkeypatch.setattr(os, "posix_fallocate", dying)
+    with pytest.raises(KeyboardInterrupt):
+        collect(cfg, tmp_path / "data", progress=False)
+    monkeypatch.undo()
+    partial = tmp_path / "data.partial"
+    assert (partial / "train" / "meta.json").exists() and not (partial / "val").exists()
+    assert fresh_equal(cfg, tmp_path, collect(cfg, tmp_path / "data", progress=False))
+
+
+def test_a_split_folder_without_its_meta(cfg, tmp_path):
+    """As an older collector left it when killed inside the memmap writer."""
+    partial = tmp_path / "data.partial"
+    (partial / "train").mkdir(parents=True)
+    (partial / "train" / "rgb.memmap").write_bytes(b"\0" * 100)
+    assert fresh_equal(cfg, tmp_path, collect(cfg, tmp_path / "data", progress=False))
+
+
+def test_frames_recorded_for_a_split_that_is_gone_say_what_to_delete(cfg, tmp_path, monkeypatch):
+    monkeypatch.setattr(ds, "_frame", lambda td: (_ for _ in ()).throw(KeyboardInterrupt))
+    with pytest.raises(KeyboardInterrupt):
+        collect(cfg, tmp_path / "data", progress=False)
+    monkeypatch.undo()
+    partial = tmp_path / "data.partial"
+    progress = json.loads((partial / "progress.json").read_text())
+    progress["frames"]["train"] = 2
+    (partial / "progress.json").write_text(json.dumps(progress))
+    import shutil
+    shutil.rmtree(partial / "train")
+    with pytest.raises(DatasetError, match=rf"train/meta.json: missing, but .*records 2 frames of it; delete {partial}"):
+        collect(cfg, tmp_path / "data", progress=False)
+
+
+def test_a_kill_while_the_finished_dataset_is_renamed(cfg, tmp_path, monkeypatch):
+    monkeypatch.setattr(ds, "_finish", lambda partial, out: (_ for _ in ()).throw(KeyboardInterrupt))
+    with pytest.raises(KeyboardInterrupt):
+        collect(cfg, tmp_path / "data", progress=False)
+    monkeypatch.undo()
+    root = collect(cfg, tmp_path / "data", progress=False)
+    assert not (root / "progress.json").exists() and not root.with_name("data.partial").exists()
+    assert fresh_equal(cfg, tmp_path, root)
+
+
+def test_a_full_disk_is_refused_before_collection_with_the_size_needed(cfg, small_disk, tmp_path, monkeypatch):
+    folder = small_disk or tmp_path
+    big = CollectConfig(**{**cfg.__dict__, "frames": 400, "width": 64, "height": 48})  # 7.4 MB
+    if small_disk is None:
+        monkeypatch.setattr(ds, "free_bytes", lambda path: 256 * 1024)
+    with pytest.raises(DiskFullError, match=r"data: the disk is full \([\d.,]+ MiB free; it needs 7\.0 MiB\)"):
+        collect(big, folder / "data", progress=False)
+    assert list(folder.iterdir()) == []
+
+
+def test_space_is_reserved_not_sparse(cfg, small_disk, tmp_path, monkeypatch):
+    """Past the free-space check (another writer filled the disk meanwhile), the reservation itself fails
+    with the same clear error instead of a SIGBUS later."""
+    if small_disk is None:
+        pytest.skip("needs a small tmpfs to fill (root)")
+    big = CollectConfig(**{**cfg.__dict__, "frames": 400, "width": 64, "height": 48})
+    monkeypatch.setattr(ds, "free_bytes", lambda path: 1 << 40)
+    with pytest.raises(DiskFullError, match=r"train: the disk is full .* it needs"):
+        collect(big, small_disk / "data", progress=False)
+    assert [p.name for p in (small_disk / "data.partial").iterdir()] == ["progress.json"]
