@@ -82,7 +82,8 @@ def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv)
 def make_replay(cfg: DictConfig, out: Path) -> TensorDictPrioritizedReplayBuffer:
     """Prioritized replay of uint8 stacks: in RAM, or memory-mapped on disk under `out/replay`.
 
-    `out/replay` is scratch space, emptied here; a saved buffer lives in `out/replay_state`.
+    `out/replay` is scratch space, emptied here; a saved buffer lives in `out/replay_state-<id>`, the folder
+    its checkpoint names.
     """
     if cfg.replay.storage == "memmap":
         shutil.rmtree(out / "replay", ignore_errors=True)
