@@ -244,9 +244,11 @@ def seed_everything(seed: int) -> None:
 
 
 def rng_states() -> dict:
-    """The global RNG states as checkpoint data that `weights_only=True` loads (tensors, ints, lists)."""
+    """The global RNG states (torch's CPU and CUDA ones, numpy's, Python's) as checkpoint data that
+    `weights_only=True` loads (tensors, ints, lists)."""
     kind, keys, pos, has_gauss, gauss = np.random.get_state()
     return {"torch": torch.get_rng_state(), "python": random.getstate(),
+            "cuda": torch.cuda.get_rng_state_all() if torch.cuda.is_available() else [],
             "numpy": {"keys": torch.from_numpy(keys.astype(np.int64)), "pos": int(pos), "has_gauss": int(has_gauss),
                       "gauss": float(gauss)}}
 
@@ -254,6 +256,8 @@ def rng_states() -> dict:
 def set_rng_states(states: dict) -> None:
     """Restore `rng_states()`."""
     torch.set_rng_state(states["torch"])
+    if states.get("cuda") and torch.cuda.is_available():
+        torch.cuda.set_rng_state_all(states["cuda"])
     random.setstate(_as_tuple(states["python"]))
     n = states["numpy"]
     np.random.set_state(("MT19937", n["keys"].numpy().astype(np.uint32), n["pos"], n["has_gauss"], n["gauss"]))
