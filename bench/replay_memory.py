@@ -18,7 +18,7 @@ import torch
 from hydra import compose, initialize_config_dir
 from tensordict import TensorDict
 
-from cleannav.d3qn_setup import make_replay
+from cleannav.d3qn.factories import make_replay
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[1] / "recipes" / "config")
 

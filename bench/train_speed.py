@@ -20,8 +20,8 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from cleannav.d3qn_setup import make_env, make_loss, make_model, make_replay, replay_keys
-from cleannav.d3qn_training import train_d3qn
+from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys
+from cleannav.d3qn.training import train_d3qn
 from cleannav.perception import load_perception_model
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[1] / "recipes" / "config")

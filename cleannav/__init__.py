@@ -1,1 +1,2 @@
-"""The glue: transforms, training and evaluation loops, reports."""
+"""CleanNav's pipeline stages (fcrno2, perception, d3qn, evaluation, report) and what they share: files,
+checkpoints, loggers, config checks, the device and seeding."""

@@ -8,8 +8,8 @@ from typing import Any, Mapping
 import numpy as np
 from torchrl.record.loggers import CSVLogger, Logger, WandbLogger
 
-from cleannav.io import atomic_write_bytes
-from cleannav.plots import save_png
+from cleannav.files import atomic_write_bytes
+from cleannav.files import save_png
 
 BACKENDS = ("wandb", "csv", "none")
 

@@ -14,11 +14,13 @@ from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import CatFrames, Compose, Crop, RenameTransform, Transform
 
-from cleannav.fcrn_training import load_fcrno2
+from cleannav.fcrno2.network import load_fcrno2
 from modules.d3qn import DIRT_ROWS, FRAMES, VIEWS
 
 IMAGE_H, IMAGE_W = 128, 160
 MIN_DEPTH = 0.4
+DEPTH_SCALE_M = 5.0
+"""Xie et al. feed depth as metres / 5."""
 """Xie et al. zero depth closer than 0.4 m (the Kinect's blind range)."""
 PERCEPTIONS = ("fcrno2", "ground_truth")
 
@@ -66,7 +68,7 @@ class ToBytes(Transform):
 
     def _call(self, td: TensorDictBase) -> TensorDictBase:
         depth = td.get("depth")
-        depth = torch.where(depth < self.min_depth, torch.zeros_like(depth), depth) / 5.0
+        depth = torch.where(depth < self.min_depth, torch.zeros_like(depth), depth) / DEPTH_SCALE_M
         td.set("depth", (depth * VIEWS["depth"].scale).round().clamp(0, 255).to(torch.uint8))
         td.set("dirt", (td.get("dirt") * VIEWS["dirt"].scale).round().clamp(0, 255).to(torch.uint8))
         return td
@@ -100,7 +102,7 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
         first,
         ToBytes(),
         # torchrl 0.15's Crop hands (w, h) to torchvision's crop(top, left, height, width): the
-        # rows go in `w`. tests/test_perception.py checks the cropped rows.
+        # rows go in `w`. tests/test_d3qn.py::test_crop_keeps_the_bottom_77_rows_and_depth_is_xies checks them.
         Crop(DIRT_ROWS, IMAGE_W, top=IMAGE_H - DIRT_ROWS, left=0, in_keys=["dirt"]),
         CatFrames(N=FRAMES, dim=-3, in_keys=["depth"], out_keys=["depth_stack"]),
         CatFrames(N=FRAMES, dim=-3, in_keys=["dirt"], out_keys=["dirt_stack"]),

@@ -11,20 +11,13 @@ from pathlib import Path
 from hydra import compose
 from omegaconf import DictConfig, OmegaConf
 
-from cleannav.d3qn_training import summarize, train_d3qn
-from cleannav.dataset import CollectConfig, collect
-from cleannav.evaluation import evaluate, table
-from cleannav.fcrn_training import train_fcrno2
-from cleannav.io import atomic_write_bytes
+from cleannav.d3qn.training import summarize, train_d3qn
+from cleannav.fcrno2.dataset import CollectConfig, collect
+from cleannav.evaluation.protocol import evaluate
+from cleannav.report.tables import paper_table, table
+from cleannav.fcrno2.training import train_fcrno2
+from cleannav.files import atomic_write_bytes
 from envs import load_world
-
-PAPER_TABLE_II = {
-    "random": (8410, 211, "28m 35s"), "table1_2": (9891, 190, "29m 24s"), "table1_3": (15245, 293, "49m 26s"),
-    "table1_4": (32533, 615, "1h 42m 52s"), "table1_5": (14685, 461, "44m 37s"), "table1_6": (None, None, None),
-    "table1_7": (66768, 455, "3h 01m 15s"), "table1_8": (12085, 160, "29m 31s"),
-}
-"""The paper's Table II (avg. steps, bumps, test time; #6 never finished), from anchors.md."""
-
 
 def _overrides(values: dict, prefix: str = "") -> list[str]:
     """Nested settings as hydra override strings: {"optim": {"epochs": 4}} -> ["optim.epochs=4"]."""
@@ -78,15 +71,7 @@ def evaluate_and_report(world: str, policies: dict[str, str], runs: int, max_ste
     named = dict(zip(policies, results.values()))
     lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(named).rstrip(), ""]
     if with_paper:
-        lines += ["## Beside the paper's Table II (Gazebo)", "", "| policy | paper avg. steps | paper avg. bumps | "
-                  "paper test time | ours avg. steps | ours avg. bumps |", "|---|---|---|---|---|---|"]
-        for name, result in named.items():
-            steps, bumps, time_ = PAPER_TABLE_II.get(name, (None, None, None))
-            a = result["averages"]
-            ours = f"{a['steps']:,.0f}" if a["steps"] is not None else "did not finish"
-            lines.append(f"| {name} | {steps if steps else '-'} | {bumps if bumps else '-'} | {time_ or '-'} | "
-                         f"{ours} | {a['bumps']:,.0f} |")
-        lines.append("")
+        lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(named)]
     lines += ["## Dirt visited over steps", "", "![coverage](coverage.png)", "", "## Route maps", ""]
     for name, result in named.items():
         lines += [f"![{name} run {k + 1}]({Path(r['route_map']).relative_to(out)})" for k, r in enumerate(result["runs"])]

@@ -1,4 +1,4 @@
-"""The robot's 7 discrete actions and its exact unicycle motion (Xie et al.; anchors.md)."""
+"""The robot's 7 discrete actions and its exact unicycle motion (Xie et al. 2017, D3QN)."""
 
 from __future__ import annotations
 
@@ -12,6 +12,10 @@ DT = 0.2
 ACTIONS = (0.4, 0.2, math.pi / 6, math.pi / 12, 0.0, -math.pi / 12, -math.pi / 6)
 """Actions 0-1 set the linear speed v (m/s) and keep w; actions 2-6 set w (rad/s) and keep v."""
 
+FAST, SLOW, LEFT, HALF_LEFT, STRAIGHT, HALF_RIGHT, RIGHT = range(7)
+"""The actions by name: v = 0.4 or 0.2 m/s; w = +pi/6, +pi/12, 0, -pi/12, -pi/6 rad/s."""
+TURNS = (LEFT, HALF_LEFT, STRAIGHT, HALF_RIGHT, RIGHT)
+"""The actions that set w."""
 N_ACTIONS = len(ACTIONS)
 INITIAL_VELOCITY = (0.4, 0.0)
 

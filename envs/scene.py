@@ -19,7 +19,7 @@ from envs.geometry import triangle
 from envs.world import ROBOT_RADIUS, Box, Cylinder, Obstacle, World
 
 CAMERA_HEIGHT = 0.30
-"""Camera height above the floor in metres (TurtleBot 2 with a Kinect, level, anchors.md)."""
+"""Camera height above the floor in metres (TurtleBot 2 with a Kinect, level, as in the papers CleanNav builds on)."""
 CAMERA_HFOV = 60.0
 """Horizontal field of view in degrees."""
 NEAR, FAR = 0.05, 20.0

@@ -18,7 +18,7 @@ import yaml
 from envs import geometry
 
 ROBOT_RADIUS = 0.18
-"""TurtleBot 2 base radius in metres (anchors.md: 0.176 m, rounded as the issue asks)."""
+"""TurtleBot 2 base radius in metres (the Kobuki base: 0.176 m, rounded up)."""
 VISIT_RADIUS = 0.5
 """A dirt spot is visited when the robot's centre comes within 0.5 m of its centre (Section III-G)."""
 

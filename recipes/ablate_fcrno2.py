@@ -11,10 +11,12 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from cleannav.checkpoint import load_checkpoint
-from cleannav.fcrn_training import CHECKPOINT_KIND, train_fcrno2
-from cleannav.io import atomic_write_bytes
-from cleannav.plots import line_chart, save_png
+from cleannav.checkpoints import load_checkpoint
+from cleannav.fcrno2.network import CHECKPOINT_KIND
+from cleannav.fcrno2.training import train_fcrno2
+from cleannav.files import atomic_write_bytes
+from cleannav.files import save_png
+from cleannav.report.charts import line_chart
 
 TRAIN_CONFIG = Path(__file__).parent / "config" / "train_fcrno2.yaml"
 COLUMNS = ["depth/abs_rel", "depth/rmse", "depth/delta1", "depth/delta2", "depth/delta3", "dirt/precision",

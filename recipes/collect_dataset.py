@@ -8,7 +8,7 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig, OmegaConf
 
-from cleannav.dataset import CollectConfig, collect
+from cleannav.fcrno2.dataset import CollectConfig, collect
 
 
 @hydra.main(config_path="config", config_name="collect_dataset", version_base=None)

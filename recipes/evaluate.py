@@ -8,8 +8,9 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from cleannav.config_ranges import Range, check_ranges
-from cleannav.evaluation import evaluate, log_results, table
+from cleannav.configs import Range, check_ranges
+from cleannav.evaluation.protocol import evaluate, log_results
+from cleannav.report.tables import table
 from cleannav.loggers import make_logger
 from envs import load_world
 

@@ -9,7 +9,7 @@ import hydra
 import torch
 from omegaconf import DictConfig
 
-from cleannav.route_map import route_from_rollout, save_route_map
+from cleannav.report.route_map import route_from_rollout, save_route_map
 from envs import CleaningEnv
 
 

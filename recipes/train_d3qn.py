@@ -5,7 +5,7 @@ from __future__ import annotations
 import hydra
 from omegaconf import DictConfig
 
-from cleannav.d3qn_training import summarize, train_d3qn
+from cleannav.d3qn.training import summarize, train_d3qn
 
 
 @hydra.main(config_path="config", config_name="train_d3qn", version_base=None)

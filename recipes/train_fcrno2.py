@@ -5,7 +5,7 @@ from __future__ import annotations
 import hydra
 from omegaconf import DictConfig
 
-from cleannav.fcrn_training import train_fcrno2
+from cleannav.fcrno2.training import train_fcrno2
 
 
 @hydra.main(config_path="config", config_name="train_fcrno2", version_base=None)

@@ -15,10 +15,10 @@ from tensordict import TensorDict
 from torchrl.envs import TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
-from cleannav.checkpoint import CheckpointError, save_checkpoint
-from cleannav.d3qn_setup import make_loss, make_model, make_replay
-from cleannav.d3qn_training import EpisodeTracker, summarize, train_d3qn
-from cleannav.fcrn_training import load_fcrno2, model_config_dict
+from cleannav.checkpoints import CheckpointError, save_checkpoint
+from cleannav.d3qn.factories import make_loss, make_model, make_replay
+from cleannav.d3qn.training import EpisodeTracker, summarize, train_d3qn
+from cleannav.fcrno2.network import load_fcrno2, model_config_dict
 from cleannav.perception import perception_transforms
 from envs import CleaningEnv
 from modules.d3qn import D3QNI2
@@ -244,7 +244,7 @@ def test_a_kill_during_a_save_then_resume_repeats_the_uninterrupted_run(write_wo
     disk: the resume finds the first checkpoint with the buffer saved beside it, and goes on exactly as
     a run that was never stopped (same rewards, lengths, losses), logging each episode once. Random start
     yaws and a random layout kept over 3 episodes make the env's own state part of what must resume."""
-    import cleannav.d3qn_training as training
+    import cleannav.d3qn.training as training
     tiny_raw["start"]["yaw"] = "random"
     tiny_path = write_world(tiny_raw)
     common = [*RESUME, f"world={tiny_path}", "layout.kind=random", "layout.warmup=1", "layout.every=3",

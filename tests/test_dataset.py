@@ -8,9 +8,9 @@ import os
 import pytest
 import torch
 
-from cleannav import dataset as ds
-from cleannav.dataset import CollectConfig, DatasetError, collect, load_split
-from cleannav.io import DiskFullError
+from cleannav.fcrno2 import dataset as ds
+from cleannav.fcrno2.dataset import CollectConfig, DatasetError, collect, load_split
+from cleannav.files import DiskFullError
 
 TINY = dict(frames=12, width=32, height=24, trajectory_steps=6, every=2, val_fraction=0.25, test_fraction=0.25)
 

@@ -12,10 +12,10 @@ import numpy as np
 import pytest
 import torch
 
-from cleannav.checkpoint import CheckpointError
-from cleannav.evaluation import averages, evaluate, run_episode
-from cleannav.oracle import Planner, plan_tour, tour_length
-from cleannav.policies import BlindPolicy, make_policy
+from cleannav.checkpoints import CheckpointError
+from cleannav.evaluation.protocol import averages, evaluate, run_episode
+from cleannav.evaluation.oracle import Planner, plan_tour, tour_length
+from cleannav.evaluation.policies import BlindPolicy, make_policy
 from envs import CleaningEnv, load_world, parse_world
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -92,7 +92,7 @@ def test_unknown_policy_and_missing_checkpoint_are_clear(tmp_path):
 
 def test_a_trained_checkpoint_acts_through_its_perception_stack(tiny_path, tmp_path):
     from hydra import compose, initialize_config_dir
-    from cleannav.d3qn_training import train_d3qn
+    from cleannav.d3qn.training import train_d3qn
     with initialize_config_dir(config_dir=str(ROOT / "recipes" / "config"), version_base=None):
         cfg = compose("train_d3qn", overrides=["perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}",
                                                "logger.backend=none", "replay.storage=memory", "episodes=2",
@@ -124,7 +124,7 @@ def test_oracle_planner_in_a_crowded_or_impossible_room():
 
 
 def test_row_names_are_unique():
-    from cleannav.evaluation import row_names
+    from cleannav.evaluation.protocol import row_names
     assert row_names(["a/x.pt", "a/y.pt", "runs/t2/checkpoint.pt", "other/t2/checkpoint.pt", "random", "random"]) == \
         ["x", "y", "t2", "t2-2", "random", "random-2"]
 
@@ -154,7 +154,7 @@ def test_out_is_checked_before_any_run_and_stale_route_maps_go(tiny_path, tmp_pa
 
 
 def test_a_checkpoint_with_wrong_content_names_the_field(tmp_path):
-    from cleannav.checkpoint import save_checkpoint
+    from cleannav.checkpoints import save_checkpoint
     path = save_checkpoint(tmp_path / "x.pt", {"kind": "d3qni2", "actor": {}, "config": {"image": {"width": 160}}})
     with pytest.raises(CheckpointError, match=r"x\.pt: field 'config\.perception' is missing"):
         make_policy(str(path))

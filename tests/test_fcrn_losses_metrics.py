@@ -3,8 +3,8 @@
 import pytest
 import torch
 
-from cleannav.losses import berhu, dirt_loss, dice, focal
-from cleannav.metrics import DepthMetrics, DirtMetrics
+from cleannav.fcrno2.losses import berhu, dirt_loss, dice, focal
+from cleannav.fcrno2.metrics import DepthMetrics, DirtMetrics
 
 
 def test_berhu_worked_numbers():

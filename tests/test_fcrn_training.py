@@ -9,9 +9,10 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 
-from cleannav.checkpoint import CheckpointError, save_checkpoint
-from cleannav.dataset import CollectConfig, collect
-from cleannav.fcrn_training import load_fcrno2, train_fcrno2
+from cleannav.checkpoints import CheckpointError, save_checkpoint
+from cleannav.fcrno2.dataset import CollectConfig, collect
+from cleannav.fcrno2.network import load_fcrno2
+from cleannav.fcrno2.training import train_fcrno2
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[1] / "recipes" / "config")
 
@@ -80,7 +81,7 @@ def test_bad_checkpoints_are_clear(tmp_path):
         load_fcrno2(good)
     truncated = tmp_path / "truncated.pt"
     from modules.fcrn import make_fcrn
-    from cleannav.fcrn_training import model_config_dict
+    from cleannav.fcrno2.network import model_config_dict
     model = make_fcrn("cpu")
     save_checkpoint(truncated, {"kind": "fcrno2", "model_config": model_config_dict(model),
                                 "model": model.state_dict()})

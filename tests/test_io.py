@@ -10,8 +10,8 @@ import stat
 import pytest
 import torch
 
-from cleannav.checkpoint import save_checkpoint
-from cleannav.io import DiskFullError, atomic_write, atomic_write_bytes
+from cleannav.checkpoints import save_checkpoint
+from cleannav.files import DiskFullError, atomic_write, atomic_write_bytes
 
 
 def test_files_get_the_usual_mode(tmp_path):

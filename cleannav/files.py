@@ -1,5 +1,7 @@
 """Atomic file writes: a temp file in the same folder, then a rename, so nothing is left half-written.
 
+Images are RGB everywhere in CleanNav; `save_png` and `read_png` are where they meet OpenCV's BGR.
+
 Temp files are named `.<name>.<random>.tmp` (a writer that needs an extension may append one); a
 kill leaves one behind, and the next write of the same file removes it. Files get the usual mode
 (0666 less the umask), not `mkstemp`'s 0600. A full disk raises `DiskFullError` naming the file.
@@ -13,6 +15,9 @@ import shutil
 import tempfile
 from pathlib import Path
 from typing import Callable
+
+import cv2
+import numpy as np
 
 
 class DiskFullError(OSError):
@@ -87,3 +92,19 @@ def _is_disk_full(err: BaseException | None) -> bool:
 def atomic_write_bytes(path: str | Path, data: bytes) -> Path:
     """Write `data` to `path` atomically."""
     return atomic_write(path, lambda tmp: tmp.write_bytes(data))
+
+
+def save_png(path: str | Path, image: np.ndarray) -> Path:
+    """Write an RGB uint8 image as a PNG, atomically."""
+    ok, png = cv2.imencode(".png", np.ascontiguousarray(image[..., ::-1]))
+    if not ok:
+        raise RuntimeError(f"{path}: PNG encoding failed")
+    return atomic_write_bytes(path, png.tobytes())
+
+
+def read_png(path: str | Path) -> np.ndarray:
+    """An image file as RGB uint8."""
+    image = cv2.imread(str(path), cv2.IMREAD_COLOR)
+    if image is None:
+        raise FileNotFoundError(f"{path}: not a readable image")
+    return np.ascontiguousarray(image[..., ::-1])

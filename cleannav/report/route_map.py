@@ -9,12 +9,12 @@ import cv2
 import numpy as np
 from tensordict import TensorDictBase
 
-from cleannav.plots import save_png
+from cleannav.files import save_png
 from envs.geometry import polygon
 from envs.world import VISIT_RADIUS, Cylinder, World
 
-# BGR colours
-ROUTE, BUMP, START, DIRT, OBSTACLE, WALL = (40, 40, 220), (200, 90, 20), (0, 150, 255), (30, 70, 130), (150, 150, 150), (60, 60, 60)
+# RGB colours
+ROUTE, BUMP, START, DIRT, OBSTACLE, WALL = (220, 40, 40), (20, 90, 200), (255, 150, 0), (130, 70, 30), (150, 150, 150), (60, 60, 60)
 MARGIN = 20
 
 
@@ -28,7 +28,7 @@ def route_from_rollout(rollout: TensorDictBase) -> tuple[np.ndarray, np.ndarray]
 
 def draw_route_map(world: World, poses: np.ndarray, bumps: np.ndarray, px_per_m: float = 60.0,
                    title: str | None = None) -> np.ndarray:
-    """The picture as a BGR uint8 image; a spot counts as visited when the route came within 0.5 m."""
+    """The picture as an RGB uint8 image; a spot counts as visited when the route came within 0.5 m."""
     side = int(round(world.size * px_per_m)) + 2 * MARGIN
     image = np.full((side, side, 3), 255, np.uint8)
 
@@ -65,4 +65,4 @@ def draw_route_map(world: World, poses: np.ndarray, bumps: np.ndarray, px_per_m:
 def save_route_map(path: str | Path, world: World, poses: np.ndarray, bumps: np.ndarray,
                    title: str | None = None) -> Path:
     """Draw the picture and write it as a PNG, atomically."""
-    return save_png(path, draw_route_map(world, poses, bumps, title=title)[..., ::-1])
+    return save_png(path, draw_route_map(world, poses, bumps, title=title))

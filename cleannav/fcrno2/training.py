@@ -17,27 +17,20 @@ from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDict
 from tqdm import tqdm, trange
 
-from cleannav.checkpoint import (CheckpointError, check_same_config, load_checkpoint, refuse_overwrite,
+from cleannav.checkpoints import (CheckpointError, check_same_config, load_checkpoint, refuse_overwrite,
                                  save_checkpoint)
-from cleannav.dataset import load_split
-from cleannav.io import atomic_write_bytes
+from cleannav.fcrno2.dataset import load_split
+from cleannav.files import atomic_write_bytes
 from cleannav.loggers import log_image, make_logger
-from cleannav.losses import berhu, dirt_loss
-from cleannav.metrics import DepthMetrics, DirtMetrics
-from modules.fcrn import FCRNO2, FCRNConfig, make_fcrn
+from cleannav.fcrno2.losses import berhu, dirt_loss
+from cleannav.fcrno2.metrics import DepthMetrics, DirtMetrics
+from cleannav.report.images import colour_depth, gray
+from cleannav.device import pick_device
+from cleannav.fcrno2.network import CHECKPOINT_KIND, model_config_dict
+from modules.fcrn import FCRNO2, make_fcrn
 
-CHECKPOINT_KIND = "fcrno2"
 MAY_CHANGE = ("optim.epochs", "time_limit_min", "log_images", "logger", "device", "resume", "out", "data")
 """Settings a resume may set anew (a longer run, the dataset moved); the others must be the run's own."""
-DEPTH_VIEW_MAX = 8.0
-"""Depth pictures map 0..8 m onto the colour scale."""
-
-
-def pick_device(name: str = "auto") -> torch.device:
-    """`auto` is CUDA when present, else the CPU."""
-    if name == "auto":
-        return torch.device("cuda" if torch.cuda.is_available() else "cpu")
-    return torch.device(name)
 
 
 def batches(data: TensorDict, batch_size: int, generator: torch.Generator | None = None) -> Iterator[TensorDict]:
@@ -100,15 +93,6 @@ def evaluate(model: FCRNO2, data: TensorDict, device: torch.device, dirt_name: s
     return result
 
 
-def _gray(image: np.ndarray) -> np.ndarray:
-    return np.repeat((np.clip(image, 0, 1) * 255).astype(np.uint8)[..., None], 3, axis=-1)
-
-
-def _depth_colour(depth: np.ndarray) -> np.ndarray:
-    coloured = cv2.applyColorMap((np.clip(depth / DEPTH_VIEW_MAX, 0, 1) * 255).astype(np.uint8), cv2.COLORMAP_VIRIDIS)
-    return coloured[..., ::-1]
-
-
 @torch.no_grad()
 def sample_grid(model: FCRNO2, data: TensorDict, device: torch.device, dirt_threshold: float, count: int = 4
                 ) -> np.ndarray:
@@ -122,34 +106,12 @@ def sample_grid(model: FCRNO2, data: TensorDict, device: torch.device, dirt_thre
     for i in range(count):
         image = (rgb[i].permute(1, 2, 0).cpu().numpy() * 255).astype(np.uint8)
         image = cv2.resize(image, depth.shape[-2:][::-1], interpolation=cv2.INTER_AREA)
-        cells = [image, _depth_colour(depth[i, 0].cpu().numpy())]
-        cells.append(_depth_colour(out["depth"][i, 0].cpu().numpy()) if "depth" in out else blank)
-        cells.append(_gray(dirt[i, 0].cpu().numpy()))
-        cells.append(_gray(out["dirt"][i, 0].cpu().numpy()) if "dirt" in out else blank)
+        cells = [image, colour_depth(depth[i, 0].cpu().numpy())]
+        cells.append(colour_depth(out["depth"][i, 0].cpu().numpy()) if "depth" in out else blank)
+        cells.append(gray(dirt[i, 0].cpu().numpy()))
+        cells.append(gray(out["dirt"][i, 0].cpu().numpy()) if "dirt" in out else blank)
         rows.append(np.concatenate(cells, axis=1))
     return np.concatenate(rows, axis=0)
-
-
-def load_fcrno2(path: str | Path, device: str | torch.device = "cpu") -> FCRNO2:
-    """A trained FCRNO2 from its checkpoint, in eval mode; its preset and L come from the file."""
-    state = load_checkpoint(path, CHECKPOINT_KIND, ("model_config", "model"))
-    try:
-        config = dict(state["model_config"])
-        for key in ("input_size", "output_size", "tasks"):
-            config[key] = tuple(config[key])
-        model = FCRNO2(FCRNConfig(**config))
-    except (TypeError, KeyError, ValueError) as err:
-        raise CheckpointError(f"{path}: field 'model_config' is not a valid FCRNO2 config ({err})") from err
-    try:
-        model.load_state_dict(state["model"])
-    except RuntimeError as err:
-        raise CheckpointError(f"{path}: field 'model' does not fit its model_config ({err})") from err
-    return model.to(device).eval()
-
-
-def model_config_dict(model: FCRNO2) -> dict:
-    """The model's config as plain data for a checkpoint."""
-    return dataclasses.asdict(model.config)
 
 
 def _mean(values: list[float]) -> float:

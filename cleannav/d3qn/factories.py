@@ -20,9 +20,6 @@ from envs import CleaningEnv, LayoutSchedule, make_reward
 from modules.d3qn import D3QNI2, VIEWS
 
 REPLAY_KEYS = ["action", ("next", "reward"), ("next", "done"), ("next", "terminated"), ("next", "truncated")]
-ACTING_FIELDS = ("perception", "fcrno2_checkpoint", "image.width", "image.height", "reward", "model.views",
-                 "model.head", "seed")
-"""The config fields `make_env` and `make_model` read to rebuild a trained robot for evaluation."""
 
 
 def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train",

@@ -1,6 +1,6 @@
 """The D3QNI2 training loop (Sections III-G, IV-D): collect a frame, store it, take a double-DQN step.
 
-Readable top to bottom in `train_d3qn`; the parts come from `cleannav.d3qn_setup`.
+Readable top to bottom in `train_d3qn`; the parts come from `cleannav.d3qn.factories`.
 """
 
 from __future__ import annotations
@@ -12,7 +12,6 @@ import shutil
 import time
 from pathlib import Path
 
-import cv2
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
@@ -21,16 +20,18 @@ from torchrl.collectors import Collector
 from torchrl.envs import ExplorationType, TransformedEnv, set_exploration_type
 from tqdm import tqdm
 
-from cleannav.checkpoint import CheckpointError, check_same_config, load_checkpoint, refuse_overwrite, save_checkpoint
-from cleannav.config_ranges import Range, check_ranges
-from cleannav.d3qn_setup import make_env, make_exploration, make_loss, make_model, make_replay, replay_keys
-from cleannav.fcrn_training import pick_device
-from cleannav.io import atomic_write, disk_full
+from cleannav.checkpoints import CheckpointError, check_same_config, load_checkpoint, refuse_overwrite, save_checkpoint
+from cleannav.configs import Range, check_ranges
+from cleannav.d3qn.network import CHECKPOINT_KIND
+from cleannav.d3qn.factories import make_env, make_exploration, make_loss, make_model, make_replay, replay_keys
+from cleannav.device import pick_device
+from cleannav.seeding import rng_states, seed_everything, set_rng_states
+from cleannav.files import disk_full
 from cleannav.loggers import log_image, log_video_file, make_logger
 from cleannav.perception import load_perception_model
-from cleannav.route_map import draw_route_map, route_from_rollout
+from cleannav.report.route_map import draw_route_map, route_from_rollout
+from cleannav.report.video import episode_video, save_video
 
-CHECKPOINT_KIND = "d3qni2"
 CONFIG_SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
 COUNT, POSITIVE, FRACTION = Range(1, integer=True), Range(0, open_low=True), Range(0, 1)
 RANGES = {"episodes": COUNT, "max_frames": Range(1, integer=True, optional=True),
@@ -42,32 +43,6 @@ RANGES = {"episodes": COUNT, "max_frames": Range(1, integer=True, optional=True)
           "exploration.eps_end": FRACTION, "exploration.annealing_steps": COUNT,
           "target.tau": Range(0, 1, open_low=True), "target.hard_interval": COUNT,
           "eval.every": Range(0, integer=True), "checkpoint.every": COUNT}
-
-
-def episode_video(rollout: TensorDictBase) -> np.ndarray:
-    """Frames (T, H, 3W, 3) uint8 of RGB | depth | dirt (the dirt crop sits at the bottom, as seen)."""
-    rgb = rollout["next", "pixels"].numpy()
-    t, h, w, _ = rgb.shape
-    depth = rollout["next", "depth"][:, 0].numpy()
-    depth = cv2.applyColorMap(depth.reshape(-1, depth.shape[-1]), cv2.COLORMAP_VIRIDIS)[..., ::-1]
-    depth = depth.reshape(t, *rollout["next", "depth"].shape[-2:], 3)
-    depth = np.stack([cv2.resize(d, (w, h), interpolation=cv2.INTER_NEAREST) for d in depth])
-    dirt = np.zeros((t, h, w, 3), np.uint8)
-    crop = rollout["next", "dirt"][:, 0].numpy()
-    dirt[:, h - crop.shape[1]:, :, :] = np.stack([cv2.resize(c, (w, crop.shape[1])) for c in crop])[..., None]
-    return np.concatenate([rgb, depth, dirt], axis=2)
-
-
-def save_video(path: Path, frames: np.ndarray, fps: int = 5) -> Path:
-    """Write RGB frames as an MP4 (OpenCV's mp4v), atomically."""
-    def write(tmp: Path) -> None:
-        target = tmp.with_name(tmp.name + ".mp4")  # OpenCV picks the container by the extension
-        writer = cv2.VideoWriter(str(target), cv2.VideoWriter_fourcc(*"mp4v"), fps, frames.shape[2:0:-1])
-        for frame in frames:
-            writer.write(np.ascontiguousarray(frame[..., ::-1]))
-        writer.release()
-        target.replace(tmp)
-    return atomic_write(path, write)
 
 
 class EpisodeTracker:
@@ -104,7 +79,7 @@ def _log_evaluation(logger, out: Path, env: TransformedEnv, actor, episode: int,
     last = rollout[-1]["next"]
     stats = {"eval/reward": float(rollout["next", "reward"].sum()), "eval/length": len(rollout),
              "eval/dirt_visited": len(env.base_env.world.dirt) - int(last["dirt_left"])}
-    log_image(logger, out, "eval/route", draw_route_map(env.base_env.world, poses, bumps)[..., ::-1], frames)
+    log_image(logger, out, "eval/route", draw_route_map(env.base_env.world, poses, bumps), frames)
     video = save_video(out / "videos" / f"eval_{episode:05d}.mp4", episode_video(rollout))
     if logger is not None:
         logger.log_metrics(stats, step=frames)
@@ -233,39 +208,6 @@ def summarize(result: dict) -> dict:
             "training_minutes_total": result["total_seconds"] / 60,
             "reward_first_50": float(np.mean(rewards[:50])) if rewards else float("nan"),
             "reward_last_50": float(np.mean(rewards[-50:])) if rewards else float("nan")}
-
-
-def seed_everything(seed: int) -> None:
-    """Seed every global RNG the loop draws from: torch (exploration), numpy (torchrl's prioritized
-    sampler draws from the global numpy RNG) and Python's."""
-    torch.manual_seed(seed)
-    np.random.seed(seed)
-    random.seed(seed)
-
-
-def rng_states() -> dict:
-    """The global RNG states (torch's CPU and CUDA ones, numpy's, Python's) as checkpoint data that
-    `weights_only=True` loads (tensors, ints, lists)."""
-    kind, keys, pos, has_gauss, gauss = np.random.get_state()
-    return {"torch": torch.get_rng_state(), "python": random.getstate(),
-            "cuda": torch.cuda.get_rng_state_all() if torch.cuda.is_available() else [],
-            "numpy": {"keys": torch.from_numpy(keys.astype(np.int64)), "pos": int(pos), "has_gauss": int(has_gauss),
-                      "gauss": float(gauss)}}
-
-
-def set_rng_states(states: dict) -> None:
-    """Restore `rng_states()`."""
-    torch.set_rng_state(states["torch"])
-    if states.get("cuda") and torch.cuda.is_available():
-        torch.cuda.set_rng_state_all(states["cuda"])
-    random.setstate(_as_tuple(states["python"]))
-    n = states["numpy"]
-    np.random.set_state(("MT19937", n["keys"].numpy().astype(np.uint32), n["pos"], n["has_gauss"], n["gauss"]))
-
-
-def _as_tuple(value):
-    """random.getstate() is nested tuples; a checkpoint may hand them back as lists."""
-    return tuple(_as_tuple(v) for v in value) if isinstance(value, (list, tuple)) else value
 
 
 REQUIRED = ("config", "loss", "optimizer", "egreedy", "history", "counters.episodes", "counters.frames",

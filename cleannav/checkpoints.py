@@ -7,7 +7,7 @@ from typing import Any
 
 import torch
 
-from cleannav.io import atomic_write
+from cleannav.files import atomic_write
 
 
 class CheckpointError(ValueError):

@@ -13,16 +13,15 @@ from omegaconf import OmegaConf
 from tensordict import TensorDictBase
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
-from cleannav.checkpoint import CheckpointError, load_checkpoint
-from cleannav.d3qn_setup import ACTING_FIELDS, make_env, make_model
-from cleannav.d3qn_training import CHECKPOINT_KIND
+from cleannav.checkpoints import CheckpointError
+from cleannav.d3qn.factories import make_env, make_model
+from cleannav.d3qn.network import load_acting_state
 from cleannav.perception import load_perception_model
-from cleannav.oracle import Planner, plan_tour
+from cleannav.evaluation.oracle import Planner, plan_tour
 from envs import VISIT_RADIUS, CleaningEnv, World
-from envs.robot import ACTIONS, N_ACTIONS
+from envs.robot import ACTIONS, DT, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, TURNS
 
-STRAIGHT, FAST, SLOW = 4, 0, 1
-TURNS = {2: ACTIONS[2], 3: ACTIONS[3], 4: ACTIONS[4], 5: ACTIONS[5], 6: ACTIONS[6]}
+TURN_RATE = {a: ACTIONS[a] for a in TURNS}
 
 
 def _same(a: float, b: float) -> bool:
@@ -57,15 +56,15 @@ class BumpTurnPolicy(BlindPolicy):
 
     def reset(self, seed: int, env: EnvBase) -> None:
         super().reset(seed, env)
-        self.bumps, self.turn_steps, self.turn_action = 0, 0, 2
+        self.bumps, self.turn_steps, self.turn_action = 0, 0, LEFT
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
         bumps = int(td["bumps"])
         v, w = (float(x) for x in td["velocity"])
         if bumps > self.bumps and self.turn_steps == 0:
             angle = self.rng.uniform(math.pi / 4, math.pi)
-            self.turn_action = 2 if self.rng.random() < 0.5 else 6
-            self.turn_steps = int(math.ceil(angle / (ACTIONS[2] * 0.2)))
+            self.turn_action = LEFT if self.rng.random() < 0.5 else RIGHT
+            self.turn_steps = int(math.ceil(angle / (ACTIONS[LEFT] * DT)))
         self.bumps = bumps
         if self.turn_steps > 0:
             self.turn_steps -= 1
@@ -122,11 +121,11 @@ class OraclePolicy(BlindPolicy):
         carrot = self.path[min(self.index + int(beyond[0]), len(self.path) - 1)] if len(beyond) else self.path[-1]
         dx, dy = carrot - pose[:2]
         error = math.atan2(math.sin(math.atan2(dy, dx) - pose[2]), math.cos(math.atan2(dy, dx) - pose[2]))
-        want_w = min(TURNS, key=lambda a: abs(TURNS[a] - 2.0 * error))
+        want_w = min(TURN_RATE, key=lambda a: abs(TURN_RATE[a] - 2.0 * error))
         want_v = FAST if abs(error) < 0.3 else SLOW
         if want_v == SLOW and not _same(v, ACTIONS[SLOW]):
             return self._set(td, SLOW)
-        if not _same(TURNS[want_w], w):
+        if not _same(TURN_RATE[want_w], w):
             return self._set(td, want_w)
         if not _same(ACTIONS[want_v], v):
             return self._set(td, want_v)
@@ -139,8 +138,7 @@ class CheckpointPolicy:
     looks = True
 
     def __init__(self, path: str | Path, device: str = "cpu") -> None:
-        fields = ("actor", *(f"config.{key}" for key in ACTING_FIELDS))
-        self.state = load_checkpoint(path, CHECKPOINT_KIND, fields)
+        self.state = load_acting_state(path)
         self.cfg = OmegaConf.create(self.state["config"])
         self.cfg.device_resolved = device
         self.fcrno2 = load_perception_model(self.cfg.perception, self.cfg.fcrno2_checkpoint, device)

@@ -8,14 +8,14 @@ import tempfile
 import time
 from pathlib import Path
 
-import cv2
 import numpy as np
 
-from cleannav.io import atomic_write_bytes
+from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
-from cleannav.plots import line_chart, save_png
-from cleannav.policies import make_policy
-from cleannav.route_map import save_route_map
+from cleannav.report.charts import line_chart
+from cleannav.evaluation.policies import make_policy
+from cleannav.report.route_map import save_route_map
+from cleannav.report.tables import table
 from envs import World
 from envs.robot import DT
 
@@ -124,29 +124,9 @@ def log_results(logger, results: dict[str, dict], out: Path) -> None:
     for name, result in results.items():
         logger.log_metrics({f"eval/{name}/{k}": v for k, v in result["averages"].items() if v is not None}, step=0)
         for k, run in enumerate(result["runs"]):
-            log_image(logger, out / "logged", f"eval/{name}_route_run{k + 1}", cv2.imread(run["route_map"])[..., ::-1], 0)
-    log_image(logger, out / "logged", "eval/coverage", cv2.imread(str(out / "coverage.png"))[..., ::-1], 0)
+            log_image(logger, out / "logged", f"eval/{name}_route_run{k + 1}", read_png(run["route_map"]), 0)
+    log_image(logger, out / "logged", "eval/coverage", read_png(out / "coverage.png"), 0)
     logger.close()
-
-
-def _fmt_time(seconds: float | None) -> str:
-    if seconds is None:
-        return "-"
-    h, rest = divmod(int(round(seconds)), 3600)
-    return f"{h}h {rest // 60:02d}m {rest % 60:02d}s" if h else f"{rest // 60}m {rest % 60:02d}s"
-
-
-def table(results: dict[str, dict]) -> str:
-    """Table II's columns: steps to visit all dirt, bumps, simulated testing time (averages)."""
-    lines = ["| # | policy | finished | Avg. steps | Avg. bumps | Avg. testing time (simulated) | Avg. dirt visited "
-             "| Avg. wall time |", "|---|---|---|---|---|---|---|---|"]
-    for i, (name, result) in enumerate(results.items(), 1):
-        a = result["averages"]
-        steps = f"{a['steps']:,.0f}" if a["steps"] is not None else "did not finish"
-        lines.append(f"| {i} | {name} | {a['finished']}/{a['runs']} | {steps} | {a['bumps']:,.0f} | "
-                     f"{_fmt_time(a['sim_seconds'])} | {a['dirt_visited']:.1f} / {result['runs'][0]['dirt_total']} | "
-                     f"{a['wall_seconds']:.1f} s |")
-    return "\n".join(lines) + "\n"
 
 
 def coverage_chart(results: dict[str, dict]) -> np.ndarray:

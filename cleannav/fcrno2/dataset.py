@@ -27,15 +27,14 @@ import torch
 from tensordict import TensorDict
 from tqdm import tqdm
 
-from cleannav.io import atomic_write_bytes, disk_full, free_bytes
+from cleannav.files import atomic_write_bytes, disk_full, free_bytes
 from envs import CleaningEnv, LayoutSchedule, load_world
 from envs.geometry import FreeSpace
-from envs.robot import N_ACTIONS
+from envs.robot import LEFT, N_ACTIONS, RIGHT, STRAIGHT
 from envs.world import ROBOT_RADIUS, World
 
 SPLITS = ("train", "val", "test")
 FORMAT = "cleannav-fcrn-dataset/1"
-STRAIGHT, TURN_LEFT, TURN_RIGHT = 4, 2, 6
 
 
 @dataclasses.dataclass(frozen=True)
@@ -87,7 +86,7 @@ def _wander(depth: np.ndarray, rng: np.random.Generator, turning: int) -> tuple[
     valid = ahead[ahead > 0]
     near = valid.size > 0 and float(valid.min()) < 0.9
     if near:
-        turning = turning or (TURN_LEFT if rng.random() < 0.5 else TURN_RIGHT)
+        turning = turning or (LEFT if rng.random() < 0.5 else RIGHT)
         return turning, turning
     if rng.random() < 0.15:
         return int(rng.integers(N_ACTIONS)), 0

@@ -8,7 +8,6 @@ from typing import Mapping, Sequence
 import cv2
 import numpy as np
 
-from cleannav.io import atomic_write_bytes
 
 PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
            (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
@@ -53,11 +52,3 @@ def line_chart(series: Mapping[str, tuple[Sequence[float], Sequence[float]]], ti
     cv2.putText(image, xlabel, (width // 2 - 40, height - 12), font, 0.45, black, 1, cv2.LINE_AA)
     cv2.putText(image, ylabel, (5, top - 10), font, 0.4, black, 1, cv2.LINE_AA)
     return image
-
-
-def save_png(path: str | Path, image: np.ndarray) -> Path:
-    """Write an RGB uint8 image as a PNG, atomically."""
-    ok, png = cv2.imencode(".png", np.ascontiguousarray(image[..., ::-1]))
-    if not ok:
-        raise RuntimeError(f"{path}: PNG encoding failed")
-    return atomic_write_bytes(path, png.tobytes())

@@ -1,0 +1,36 @@
+"""A trained FCRNO2 on disk: its checkpoint kind, its config as plain data, and loading it by path
+(used by perception, evaluation and training alike, so none of them imports a training loop)."""
+
+from __future__ import annotations
+
+import dataclasses
+from pathlib import Path
+
+import torch
+
+from cleannav.checkpoints import CheckpointError, load_checkpoint
+from modules.fcrn import FCRNO2, FCRNConfig
+
+CHECKPOINT_KIND = "fcrno2"
+
+
+def load_fcrno2(path: str | Path, device: str | torch.device = "cpu") -> FCRNO2:
+    """A trained FCRNO2 from its checkpoint, in eval mode; its preset and L come from the file."""
+    state = load_checkpoint(path, CHECKPOINT_KIND, ("model_config", "model"))
+    try:
+        config = dict(state["model_config"])
+        for key in ("input_size", "output_size", "tasks"):
+            config[key] = tuple(config[key])
+        model = FCRNO2(FCRNConfig(**config))
+    except (TypeError, KeyError, ValueError) as err:
+        raise CheckpointError(f"{path}: field 'model_config' is not a valid FCRNO2 config ({err})") from err
+    try:
+        model.load_state_dict(state["model"])
+    except RuntimeError as err:
+        raise CheckpointError(f"{path}: field 'model' does not fit its model_config ({err})") from err
+    return model.to(device).eval()
+
+
+def model_config_dict(model: FCRNO2) -> dict:
+    """The model's config as plain data for a checkpoint."""
+    return dataclasses.asdict(model.config)

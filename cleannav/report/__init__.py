@@ -1,0 +1,1 @@
+"""Stage 6, the report: route maps, charts, colourings, episode videos and Markdown tables."""
