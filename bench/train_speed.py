@@ -21,7 +21,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys
-from cleannav.d3qn.training import train_d3qn
+from cleannav.d3qn.training import gradient_step, train_d3qn
 from cleannav.perception import load_perception_model
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[1] / "recipes" / "config")
@@ -44,17 +44,17 @@ def main() -> None:
     parser.add_argument("overrides", nargs="*", help="train_d3qn overrides, e.g. collector.frames_per_batch=4")
     args = parser.parse_args()
     with tempfile.TemporaryDirectory() as tmp, initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
-        cfg = compose("train_d3qn", overrides=["experiment=table1_2", f"fcrno2_checkpoint={args.fcrno2}",
+        cfg = compose("train_d3qn", overrides=["experiment=table1_2", f"perception.checkpoint={args.fcrno2}",
                                                f"out={tmp}", "logger.backend=none", "eval.every=0",
                                                "checkpoint.every=100000", "device=cpu", *args.overrides])
         OmegaConf.set_struct(cfg, False)
         cfg.device_resolved = "cpu"
-        fcrno2 = load_perception_model("fcrno2", args.fcrno2, "cpu")
+        fcrno2 = load_perception_model(cfg.perception, "cpu")
         env = make_env(cfg, fcrno2)
         actor = make_model(cfg, env)
         td = env.reset()
         actor(td)
-        loss_module, _ = make_loss(cfg, actor, env)
+        loss_module, target = make_loss(cfg, actor, env)
         optimizer = torch.optim.Adam(loss_module.parameters(), lr=1e-4, fused=True)
         replay = make_replay(cfg, Path(tmp))
         replay.extend(env.rollout(64, actor, break_when_any_done=False).select(*replay_keys(cfg)))
@@ -71,12 +71,7 @@ def main() -> None:
                 actor(td.clone())
 
         def update() -> None:
-            sample = replay.sample()
-            loss = loss_module(sample)["loss"]
-            optimizer.zero_grad()
-            loss.backward()
-            optimizer.step()
-            replay.update_tensordict_priority(sample)
+            gradient_step(replay, loss_module, optimizer, target, torch.device("cpu"))
 
         parts = {"render": timed(render, args.repeats), "FCRNO2": timed(perceive, args.repeats),
                  "Q-network act": timed(act, args.repeats), "gradient step": timed(update, args.repeats)}

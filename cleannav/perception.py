@@ -94,7 +94,7 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
         raise ValueError(f"perception: unknown perception {perception!r} (known: {', '.join(PERCEPTIONS)})")
     if perception == "fcrno2":
         if fcrno2 is None:
-            raise ValueError("perception: 'fcrno2' needs a trained FCRNO2 (fcrno2_checkpoint)")
+            raise ValueError("perception: 'fcrno2' needs a trained FCRNO2 (perception.checkpoint)")
         first: Transform = FCRNO2Perception(fcrno2, device)
     else:
         first = RenameTransform(["depth_gt", "dirt_gt"], ["depth", "dirt"], create_copy=True)
@@ -109,10 +109,10 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
     )
 
 
-def load_perception_model(perception: str, checkpoint: str | Path | None, device: str | torch.device):
-    """The FCRNO2 a perception needs (None for ground truth)."""
-    if perception != "fcrno2":
+def load_perception_model(perception, device: str | torch.device):
+    """The FCRNO2 a perception config (`perception=fcrno2` with its `checkpoint`) needs; None for ground truth."""
+    if perception.name != "fcrno2":
         return None
-    if not checkpoint:
-        raise ValueError("fcrno2_checkpoint: perception 'fcrno2' needs the path of a trained FCRNO2 checkpoint")
-    return load_fcrno2(checkpoint, device)
+    if not perception.get("checkpoint"):
+        raise ValueError("perception.checkpoint: perception 'fcrno2' needs the path of a trained FCRNO2 checkpoint")
+    return load_fcrno2(perception.checkpoint, device)

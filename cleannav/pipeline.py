@@ -1,50 +1,107 @@
 """The whole pipeline, stage by stage (collect, FCRNO2, D3QNI2, evaluate, report), for `make demo`
 and the paper reproduction. A stage whose output is already there is reused (or resumed), so a run
-that was stopped picks up where it was; each stage's config is the recipe's own YAML plus overrides.
+that was stopped picks up where it was.
+
+One way to configure a stage: `stage_config` composes the stage's own recipe YAML with hydra, its
+groups, schema and presets included, plus the pipeline's overrides of it (`dataset:`, `fcrno2:`,
+`d3qn:`, `evaluate:` in demo.yaml and reproduce_paper.yaml). `check_stages` composes and checks them
+all before the first stage writes anything.
 """
 
 from __future__ import annotations
 
 import json
+from dataclasses import dataclass, field
 from pathlib import Path
+from typing import Any
 
 from hydra import compose
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import MISSING, DictConfig, OmegaConf
 
+from cleannav.configs import check_config, register
+from cleannav.d3qn.config import SOURCE as D3QN_SOURCE
 from cleannav.d3qn.training import summarize, train_d3qn
-from cleannav.fcrno2.dataset import CollectConfig, collect
+from cleannav.evaluation.config import SOURCE as EVALUATE_SOURCE
 from cleannav.evaluation.protocol import evaluate
-from cleannav.report.tables import paper_table, table
+from cleannav.fcrno2.config import SOURCE as FCRNO2_SOURCE
+from cleannav.fcrno2.dataset import SOURCE as DATASET_SOURCE
+from cleannav.fcrno2.dataset import collect, dataset_settings
 from cleannav.fcrno2.training import train_fcrno2
 from cleannav.files import atomic_write_bytes
+from cleannav.report.tables import paper_table, table
 from envs import load_world
 
-def _overrides(values: dict, prefix: str = "") -> list[str]:
-    """Nested settings as hydra override strings: {"optim": {"epochs": 4}} -> ["optim.epochs=4"]."""
+STAGES = {"collect_dataset": DATASET_SOURCE, "train_fcrno2": FCRNO2_SOURCE, "train_d3qn": D3QN_SOURCE,
+          "evaluate": EVALUATE_SOURCE}
+"""Each stage's recipe and the file its errors name."""
+
+
+@dataclass
+class DemoConfig:
+    """`recipes/config/demo.yaml`: where it writes, and each stage's overrides of its recipe's YAML."""
+
+    out: str = MISSING
+    dataset: Any = field(default_factory=dict)
+    fcrno2: Any = field(default_factory=dict)
+    d3qn: Any = field(default_factory=dict)
+    evaluate: Any = field(default_factory=dict)
+
+
+@dataclass
+class ReproduceConfig(DemoConfig):
+    """`recipes/config/reproduce_paper.yaml`: the demo's stages and the Table I configurations to train."""
+
+    experiments: list[str] = MISSING
+
+
+register(DemoConfig, "demo_schema")
+register(ReproduceConfig, "reproduce_paper_schema")
+
+
+def overrides(values: dict | DictConfig, prefix: str = "") -> list[str]:
+    """Nested settings as hydra override strings: {"optim": {"epochs": 4}} -> ["optim.epochs=4"]; a string
+    at a group's key chooses the group's option ({"reward": "drive"} -> ["reward=drive"])."""
+    if isinstance(values, DictConfig):
+        values = OmegaConf.to_container(values, resolve=True)
     out = []
     for key, value in values.items():
-        if isinstance(value, dict) and key != "experiment":
-            out += _overrides(value, f"{prefix}{key}.")
+        if isinstance(value, dict):
+            out += overrides(value, f"{prefix}{key}.")
         else:
             out.append(f"{prefix}{key}={value if isinstance(value, str) else json.dumps(value)}")
     return out
+
+
+def stage_config(recipe: str, *settings: dict | DictConfig, **extra: Any) -> DictConfig:
+    """A stage's config: its recipe's YAML composed with each of `settings`, then `extra` (dotted keys), as
+    overrides, checked against the recipe's schema."""
+    cfg = compose(recipe, overrides=[o for s in (*settings, extra) for o in overrides(s)])
+    check_config(cfg, STAGES[recipe])
+    return cfg
+
+
+def check_stages(cfg: DictConfig, source: str, experiments: list[str] | tuple[str, ...] = ()) -> None:
+    """Check a pipeline config (`source` names its file), then compose and check every stage, all before
+    anything is written."""
+    check_config(cfg, source)
+    stage_config("collect_dataset", cfg.dataset)
+    stage_config("train_fcrno2", cfg.fcrno2)
+    for name in experiments or [None]:
+        stage_config("train_d3qn", cfg.d3qn, **({"experiment": name} if name else {}))
+    stage_config("evaluate", cfg.evaluate)
 
 
 def ensure_dataset(settings: dict | DictConfig, out: Path) -> Path:
     """The stage's dataset: collected, or reused when a finished one is there."""
     if (out / "meta.json").exists():
         return out
-    return collect(CollectConfig(**_plain(settings, {})), out)
+    cfg = stage_config("collect_dataset", settings, out=str(out))
+    return collect(dataset_settings(cfg), out, progress=cfg.progress)
 
 
-def _plain(settings: dict | DictConfig, extra: dict) -> dict:
-    base = OmegaConf.to_container(settings, resolve=True) if isinstance(settings, DictConfig) else dict(settings)
-    return {**base, **extra}
-
-
-def ensure_fcrno2(settings: dict | DictConfig, **extra) -> tuple[Path, dict]:
+def ensure_fcrno2(settings: dict | DictConfig, **extra: Any) -> tuple[Path, dict]:
     """Train (or resume, or reuse) an FCRNO2; returns its checkpoint and metrics."""
-    cfg = compose("train_fcrno2", overrides=_overrides(_plain(settings, extra)))
+    cfg = stage_config("train_fcrno2", settings, **extra)
     out = Path(cfg.out)
     if (out / "metrics.json").exists():
         return out / "checkpoint.pt", json.loads((out / "metrics.json").read_text())
@@ -52,9 +109,9 @@ def ensure_fcrno2(settings: dict | DictConfig, **extra) -> tuple[Path, dict]:
     return out / "checkpoint.pt", train_fcrno2(cfg)
 
 
-def ensure_d3qn(settings: dict | DictConfig, **extra) -> Path:
+def ensure_d3qn(settings: dict | DictConfig, **extra: Any) -> Path:
     """Train (or resume) a D3QNI2 to its episode count; returns its checkpoint."""
-    cfg = compose("train_d3qn", overrides=_overrides(_plain(settings, extra)))
+    cfg = stage_config("train_d3qn", settings, **extra)
     out = Path(cfg.out)
     done = out / "training.json"
     if not done.exists():
@@ -64,10 +121,11 @@ def ensure_d3qn(settings: dict | DictConfig, **extra) -> Path:
     return out / "checkpoint.pt"
 
 
-def evaluate_and_report(world: str, policies: dict[str, str], runs: int, max_steps: int, out: Path,
-                        title: str, notes: str, with_paper: bool = False) -> Path:
-    """Evaluate the named policies (name: spec) and write `out/report.md`."""
-    results = evaluate(load_world(world), list(policies.values()), runs, out, max_steps)
+def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], out: Path, title: str, notes: str,
+                        with_paper: bool = False) -> Path:
+    """Evaluate the named policies (name: spec) by the evaluate stage's settings; write `out/report.md`."""
+    cfg = stage_config("evaluate", settings)
+    results = evaluate(load_world(cfg.world), list(policies.values()), cfg.runs, out, cfg.max_steps, cfg.seed)
     named = dict(zip(policies, results.values()))
     lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(named).rstrip(), ""]
     if with_paper:

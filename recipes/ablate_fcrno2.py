@@ -9,29 +9,27 @@ import json
 from pathlib import Path
 
 import hydra
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
 from cleannav.checkpoints import load_checkpoint
+from cleannav.configs import check_config
 from cleannav.fcrno2.network import CHECKPOINT_KIND
 from cleannav.fcrno2.training import train_fcrno2
-from cleannav.files import atomic_write_bytes
-from cleannav.files import save_png
+from cleannav.pipeline import stage_config
+from cleannav.files import atomic_write_bytes, save_png
 from cleannav.report.charts import line_chart
 
-TRAIN_CONFIG = Path(__file__).parent / "config" / "train_fcrno2.yaml"
 COLUMNS = ["depth/abs_rel", "depth/rmse", "depth/delta1", "depth/delta2", "depth/delta3", "dirt/precision",
            "dirt/recall", "dirt/f1", "dirt/iou", "dirt/spot_recall", "dirt/spot_fp_rate"]
 
 
 def variant_config(cfg: DictConfig, name: str) -> DictConfig:
-    base = OmegaConf.load(TRAIN_CONFIG)
-    base.pop("defaults", None)
-    base.pop("hydra", None)
-    OmegaConf.set_struct(base, True)
-    base = OmegaConf.merge(base, cfg.train, cfg.variants[name])
-    base.data, base.out, base.logger.name = cfg.data, str(Path(cfg.out) / name), f"ablate_{name}"
-    base.resume = (Path(base.out) / "checkpoint.pt").exists()
-    return base
+    """train_fcrno2's own config with the ablation's `train` overrides, then the variant's."""
+    out = Path(cfg.out) / name
+    vcfg = stage_config("train_fcrno2", cfg.train, cfg.variants[name], data=cfg.data, out=str(out),
+                        **{"logger.name": f"ablate_{name}"})
+    vcfg.resume = (out / "checkpoint.pt").exists()
+    return vcfg
 
 
 def table(results: dict[str, dict]) -> str:
@@ -44,6 +42,9 @@ def table(results: dict[str, dict]) -> str:
 
 @hydra.main(config_path="config", config_name="ablate_fcrno2", version_base=None)
 def main(cfg: DictConfig) -> None:
+    check_config(cfg, "recipes/config/ablate_fcrno2.yaml (with its overrides)")
+    for name in cfg.variants:  # every variant composed and checked before the first one trains
+        variant_config(cfg, name)
     out, results, curves = Path(cfg.out), {}, {"depth": {}, "dirt": {}}
     for name in cfg.variants:
         vcfg = variant_config(cfg, name)

@@ -6,16 +6,16 @@ import json
 from pathlib import Path
 
 import hydra
-from omegaconf import DictConfig, OmegaConf
+from omegaconf import DictConfig
 
-from cleannav.fcrno2.dataset import CollectConfig, collect
+from cleannav.configs import check_config
+from cleannav.fcrno2.dataset import SOURCE, collect, dataset_settings
 
 
 @hydra.main(config_path="config", config_name="collect_dataset", version_base=None)
 def main(cfg: DictConfig) -> None:
-    settings = OmegaConf.to_container(cfg, resolve=True)
-    out, progress = Path(settings.pop("out")), settings.pop("progress")
-    path = collect(CollectConfig(**settings), out, progress=progress)
+    check_config(cfg, SOURCE)
+    path = collect(dataset_settings(cfg), Path(cfg.out), progress=cfg.progress)
     meta = json.loads((path / "meta.json").read_text())
     print(f"dataset {path}: {meta['counts']} frames, {meta['frames_per_second']:.1f} frames/s")
 

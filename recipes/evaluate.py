@@ -8,18 +8,17 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from cleannav.configs import Range, check_ranges
+from cleannav.configs import check_config
+from cleannav.evaluation.config import SOURCE
 from cleannav.evaluation.protocol import evaluate, log_results
 from cleannav.report.tables import table
 from cleannav.loggers import make_logger
 from envs import load_world
 
-RANGES = {"runs": Range(1, integer=True), "max_steps": Range(1, integer=True), "seed": Range(0, integer=True)}
-
 
 @hydra.main(config_path="config", config_name="evaluate", version_base=None)
 def main(cfg: DictConfig) -> None:
-    check_ranges(cfg, "recipes/config/evaluate.yaml (with its overrides)", RANGES)
+    check_config(cfg, SOURCE)
     # `policies=random` (no brackets) is one policy, not the letters of its name
     policies = [cfg.policies] if isinstance(cfg.policies, str) else list(cfg.policies)
     world, out = load_world(cfg.world), Path(cfg.out)

@@ -202,11 +202,41 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
 @pytest.mark.parametrize("override, field", [
     ("collector.frames_per_batch=0", "collector.frames_per_batch"), ("optim.batch_size=-1", "optim.batch_size"),
     ("gamma=1.5", "gamma"), ("optim.lr=0", "optim.lr"), ("exploration.eps_init=2", "exploration.eps_init"),
-    ("episodes=2.5", "episodes"), ("max_minutes=-3", "max_minutes"), ("checkpoint.every=abc", "checkpoint.every")])
+    ("max_minutes=-3", "max_minutes"), ("replay.beta=1.5", "replay.beta"),
+    ("target.interval=0", "target.interval"), ("reward.k_c=-1", "reward.k_c"), ("model.views=[sonar]", "model.views"),
+    ("layout.kind=shuffled", "layout.kind")])
 def test_out_of_range_training_values_name_file_and_field(tmp_path, override, field):
-    with pytest.raises(ValueError, match=rf"train_d3qn\.yaml.*: {re.escape(field)} must be"):
-        train_d3qn(config("perception=ground_truth", f"out={tmp_path}", "logger.backend=none", override))
+    overrides = ["perception=ground_truth", f"out={tmp_path}", "logger.backend=none", override]
+    if override.startswith("target.interval"):
+        overrides.insert(-1, "target=hard")
+    with pytest.raises(ValueError, match=rf"train_d3qn\.yaml \(with its overrides\): {re.escape(field)} must be"):
+        train_d3qn(config(*overrides))
     assert not (tmp_path / "checkpoint.pt").exists()
+
+
+@pytest.mark.parametrize("override, field", [("episodes=2.5", "episodes"), ("checkpoint.every=abc", "checkpoint.every"),
+                                             ("reward=drive reward.k_a=-1", "reward.k_a"), ("colour=red", "colour")])
+def test_wrong_types_and_unknown_keys_are_refused_while_composing(override, field):
+    from hydra.errors import ConfigCompositionException
+    with pytest.raises(ConfigCompositionException, match=re.escape(field)):
+        config(*override.split())
+
+
+def test_every_component_is_chosen_by_name():
+    cfg = config("reward=drive", "replay=uniform", "target=hard", "perception=ground_truth", "model=depth_only")
+    assert dict(cfg.reward) == {"name": "drive", "collision": -10.0}
+    assert cfg.replay.name == "uniform" and "alpha" not in cfg.replay and cfg.target.interval == 1000
+    assert list(cfg.model.views) == ["depth"] and cfg.perception.name == "ground_truth"
+
+
+def test_drive_reward_and_uniform_replay_train(tiny_path, tmp_path):
+    result = train_d3qn(config("reward=drive", "replay=uniform", "target=hard", "target.interval=5",
+                               "perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}",
+                               "logger.backend=none", "replay.storage=memory", "episodes=2", "random_episodes=1",
+                               "eval.every=0", "max_episode_steps=20", "optim.batch_size=4"))
+    assert result["episodes"] == 2 and result["history"][-1]["updates"] > 0
+    state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    assert state["config"]["reward"] == {"name": "drive", "collision": -10.0}
 
 
 def test_episode_tracker_spans_batches():

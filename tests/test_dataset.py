@@ -12,7 +12,8 @@ from cleannav.fcrno2 import dataset as ds
 from cleannav.fcrno2.dataset import CollectConfig, DatasetError, collect, load_split
 from cleannav.files import DiskFullError
 
-TINY = dict(frames=12, width=32, height=24, trajectory_steps=6, every=2, val_fraction=0.25, test_fraction=0.25)
+TINY = dict(frames=12, width=32, height=24, trajectory_steps=6, every=2, val_fraction=0.25, test_fraction=0.25,
+            random_layouts=0.5, seed=0)
 
 
 @pytest.fixture
@@ -96,11 +97,15 @@ def test_bad_dataset_folders_are_clear(cfg, tmp_path):
         load_split(root, "train")
 
 
-def test_bad_collection_settings():
-    with pytest.raises(ValueError, match="val_fraction"):
-        CollectConfig(val_fraction=1.5)
-    with pytest.raises(ValueError, match="frames: need at least 3"):
-        CollectConfig(frames=1)
+def test_bad_collection_settings(cfg, tmp_path):
+    with pytest.raises(ValueError, match=r"collect_dataset\.yaml \(with its overrides\): val_fraction must be a number "
+                                         r"in \[0, 0\.45\], got 1\.5"):
+        collect(CollectConfig(**{**cfg.__dict__, "val_fraction": 1.5}), tmp_path / "data")
+    with pytest.raises(ValueError, match="frames must be an integer >= 3, got 1"):
+        collect(CollectConfig(**{**cfg.__dict__, "frames": 1}), tmp_path / "data")
+    with pytest.raises(ValueError, match="seed has no value"):
+        collect(CollectConfig(**{k: v for k, v in cfg.__dict__.items() if k != "seed"}), tmp_path / "data")
+    assert list(tmp_path.glob("data*")) == []
 
 
 def fresh_equal(cfg, tmp_path, root) -> bool:

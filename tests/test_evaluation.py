@@ -156,5 +156,5 @@ def test_out_is_checked_before_any_run_and_stale_route_maps_go(tiny_path, tmp_pa
 def test_a_checkpoint_with_wrong_content_names_the_field(tmp_path):
     from cleannav.checkpoints import save_checkpoint
     path = save_checkpoint(tmp_path / "x.pt", {"kind": "d3qni2", "actor": {}, "config": {"image": {"width": 160}}})
-    with pytest.raises(CheckpointError, match=r"x\.pt: field 'config\.perception' is missing"):
+    with pytest.raises(CheckpointError, match=r"x\.pt: field 'config\.perception\.name' is missing"):
         make_policy(str(path))

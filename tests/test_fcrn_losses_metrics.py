@@ -29,7 +29,7 @@ def test_sparse_mask_losses():
         assert dirt_loss(name)(good, target) < dirt_loss(name)(bad, target)
     assert dice(torch.tensor([100.0, -100.0]), target).item() == pytest.approx(0.0, abs=1e-6)
     assert focal(torch.zeros(1), torch.ones(1)).item() == pytest.approx(0.25 * 0.25 * 0.6931, rel=1e-3)
-    with pytest.raises(ValueError, match="loss.dirt: unknown dirt loss"):
+    with pytest.raises(ValueError, match="dirt_loss.name: unknown dirt loss"):
         dirt_loss("hinge")
 
 

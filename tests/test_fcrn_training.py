@@ -30,7 +30,7 @@ def data(tmp_path_factory):
     world = root.parent / "tiny.yaml"
     world.write_text(yaml.safe_dump(TINY))
     cfg = CollectConfig(frames=20, width=40, height=32, train_world=str(world), test_world=str(world),
-                        trajectory_steps=8, every=2, val_fraction=0.2, test_fraction=0.2)
+                        trajectory_steps=8, every=2, val_fraction=0.2, test_fraction=0.2, random_layouts=0.5, seed=0)
     return collect(cfg, root, progress=False)
 
 
@@ -48,8 +48,8 @@ def test_training_smoke_checkpoint_and_resume(data, tmp_path):
     assert second["epochs"] == 2 and [h["epoch"] for h in state["history"]] == [1, 2]
     model = load_fcrno2(out / "checkpoint.pt")
     assert model.config.L == 2 and model.config.tasks == ("depth", "dirt") and not model.training
-    with pytest.raises(CheckpointError, match=r"checkpoint\.pt: config\.model\.L is 2 in the checkpoint but 3 now"):
-        train_fcrno2(config(**common, **{"optim.epochs": 3, "resume": True, "model.L": 3}))
+    with pytest.raises(CheckpointError, match=r"checkpoint\.pt: config\.fcrn\.L is 2 in the checkpoint but 3 now"):
+        train_fcrno2(config(**common, **{"optim.epochs": 3, "resume": True, "fcrn.L": 3}))
 
 
 def test_resume_without_checkpoint_is_clear(data, tmp_path):
@@ -58,7 +58,7 @@ def test_resume_without_checkpoint_is_clear(data, tmp_path):
 
 
 def test_paper_dirt_loss_trains_an_intensity_head(data, tmp_path):
-    result = train_fcrno2(config(data=data, out=tmp_path, **{"loss.dirt": "berhu", "optim.epochs": 1,
+    result = train_fcrno2(config(data=data, out=tmp_path, **{"dirt_loss": "berhu", "optim.epochs": 1,
                                                             "optim.batch_size": 8, "logger.backend": "none"}))
     assert load_fcrno2(tmp_path / "checkpoint.pt").config.dirt_activation == "identity"
     assert result["val"]["dirt/loss"] >= 0

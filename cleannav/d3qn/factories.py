@@ -10,7 +10,8 @@ import torch
 from omegaconf import DictConfig
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
-from torchrl.data import LazyMemmapStorage, LazyTensorStorage, TensorDictPrioritizedReplayBuffer
+from torchrl.data import (LazyMemmapStorage, LazyTensorStorage, RandomSampler, TensorDictPrioritizedReplayBuffer,
+                          TensorDictReplayBuffer)
 from torchrl.envs import TransformedEnv
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
@@ -25,12 +26,12 @@ REPLAY_KEYS = ["action", ("next", "reward"), ("next", "done"), ("next", "termina
 def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train",
              world: str | None = None, max_steps: int | None = None) -> TransformedEnv:
     """The CleaningEnv of the config with the perception chain on top."""
-    ground_truth = cfg.perception == "ground_truth"
+    ground_truth = cfg.perception.name == "ground_truth"
     base = CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
                        depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
                        layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
                        max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None), seed=cfg.seed)
-    return TransformedEnv(base, perception_transforms(cfg.perception, fcrno2, cfg.device_resolved))
+    return TransformedEnv(base, perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved))
 
 
 def make_model(cfg: DictConfig, env: TransformedEnv) -> TensorDictSequential:
@@ -67,17 +68,18 @@ def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv)
     loss = DQNLoss(actor, loss_function=cfg.loss.function, delay_value=True, double_dqn=True,
                    action_space=env.action_spec)
     loss.make_value_estimator(gamma=cfg.gamma)
-    if cfg.target.kind == "soft":
+    if cfg.target.name == "soft":
         updater = SoftUpdate(loss, eps=1.0 - cfg.target.tau)
-    elif cfg.target.kind == "hard":
-        updater = HardUpdate(loss, value_network_update_interval=cfg.target.hard_interval)
+    elif cfg.target.name == "hard":
+        updater = HardUpdate(loss, value_network_update_interval=cfg.target.interval)
     else:
-        raise ValueError(f"target.kind: expected 'soft' or 'hard', got {cfg.target.kind!r}")
+        raise ValueError(f"target.name: expected 'soft' or 'hard', got {cfg.target.name!r}")
     return loss, updater
 
 
-def make_replay(cfg: DictConfig, out: Path) -> TensorDictPrioritizedReplayBuffer:
-    """Prioritized replay of uint8 stacks: in RAM, or memory-mapped on disk under `out/replay`.
+def make_replay(cfg: DictConfig, out: Path) -> TensorDictReplayBuffer:
+    """The replay of uint8 stacks, prioritized (alpha, beta) or uniform, in RAM or memory-mapped on disk
+    under `out/replay`.
 
     `out/replay` is scratch space, emptied here; a saved buffer lives in `out/replay_state-<id>`, the folder
     its checkpoint names.
@@ -89,8 +91,12 @@ def make_replay(cfg: DictConfig, out: Path) -> TensorDictPrioritizedReplayBuffer
         storage = LazyTensorStorage(cfg.replay.capacity)
     else:
         raise ValueError(f"replay.storage: expected 'memmap' or 'memory', got {cfg.replay.storage!r}")
-    return TensorDictPrioritizedReplayBuffer(alpha=cfg.replay.alpha, beta=cfg.replay.beta, storage=storage,
-                                             batch_size=cfg.optim.batch_size, priority_key="td_error")
+    if cfg.replay.name == "prioritized":
+        return TensorDictPrioritizedReplayBuffer(alpha=cfg.replay.alpha, beta=cfg.replay.beta, storage=storage,
+                                                 batch_size=cfg.optim.batch_size, priority_key="td_error")
+    if cfg.replay.name == "uniform":
+        return TensorDictReplayBuffer(storage=storage, sampler=RandomSampler(), batch_size=cfg.optim.batch_size)
+    raise ValueError(f"replay.name: expected 'prioritized' or 'uniform', got {cfg.replay.name!r}")
 
 
 def replay_keys(cfg: DictConfig) -> list:

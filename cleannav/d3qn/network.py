@@ -8,8 +8,8 @@ from pathlib import Path
 from cleannav.checkpoints import load_checkpoint
 
 CHECKPOINT_KIND = "d3qni2"
-ACTING_FIELDS = ("perception", "fcrno2_checkpoint", "image.width", "image.height", "reward", "model.views",
-                 "model.head", "seed")
+ACTING_FIELDS = ("perception.name", "image.width", "image.height", "reward.name", "model.views", "model.head",
+                 "seed")
 """The config fields `make_env` and `make_model` read to rebuild a trained robot for evaluation."""
 
 

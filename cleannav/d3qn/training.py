@@ -17,11 +17,13 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector
+from torchrl.data import TensorDictPrioritizedReplayBuffer
 from torchrl.envs import ExplorationType, TransformedEnv, set_exploration_type
 from tqdm import tqdm
 
 from cleannav.checkpoints import CheckpointError, check_same_config, load_checkpoint, refuse_overwrite, save_checkpoint
-from cleannav.configs import Range, check_ranges
+from cleannav.configs import check_config
+from cleannav.d3qn.config import SOURCE
 from cleannav.d3qn.network import CHECKPOINT_KIND
 from cleannav.d3qn.factories import make_env, make_exploration, make_loss, make_model, make_replay, replay_keys
 from cleannav.device import pick_device
@@ -31,18 +33,6 @@ from cleannav.loggers import log_image, log_video_file, make_logger
 from cleannav.perception import load_perception_model
 from cleannav.report.route_map import draw_route_map, route_from_rollout
 from cleannav.report.video import episode_video, save_video
-
-CONFIG_SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
-COUNT, POSITIVE, FRACTION = Range(1, integer=True), Range(0, open_low=True), Range(0, 1)
-RANGES = {"episodes": COUNT, "max_frames": Range(1, integer=True, optional=True),
-          "max_minutes": Range(0, open_low=True, optional=True), "random_episodes": Range(0, integer=True),
-          "learn_after_episodes": Range(0, integer=True), "max_episode_steps": COUNT,
-          "gamma": Range(0, 1, open_low=True), "optim.lr": POSITIVE, "optim.batch_size": COUNT,
-          "optim.updates_per_batch": COUNT, "collector.frames_per_batch": COUNT, "replay.capacity": COUNT,
-          "replay.alpha": Range(0), "replay.beta": FRACTION, "exploration.eps_init": FRACTION,
-          "exploration.eps_end": FRACTION, "exploration.annealing_steps": COUNT,
-          "target.tau": Range(0, 1, open_low=True), "target.hard_interval": COUNT,
-          "eval.every": Range(0, integer=True), "checkpoint.every": COUNT}
 
 
 class EpisodeTracker:
@@ -87,6 +77,20 @@ def _log_evaluation(logger, out: Path, env: TransformedEnv, actor, episode: int,
     return stats
 
 
+def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> float:
+    """One double-DQN update on a sampled batch: loss, Adam step, new priorities (prioritized replay),
+    target update; returns the loss."""
+    sample = replay.sample().to(device)
+    loss = loss_module(sample)["loss"]
+    optimizer.zero_grad(set_to_none=True)
+    loss.backward()
+    optimizer.step()
+    if isinstance(replay, TensorDictPrioritizedReplayBuffer):
+        replay.update_tensordict_priority(sample)
+    target.step()
+    return float(loss.detach())
+
+
 def train_d3qn(cfg: DictConfig) -> dict:
     """Train D3QNI2 by `cfg`; returns the per-episode history and the wall time.
 
@@ -95,7 +99,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     names the replay buffer saved beside it); `resume=true` continues from it, and with the replay
     saved and one collector frame per batch a killed and resumed run repeats an uninterrupted one.
     """
-    check_ranges(cfg, CONFIG_SOURCE, RANGES)
+    check_config(cfg, SOURCE)
     out = Path(cfg.out)
     path = out / "checkpoint.pt"
     refuse_overwrite(path, cfg.resume)
@@ -104,7 +108,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     cfg.device_resolved = str(device)
     state = _load_resume(path, cfg) if cfg.resume else None
     seed_everything(cfg.seed)
-    fcrno2 = load_perception_model(cfg.perception, cfg.fcrno2_checkpoint, device)
+    fcrno2 = load_perception_model(cfg.perception, device)
     env = make_env(cfg, fcrno2)
     eval_env = make_env(cfg, fcrno2, world=cfg.world)
     try:
@@ -160,15 +164,8 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
         egreedy.step(batch.numel())
         if len(replay) >= cfg.optim.batch_size and episodes >= cfg.learn_after_episodes:
             for _ in range(cfg.optim.updates_per_batch):
-                sample = replay.sample().to(device)
-                loss = loss_module(sample)["loss"]
-                optimizer.zero_grad(set_to_none=True)
-                loss.backward()
-                optimizer.step()
-                replay.update_tensordict_priority(sample)
-                target.step()
+                losses.append(gradient_step(replay, loss_module, optimizer, target, device))
                 updates += 1
-                losses.append(float(loss.detach()))
         for record in tracker.add(batch):
             episodes += 1
             record.update(episode=episodes, frames=frames, epsilon=float(egreedy.eps), updates=updates,

@@ -141,7 +141,7 @@ class CheckpointPolicy:
         self.state = load_acting_state(path)
         self.cfg = OmegaConf.create(self.state["config"])
         self.cfg.device_resolved = device
-        self.fcrno2 = load_perception_model(self.cfg.perception, self.cfg.fcrno2_checkpoint, device)
+        self.fcrno2 = load_perception_model(self.cfg.perception, device)
         self.path, self.actor = Path(path), None
 
     def make_env(self, world: World, max_steps: int) -> EnvBase:

@@ -24,9 +24,11 @@ from typing import Iterator
 
 import numpy as np
 import torch
+from omegaconf import MISSING
 from tensordict import TensorDict
 from tqdm import tqdm
 
+from cleannav.configs import COUNT, check_config, ranged, register
 from cleannav.files import atomic_write_bytes, disk_full, free_bytes
 from envs import CleaningEnv, LayoutSchedule, load_world
 from envs.geometry import FreeSpace
@@ -37,35 +39,44 @@ SPLITS = ("train", "val", "test")
 FORMAT = "cleannav-fcrn-dataset/1"
 
 
-@dataclasses.dataclass(frozen=True)
+@dataclasses.dataclass
 class CollectConfig:
-    """What to collect: frame counts, image size, worlds, trajectory shape and the seed."""
+    """What to collect (the schema of recipes/config/collect_dataset.yaml, which holds the values):
+    frame counts, image size, worlds, trajectory shape and the seed."""
 
-    frames: int = 10_000
-    width: int = 160
-    height: int = 128
-    train_world: str = "train"
-    test_world: str = "test"
-    val_fraction: float = 0.1
-    test_fraction: float = 0.1
-    trajectory_steps: int = 40
-    every: int = 2
-    random_layouts: float = 0.5
-    seed: int = 0
-
-    def __post_init__(self) -> None:
-        if self.frames < 3:
-            raise ValueError(f"frames: need at least 3 (one per split), got {self.frames}")
-        for name in ("val_fraction", "test_fraction", "random_layouts"):
-            if not 0.0 <= getattr(self, name) < 1.0:
-                raise ValueError(f"{name}: expected a value in [0, 1), got {getattr(self, name)}")
-        if self.trajectory_steps < 1 or self.every < 1 or self.width < 8 or self.height < 8:
-            raise ValueError("trajectory_steps, every: must be >= 1; width, height: >= 8")
+    frames: int = ranged(3, integer=True)
+    width: int = ranged(8, integer=True)
+    height: int = ranged(8, integer=True)
+    train_world: str = MISSING
+    test_world: str = MISSING
+    val_fraction: float = ranged(0, 0.45)
+    test_fraction: float = ranged(0, 0.45)
+    trajectory_steps: int = ranged(**COUNT)
+    every: int = ranged(**COUNT)
+    random_layouts: float = ranged(0, 1)
+    seed: int = ranged(0, integer=True)
 
     def counts(self) -> dict[str, int]:
         test = max(1, round(self.frames * self.test_fraction))
         val = max(1, round(self.frames * self.val_fraction))
         return {"train": self.frames - val - test, "val": val, "test": test}
+
+
+@dataclasses.dataclass
+class CollectRecipeConfig(CollectConfig):
+    """recipes/config/collect_dataset.yaml: the dataset's settings, where to write it, a progress bar."""
+
+    out: str = MISSING
+    progress: bool = MISSING
+
+
+SOURCE = "recipes/config/collect_dataset.yaml (with its overrides)"
+
+
+def dataset_settings(cfg) -> CollectConfig:
+    """The `CollectConfig` part of a composed collect_dataset config."""
+    return CollectConfig(**{f.name: cfg[f.name] for f in dataclasses.fields(CollectConfig)})
+register(CollectRecipeConfig, "collect_dataset_schema")
 
 
 class DatasetError(ValueError):
@@ -164,6 +175,7 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
     Everything is checked before the first file is written (the worlds, the free disk space); a
     collection killed at any moment resumes, or says what to delete.
     """
+    check_config(cfg, SOURCE)
     out = Path(out)
     partial = out.with_name(out.name + ".partial")
     if out.exists():

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import functools
+
 import torch
 import torch.nn.functional as F
 
@@ -49,8 +51,8 @@ DIRT_LOSSES = {"berhu": lambda pred, target: berhu(pred, target), "bce": bce, "f
 """`berhu` is the paper's choice (the same loss as depth, on the raw output); the others take logits."""
 
 
-def dirt_loss(name: str):
-    """The dirt loss function by its config name."""
+def dirt_loss(name: str, **params: float):
+    """The dirt loss function by its config name (`dirt_loss=focal`), with its parameters bound."""
     if name not in DIRT_LOSSES:
-        raise ValueError(f"loss.dirt: unknown dirt loss {name!r} (known: {', '.join(DIRT_LOSSES)})")
-    return DIRT_LOSSES[name]
+        raise ValueError(f"dirt_loss.name: unknown dirt loss {name!r} (known: {', '.join(DIRT_LOSSES)})")
+    return functools.partial(DIRT_LOSSES[name], **params) if params else DIRT_LOSSES[name]

@@ -8,7 +8,7 @@ import json
 import math
 import time
 from pathlib import Path
-from typing import Iterator
+from typing import Callable, Iterator
 
 import cv2
 import numpy as np
@@ -19,6 +19,8 @@ from tqdm import tqdm, trange
 
 from cleannav.checkpoints import (CheckpointError, check_same_config, load_checkpoint, refuse_overwrite,
                                  save_checkpoint)
+from cleannav.configs import check_config
+from cleannav.fcrno2.config import SOURCE
 from cleannav.fcrno2.dataset import load_split
 from cleannav.files import atomic_write_bytes
 from cleannav.loggers import log_image, make_logger
@@ -56,18 +58,18 @@ def prepare(batch: TensorDict, device: torch.device, dirt_threshold: float, hfli
 
 
 def task_losses(raw: dict[str, torch.Tensor], depth: torch.Tensor, dirt: torch.Tensor,
-                dirt_name: str) -> dict[str, torch.Tensor]:
+                dirt_fn: Callable) -> dict[str, torch.Tensor]:
     """berHu on valid depth pixels; the configured loss on the dirt mask."""
     losses = {}
     if "depth" in raw:
         losses["depth"] = berhu(raw["depth"], depth, depth > 0)
     if "dirt" in raw:
-        losses["dirt"] = dirt_loss(dirt_name)(raw["dirt"], dirt)
+        losses["dirt"] = dirt_fn(raw["dirt"], dirt)
     return losses
 
 
 @torch.no_grad()
-def evaluate(model: FCRNO2, data: TensorDict, device: torch.device, dirt_name: str, dirt_threshold: float,
+def evaluate(model: FCRNO2, data: TensorDict, device: torch.device, dirt_fn: Callable, dirt_threshold: float,
              batch_size: int = 32) -> dict[str, float]:
     """Mean losses and metrics of a split (depth: `depth/...`, dirt: `dirt/...`)."""
     model.eval()
@@ -77,7 +79,7 @@ def evaluate(model: FCRNO2, data: TensorDict, device: torch.device, dirt_name: s
     for batch in batches(data, batch_size):
         rgb, depth, dirt = prepare(batch, device, dirt_threshold)
         raw = model(rgb)
-        for task, loss in task_losses(raw, depth, dirt, dirt_name).items():
+        for task, loss in task_losses(raw, depth, dirt, dirt_fn).items():
             totals[task] = totals.get(task, 0.0) + float(loss) * len(batch)
         out = model.activate(raw)
         if "depth" in out:
@@ -126,14 +128,15 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
     `resume=true` continues (model, optimizer, epoch, RNG, logger run). An existing checkpoint is
     never overwritten by a fresh run.
     """
-    out, dirt_name = Path(cfg.out), cfg.loss.dirt
+    check_config(cfg, SOURCE)
+    out, dirt_fn = Path(cfg.out), dirt_loss(**cfg.dirt_loss)
     path = out / "checkpoint.pt"
     device = pick_device(cfg.device)
     torch.manual_seed(cfg.seed)
     train, val = load_split(cfg.data, "train"), load_split(cfg.data, "val")
-    model = make_fcrn(cfg.model.preset, L=cfg.model.L, tasks=list(cfg.model.tasks),
+    model = make_fcrn(cfg.fcrn.preset, L=cfg.fcrn.L, tasks=list(cfg.fcrn.tasks),
                       output_size=tuple(train["depth"].shape[-2:]),
-                      dirt_activation="identity" if dirt_name == "berhu" else "sigmoid").to(device)
+                      dirt_activation="identity" if cfg.dirt_loss.name == "berhu" else "sigmoid").to(device)
     if device.type == "cpu":
         model = model.to(memory_format=torch.channels_last)
     weights = {"depth": cfg.loss.depth_weight, "dirt": cfg.loss.dirt_weight}
@@ -163,7 +166,7 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
                    total=math.ceil(len(train) / cfg.optim.batch_size))
         for batch in bar:
             rgb, depth, dirt = prepare(batch, device, cfg.loss.dirt_threshold, cfg.augment.hflip, generator)
-            losses = task_losses(model(rgb), depth, dirt, dirt_name)
+            losses = task_losses(model(rgb), depth, dirt, dirt_fn)
             loss = sum(weights[task] * value for task, value in losses.items())
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
@@ -173,7 +176,7 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
                 running.setdefault(task, []).append(float(value.detach()))
             bar.set_postfix({task: f"{values[-1]:.4f}" for task, values in running.items()})
         record = {"epoch": epoch + 1, "step": step, **{f"train/{t}/loss": _mean(v) for t, v in running.items()},
-                  **{f"val/{k}": v for k, v in evaluate(model, val, device, dirt_name, cfg.loss.dirt_threshold).items()}}
+                  **{f"val/{k}": v for k, v in evaluate(model, val, device, dirt_fn, cfg.loss.dirt_threshold).items()}}
         history.append(record)
         if logger is not None:
             logger.log_metrics({k: v for k, v in record.items() if k != "step"}, step=step)
@@ -187,8 +190,8 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
         })
         if cfg.time_limit_min and time.perf_counter() - began > 60 * cfg.time_limit_min:
             break
-    result = {"val": evaluate(model, val, device, dirt_name, cfg.loss.dirt_threshold),
-              "test": evaluate(model, load_split(cfg.data, "test"), device, dirt_name, cfg.loss.dirt_threshold),
+    result = {"val": evaluate(model, val, device, dirt_fn, cfg.loss.dirt_threshold),
+              "test": evaluate(model, load_split(cfg.data, "test"), device, dirt_fn, cfg.loss.dirt_threshold),
               "epochs": epoch + 1, "train_minutes": (time.perf_counter() - began) / 60}
     atomic_write_bytes(out / "metrics.json", json.dumps(result, indent=2).encode())
     if logger is not None:

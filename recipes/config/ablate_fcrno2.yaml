@@ -4,17 +4,18 @@
 data: data/fcrn
 out: runs/ablate_fcrno2
 variants:                    # name: its own overrides of recipes/config/train_fcrno2.yaml
-  L1: {model: {L: 1}}
-  L2: {model: {L: 2}}
-  L3: {model: {L: 3}}
-  L10: {model: {L: 10}}
-  depth_only: {model: {tasks: [depth]}}
-  dirt_only: {model: {tasks: [dirt]}}
+  L1: {fcrn: {L: 1}}
+  L2: {fcrn: {L: 2}}
+  L3: {fcrn: {L: 3}}
+  L10: {fcrn: {L: 10}}
+  depth_only: {fcrn: {tasks: [depth]}}
+  dirt_only: {fcrn: {tasks: [dirt]}}
 train:
   optim: {epochs: 150}
   time_limit_min: null
 
 defaults:
+  - ablate_fcrno2_schema
   - _self_
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none

@@ -1,5 +1,12 @@
-# FCRNO2 dataset collection (paper Section IV-A). Override anything, e.g.
+# FCRNO2 dataset collection (paper Section IV-A); the one place its settings are written (the demo
+# and the paper reproduction override some of them). Override anything, e.g.
 #   python recipes/collect_dataset.py frames=500 out=data/small
+defaults:
+  - collect_dataset_schema
+  - _self_
+  - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
+
 frames: 10000          # total over the three splits
 width: 160
 height: 128            # 304 x 228 for the paper-size FCRN
@@ -13,11 +20,6 @@ random_layouts: 0.5    # share of trajectories with a random dirt layout
 seed: 0
 out: data/fcrn
 progress: true
-
-defaults:
-  - _self_
-  - override hydra/job_logging: none
-  - override hydra/hydra_logging: none
 
 hydra:
   run:

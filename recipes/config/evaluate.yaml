@@ -9,6 +9,7 @@ out: outputs/evaluate
 logger: {backend: none, mode: offline, project: cleannav, name: evaluate}   # wandb or csv to log it too
 
 defaults:
+  - evaluate_schema
   - _self_
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none

@@ -6,6 +6,7 @@ seed: 0
 out: outputs/random_episode
 
 defaults:
+  - random_episode_schema
   - _self_
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none

@@ -1,21 +1,23 @@
 # D3QNI2 training (paper Sections III-G, IV-D); defaults for what the paper leaves open are Xie et
-# al.'s. Pick a Table I row with experiment=table1_2 ... table1_8, then override anything:
+# al.'s. Pick a Table I row with experiment=table1_2 ... table1_8, swap a component by name, then
+# override anything:
 #   python recipes/train_d3qn.py experiment=table1_2 reward.k_a=-2
+#   python recipes/train_d3qn.py reward=drive replay=uniform target=hard perception=ground_truth
 defaults:
+  - train_d3qn_schema
+  - perception: fcrno2          # fcrno2 (perception.checkpoint=...) or ground_truth
+  - reward: paper               # paper (k_c, k_f, k_a) or drive
+  - model: d3qni2               # d3qni2, dirt_only (#8) or depth_only (Xie's D3QN)
+  - replay: prioritized         # prioritized or uniform
+  - target: soft                # soft (tau) or hard (interval)
   - _self_
   - experiment: null
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
 world: train                    # a shipped world name or a path to any world file
-perception: fcrno2              # fcrno2 (the paper) or ground_truth (the env's depth/dirt truth)
-fcrno2_checkpoint: runs/fcrno2_cpu_L2/checkpoint.pt
-image: {width: 160, height: 128}   # 304 x 228 for the paper FCRNO2 preset
+image: {width: 160, height: 128}   # the camera, and what perception hands the Q-network
 layout: {kind: static, warmup: 100, every: 5, n_min: 15, n_max: 25}
-reward: {name: paper, k_c: 2.0, k_f: 1.0, k_a: -1.0}
-model:
-  views: [depth, dirt]          # [dirt] is configuration #8, [depth] Xie's D3QN
-  head: dueling
 episodes: 800
 max_frames: null                # also stop after this many env steps (null: no cap)
 max_minutes: null               # also stop (with a checkpoint) after this much wall time; resume=true goes on
@@ -29,13 +31,7 @@ optim:
   updates_per_batch: 1          # gradient steps per collected batch
 collector:
   frames_per_batch: 1           # Xie: one gradient step per env step
-replay:
-  capacity: 25000               # the paper's replay memory
-  alpha: 0.6
-  beta: 0.4
-  storage: memmap               # memmap (uint8 stacks on disk under out/replay) or memory
 exploration: {eps_init: 0.1, eps_end: 0.0001, annealing_steps: 20000}
-target: {kind: soft, tau: 0.001, hard_interval: 1000}
 loss: {function: l2}
 eval:
   every: 50                     # a greedy episode with its route map and video every N episodes (0: never)

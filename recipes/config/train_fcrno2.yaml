@@ -1,12 +1,15 @@
-# FCRNO2 training (paper Sections III-D, IV-C). Override anything, e.g.
-#   python recipes/train_fcrno2.py data=data/fcrn model.L=3 loss.dirt=berhu optim.epochs=5
+# FCRNO2 training (paper Sections III-D, IV-C). Swap a component by name, override anything, e.g.
+#   python recipes/train_fcrno2.py data=data/fcrn fcrn=paper fcrn.L=3 dirt_loss=berhu optim.epochs=5
+defaults:
+  - train_fcrno2_schema
+  - fcrn: cpu                 # cpu (half-width ResNet-18, 160 x 128 in) or paper (ResNet-50, 304 x 228 in)
+  - dirt_loss: bce_dice       # berhu (the paper: the same loss as depth), bce, focal, dice, bce_dice
+  - _self_
+  - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
+
 data: data/fcrn               # a dataset made by recipes/collect_dataset.py
-model:
-  preset: cpu                 # cpu (half-width ResNet-18, 160 x 128 in) or paper (ResNet-50, 304 x 228 in)
-  L: 2                        # task-specific blocks; the paper tried 1, 2, 3, 10
-  tasks: [depth, dirt]        # [depth] or [dirt] for the single-task networks
 loss:
-  dirt: bce_dice              # berhu (the paper: the same loss as depth), bce, focal, dice, bce_dice
   depth_weight: 1.0
   dirt_weight: 1.0
   dirt_threshold: 0.1         # a truth pixel is dirt when the with/without-dirt difference exceeds this
@@ -27,11 +30,6 @@ logger:
   mode: offline
   project: cleannav
   name: fcrno2
-
-defaults:
-  - _self_
-  - override hydra/job_logging: none
-  - override hydra/hydra_logging: none
 
 hydra:
   run:

@@ -1,7 +1,9 @@
 # @package _global_
 # Table I, configuration #7: layout random, k_c 2, k_f +1, k_a 0.5, views [depth, dirt] (CleanNav).
+defaults:
+  - override /reward: paper
+  - override /model: d3qni2
 layout: {kind: random}
 reward: {k_c: 2.0, k_f: 1.0, k_a: 0.5}
-model: {views: [depth, dirt]}
 logger: {name: table1_7}
 out: runs/table1_7

@@ -1,0 +1,195 @@
+"""The schemas of `recipes/config/train_d3qn.yaml` and of its swappable components, each a hydra config
+group chosen by name: `reward` (paper, drive), `model` (the Q-network's views and head), `perception`
+(fcrno2, ground_truth), `replay` (prioritized, uniform) and `target` (soft, hard).
+
+The values are in the YAML files; here are their types and allowed ranges (`cleannav.configs`).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from typing import Any, Optional
+
+from omegaconf import MISSING
+
+from cleannav.configs import COUNT, POSITIVE, one_of, ranged, register
+from cleannav.loggers import LoggerConfig
+from modules.d3qn import HEADS, VIEWS
+
+SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
+FRACTION = dict(low=0, high=1)
+
+
+@dataclass
+class PaperRewardConfig:
+    """`reward=paper`: the CleanNav reward, Eq. 5-10 (`envs.DirtReward`)."""
+
+    name: str = one_of("paper")
+    k_c: float = ranged(0)
+    k_f: float = MISSING
+    k_a: float = MISSING
+    collision: float = ranged(high=0)
+
+
+@dataclass
+class DriveRewardConfig:
+    """`reward=drive`: Xie et al.'s obstacle-avoidance reward, Eq. 5 and the collision (`envs.DriveReward`)."""
+
+    name: str = one_of("drive")
+    collision: float = ranged(high=0)
+
+
+@dataclass
+class QNetConfig:
+    """`model=...`: D3QNI2's views (one CNN each, Section III-E) and its head (`modules.d3qn.D3QNI2`)."""
+
+    views: list[str] = one_of(*VIEWS)
+    head: str = one_of(*HEADS)
+
+
+@dataclass
+class FCRNO2PerceptionConfig:
+    """`perception=fcrno2`: the paper's pipeline, a trained FCRNO2 on the camera's RGB."""
+
+    name: str = one_of("fcrno2")
+    checkpoint: str = MISSING
+
+
+@dataclass
+class GroundTruthPerceptionConfig:
+    """`perception=ground_truth`: the simulator's depth and dirt truth through the same chain."""
+
+    name: str = one_of("ground_truth")
+
+
+@dataclass
+class PrioritizedReplayConfig:
+    """`replay=prioritized` (the design card): TorchRL's prioritized replay, alpha and beta."""
+
+    name: str = one_of("prioritized")
+    capacity: int = ranged(**COUNT)
+    storage: str = one_of("memmap", "memory")
+    alpha: float = ranged(0)
+    beta: float = ranged(**FRACTION)
+
+
+@dataclass
+class UniformReplayConfig:
+    """`replay=uniform` (the paper and Xie et al.): transitions drawn uniformly."""
+
+    name: str = one_of("uniform")
+    capacity: int = ranged(**COUNT)
+    storage: str = one_of("memmap", "memory")
+
+
+@dataclass
+class SoftTargetConfig:
+    """`target=soft`: Polyak averaging, target <- tau online + (1 - tau) target every update."""
+
+    name: str = one_of("soft")
+    tau: float = ranged(0, 1, open_low=True)
+
+
+@dataclass
+class HardTargetConfig:
+    """`target=hard`: the target copies the online network every `interval` updates."""
+
+    name: str = one_of("hard")
+    interval: int = ranged(**COUNT)
+
+
+@dataclass
+class ImageConfig:
+    width: int = ranged(8, integer=True)
+    height: int = ranged(8, integer=True)
+
+
+@dataclass
+class LayoutConfig:
+    kind: str = one_of("static", "random")
+    warmup: int = ranged(0, integer=True)
+    every: int = ranged(**COUNT)
+    n_min: int = ranged(**COUNT)
+    n_max: int = ranged(**COUNT)
+
+
+@dataclass
+class OptimConfig:
+    lr: float = ranged(**POSITIVE)
+    batch_size: int = ranged(**COUNT)
+    updates_per_batch: int = ranged(**COUNT)
+
+
+@dataclass
+class CollectorConfig:
+    frames_per_batch: int = ranged(**COUNT)
+
+
+@dataclass
+class ExplorationConfig:
+    eps_init: float = ranged(**FRACTION)
+    eps_end: float = ranged(**FRACTION)
+    annealing_steps: int = ranged(**COUNT)
+
+
+@dataclass
+class LossConfig:
+    function: str = one_of("l2", "l1", "smooth_l1")
+
+
+@dataclass
+class EvalConfig:
+    every: int = ranged(0, integer=True)
+
+
+@dataclass
+class CheckpointConfig:
+    every: int = ranged(**COUNT)
+    replay: bool = MISSING
+
+
+@dataclass
+class TrainD3QNConfig:
+    """`recipes/config/train_d3qn.yaml`."""
+
+    world: str = MISSING
+    perception: Any = MISSING
+    image: ImageConfig = MISSING
+    layout: LayoutConfig = MISSING
+    reward: Any = MISSING
+    model: QNetConfig = MISSING
+    episodes: int = ranged(**COUNT)
+    max_frames: Optional[int] = ranged(1, integer=True, optional=True)
+    max_minutes: Optional[float] = ranged(0, open_low=True, optional=True)
+    random_episodes: int = ranged(0, integer=True)
+    learn_after_episodes: int = ranged(0, integer=True)
+    max_episode_steps: int = ranged(**COUNT)
+    gamma: float = ranged(0, 1, open_low=True)
+    optim: OptimConfig = MISSING
+    collector: CollectorConfig = MISSING
+    replay: Any = MISSING
+    exploration: ExplorationConfig = MISSING
+    target: Any = MISSING
+    loss: LossConfig = MISSING
+    eval: EvalConfig = MISSING
+    checkpoint: CheckpointConfig = MISSING
+    logger: LoggerConfig = MISSING
+    device: str = MISSING
+    seed: int = ranged(0, integer=True)
+    out: str = MISSING
+    resume: bool = MISSING
+
+
+GROUPS = {
+    "reward": {"paper": PaperRewardConfig, "drive": DriveRewardConfig},
+    "model": {"qnet": QNetConfig},
+    "perception": {"fcrno2": FCRNO2PerceptionConfig, "ground_truth": GroundTruthPerceptionConfig},
+    "replay": {"prioritized": PrioritizedReplayConfig, "uniform": UniformReplayConfig},
+    "target": {"soft": SoftTargetConfig, "hard": HardTargetConfig},
+}
+"""Each group's schemas by name; an option's YAML names its schema as `<name>_schema` in its defaults."""
+
+register(TrainD3QNConfig, "train_d3qn_schema")
+for group, schemas in GROUPS.items():
+    for name, schema in schemas.items():
+        register(schema, f"{name}_schema", group)

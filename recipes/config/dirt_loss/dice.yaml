@@ -1,0 +1,4 @@
+# Soft Dice on sigmoid probabilities, over the batch.
+defaults:
+  - dirt_loss_schema
+name: dice

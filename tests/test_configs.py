@@ -1,0 +1,85 @@
+"""Every shipped YAML matches its schema; every recipe refuses an out-of-range value naming its file and
+field; every swappable component is chosen by name."""
+
+from __future__ import annotations
+
+import re
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import yaml
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+
+import cleannav.pipeline  # noqa: F401  (registers every recipe's schema)
+from cleannav.configs import check_config
+
+ROOT = Path(__file__).resolve().parents[1]
+CONFIG = ROOT / "recipes" / "config"
+RECIPES = sorted(p.stem for p in CONFIG.glob("*.yaml"))
+GROUP_OPTIONS = sorted((p.parent.name, p.stem) for p in CONFIG.glob("*/*.yaml"))
+OWNER = {"reward": "train_d3qn", "model": "train_d3qn", "perception": "train_d3qn", "replay": "train_d3qn",
+         "target": "train_d3qn", "experiment": "train_d3qn", "fcrn": "train_fcrno2", "dirt_loss": "train_fcrno2"}
+
+
+def compose_config(name: str, *overrides: str):
+    with initialize_config_dir(config_dir=str(CONFIG), version_base=None):
+        return compose(name, overrides=list(overrides))
+
+
+def test_every_recipe_has_a_script_and_a_schema():
+    assert set(RECIPES) == {p.stem for p in (ROOT / "recipes").glob("*.py")}
+    for name in RECIPES:
+        defaults = yaml.safe_load((CONFIG / f"{name}.yaml").read_text())["defaults"]
+        assert defaults[0] == f"{name}_schema", name
+
+
+@pytest.mark.parametrize("name", RECIPES)
+def test_each_recipe_yaml_matches_its_schema(name):
+    cfg = compose_config(name)
+    assert OmegaConf.get_type(cfg).__name__.endswith("Config")
+    check_config(cfg, name)
+
+
+@pytest.mark.parametrize("group, option", GROUP_OPTIONS, ids=[f"{g}={o}" for g, o in GROUP_OPTIONS])
+def test_each_group_option_matches_its_schema(group, option):
+    raw = yaml.safe_load((CONFIG / group / f"{option}.yaml").read_text())
+    cfg = compose_config(OWNER[group], f"{group}={option}")
+    check_config(cfg, f"{group}={option}")
+    if group == "experiment":
+        return
+    schema = OmegaConf.get_type(cfg[group])
+    assert len(raw["defaults"]) == 1 and raw["defaults"][0].endswith("_schema")
+    assert set(raw) - {"defaults"} == set(schema.__dataclass_fields__), f"{group}/{option}.yaml: not its schema's fields"
+
+
+RANGE_ERRORS = [
+    ("train_fcrno2", "optim.lr=0", "train_fcrno2.yaml (with its overrides): optim.lr must be a number > 0, got 0"),
+    ("train_fcrno2", "dirt_loss=focal dirt_loss.alpha=2", "dirt_loss.alpha must be a number in [0, 1], got 2.0"),
+    ("train_fcrno2", "fcrn.tasks=[sonar]", "fcrn.tasks must be one of depth, dirt, got ['sonar']"),
+    ("collect_dataset", "every=0", "collect_dataset.yaml (with its overrides): every must be an integer >= 1, got 0"),
+    ("evaluate", "max_steps=0", "evaluate.yaml (with its overrides): max_steps must be an integer >= 1, got 0"),
+    ("random_episode", "seed=-2", "random_episode.yaml (with its overrides): seed must be an integer >= 0, got -2"),
+    ("demo", "fcrno2.optim.lr=-1", "train_fcrno2.yaml (with its overrides): optim.lr must be a number > 0, got -1"),
+    ("reproduce_paper", "+d3qn.gamma=2", "train_d3qn.yaml (with its overrides): gamma must be a number in (0, 1], got 2"),
+    ("ablate_fcrno2", "+variants.bad.fcrn.L=-1", "train_fcrno2.yaml (with its overrides): fcrn.L must be an integer >= 0"),
+]
+
+
+@pytest.mark.parametrize("recipe, override, message", RANGE_ERRORS, ids=[f"{r}:{o}" for r, o, _ in RANGE_ERRORS])
+def test_each_recipe_refuses_an_out_of_range_value_before_writing(recipe, override, message, tmp_path):
+    data = ["data=/nonexistent"] if recipe in ("train_fcrno2", "ablate_fcrno2") else []
+    out = subprocess.run([sys.executable, f"recipes/{recipe}.py", *override.split(), f"out={tmp_path / 'out'}", *data],
+                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert out.returncode != 0
+    assert message in out.stderr, out.stderr[-1500:]
+    assert not (tmp_path / "out").exists()
+
+
+def test_reward_drive_carries_no_paper_parameters():
+    cfg = compose_config("train_d3qn", "reward=drive")
+    assert dict(cfg.reward) == {"name": "drive", "collision": -10.0}
+    with pytest.raises(Exception, match=re.escape("reward.k_a")):
+        compose_config("train_d3qn", "reward=drive", "reward.k_a=-1")
