@@ -15,21 +15,21 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import CatFrames, Compose, Crop, RenameTransform, Transform
 
 from cleannav.fcrno2.network import load_fcrno2
-from modules.d3qn import DIRT_ROWS, FRAMES, VIEWS
+from modules.d3qn import FRAMES, IMAGE_SIZE, VIEWS, dirt_rows
 
-IMAGE_H, IMAGE_W = 128, 160
 MIN_DEPTH = 0.4
+"""Xie et al. zero depth closer than 0.4 m (the Kinect's blind range)."""
 DEPTH_SCALE_M = 5.0
 """Xie et al. feed depth as metres / 5."""
-"""Xie et al. zero depth closer than 0.4 m (the Kinect's blind range)."""
 PERCEPTIONS = ("fcrno2", "ground_truth")
 
 
 class FCRNO2Perception(Transform):
     """Runs a frozen FCRNO2 (eval mode, no grad) on `pixels`, on reset observations too.
 
-    Writes `depth` (1, 128, 160) in metres and `dirt` (1, 128, 160) in 0..1. Leading batch dims are
-    flattened into one forward, so on top of a `ParallelEnv` it runs once for all workers.
+    Writes `depth` (1, H, W) in metres and `dirt` (1, H, W) in 0..1 at the network's output size
+    (160 x 128 for both presets, whatever the camera's size). Leading batch dims are flattened into one
+    forward, so on top of a `ParallelEnv` it runs once for all workers.
     """
 
     def __init__(self, model: torch.nn.Module, device: str | torch.device = "cpu") -> None:
@@ -37,6 +37,7 @@ class FCRNO2Perception(Transform):
         self.device = torch.device(device)
         self.memory = torch.channels_last if self.device.type == "cpu" else torch.contiguous_format
         self.model = model.to(self.device, memory_format=self.memory).eval().requires_grad_(False)
+        self.size = tuple(model.config.output_size)
 
     def _call(self, td: TensorDictBase) -> TensorDictBase:
         pixels = td.get("pixels")
@@ -46,14 +47,14 @@ class FCRNO2Perception(Transform):
         with torch.no_grad():
             out = self.model.activate(self.model(rgb))
         for key in ("depth", "dirt"):
-            td.set(key, out[key].reshape(*batch, 1, IMAGE_H, IMAGE_W).to(pixels.device))
+            td.set(key, out[key].reshape(*batch, 1, *self.size).to(pixels.device))
         return td
 
     def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
         return self._call(td_reset)
 
     def transform_observation_spec(self, spec: Composite) -> Composite:
-        device, shape = spec.device, (*spec.shape, 1, IMAGE_H, IMAGE_W)
+        device, shape = spec.device, (*spec.shape, 1, *self.size)
         spec["depth"] = Unbounded(shape, dtype=torch.float32, device=device)
         spec["dirt"] = Bounded(0.0, 1.0, shape, dtype=torch.float32, device=device)
         return spec
@@ -82,13 +83,20 @@ class ToBytes(Transform):
         return spec
 
 
-def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None,
-                          device: str | torch.device = "cpu") -> Compose:
-    """The chain from the env's observations to `depth_stack` (4, 128, 160) and `dirt_stack` (4, 77, 160).
+def perception_size(perception: str, fcrno2: torch.nn.Module | None, image_size: tuple[int, int]) -> tuple[int, int]:
+    """(H, W) of the depth and dirt images a perception hands on: FCRNO2's output size, or the camera's."""
+    return tuple(fcrno2.config.output_size) if perception == "fcrno2" and fcrno2 is not None else tuple(image_size)
 
-    `fcrno2`: the paper's pipeline on `pixels`. `ground_truth`: the env's `depth_gt` / `dirt_gt`
-    through the same preparation, crop and stacks (a privileged upper bound; how Xie et al. trained).
-    CatFrames keeps the newest frame last and fills the stack with the first frame after a reset.
+
+def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None, device: str | torch.device = "cpu",
+                          image_size: tuple[int, int] = IMAGE_SIZE) -> Compose:
+    """The chain from the env's observations to `depth_stack` (4, H, W) and `dirt_stack` (4, h, W), h the
+    bottom 60 % of the rows; (4, 128, 160) and (4, 77, 160) at the paper's sizes.
+
+    `fcrno2`: the paper's pipeline on `pixels` (H, W its output size). `ground_truth`: the env's
+    `depth_gt` / `dirt_gt` at the camera's `image_size` through the same preparation, crop and stacks (a
+    privileged upper bound; how Xie et al. trained). CatFrames keeps the newest frame last and fills the
+    stack with the first frame after a reset.
     """
     if perception not in PERCEPTIONS:
         raise ValueError(f"perception: unknown perception {perception!r} (known: {', '.join(PERCEPTIONS)})")
@@ -98,12 +106,13 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
         first: Transform = FCRNO2Perception(fcrno2, device)
     else:
         first = RenameTransform(["depth_gt", "dirt_gt"], ["depth", "dirt"], create_copy=True)
+    h, w = perception_size(perception, fcrno2, image_size)
     return Compose(
         first,
         ToBytes(),
         # torchrl 0.15's Crop hands (w, h) to torchvision's crop(top, left, height, width): the
         # rows go in `w`. tests/test_d3qn.py::test_crop_keeps_the_bottom_77_rows_and_depth_is_xies checks them.
-        Crop(DIRT_ROWS, IMAGE_W, top=IMAGE_H - DIRT_ROWS, left=0, in_keys=["dirt"]),
+        Crop(dirt_rows(h), w, top=h - dirt_rows(h), left=0, in_keys=["dirt"]),
         CatFrames(N=FRAMES, dim=-3, in_keys=["depth"], out_keys=["depth_stack"]),
         CatFrames(N=FRAMES, dim=-3, in_keys=["dirt"], out_keys=["dirt_stack"]),
     )

@@ -1,9 +1,10 @@
 """D3QNI2: one CNN per view ("one view, one net", Section III-E), fused into a dueling head (Eq. 3).
 
 Each view's CNN has Xie et al.'s layers: 32@10x14/8, 64@4x4/2, 64@3x3/1, TF-style SAME padding and
-ReLU. The depth view (4 x 128 x 160) gives 16x20x32 after the first conv, the cropped dirt view
-(4 x 77 x 160) 10x20x32. Views arrive as uint8 stacks; each CNN first divides by its view's scale.
-A new view is one entry in `VIEWS`; a new head is one class in `HEADS`.
+ReLU. At the paper's 160 x 128 perception output, the depth view (4 x 128 x 160) gives 16x20x32 after
+the first conv and the cropped dirt view (4 x 77 x 160) 10x20x32; any other image size gives its own
+(`view_shape`). Views arrive as uint8 stacks; each CNN first divides by its view's scale. A new view
+is one entry in `VIEWS`; a new head is one class in `HEADS`.
 """
 
 from __future__ import annotations
@@ -15,25 +16,37 @@ import torch
 import torch.nn.functional as F
 from torch import nn
 
+from envs.cleaning_env import DIRT_CROP_TOP
 from envs.robot import N_ACTIONS
 
 FRAMES = 4
-DIRT_ROWS = 77
-"""The bottom 60 % of a 128-row dirt image: rows 51..127 (Section III-F)."""
+IMAGE_SIZE = (128, 160)
+"""(H, W) of the perception output the paper feeds D3QNI2: FCRNO2's 160 x 128 depth and dirt."""
+
+
+def dirt_rows(height: int) -> int:
+    """Rows the dirt view keeps: the bottom 60 % of the image, the top 40 % being walls (Section III-F);
+    77 of 128 (rows 51..127)."""
+    return height - int(round(DIRT_CROP_TOP * height))
 
 
 @dataclasses.dataclass(frozen=True)
 class View:
-    """A stacked image input: its tensordict key, shape (frames, H, W) and uint8 scale."""
+    """A stacked image input: its tensordict key, its rows out of an image's height, and its uint8 scale."""
 
     key: str
-    shape: tuple[int, int, int]
     scale: float
+    cropped: bool = False
+
+    def shape(self, image_size: tuple[int, int] = IMAGE_SIZE) -> tuple[int, int, int]:
+        """(frames, H, W) of the stack for perception images of (H, W) `image_size`."""
+        h, w = image_size
+        return FRAMES, dirt_rows(h) if self.cropped else h, w
 
 
 VIEWS = {
-    "depth": View("depth_stack", (FRAMES, 128, 160), 85.0),   # uint8 / 85 = metres / 5 (Xie)
-    "dirt": View("dirt_stack", (FRAMES, DIRT_ROWS, 160), 255.0),
+    "depth": View("depth_stack", 85.0),   # uint8 / 85 = metres / 5 (Xie)
+    "dirt": View("dirt_stack", 255.0, cropped=True),
 }
 
 
@@ -58,14 +71,13 @@ class SameConv(nn.Conv2d):
 class ViewCNN(nn.Module):
     """Xie et al.'s three conv layers for one stacked view, flattened."""
 
-    def __init__(self, view: View) -> None:
+    def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE) -> None:
         super().__init__()
         self.scale = view.scale
-        frames = view.shape[0]
+        frames, h, w = view.shape(image_size)
         self.net = nn.Sequential(SameConv(frames, 32, (10, 14), (8, 8)), nn.ReLU(),
                                  SameConv(32, 64, (4, 4), (2, 2)), nn.ReLU(),
                                  SameConv(64, 64, (3, 3), (1, 1)), nn.ReLU(), nn.Flatten())
-        h, w = view.shape[1:]
         self.features = 64 * math.ceil(math.ceil(h / 8) / 2) * math.ceil(math.ceil(w / 8) / 2)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -89,9 +101,11 @@ HEADS = {"dueling": DuelingHead}
 
 
 class D3QNI2(nn.Module):
-    """Q-values (…, 7) from one stacked image per view; `views` picks them by name (`VIEWS`)."""
+    """Q-values (…, 7) from one stacked image per view; `views` picks them by name (`VIEWS`), `image_size`
+    is the (H, W) of the perception images they are stacked from."""
 
-    def __init__(self, views: list[str] | tuple[str, ...] = ("depth", "dirt"), head: str = "dueling") -> None:
+    def __init__(self, views: list[str] | tuple[str, ...] = ("depth", "dirt"), head: str = "dueling",
+                 image_size: tuple[int, int] = IMAGE_SIZE) -> None:
         super().__init__()
         unknown = [v for v in views if v not in VIEWS]
         if not views or unknown:
@@ -99,7 +113,7 @@ class D3QNI2(nn.Module):
         if head not in HEADS:
             raise ValueError(f"model.head: unknown head {head!r} (known: {', '.join(HEADS)})")
         self.views = tuple(views)
-        self.cnns = nn.ModuleList([ViewCNN(VIEWS[v]) for v in views])
+        self.cnns = nn.ModuleList([ViewCNN(VIEWS[v], tuple(image_size)) for v in views])
         self.head = HEADS[head](sum(cnn.features for cnn in self.cnns))
         self.apply(_truncated_normal_)
 

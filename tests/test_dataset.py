@@ -12,7 +12,7 @@ from cleannav.fcrno2 import dataset as ds
 from cleannav.fcrno2.dataset import CollectConfig, DatasetError, collect, load_split
 from cleannav.files import DiskFullError
 
-TINY = dict(frames=12, width=32, height=24, trajectory_steps=6, every=2, val_fraction=0.25, test_fraction=0.25,
+TINY = dict(frames=12, width=32, height=24, label_width=32, label_height=24, trajectory_steps=6, every=2, val_fraction=0.25, test_fraction=0.25,
             random_layouts=0.5, seed=0)
 
 
@@ -49,11 +49,11 @@ def test_same_seed_same_dataset(cfg, tmp_path):
 def test_killed_collection_resumes_into_the_same_dataset(cfg, tmp_path, monkeypatch):
     calls, real = {"n": 0}, ds._frame
 
-    def dying(td):
+    def dying(td, cfg):
         calls["n"] += 1
         if calls["n"] == 5:
             raise KeyboardInterrupt
-        return real(td)
+        return real(td, cfg)
 
     monkeypatch.setattr(ds, "_frame", dying)
     with pytest.raises(KeyboardInterrupt):
@@ -68,7 +68,7 @@ def test_killed_collection_resumes_into_the_same_dataset(cfg, tmp_path, monkeypa
 
 
 def test_resume_with_other_settings_refuses(cfg, tmp_path, monkeypatch):
-    monkeypatch.setattr(ds, "_frame", lambda td: (_ for _ in ()).throw(KeyboardInterrupt))
+    monkeypatch.setattr(ds, "_frame", lambda td, cfg: (_ for _ in ()).throw(KeyboardInterrupt))
     with pytest.raises(KeyboardInterrupt):
         collect(cfg, tmp_path / "data", progress=False)
     other = CollectConfig(**{**cfg.__dict__, "seed": 5})
@@ -151,7 +151,7 @@ def test_a_split_folder_without_its_meta(cfg, tmp_path):
 
 
 def test_frames_recorded_for_a_split_that_is_gone_say_what_to_delete(cfg, tmp_path, monkeypatch):
-    monkeypatch.setattr(ds, "_frame", lambda td: (_ for _ in ()).throw(KeyboardInterrupt))
+    monkeypatch.setattr(ds, "_frame", lambda td, cfg: (_ for _ in ()).throw(KeyboardInterrupt))
     with pytest.raises(KeyboardInterrupt):
         collect(cfg, tmp_path / "data", progress=False)
     monkeypatch.undo()
@@ -177,7 +177,8 @@ def test_a_kill_while_the_finished_dataset_is_renamed(cfg, tmp_path, monkeypatch
 
 def test_a_full_disk_is_refused_before_collection_with_the_size_needed(cfg, small_disk, tmp_path, monkeypatch):
     folder = small_disk or tmp_path
-    big = CollectConfig(**{**cfg.__dict__, "frames": 400, "width": 64, "height": 48})  # 7.4 MB
+    big = CollectConfig(**{**cfg.__dict__, "frames": 400, "width": 64, "height": 48,
+                                          "label_width": 64, "label_height": 48})  # 7.4 MB
     if small_disk is None:
         monkeypatch.setattr(ds, "free_bytes", lambda path: 256 * 1024)
     with pytest.raises(DiskFullError, match=r"data: the disk is full \([\d.,]+ MiB free; it needs 7\.0 MiB\)"):
@@ -190,7 +191,8 @@ def test_space_is_reserved_not_sparse(cfg, small_disk, tmp_path, monkeypatch):
     with the same clear error instead of a SIGBUS later."""
     if small_disk is None:
         pytest.skip("needs a small tmpfs to fill (root)")
-    big = CollectConfig(**{**cfg.__dict__, "frames": 400, "width": 64, "height": 48})
+    big = CollectConfig(**{**cfg.__dict__, "frames": 400, "width": 64, "height": 48,
+                                          "label_width": 64, "label_height": 48})
     monkeypatch.setattr(ds, "free_bytes", lambda path: 1 << 40)
     with pytest.raises(DiskFullError, match=r"train: the disk is full .* it needs"):
         collect(big, small_disk / "data", progress=False)

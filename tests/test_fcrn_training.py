@@ -29,7 +29,7 @@ def data(tmp_path_factory):
     import yaml
     world = root.parent / "tiny.yaml"
     world.write_text(yaml.safe_dump(TINY))
-    cfg = CollectConfig(frames=20, width=40, height=32, train_world=str(world), test_world=str(world),
+    cfg = CollectConfig(frames=20, width=40, height=32, label_width=40, label_height=32, train_world=str(world), test_world=str(world),
                         trajectory_steps=8, every=2, val_fraction=0.2, test_fraction=0.2, random_layouts=0.5, seed=0)
     return collect(cfg, root, progress=False)
 

@@ -31,12 +31,15 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
                        depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
                        layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
                        max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None), seed=cfg.seed)
-    return TransformedEnv(base, perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved))
+    chain = perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved, (cfg.image.height, cfg.image.width))
+    return TransformedEnv(base, chain)
 
 
 def make_model(cfg: DictConfig, env: TransformedEnv) -> TensorDictSequential:
-    """D3QNI2 for the config's views, wrapped to write `action_value` and the greedy `action`."""
-    qnet = D3QNI2(list(cfg.model.views), cfg.model.head)
+    """D3QNI2 for the config's views at the size the env's perception hands on (read from its specs),
+    wrapped to write `action_value` and the greedy `action`."""
+    size = tuple(env.observation_spec["depth"].shape[-2:])
+    qnet = D3QNI2(list(cfg.model.views), cfg.model.head, size)
     module = TensorDictModule(qnet, in_keys=qnet.in_keys, out_keys=["action_value"])
     return TensorDictSequential(module, QValueModule(spec=env.action_spec, action_space="categorical"))
 

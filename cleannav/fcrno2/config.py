@@ -24,6 +24,8 @@ class FCRNModelConfig:
     preset: str = one_of(*PRESETS)
     L: int = ranged(0, integer=True)
     tasks: list[str] = one_of(*TASKS)
+    input_size: Optional[list[int]] = MISSING
+    """(H, W) the RGB is resized to; null keeps the preset's (128 x 160 cpu, 228 x 304 paper)."""
 
 
 @dataclass

@@ -24,6 +24,7 @@ from typing import Iterator
 
 import numpy as np
 import torch
+import torch.nn.functional as F
 from omegaconf import MISSING
 from tensordict import TensorDict
 from tqdm import tqdm
@@ -47,6 +48,8 @@ class CollectConfig:
     frames: int = ranged(3, integer=True)
     width: int = ranged(8, integer=True)
     height: int = ranged(8, integer=True)
+    label_width: int = ranged(8, integer=True)
+    label_height: int = ranged(8, integer=True)
     train_world: str = MISSING
     test_world: str = MISSING
     val_fraction: float = ranged(0, 0.45)
@@ -124,24 +127,29 @@ def _trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, r
         td = env.step(td.set("action", torch.tensor(action)))["next"]
 
 
-def _frame(td: TensorDict) -> dict[str, torch.Tensor]:
-    return {"rgb": td["pixels"], "depth": td["depth_gt"].half(),
-            "dirt": (td["dirt_gt"] * 255).round().to(torch.uint8)}
+def _frame(td: TensorDict, cfg: CollectConfig) -> dict[str, torch.Tensor]:
+    """The stored frame: RGB at the camera's size, depth and dirt truth at the label size (nearest
+    neighbour, which keeps invalid depth at 0 and dirt edges sharp)."""
+    depth, dirt = td["depth_gt"], td["dirt_gt"]
+    if (cfg.label_height, cfg.label_width) != tuple(depth.shape[-2:]):
+        size = (cfg.label_height, cfg.label_width)
+        depth, dirt = (F.interpolate(x[None], size=size, mode="nearest")[0] for x in (depth, dirt))
+    return {"rgb": td["pixels"], "depth": depth.half(), "dirt": (dirt * 255).round().to(torch.uint8)}
 
 
 def frame_bytes(cfg: CollectConfig) -> int:
-    """Bytes one frame takes on disk: RGB uint8, depth float16, dirt uint8, the trajectory number."""
-    return cfg.height * cfg.width * (3 + 2 + 1) + 4
+    """Bytes one frame takes on disk: RGB uint8, depth float16 and dirt uint8 at the label size, the trajectory."""
+    return cfg.height * cfg.width * 3 + cfg.label_height * cfg.label_width * (2 + 1) + 4
 
 
 def _empty_split(path: Path, n: int, cfg: CollectConfig) -> TensorDict:
     """A split's memmaps with their disk blocks reserved (no sparse files: a full disk fails here, not with a
     SIGBUS mid-collection), built under a temp name and renamed, so a split folder is always whole."""
-    h, w = cfg.height, cfg.width
+    h, w, lh, lw = cfg.height, cfg.width, cfg.label_height, cfg.label_width
     template = TensorDict({
         "rgb": torch.zeros(1, h, w, 3, dtype=torch.uint8).expand(n, h, w, 3),
-        "depth": torch.zeros(1, 1, h, w, dtype=torch.float16).expand(n, 1, h, w),
-        "dirt": torch.zeros(1, 1, h, w, dtype=torch.uint8).expand(n, 1, h, w),
+        "depth": torch.zeros(1, 1, lh, lw, dtype=torch.float16).expand(n, 1, lh, lw),
+        "dirt": torch.zeros(1, 1, lh, lw, dtype=torch.uint8).expand(n, 1, lh, lw),
         "trajectory": torch.zeros(1, dtype=torch.int32).expand(n),
     }, [n])
     tmp = path.with_name(f".{path.name}.tmp")
@@ -217,7 +225,7 @@ def _collect_trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectC
         i = state["frames"][split]
         if i >= count:
             break
-        data[i] = TensorDict({**_frame(td), "trajectory": torch.tensor(k, dtype=torch.int32)}, [])
+        data[i] = TensorDict({**_frame(td, cfg), "trajectory": torch.tensor(k, dtype=torch.int32)}, [])
         state["frames"][split] = i + 1
         written += 1
         bar.update(1)
@@ -240,7 +248,8 @@ def _open_split(partial: Path, split: str, n: int, state: dict, cfg: CollectConf
         except Exception as err:
             raise DatasetError(f"{path}: cannot load the split being collected ({err}); delete {partial} to "
                                f"start the collection again") from err
-        if data.batch_size[0] == n and data["rgb"].shape[1:] == (cfg.height, cfg.width, 3):
+        if data.batch_size[0] == n and data["rgb"].shape[1:] == (cfg.height, cfg.width, 3) and \
+                data["depth"].shape[2:] == (cfg.label_height, cfg.label_width):
             return data
         if state["frames"][split] > 0:
             raise DatasetError(f"{path}: holds {tuple(data['rgb'].shape)} images, not {n} of {cfg.height} x "

@@ -134,7 +134,8 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
     device = pick_device(cfg.device)
     torch.manual_seed(cfg.seed)
     train, val = load_split(cfg.data, "train"), load_split(cfg.data, "val")
-    model = make_fcrn(cfg.fcrn.preset, L=cfg.fcrn.L, tasks=list(cfg.fcrn.tasks),
+    sizes = {"input_size": tuple(cfg.fcrn.input_size)} if cfg.fcrn.input_size else {}
+    model = make_fcrn(cfg.fcrn.preset, L=cfg.fcrn.L, tasks=list(cfg.fcrn.tasks), **sizes,
                       output_size=tuple(train["depth"].shape[-2:]),
                       dirt_activation="identity" if cfg.dirt_loss.name == "berhu" else "sigmoid").to(device)
     if device.type == "cpu":

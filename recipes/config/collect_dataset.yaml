@@ -8,8 +8,10 @@ defaults:
   - override hydra/hydra_logging: none
 
 frames: 10000          # total over the three splits
-width: 160
-height: 128            # 304 x 228 for the paper-size FCRN
+width: 160             # the camera's RGB: 160 x 128 for the cpu FCRNO2, 304 x 228 for the paper's
+height: 128
+label_width: 160       # depth and dirt truth: 160 x 128, both FCRNO2 presets' output (Laina et al.)
+label_height: 128
 train_world: train     # train and val frames: this world, its own layout and random layouts
 test_world: test       # test frames: this world
 val_fraction: 0.1

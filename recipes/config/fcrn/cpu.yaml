@@ -4,3 +4,4 @@ defaults:
 preset: cpu
 L: 2                  # task-specific blocks; the paper tried 1, 2, 3, 10
 tasks: [depth, dirt]  # [depth] or [dirt] for the single-task networks
+input_size: null      # (H, W) the RGB is resized to; null: the preset's

@@ -4,3 +4,4 @@ defaults:
 preset: paper
 L: 2
 tasks: [depth, dirt]
+input_size: null      # (H, W) the RGB is resized to; null: the preset's
