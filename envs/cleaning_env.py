@@ -37,6 +37,8 @@ class Episode:
     steps: int = 0
     bumps: int = 0
     distance: float = math.inf
+    at_start: int = 0
+    """Spots already within reach at the reset (not counted as visited by the episode)."""
 
     def closest(self) -> float:
         """Distance from the robot's centre to the closest unvisited dirt spot (inf if none)."""
@@ -58,7 +60,8 @@ class CleaningEnv(EnvBase):
 
     Observations: `pixels` (H, W, 3) uint8 when `rgb`; `depth_gt` (1, H, W) metres and `dirt_gt`
     (1, H, W) in 0..1 (the frame with dirt minus the frame without it, top 40 % blank) when enabled;
-    `pose` (x, y, yaw), `velocity` (v, w), `dirt_left` and `bumps` (the episode's count so far).
+    `pose` (x, y, yaw), `velocity` (v, w), `dirt_left`, and the episode's counts so far: `bumps` and
+    `dirt_visited` (spots visited by its steps; a spot within reach at the reset is not counted).
 
     Modes: `train` ends an episode on a bump with reward -10 (Eq. 6). `eval` counts the bump, puts
     the robot back at its last collision-free position and goes on. In both modes the heading still
@@ -101,6 +104,7 @@ class CleaningEnv(EnvBase):
             "velocity": Unbounded((2,), dtype=torch.float32),
             "dirt_left": Unbounded((1,), dtype=torch.int64),
             "bumps": Unbounded((1,), dtype=torch.int64),
+            "dirt_visited": Unbounded((1,), dtype=torch.int64),
         }
         if self.rgb:
             obs["pixels"] = Bounded(0, 255, (height, width, 3), dtype=torch.uint8)
@@ -141,7 +145,7 @@ class CleaningEnv(EnvBase):
         if tensordict is not None and "start_pose" in tensordict.keys():
             pose = tensordict["start_pose"].double().numpy().reshape(3)
         self._ep = Episode(pose, world.dirt_centers, np.zeros(len(world.dirt), bool))
-        self._visit()
+        self._ep.at_start = self._visit()
         self._ep.distance = self._ep.closest()
         out = self._observation()
         out.update(self._flags(False, False))
@@ -181,6 +185,7 @@ class CleaningEnv(EnvBase):
             "velocity": torch.tensor([ep.v, ep.w], dtype=torch.float32),
             "dirt_left": torch.tensor([int((~ep.visited).sum())], dtype=torch.int64),
             "bumps": torch.tensor([ep.bumps], dtype=torch.int64),
+            "dirt_visited": torch.tensor([int(ep.visited.sum()) - ep.at_start], dtype=torch.int64),
         }
         if self.rgb or self.depth_gt or self.dirt_gt:
             rgb, depth = self.scene.render(ep.pose, depth=self.depth_gt)

@@ -17,7 +17,7 @@ from torchrl.envs.utils import check_env_specs
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
 from cleannav.d3qn.factories import make_loss, make_model, make_replay
-from cleannav.d3qn.training import EpisodeTracker, summarize, train_d3qn
+from cleannav.d3qn.training import summarize, train_d3qn
 from cleannav.fcrno2.network import load_fcrno2, model_config_dict
 from cleannav.perception import perception_transforms
 from envs import CleaningEnv
@@ -239,17 +239,29 @@ def test_drive_reward_and_uniform_replay_train(tiny_path, tmp_path):
     assert state["config"]["reward"] == {"name": "drive", "collision": -10.0}
 
 
-def test_episode_tracker_spans_batches():
-    def batch(rewards, dones, dirt_before, dirt_after):
-        n = len(rewards)
-        return TensorDict({"dirt_left": torch.tensor(dirt_before),
-                           "next": {"reward": torch.tensor(rewards).reshape(n, 1), "done": torch.tensor(dones).reshape(n, 1),
-                                    "dirt_left": torch.tensor(dirt_after), "bumps": torch.arange(n)}}, [n])
-    tracker = EpisodeTracker()
-    assert tracker.add(batch([1.0, 2.0], [False, False], [5, 5], [5, 4])) == []
-    ended = tracker.add(batch([3.0, -1.0, 0.5], [True, False, True], [4, 7, 7], [3, 7, 6]))
-    assert ended == [{"reward": 6.0, "length": 3, "dirt_visited": 2, "bumps": 0},
-                     {"reward": -0.5, "length": 2, "dirt_visited": 1, "bumps": 2}]
+def test_episode_records_are_per_worker(tiny_path):
+    """Two workers whose episodes last 3 and 5 steps: each record is its own worker's episode."""
+    import functools
+    from torchrl.envs import ParallelEnv, RewardSum, StepCounter
+    from cleannav.d3qn.training import episode_records
+    makers = [functools.partial(CleaningEnv, tiny_path, rgb=False, mode="eval", max_steps=n) for n in (3, 5)]
+    env = TransformedEnv(ParallelEnv(2, makers), RewardSum())
+    env.append_transform(StepCounter())
+    try:
+        torch.manual_seed(0)
+        batch = env.rollout(10, break_when_any_done=False)
+    finally:
+        env.close()
+    records = episode_records(batch)
+    assert sorted(r["length"] for r in records) == [3, 3, 3, 5, 5]
+    for worker, length in ((0, 3), (1, 5)):
+        rewards = batch["next", "reward"][worker, :, 0]
+        sums = [float(rewards[k:k + length].sum()) for k in range(0, 10 - length + 1, length)]
+        mine = [r["reward"] for r in records if r["length"] == length]
+        assert mine == pytest.approx(sums, abs=1e-5)
+        bumps = batch["next", "bumps"][worker, :, 0]
+        assert sorted(r["bumps"] for r in records if r["length"] == length) == \
+            sorted(int(bumps[k + length - 1]) for k in range(0, 10 - length + 1, length))
 
 
 def test_bad_preset_name_is_clear():

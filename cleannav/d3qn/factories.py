@@ -12,7 +12,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torchrl.data import (LazyMemmapStorage, LazyTensorStorage, RandomSampler, TensorDictPrioritizedReplayBuffer,
                           TensorDictReplayBuffer)
-from torchrl.envs import TransformedEnv
+from torchrl.envs import RewardSum, StepCounter, TransformedEnv
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
@@ -25,13 +25,17 @@ REPLAY_KEYS = ["action", ("next", "reward"), ("next", "done"), ("next", "termina
 
 def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train",
              world: str | None = None, max_steps: int | None = None) -> TransformedEnv:
-    """The CleaningEnv of the config with the perception chain on top."""
+    """The CleaningEnv of the config with the perception chain on top, then TorchRL's `RewardSum` and
+    `StepCounter` for the per-episode reward and length."""
     ground_truth = cfg.perception.name == "ground_truth"
     base = CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
                        depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
                        layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
                        max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None), seed=cfg.seed)
     chain = perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved, (cfg.image.height, cfg.image.width))
+    # per-episode statistics, kept per worker: `episode_reward` and `step_count` (the env counts bumps and dirt)
+    chain.append(RewardSum())
+    chain.append(StepCounter())
     return TransformedEnv(base, chain)
 
 

@@ -35,25 +35,17 @@ from cleannav.report.route_map import draw_route_map, route_from_rollout
 from cleannav.report.video import episode_video, save_video
 
 
-class EpisodeTracker:
-    """Sums reward and length over collector batches; `add` returns a record per episode that ended."""
+EPISODE_KEYS = {"reward": "episode_reward", "length": "step_count", "dirt_visited": "dirt_visited", "bumps": "bumps"}
+"""Each episode record's field and the `next` key it is read from on the episode's last step."""
 
-    def __init__(self) -> None:
-        self.reward, self.length, self.dirt_start = 0.0, 0, None
 
-    def add(self, batch: TensorDictBase) -> list[dict]:
-        flat = batch.reshape(-1)
-        columns = zip(*(flat.get(key).reshape(-1).tolist() for key in
-                        (("next", "reward"), ("next", "done"), "dirt_left", ("next", "dirt_left"), ("next", "bumps"))))
-        ended = []
-        for reward, done, dirt_left, dirt_next, bumps in columns:
-            self.reward, self.length = self.reward + reward, self.length + 1
-            self.dirt_start = dirt_left if self.dirt_start is None else self.dirt_start
-            if done:
-                ended.append({"reward": self.reward, "length": self.length,
-                              "dirt_visited": self.dirt_start - dirt_next, "bumps": bumps})
-                self.reward, self.length, self.dirt_start = 0.0, 0, None
-        return ended
+def episode_records(batch: TensorDictBase) -> list[dict]:
+    """A record per episode that ended in a collector batch, read from its last step (RewardSum,
+    StepCounter and the env's counts are per worker, so a batch of several workers is read right)."""
+    ended = batch["next", "done"].reshape(-1)
+    last = batch.reshape(-1)[ended]
+    columns = {field: last["next", key].reshape(-1).tolist() for field, key in EPISODE_KEYS.items()}
+    return [{field: values[i] for field, values in columns.items()} for i in range(int(ended.sum()))]
 
 
 @torch.no_grad()
@@ -148,7 +140,7 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     if state is not None:  # after the collector's start-up reset, which replays the saved episode start
         set_rng_states(state["rng"])
     bar = tqdm(total=cfg.episodes, initial=episodes, desc="episodes", unit="ep")
-    began, start_frames, losses, tracker = time.perf_counter(), frames, [], EpisodeTracker()
+    began, start_frames, losses = time.perf_counter(), frames, []
 
     def trained_seconds() -> float:
         return seconds + time.perf_counter() - began
@@ -166,7 +158,7 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
             for _ in range(cfg.optim.updates_per_batch):
                 losses.append(gradient_step(replay, loss_module, optimizer, target, device))
                 updates += 1
-        for record in tracker.add(batch):
+        for record in episode_records(batch):
             episodes += 1
             record.update(episode=episodes, frames=frames, epsilon=float(egreedy.eps), updates=updates,
                           loss=float(np.mean(losses)) if losses else float("nan"),
