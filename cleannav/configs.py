@@ -77,6 +77,32 @@ COUNT = dict(low=1, integer=True)
 POSITIVE = dict(low=0, open_low=True)
 
 
+BACKENDS = ("wandb", "csv", "none")
+"""Experiment loggers (`cleannav.loggers`)."""
+
+
+@dataclass
+class LoggerConfig:
+    """`logger:` of every recipe that logs: the backend, wandb's mode and project, the run's name."""
+
+    backend: str = one_of(*BACKENDS)
+    mode: str = one_of("offline", "online")
+    project: str = MISSING
+    name: str = MISSING
+
+
+@dataclass
+class RunConfig:
+    """What every training recipe ends with: the device (`auto`: CUDA when present), the seed, the output
+    folder, whether to resume it, and the logger."""
+
+    device: str = MISSING
+    seed: int = ranged(0, integer=True)
+    out: str = MISSING
+    resume: bool = MISSING
+    logger: LoggerConfig = MISSING
+
+
 def register(node: type, name: str, group: str | None = None) -> None:
     """Store a schema in hydra's ConfigStore: a recipe's (`<recipe>_schema`) or a group option's."""
     ConfigStore.instance().store(name=name, node=node, group=group)

@@ -2,29 +2,16 @@
 
 from __future__ import annotations
 
-from dataclasses import dataclass
 from pathlib import Path
 from typing import Any, Mapping
 
 import numpy as np
-from omegaconf import MISSING
 from torchrl.record.loggers import CSVLogger, Logger, WandbLogger
 
-from cleannav.configs import one_of
+from cleannav.configs import BACKENDS
 from cleannav.files import atomic_write_bytes
 from cleannav.files import save_png
 
-BACKENDS = ("wandb", "csv", "none")
-
-
-@dataclass
-class LoggerConfig:
-    """`logger:` of every recipe that logs: the backend, wandb's mode and project, the run's name."""
-
-    backend: str = one_of(*BACKENDS)
-    mode: str = one_of("offline", "online")
-    project: str = MISSING
-    name: str = MISSING
 
 
 def make_logger(backend: str, out: str | Path, name: str, project: str = "cleannav", mode: str = "offline",

@@ -12,8 +12,7 @@ from typing import Any, Optional
 
 from omegaconf import MISSING
 
-from cleannav.configs import COUNT, POSITIVE, one_of, ranged, register
-from cleannav.loggers import LoggerConfig
+from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
 from modules.d3qn import HEADS, VIEWS
 
 SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
@@ -149,7 +148,7 @@ class CheckpointConfig:
 
 
 @dataclass
-class TrainD3QNConfig:
+class TrainD3QNConfig(RunConfig):
     """`recipes/config/train_d3qn.yaml`."""
 
     world: str = MISSING
@@ -173,11 +172,6 @@ class TrainD3QNConfig:
     loss: LossConfig = MISSING
     eval: EvalConfig = MISSING
     checkpoint: CheckpointConfig = MISSING
-    logger: LoggerConfig = MISSING
-    device: str = MISSING
-    seed: int = ranged(0, integer=True)
-    out: str = MISSING
-    resume: bool = MISSING
 
 
 GROUPS = {

@@ -7,8 +7,7 @@ from typing import Any
 
 from omegaconf import MISSING
 
-from cleannav.configs import COUNT, ranged, register
-from cleannav.loggers import LoggerConfig
+from cleannav.configs import COUNT, LoggerConfig, ranged, register
 
 SOURCE = "recipes/config/evaluate.yaml (with its overrides)"
 RANDOM_EPISODE_SOURCE = "recipes/config/random_episode.yaml (with its overrides)"

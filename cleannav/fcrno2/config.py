@@ -9,9 +9,8 @@ from typing import Any, Optional
 
 from omegaconf import MISSING
 
-from cleannav.configs import COUNT, POSITIVE, one_of, ranged, register
+from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
 from cleannav.fcrno2.losses import DIRT_LOSSES
-from cleannav.loggers import LoggerConfig
 from modules.fcrn import PRESETS, TASKS
 
 SOURCE = "recipes/config/train_fcrno2.yaml (with its overrides)"
@@ -64,7 +63,7 @@ class AugmentConfig:
 
 
 @dataclass
-class TrainFCRNO2Config:
+class TrainFCRNO2Config(RunConfig):
     """`recipes/config/train_fcrno2.yaml`."""
 
     data: str = MISSING
@@ -75,11 +74,6 @@ class TrainFCRNO2Config:
     augment: AugmentConfig = MISSING
     time_limit_min: Optional[float] = ranged(0, open_low=True, optional=True)
     log_images: int = ranged(0, integer=True)
-    device: str = MISSING
-    seed: int = ranged(0, integer=True)
-    out: str = MISSING
-    resume: bool = MISSING
-    logger: LoggerConfig = MISSING
 
 
 @dataclass
