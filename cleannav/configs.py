@@ -20,7 +20,8 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 
 @dataclass(frozen=True)
 class Range:
-    """An allowed interval; `open_low` excludes `low` itself, `optional` also allows null."""
+    """An allowed interval; `open_low` excludes `low` itself, `optional` also allows null; for a list:
+    every item (and the list not empty)."""
 
     low: float | None = None
     high: float | None = None
@@ -39,6 +40,8 @@ class Range:
         return text + (" or null" if self.optional else "")
 
     def allows(self, value: object) -> bool:
+        if isinstance(value, (list, tuple)):
+            return bool(value) and all(self.allows(v) for v in value)
         if value is None:
             return self.optional
         if isinstance(value, bool) or not isinstance(value, (int, float)) or (self.integer and not isinstance(value, int)):

@@ -22,7 +22,7 @@ from cleannav.configs import check_config, register
 from cleannav.d3qn.config import SOURCE as D3QN_SOURCE
 from cleannav.d3qn.training import summarize, train_d3qn
 from cleannav.evaluation.config import SOURCE as EVALUATE_SOURCE
-from cleannav.evaluation.protocol import evaluate
+from cleannav.evaluation.protocol import StuckRule, evaluate
 from cleannav.fcrno2.config import SOURCE as FCRNO2_SOURCE
 from cleannav.fcrno2.dataset import SOURCE as DATASET_SOURCE
 from cleannav.fcrno2.dataset import collect, dataset_settings
@@ -125,8 +125,11 @@ def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], o
                         with_paper: bool = False) -> Path:
     """Evaluate the named policies (name: spec) by the evaluate stage's settings; write `out/report.md`."""
     cfg = stage_config("evaluate", settings)
-    results = evaluate(load_world(cfg.world), list(policies.values()), cfg.runs, out, cfg.max_steps, cfg.seed)
-    named = dict(zip(policies, results.values()))
+    results = evaluate(load_world(cfg.world), list(policies.values()), cfg.runs, out, cfg.max_steps, cfg.seed,
+                       stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance), epsilons=tuple(cfg.epsilons),
+                       bars=cfg.progress_bars)
+    names = {spec: name for name, spec in policies.items()}
+    named = {names[r["policy"]] + (f" eps={r['epsilon']:g}" if r["epsilon"] else ""): r for r in results.values()}
     lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(named).rstrip(), ""]
     if with_paper:
         lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(named)]

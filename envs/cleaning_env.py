@@ -17,12 +17,16 @@ from envs.layouts import LayoutSchedule
 from envs.reward import DirtReward, DriveReward
 from envs.robot import DT, INITIAL_VELOCITY, N_ACTIONS, apply_action, integrate
 from envs.scene import Scene
-from envs.world import VISIT_RADIUS, World, load_world
+from envs.geometry import FreeSpace
+from envs.world import ROBOT_RADIUS, VISIT_RADIUS, World, load_world
 
 DIRT_CROP_TOP = 0.4
 """The top 40 % of every dirt image is blank: walls, not floor (Section III-F)."""
 MODES = ("train", "eval")
+BUMP_RULES = ("end", "continue")
 DEFAULT_MAX_STEPS = {"train": 500, "eval": 100_000}
+FREE_START_MARGIN = 0.05
+"""Random starts keep 5 cm beyond the robot's radius from everything (the free-space grid's step)."""
 
 
 @dataclasses.dataclass
@@ -36,6 +40,10 @@ class Episode:
     w: float = INITIAL_VELOCITY[1]
     steps: int = 0
     bumps: int = 0
+    """Bump events: steps whose motion touches an obstacle when the step before did not (a bumper press)."""
+    contact_steps: int = 0
+    """Every step whose motion touches an obstacle."""
+    contact: bool = False
     distance: float = math.inf
     at_start: int = 0
     """Spots already within reach at the reset (not counted as visited by the episode)."""
@@ -63,13 +71,18 @@ class CleaningEnv(EnvBase):
     `pose` (x, y, yaw), `velocity` (v, w), `dirt_left`, and the episode's counts so far: `bumps` and
     `dirt_visited` (spots visited by its steps; a spot within reach at the reset is not counted).
 
-    Modes: `train` ends an episode on a bump with reward -10 (Eq. 6). `eval` counts the bump, puts
-    the robot back at its last collision-free position and goes on. In both modes the heading still
-    turns by w * dt on a bump step: a round base turns in place against an obstacle, so a robot that
-    always drives forward (every action keeps v > 0) can free itself. An episode terminates when
-    every dirt spot is visited and is truncated after `max_steps` (500 in train, 100,000 in eval).
-    A reset tensordict may carry `start_pose` (x, y, yaw) to start somewhere other than the world's
-    start (dataset collection does); the caller makes sure that pose is collision-free.
+    A step whose motion would touch an obstacle is a contact step: the robot stays at its last
+    collision-free position, its heading still turns by w * dt (a round base turns in place, so a
+    robot that always drives forward can free itself), and the reward is -10 (Eq. 6). `bumps` counts
+    bump events, the first step of each contact (a bumper press, as the paper counts them);
+    `contact_steps` counts every contact step.
+
+    Modes: `train` with `bump="end"` (the paper's) ends the episode on the first contact; with
+    `bump="continue"` it goes on, -10 on every contact step. `eval` always goes on. An episode
+    terminates when every dirt spot is visited and is truncated after `max_steps` (500 in train,
+    100,000 in eval). In `train` mode a share `random_starts` of the episodes starts from a random
+    reachable free pose instead of the world's start. A reset tensordict may carry `start_pose`
+    (x, y, yaw) to start anywhere (dataset collection does); the caller makes sure it is collision-free.
     """
 
     batch_locked = True
@@ -77,9 +90,14 @@ class CleaningEnv(EnvBase):
     def __init__(self, world: str | Path | World = "train", mode: str = "train", width: int = 160,
                  height: int = 128, rgb: bool = True, depth_gt: bool = False, dirt_gt: bool = False,
                  max_steps: int | None = None, reward: DirtReward | DriveReward | None = None,
-                 layout: LayoutSchedule | None = None, seed: int | None = None, device: str = "cpu") -> None:
+                 layout: LayoutSchedule | None = None, seed: int | None = None, device: str = "cpu",
+                 bump: str = "end", random_starts: float = 0.0) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
+        if bump not in BUMP_RULES:
+            raise ValueError(f"bump: expected one of {BUMP_RULES}, got {bump!r}")
+        if not 0.0 <= random_starts <= 1.0:
+            raise ValueError(f"random_starts: expected a share in [0, 1], got {random_starts}")
         if width < 8 or height < 8:
             raise ValueError(f"width, height: images need at least 8 x 8 pixels, got {width} x {height}")
         max_steps = DEFAULT_MAX_STEPS[mode] if max_steps is None else int(max_steps)
@@ -87,7 +105,8 @@ class CleaningEnv(EnvBase):
             raise ValueError(f"max_steps: must be at least 1, got {max_steps}")
         super().__init__(device=device, batch_size=torch.Size([]))
         self.base_world = world if isinstance(world, World) else load_world(world)
-        self.mode, self.max_steps = mode, max_steps
+        self.mode, self.max_steps, self.bump, self.random_starts = mode, max_steps, bump, random_starts
+        self._free: dict[str, np.ndarray] = {}
         self.rgb, self.depth_gt, self.dirt_gt = rgb, depth_gt, dirt_gt
         self.reward_fn = reward if reward is not None else DirtReward()
         self.layout = layout if layout is not None else LayoutSchedule()
@@ -104,6 +123,7 @@ class CleaningEnv(EnvBase):
             "velocity": Unbounded((2,), dtype=torch.float32),
             "dirt_left": Unbounded((1,), dtype=torch.int64),
             "bumps": Unbounded((1,), dtype=torch.int64),
+            "contact_steps": Unbounded((1,), dtype=torch.int64),
             "dirt_visited": Unbounded((1,), dtype=torch.int64),
         }
         if self.rgb:
@@ -142,6 +162,8 @@ class CleaningEnv(EnvBase):
         start = world.start
         yaw = start.yaw if start.yaw is not None else float(self._rng.uniform(-math.pi, math.pi))
         pose = np.array([start.x, start.y, yaw])
+        if self.mode == "train" and self.random_starts and self._rng.random() < self.random_starts:
+            pose = self._free_pose(world)
         if tensordict is not None and "start_pose" in tensordict.keys():
             pose = tensordict["start_pose"].double().numpy().reshape(3)
         self._ep = Episode(pose, world.dirt_centers, np.zeros(len(world.dirt), bool))
@@ -157,21 +179,32 @@ class CleaningEnv(EnvBase):
         new_pose = integrate(ep.pose, ep.v, ep.w)
         bumped = self.scene.collides(new_pose[0], new_pose[1])
         if bumped:
-            ep.bumps += 1
+            ep.bumps += not ep.contact
+            ep.contact_steps += 1
             ep.pose = np.array([ep.pose[0], ep.pose[1], new_pose[2]])
         else:
             ep.pose = new_pose
+        ep.contact = bumped
         ep.steps += 1
         visited = self._visit()
         distance = ep.closest()
         reward = self.reward_fn(ep.v, ep.w, ep.distance, distance, visited, bumped)
         ep.distance = distance
-        terminated = bool(ep.visited.all()) or (bumped and self.mode == "train")
+        terminated = bool(ep.visited.all()) or (bumped and self.mode == "train" and self.bump == "end")
         truncated = not terminated and ep.steps >= self.max_steps
         out = self._observation()
         out.update(self._flags(terminated, truncated))
         out.set("reward", torch.tensor([reward], dtype=torch.float32, device=self.device))
         return out
+
+    def _free_pose(self, world: World) -> np.ndarray:
+        """A random pose whose centre the robot can reach from the world's start, with a random yaw."""
+        if world.name not in self._free:
+            space = FreeSpace(world, ROBOT_RADIUS + FREE_START_MARGIN)
+            self._free[world.name] = space.centers[space.reachable.ravel()]
+        cells = self._free[world.name]
+        x, y = cells[self._rng.integers(len(cells))]
+        return np.array([x, y, self._rng.uniform(-math.pi, math.pi)])
 
     def _flags(self, terminated: bool, truncated: bool) -> dict[str, torch.Tensor]:
         def flag(value: bool) -> torch.Tensor:
@@ -185,6 +218,7 @@ class CleaningEnv(EnvBase):
             "velocity": torch.tensor([ep.v, ep.w], dtype=torch.float32),
             "dirt_left": torch.tensor([int((~ep.visited).sum())], dtype=torch.int64),
             "bumps": torch.tensor([ep.bumps], dtype=torch.int64),
+            "contact_steps": torch.tensor([ep.contact_steps], dtype=torch.int64),
             "dirt_visited": torch.tensor([int(ep.visited.sum()) - ep.at_start], dtype=torch.int64),
         }
         if self.rgb or self.depth_gt or self.dirt_gt:

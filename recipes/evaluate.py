@@ -10,7 +10,7 @@ from omegaconf import DictConfig
 
 from cleannav.configs import check_config
 from cleannav.evaluation.config import SOURCE
-from cleannav.evaluation.protocol import evaluate, log_results
+from cleannav.evaluation.protocol import StuckRule, evaluate, log_results
 from cleannav.report.tables import table
 from cleannav.loggers import make_logger
 from envs import load_world
@@ -24,10 +24,12 @@ def main(cfg: DictConfig) -> None:
     world, out = load_world(cfg.world), Path(cfg.out)
 
     def progress(name: str, k: int, row: dict) -> None:
-        print(f"{name} run {k + 1}: {row['steps']} steps, {row['bumps']} bumps, "
+        print(f"{name} run {k + 1}: {row['outcome']}, {row['steps']} steps, {row['bumps']} bumps "
+              f"({row['contact_steps']} contact steps), "
               f"dirt {row['dirt_visited']}/{row['dirt_total']}, {row['wall_seconds']:.1f} s", flush=True)
 
-    results = evaluate(world, policies, cfg.runs, out, cfg.max_steps, cfg.seed, progress)
+    results = evaluate(world, policies, cfg.runs, out, cfg.max_steps, cfg.seed, progress,
+                       StuckRule(cfg.stuck_steps, cfg.stuck_distance), tuple(cfg.epsilons), cfg.progress_bars)
     log_results(make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode),
                 results, out)
     print(table(results))

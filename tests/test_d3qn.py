@@ -239,6 +239,16 @@ def test_drive_reward_and_uniform_replay_train(tiny_path, tmp_path):
     assert state["config"]["reward"] == {"name": "drive", "collision": -10.0}
 
 
+def test_bump_continue_and_random_starts_train(tiny_path, tmp_path):
+    result = train_d3qn(config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "bump=continue",
+                               "random_starts=0.5", "logger.backend=none", "replay.storage=memory", "episodes=2",
+                               "random_episodes=1", "eval.every=0", "max_episode_steps=40", "optim.batch_size=4"))
+    # episodes go on after a contact, so only the step cap (or all dirt) ends them
+    assert all(h["length"] == 40 or h["dirt_visited"] == 2 for h in result["history"])
+    state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    assert (state["config"]["bump"], state["config"]["random_starts"]) == ("continue", 0.5)
+
+
 def test_episode_records_are_per_worker(tiny_path):
     """Two workers whose episodes last 3 and 5 steps: each record is its own worker's episode."""
     import functools

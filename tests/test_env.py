@@ -81,8 +81,49 @@ def test_bump_in_eval_mode_is_counted_and_the_episode_goes_on(tiny_path):
     env = make(tiny_path, mode="eval", rgb=False)
     steps = drive(env, [STRAIGHT] * 25)
     assert len(steps) == 25 and not steps[-1]["done"].item()
-    assert [s["bumps"].item() for s in steps[21:]] == [0, 1, 2, 3]
+    assert [s["bumps"].item() for s in steps[21:]] == [0, 1, 1, 1]  # one press, held for 3 steps
+    assert [s["contact_steps"].item() for s in steps[21:]] == [0, 1, 2, 3]
     assert steps[-1]["pose"][0].item() == pytest.approx(0.08 * 22, abs=1e-5)
+
+
+def test_a_bump_is_the_start_of_a_contact(tiny_path, monkeypatch):
+    """Pressing into a wall for 5 steps, leaving, and coming back for 2: 2 bumps, 7 contact steps."""
+    env = make(tiny_path, mode="eval", rgb=False)
+    contacts = [False] * 3 + [True] * 5 + [False] * 4 + [True] * 2 + [False]
+    queue = list(contacts)
+    monkeypatch.setattr(env.scene, "collides", lambda x, y: queue.pop(0))
+    steps = drive(env, [STRAIGHT] * len(contacts))
+    assert [s["bumps"].item() for s in steps] == [0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2]
+    assert steps[-1]["contact_steps"].item() == 7
+    assert [s["reward"].item() == -10 for s in steps] == contacts
+
+
+def test_bump_events_of_a_real_route_along_a_wall(tiny_path):
+    """Into the east wall, turning along it, away and back: every run of contact steps is one bump."""
+    env = make(tiny_path, mode="eval", rgb=False)
+    steps = drive(env, [STRAIGHT] * 27 + [LEFT] * 30 + [STRAIGHT] * 5 + [LEFT] * 30 + [STRAIGHT] * 40)
+    contact = [s["reward"].item() == -10 for s in steps]
+    runs = sum(1 for k, c in enumerate(contact) if c and (k == 0 or not contact[k - 1]))
+    assert runs >= 2 and steps[-1]["bumps"].item() == runs and steps[-1]["contact_steps"].item() == sum(contact)
+
+
+def test_bump_continue_goes_on_after_a_contact(tiny_path):
+    env = make(tiny_path, rgb=False, bump="continue")
+    steps = drive(env, [STRAIGHT] * 30)
+    assert len(steps) == 30 and not any(s["done"].item() for s in steps)
+    assert [s["reward"].item() for s in steps[22:25]] == [-10.0] * 3 and steps[-1]["bumps"].item() == 1
+
+
+def test_random_starts_are_free_and_reachable(tiny_path):
+    from envs.geometry import FreeSpace
+    from envs.world import ROBOT_RADIUS
+    env = make(tiny_path, rgb=False, random_starts=1.0, seed=3)
+    space = FreeSpace(env.base_world, ROBOT_RADIUS)
+    poses = [env.reset()["pose"].double().numpy() for _ in range(20)]
+    assert len({(round(p[0], 3), round(p[1], 3)) for p in poses}) > 10
+    assert all(space.can_reach(p[0], p[1]) and not env.scene.collides(p[0], p[1]) for p in poses)
+    assert all(make(tiny_path, rgb=False, random_starts=1.0, mode="eval").reset()["pose"][:2].tolist() == [0, 0]
+               for _ in range(2))  # evaluation runs start at the world's start
 
 
 def test_a_robot_pressed_to_a_wall_can_turn_free(tiny_path):

@@ -38,10 +38,20 @@ def test_scripted_run_that_finishes(write_world, tiny_raw):
 def test_scripted_run_that_does_not_finish(tiny_path):
     env = CleaningEnv(tiny_path, mode="eval", rgb=False)
     row = run_episode(env, Straight(), 30)
-    assert (row["steps"], row["bumps"], row["finished"]) == (30, 8, False)  # 22 free steps, 8 against the wall
-    assert len(row["bump_xy"]) == 8 and np.ptp(row["bump_xy"], axis=0).max() < 1e-9  # it stays put, pressing on
-    table = averages([row, {**row, "finished": True, "steps": 10, "sim_seconds": 2.0}])
-    assert table["finished"] == 1 and table["steps"] == 10 and table["bumps"] == 8
+    # 22 free steps, then 8 pressed against the wall: one bump event, 8 contact steps
+    assert (row["steps"], row["bumps"], row["contact_steps"], row["outcome"]) == (30, 1, 8, "did not finish")
+    assert len(row["bump_xy"]) == 1
+    table = averages([row, {**row, "finished": True, "outcome": "finished", "steps": 10, "sim_seconds": 2.0}])
+    assert table["finished"] == 1 and table["steps"] == 10 and table["bumps"] == 1 and table["contact_steps"] == 8
+
+
+def test_the_stuck_rule_ends_a_frozen_run(tiny_path):
+    from cleannav.evaluation.protocol import StuckRule
+    env = CleaningEnv(tiny_path, mode="eval", rgb=False)
+    row = run_episode(env, Straight(), 5000, StuckRule(steps=50, distance=0.3))
+    # it stops moving at step 22 (x = 1.76); 50 steps later it has stayed within 0.3 m and visited nothing
+    assert (row["outcome"], row["finished"]) == ("stuck", False) and 50 <= row["steps"] <= 22 + 50
+    assert run_episode(env, Straight(), 300, StuckRule(steps=0))["outcome"] == "did not finish"
 
 
 def test_results_schema_and_files(tiny_path, tmp_path):

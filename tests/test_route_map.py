@@ -17,7 +17,7 @@ def test_route_map_from_an_eval_rollout(tiny_path, tmp_path):
     rollout = env.rollout(30, policy=lambda td: td.set("action", torch.tensor(4)))
     poses, bumps = route_from_rollout(rollout)
     assert poses.shape == (31, 3)
-    assert len(bumps) == 8  # 22 free steps to the east wall, then 8 bump steps
+    assert len(bumps) == 1  # 22 free steps to the east wall, then one bump held for 8 steps
     path = save_route_map(tmp_path / "maps" / "route.png", load_world(tiny_path), poses, bumps, title="tiny")
     image = read_png(path)
     assert image is not None and image.shape[0] == image.shape[1]

@@ -163,6 +163,8 @@ class TrainD3QNConfig(RunConfig):
     random_episodes: int = ranged(0, integer=True)
     learn_after_episodes: int = ranged(0, integer=True)
     max_episode_steps: int = ranged(**COUNT)
+    bump: str = one_of("end", "continue")
+    random_starts: float = ranged(0, 1)
     gamma: float = ranged(0, 1, open_low=True)
     optim: OptimConfig = MISSING
     collector: CollectorConfig = MISSING

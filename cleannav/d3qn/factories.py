@@ -31,7 +31,8 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
     base = CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
                        depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
                        layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
-                       max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None), seed=cfg.seed)
+                       max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None), seed=cfg.seed,
+                       **({"bump": cfg.bump, "random_starts": cfg.random_starts} if mode == "train" else {}))
     chain = perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved, (cfg.image.height, cfg.image.width))
     # per-episode statistics, kept per worker: `episode_reward` and `step_count` (the env counts bumps and dirt)
     chain.append(RewardSum())

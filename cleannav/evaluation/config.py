@@ -23,6 +23,10 @@ class EvaluateConfig:
     runs: int = ranged(**COUNT)
     max_steps: int = ranged(**COUNT)
     seed: int = ranged(0, integer=True)
+    stuck_steps: int = ranged(0, integer=True)
+    stuck_distance: float = ranged(0)
+    epsilons: list[float] = ranged(0, 1)
+    progress_bars: bool = MISSING
     out: str = MISSING
     logger: LoggerConfig = MISSING
 

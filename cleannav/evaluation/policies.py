@@ -37,6 +37,10 @@ class BlindPolicy:
     def make_env(self, world: World, max_steps: int) -> EnvBase:
         return CleaningEnv(world, mode="eval", rgb=False, max_steps=max_steps)
 
+    def describe(self) -> dict:
+        """Table II's layout and k_a columns: a scripted policy was trained with neither."""
+        return {"layout": "-", "k_a": "-"}
+
     def reset(self, seed: int, env: EnvBase) -> None:
         self.rng = np.random.default_rng(seed)
 
@@ -52,20 +56,20 @@ class RandomPolicy(BlindPolicy):
 
 
 class BumpTurnPolicy(BlindPolicy):
-    """The cheap cleaning robot's walk: straight at full speed; after a bump, turn a random angle."""
+    """The cheap cleaning robot's walk: straight at full speed; when the bumper is pressed, turn a random angle."""
 
     def reset(self, seed: int, env: EnvBase) -> None:
         super().reset(seed, env)
-        self.bumps, self.turn_steps, self.turn_action = 0, 0, LEFT
+        self.contacts, self.turn_steps, self.turn_action = 0, 0, LEFT
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
-        bumps = int(td["bumps"])
+        contacts = int(td["contact_steps"])  # the bumper is pressed on this step
         v, w = (float(x) for x in td["velocity"])
-        if bumps > self.bumps and self.turn_steps == 0:
+        if contacts > self.contacts and self.turn_steps == 0:
             angle = self.rng.uniform(math.pi / 4, math.pi)
             self.turn_action = LEFT if self.rng.random() < 0.5 else RIGHT
             self.turn_steps = int(math.ceil(angle / (ACTIONS[LEFT] * DT)))
-        self.bumps = bumps
+        self.contacts = contacts
         if self.turn_steps > 0:
             self.turn_steps -= 1
             if not _same(w, ACTIONS[self.turn_action]):
@@ -91,7 +95,7 @@ class OraclePolicy(BlindPolicy):
         self.spots = world.dirt_centers
         self.visited = np.zeros(len(self.spots), bool)
         self.order: list[int] | None = None
-        self.path, self.index, self.bumps, self.target = np.zeros((0, 2)), 0, 0, -1
+        self.path, self.index, self.contacts, self.target = np.zeros((0, 2)), 0, 0, -1
 
     def _plan(self, pose: np.ndarray) -> None:
         points = np.concatenate([pose[None, :2], self.spots])
@@ -109,10 +113,10 @@ class OraclePolicy(BlindPolicy):
         self.visited |= np.hypot(*(self.spots - pose[:2]).T) < VISIT_RADIUS
         if self.order is None:
             self._plan(pose)
-        bumps = int(td["bumps"])
-        if self.target < 0 or self.visited[self.target] or bumps > self.bumps or len(self.path) == 0:
+        contacts = int(td["contact_steps"])
+        if self.target < 0 or self.visited[self.target] or contacts > self.contacts or len(self.path) == 0:
             self._replan(pose)
-        self.bumps = bumps
+        self.contacts = contacts
         if self.target < 0 or len(self.path) == 0:
             return self._set(td, STRAIGHT)
         ahead = np.hypot(*(self.path[self.index:] - pose[:2]).T)
@@ -133,9 +137,11 @@ class OraclePolicy(BlindPolicy):
 
 
 class CheckpointPolicy:
-    """A trained D3QNI2 acting greedily through the same perception stack it was trained with."""
+    """A trained D3QNI2 acting through the same perception stack it was trained with: greedily, or with a
+    uniformly random action at a rate `epsilon` (the DQN evaluation convention, e.g. 0.05)."""
 
     looks = True
+    epsilon = 0.0
 
     def __init__(self, path: str | Path, device: str = "cpu") -> None:
         self.state = load_acting_state(path)
@@ -155,12 +161,20 @@ class CheckpointPolicy:
                 raise CheckpointError(f"{self.path}: field 'actor' does not fit its config ({err})") from err
         return env
 
+    def describe(self) -> dict:
+        """Table II's layout and k_a columns, from the config it was trained with."""
+        return {"layout": self.cfg.layout.kind, "k_a": self.cfg.reward.get("k_a", "-")}
+
     def reset(self, seed: int, env: EnvBase) -> None:
         torch.manual_seed(seed)
+        self.rng = np.random.default_rng(seed)
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
         with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-            return self.actor(td)
+            td = self.actor(td)
+        if self.epsilon and self.rng.random() < self.epsilon:
+            td.set("action", torch.tensor(int(self.rng.integers(N_ACTIONS))))
+        return td
 
 
 BUILTIN = {"random": RandomPolicy, "bump_turn": BumpTurnPolicy, "oracle": OraclePolicy}

@@ -6,9 +6,11 @@ from __future__ import annotations
 import json
 import tempfile
 import time
+from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+from tqdm import tqdm
 
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
@@ -25,13 +27,30 @@ def _base(env):
     return env.base_env if hasattr(env, "base_env") else env
 
 
-def run_episode(env, policy, max_steps: int) -> dict:
-    """One evaluation run; keeps only the route, bump positions and the steps of each dirt visit."""
+@dataclass(frozen=True)
+class StuckRule:
+    """A run ends as `stuck` once the robot has stayed within `distance` m of one point and visited no dirt
+    for `steps` steps (`steps=0`: never), so a frozen robot costs seconds, not its whole step cap."""
+
+    steps: int = 300
+    distance: float = 0.3
+
+
+OUTCOMES = ("finished", "stuck", "did not finish")
+
+
+def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), bar: tqdm | None = None) -> dict:
+    """One evaluation run; keeps only the route, bump positions and the steps of each dirt visit.
+
+    `bumps` are bump events (the first step of each contact), `contact_steps` every step in contact;
+    `outcome` is finished, stuck (`stuck`) or did not finish (the step cap).
+    """
     td = env.reset()
     total = len(_base(env).world.dirt)
     poses, bumps, visits = [td["pose"].double().numpy()], [], []
     last_bumps, left = 0, int(td["dirt_left"])
     visits += [0] * (total - left)
+    anchor, anchor_step, outcome = poses[0][:2], 0, "did not finish"
     began = time.perf_counter()
     steps = 0
     for steps in range(1, max_steps + 1):
@@ -43,10 +62,19 @@ def run_episode(env, policy, max_steps: int) -> dict:
             bumps.append(pose[:2])
         now = int(td["dirt_left"])
         visits += [steps] * (left - now)
+        if now < left or np.hypot(*(pose[:2] - anchor)) > stuck.distance:
+            anchor, anchor_step = pose[:2], steps
         left = now
+        if bar is not None and steps % 100 == 0:
+            bar.update(100)
         if bool(td["done"]):
+            outcome = "finished" if left == 0 else outcome
             break
-    return {"steps": steps, "bumps": last_bumps, "finished": left == 0, "sim_seconds": steps * DT,
+        if stuck.steps and steps - anchor_step >= stuck.steps:
+            outcome = "stuck"
+            break
+    return {"steps": steps, "bumps": last_bumps, "contact_steps": int(td["contact_steps"]),
+            "finished": outcome == "finished", "outcome": outcome, "sim_seconds": steps * DT,
             "wall_seconds": time.perf_counter() - began, "dirt_visited": total - left, "dirt_total": total,
             "visit_steps": visits, "route": np.array(poses), "bump_xy": np.array(bumps).reshape(-1, 2)}
 
@@ -55,7 +83,8 @@ def averages(runs: list[dict]) -> dict:
     """Table II's averages; steps and times over the finished runs only (the paper's #6 had none)."""
     done = [r for r in runs if r["finished"]]
     mean = lambda key, rows: float(np.mean([r[key] for r in rows])) if rows else None  # noqa: E731
-    return {"runs": len(runs), "finished": len(done), "steps": mean("steps", done), "bumps": mean("bumps", runs),
+    return {"runs": len(runs), "finished": len(done), "stuck": sum(r["outcome"] == "stuck" for r in runs),
+            "steps": mean("steps", done), "bumps": mean("bumps", runs), "contact_steps": mean("contact_steps", runs),
             "sim_seconds": mean("sim_seconds", done), "wall_seconds": mean("wall_seconds", runs),
             "dirt_visited": mean("dirt_visited", runs)}
 
@@ -88,8 +117,13 @@ def prepare_out(out: Path) -> None:
 
 
 def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: int = 100_000, seed: int = 0,
-             progress=None) -> dict:
-    """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure."""
+             progress=None, stuck: StuckRule = StuckRule(0), epsilons: tuple[float, ...] = (0.0,),
+             bars: bool = False) -> dict:
+    """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure.
+
+    A trained checkpoint is run once per exploration rate in `epsilons` (0: greedy; rows `x` and
+    `x eps=0.05`); `stuck` ends frozen runs; `bars` shows a progress bar over each run's steps.
+    """
     if isinstance(specs, str) or not specs:
         raise ValueError(f"policies: expected a non-empty list of policies, got {specs!r}")
     if runs < 1 or max_steps < 1:
@@ -97,24 +131,38 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
     policies = [make_policy(spec, i) for i, spec in enumerate(specs)]
     prepare_out(out)
     results: dict[str, dict] = {}
-    for name, spec, policy in zip(row_names(specs), specs, policies):
+    for name, spec, policy, epsilon in _variants(row_names(specs), specs, policies, epsilons):
         env, rows = policy.make_env(world, max_steps), []
         for k in range(runs):
             env.set_seed(seed + k)
             policy.reset(seed + k, _base(env))
-            row = run_episode(env, policy, max_steps)
+            with tqdm(total=max_steps, desc=f"{name} run {k + 1}", unit="step", leave=False, disable=not bars) as bar:
+                row = run_episode(env, policy, max_steps, stuck, bar)
             picture = out / "routes" / f"{name}_run{k + 1}.png"
             save_route_map(picture, world, row.pop("route"), row.pop("bump_xy"),
-                           title=f"{name} run {k + 1}: {row['steps']} steps, {row['bumps']} bumps")
+                           title=f"{name} run {k + 1}: {row['outcome']}, {row['steps']} steps, "
+                                 f"{row['bumps']} bumps")
             rows.append({**row, "route_map": str(picture)})
             if progress:
                 progress(name, k, row)
         env.close()
-        results[name] = {"policy": spec, "runs": rows, "averages": averages(rows)}
+        results[name] = {"policy": spec, "epsilon": epsilon, **policy.describe(), "runs": rows,
+                         "averages": averages(rows)}
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
     atomic_write_bytes(out / "table.md", table(results).encode())
     save_png(out / "coverage.png", coverage_chart(results))
     return results
+
+
+def _variants(names: list[str], specs: list[str], policies: list, epsilons: tuple[float, ...]):
+    """(row name, spec, policy, epsilon) for each row: a trained checkpoint once per epsilon."""
+    for name, spec, policy in zip(names, specs, policies):
+        if not policy.looks:
+            yield name, spec, policy, 0.0
+            continue
+        for epsilon in epsilons:
+            policy.epsilon = float(epsilon)
+            yield (name if epsilon == 0 else f"{name} eps={epsilon:g}"), spec, policy, float(epsilon)
 
 
 def log_results(logger, results: dict[str, dict], out: Path) -> None:

@@ -10,6 +10,11 @@ PAPER_TABLE_II = {
 """The paper's Table II (avg. steps, bumps, test time; #6 never finished)."""
 
 
+BUMP_DEFINITION = ("Bumps: ours are bump events, the first step of each contact with a wall or an obstacle (a "
+                   "bumper press), as the paper's \"about 32 steps between bumps\" of its random robot reads; the "
+                   "steps spent pressed against something are `contact_steps` in results.json.")
+
+
 def format_steps(steps: float | None) -> str:
     """Average steps to visit all dirt, or "did not finish" when no run did."""
     return f"{steps:,.0f}" if steps is not None else "did not finish"
@@ -24,22 +29,23 @@ def format_time(seconds: float | None) -> str:
 
 
 def table(results: dict[str, dict]) -> str:
-    """Table II's columns: steps to visit all dirt, bumps, simulated testing time (averages)."""
-    lines = ["| # | policy | finished | Avg. steps | Avg. bumps | Avg. testing time (simulated) | Avg. dirt visited "
-             "| Avg. wall time |", "|---|---|---|---|---|---|---|---|"]
+    """Table II's columns (layout and k_a as the paper's, steps to visit all dirt, bump events, simulated
+    testing time), with how many runs finished or got stuck, contact steps and dirt visited (averages)."""
+    lines = ["| # | policy | layout | k_a | finished | stuck | Avg. steps | Avg. bumps | Avg. contact steps "
+             "| Avg. testing time (simulated) | Avg. dirt visited | Avg. wall time |", "|---" * 12 + "|"]
     for i, (name, result) in enumerate(results.items(), 1):
         a = result["averages"]
-        steps = format_steps(a["steps"])
-        lines.append(f"| {i} | {name} | {a['finished']}/{a['runs']} | {steps} | {a['bumps']:,.0f} | "
-                     f"{format_time(a['sim_seconds'])} | {a['dirt_visited']:.1f} / {result['runs'][0]['dirt_total']} | "
-                     f"{a['wall_seconds']:.1f} s |")
+        lines.append(f"| {i} | {name} | {result.get('layout', '-')} | {result.get('k_a', '-')} | "
+                     f"{a['finished']}/{a['runs']} | {a.get('stuck', 0)} | {format_steps(a['steps'])} | "
+                     f"{a['bumps']:,.0f} | {a.get('contact_steps', 0):,.0f} | {format_time(a['sim_seconds'])} | "
+                     f"{a['dirt_visited']:.1f} / {result['runs'][0]['dirt_total']} | {a['wall_seconds']:.1f} s |")
     return "\n".join(lines) + "\n"
 
 
 def paper_table(results: dict[str, dict]) -> str:
-    """Our averages beside the paper's Table II, row by row."""
-    lines = ["| policy | paper avg. steps | paper avg. bumps | paper test time | ours avg. steps | ours avg. bumps |",
-             "|---|---|---|---|---|---|"]
+    """Our averages beside the paper's Table II, row by row, with the bump definition stated."""
+    lines = [BUMP_DEFINITION, "", "| policy | paper avg. steps | paper avg. bumps | paper test time | ours avg. steps "
+             "| ours avg. bumps |", "|---|---|---|---|---|---|"]
     for name, result in results.items():
         steps, bumps, time_ = PAPER_TABLE_II.get(name, (None, None, None))
         a = result["averages"]

@@ -5,6 +5,10 @@ policies: [random, bump_turn, oracle] # names, or paths of trained D3QNI2 checkp
 runs: 3
 max_steps: 100000                     # a run still short of all dirt here "did not finish"
 seed: 0
+stuck_steps: 300                      # a run ends as "stuck" after this many steps within stuck_distance m of one
+stuck_distance: 0.3                   #   point with no dirt visited (0: never)
+epsilons: [0.0]                       # trained robots run once per rate: 0 greedy, e.g. [0.0, 0.05] side by side
+progress_bars: true                   # a bar over each run's steps
 out: outputs/evaluate
 logger: {backend: none, mode: offline, project: cleannav, name: evaluate}   # wandb or csv to log it too
 

@@ -24,6 +24,9 @@ max_minutes: null               # also stop (with a checkpoint) after this much 
 random_episodes: 10             # the paper: the first 10 episodes act randomly
 learn_after_episodes: 0         # gradient steps start once the buffer holds a batch and this many episodes ran
 max_episode_steps: 500
+bump: end                       # end: a training episode ends on its first contact (the paper); continue: -10 a
+                                #   contact step and the episode goes on, so the robot learns to leave a wall
+random_starts: 0.0              # share of training episodes that start from a random free pose, not the world's start
 gamma: 0.99
 optim:
   lr: 1.0e-4

@@ -3,6 +3,7 @@
 defaults:
   - override /reward: paper
   - override /model: d3qni2
+bump: end                 # the paper's: a training episode ends on its first contact
 layout: {kind: static}
 reward: {k_c: 2.0, k_f: 1.0, k_a: 0.5}
 logger: {name: table1_4}
