@@ -7,8 +7,6 @@ x 255), so the replay buffer stores bytes; the Q-network divides by the same sca
 
 from __future__ import annotations
 
-from pathlib import Path
-
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded

@@ -6,7 +6,6 @@ Readable top to bottom in `train_d3qn`; the parts come from `cleannav.d3qn.facto
 from __future__ import annotations
 
 import errno
-import random
 import secrets
 import shutil
 import time

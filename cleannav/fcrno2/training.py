@@ -3,7 +3,6 @@ training loop, and loading a trained FCRNO2 by path."""
 
 from __future__ import annotations
 
-import dataclasses
 import json
 import math
 import time
