@@ -80,6 +80,24 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
     return path
 
 
+def atomic_write_dir(path: str | Path, write: Callable[[Path], None], needed: int | None = None) -> Path:
+    """Call `write(tmp)` on a temp folder `.<name>.tmp` beside `path`, then rename it to `path`, which must
+    not exist yet; a failure removes the temp folder, and a full disk raises `DiskFullError` (with the
+    bytes `needed`, when known)."""
+    path = Path(path)
+    tmp = path.with_name(f".{path.name}.tmp")
+    shutil.rmtree(tmp, ignore_errors=True)
+    try:
+        write(tmp)
+    except BaseException as err:
+        shutil.rmtree(tmp, ignore_errors=True)
+        if _is_disk_full(err):
+            raise disk_full(path, needed) from err
+        raise
+    tmp.rename(path)
+    return path
+
+
 def _is_disk_full(err: BaseException | None) -> bool:
     """ENOSPC anywhere in the chain (torch.save re-raises it as a RuntimeError when its zip writer closes)."""
     while err is not None:

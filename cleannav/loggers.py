@@ -9,8 +9,7 @@ import numpy as np
 from torchrl.record.loggers import CSVLogger, Logger, WandbLogger
 
 from cleannav.configs import BACKENDS
-from cleannav.files import atomic_write_bytes
-from cleannav.files import save_png
+from cleannav.files import atomic_write_bytes, save_png
 
 
 

@@ -106,7 +106,7 @@ class CleaningEnv(EnvBase):
         super().__init__(device=device, batch_size=torch.Size([]))
         self.base_world = world if isinstance(world, World) else load_world(world)
         self.mode, self.max_steps, self.bump, self.random_starts = mode, max_steps, bump, random_starts
-        self._free: dict[str, np.ndarray] = {}
+        self._free: dict[str, FreeSpace] = {}
         self.rgb, self.depth_gt, self.dirt_gt = rgb, depth_gt, dirt_gt
         self.reward_fn = reward if reward is not None else DirtReward()
         self.layout = layout if layout is not None else LayoutSchedule()
@@ -149,8 +149,7 @@ class CleaningEnv(EnvBase):
         return len(new)
 
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
-        self._before_reset = {"rng": copy.deepcopy(self._rng.bit_generator.state), "episode": self._episode,
-                              "layout": self.layout.state()}
+        self._before_reset = self._snapshot()
         world = self.layout.layout(self.base_world, self._episode, self._rng)
         if world is not self.world:
             self.scene.set_dirt(world)
@@ -200,11 +199,8 @@ class CleaningEnv(EnvBase):
     def _free_pose(self, world: World) -> np.ndarray:
         """A random pose whose centre the robot can reach from the world's start, with a random yaw."""
         if world.name not in self._free:
-            space = FreeSpace(world, ROBOT_RADIUS + FREE_START_MARGIN)
-            self._free[world.name] = space.centers[space.reachable.ravel()]
-        cells = self._free[world.name]
-        x, y = cells[self._rng.integers(len(cells))]
-        return np.array([x, y, self._rng.uniform(-math.pi, math.pi)])
+            self._free[world.name] = FreeSpace(world, ROBOT_RADIUS + FREE_START_MARGIN)
+        return self._free[world.name].random_pose(self._rng)
 
     def _flags(self, terminated: bool, truncated: bool) -> dict[str, torch.Tensor]:
         def flag(value: bool) -> torch.Tensor:
@@ -241,10 +237,11 @@ class CleaningEnv(EnvBase):
     def resume_state(self) -> dict:
         """What replays the current episode from its reset, for checkpoints: the random state (start yaw,
         layouts), the episode counter and the layout in use, all as they were just before that reset."""
-        if self._before_reset is None:
-            return {"rng": copy.deepcopy(self._rng.bit_generator.state), "episode": self._episode,
-                    "layout": self.layout.state()}
-        return copy.deepcopy(self._before_reset)
+        return copy.deepcopy(self._before_reset) if self._before_reset is not None else self._snapshot()
+
+    def _snapshot(self) -> dict:
+        return {"rng": copy.deepcopy(self._rng.bit_generator.state), "episode": self._episode,
+                "layout": self.layout.state()}
 
     def load_resume_state(self, state: dict) -> None:
         """Restore `resume_state()`: the next reset starts the episode it was taken in, as it started then."""

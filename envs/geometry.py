@@ -102,6 +102,11 @@ class FreeSpace:
         """Whether the robot's centre can be brought to this point from the start."""
         return bool(self.reachable[self.cell(x, y)])
 
+    def random_pose(self, rng: np.random.Generator) -> np.ndarray:
+        """(x, y, yaw): a reachable cell's centre drawn uniformly, and a uniform yaw."""
+        x, y = self.centers[rng.choice(np.flatnonzero(self.reachable.ravel()))]
+        return np.array([x, y, rng.uniform(-math.pi, math.pi)])
+
     def can_visit(self, x: float, y: float, radius: float) -> bool:
         """Whether some reachable centre lies within `radius` of the point (a dirt visit)."""
         near = np.hypot(self.centers[:, 0] - x, self.centers[:, 1] - y) < radius

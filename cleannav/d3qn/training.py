@@ -5,7 +5,6 @@ Readable top to bottom in `train_d3qn`; the parts come from `cleannav.d3qn.facto
 
 from __future__ import annotations
 
-import errno
 import secrets
 import shutil
 import time
@@ -27,7 +26,7 @@ from cleannav.d3qn.network import CHECKPOINT_KIND
 from cleannav.d3qn.factories import make_env, make_exploration, make_loss, make_model, make_replay, replay_keys
 from cleannav.device import pick_device
 from cleannav.seeding import rng_states, seed_everything, set_rng_states
-from cleannav.files import disk_full
+from cleannav.files import atomic_write_dir
 from cleannav.loggers import log_image, log_video_file, make_logger
 from cleannav.perception import load_perception_model
 from cleannav.report.route_map import draw_route_map, route_from_rollout
@@ -231,17 +230,8 @@ def _load_replay(replay, out: Path, path: Path, saved: dict | None) -> None:
 
 def _save_replay(replay, out: Path) -> dict:
     """Dump the replay buffer into a new folder of its own (a temp name, then a rename)."""
-    name = f"replay_state-{secrets.token_hex(4)}"
-    tmp = out / f".{name}.tmp"
-    try:
-        replay.dumps(str(tmp))
-    except BaseException as err:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if isinstance(err, OSError) and err.errno == errno.ENOSPC:
-            raise disk_full(out / name) from err
-        raise
-    tmp.rename(out / name)
-    return {"dir": name, "length": len(replay)}
+    folder = atomic_write_dir(out / f"replay_state-{secrets.token_hex(4)}", lambda tmp: replay.dumps(str(tmp)))
+    return {"dir": folder.name, "length": len(replay)}
 
 
 def _checkpoint(cfg: DictConfig, out: Path, actor, loss_module, optimizer, egreedy, envs, replay, logger, history,

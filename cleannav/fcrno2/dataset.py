@@ -13,9 +13,7 @@ made. Only a finished collection is renamed to `<out>`: a folder there is always
 from __future__ import annotations
 
 import dataclasses
-import errno
 import json
-import math
 import os
 import shutil
 import time
@@ -30,7 +28,7 @@ from tensordict import TensorDict
 from tqdm import tqdm
 
 from cleannav.configs import COUNT, check_config, ranged, register
-from cleannav.files import atomic_write_bytes, disk_full, free_bytes
+from cleannav.files import atomic_write_bytes, atomic_write_dir, disk_full, free_bytes
 from envs import CleaningEnv, LayoutSchedule, load_world
 from envs.geometry import FreeSpace
 from envs.robot import LEFT, N_ACTIONS, RIGHT, STRAIGHT
@@ -112,9 +110,7 @@ def _trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, r
     """One seeded trajectory from a random free pose; yields every `every`-th observation."""
     env = envs[int(rng.random() < cfg.random_layouts)]
     env.set_seed(int(rng.integers(2 ** 31)))
-    cells = np.flatnonzero(space.reachable.ravel())
-    x, y = space.centers[rng.choice(cells)]
-    start = torch.tensor([x, y, rng.uniform(-math.pi, math.pi)], dtype=torch.float64)
+    start = torch.tensor(space.random_pose(rng), dtype=torch.float64)
     td = env.reset(TensorDict({"start_pose": start}, []))
     scripted, turning = rng.random() < 0.6, 0
     for step in range(cfg.trajectory_steps):
@@ -152,19 +148,13 @@ def _empty_split(path: Path, n: int, cfg: CollectConfig) -> TensorDict:
         "dirt": torch.zeros(1, 1, lh, lw, dtype=torch.uint8).expand(n, 1, lh, lw),
         "trajectory": torch.zeros(1, dtype=torch.int32).expand(n),
     }, [n])
-    tmp = path.with_name(f".{path.name}.tmp")
-    shutil.rmtree(tmp, ignore_errors=True)
-    try:
+
+    def reserve(tmp: Path) -> None:
         template.memmap_like(tmp)
         for file in tmp.rglob("*.memmap"):
             with open(file, "r+b") as f:
                 os.posix_fallocate(f.fileno(), 0, file.stat().st_size)
-    except OSError as err:
-        shutil.rmtree(tmp, ignore_errors=True)
-        if err.errno == errno.ENOSPC:
-            raise disk_full(path, n * frame_bytes(cfg)) from err
-        raise
-    tmp.rename(path)
+    atomic_write_dir(path, reserve, needed=n * frame_bytes(cfg))
     return TensorDict.load_memmap(path)
 
 
