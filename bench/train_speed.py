@@ -1,17 +1,19 @@
-"""D3QNI2 training speed: env steps per second of configuration #2 with the `cpu` FCRNO2, and the
-share of each part of a step (render + env, FCRNO2, Q-network act, gradient step).
+"""D3QNI2 training speed of configuration #2 (cpu FCRNO2, one update of 32 per 16 frames): the recipe's
+loop against the one-env eager loop it replaced, both run here through `train_d3qn` on the same settings.
 
-The parts are timed in this process on the same inputs; the whole loop is then run for `--frames`
-frames through `train_d3qn`, and the projected time of 800 episodes is given for the mean
-episode length you pass (the paper's episodes end on a bump or after 500 steps).
+Baseline: 1 env, fp32 FCRNO2, both stacks stored per transition. Fast: `collector.workers` env processes,
+FCRNO2 once a step for all of them in bf16, single-frame replay (what train_d3qn.yaml now sets). Without
+`--fcrno2` an FCRNO2 with random weights is used (it costs the same). The parts of a step are timed in
+this process on the same inputs (the render of one env; FCRNO2 and the Q-network per frame at the batch
+of the workers; the gradient step spread over its 16 frames) and given as shares.
 
-    python bench/train_speed.py --fcrno2 runs/fcrno2_cpu_L2/checkpoint.pt [--frames 300] [--mean-length 150] \
-        [collector.frames_per_batch=4 optim.batch_size=32 ...]
+    python bench/train_speed.py [--frames 1200] [--workers 8] [--json] [overrides for both runs ...]
 """
 
 from __future__ import annotations
 
 import argparse
+import json
 import tempfile
 import time
 from pathlib import Path
@@ -20,11 +22,18 @@ import torch
 from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
-from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys
+import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
+from cleannav.checkpoints import save_checkpoint
+from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys, store
 from cleannav.d3qn.training import gradient_step, train_d3qn
+from cleannav.fcrno2.network import model_config_dict
 from cleannav.perception import load_perception_model
+from modules.fcrn import make_fcrn
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[1] / "recipes" / "config")
+FRAMES_800 = 149_824
+"""Env steps of the last full 800-episode configuration #2 run (README), for the projection."""
+BASELINE = ["collector.workers=1", "perception.precision=fp32", "replay.store=stacks"]
 
 
 def timed(fn, repeats: int) -> float:
@@ -35,61 +44,85 @@ def timed(fn, repeats: int) -> float:
     return (time.perf_counter() - began) / repeats
 
 
-def main() -> None:
-    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
-    parser.add_argument("--fcrno2", required=True, help="an FCRNO2 checkpoint (the cpu preset)")
-    parser.add_argument("--frames", type=int, default=300)
-    parser.add_argument("--repeats", type=int, default=30)
-    parser.add_argument("--mean-length", type=float, default=150.0, help="mean episode length for the projection")
-    parser.add_argument("overrides", nargs="*", help="train_d3qn overrides, e.g. collector.frames_per_batch=4")
-    args = parser.parse_args()
-    with tempfile.TemporaryDirectory() as tmp, initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
-        cfg = compose("train_d3qn", overrides=["experiment=table1_2", f"perception.checkpoint={args.fcrno2}",
-                                               f"out={tmp}", "logger.backend=none", "eval.every=0",
-                                               "checkpoint.every=100000", "device=cpu", *args.overrides])
-        OmegaConf.set_struct(cfg, False)
-        cfg.device_resolved = "cpu"
-        fcrno2 = load_perception_model(cfg.perception, "cpu")
-        env = make_env(cfg, fcrno2)
+def parts_ms(cfg, repeats: int) -> dict[str, float]:
+    """ms per env step of each part, in this process, for the config's workers and settings."""
+    workers = cfg.collector.workers
+    fcrno2 = load_perception_model(cfg.perception, "cpu")
+    env = make_env(cfg, fcrno2, workers=workers)
+    try:
         actor = make_model(cfg, env)
         td = env.reset()
         actor(td)
         loss_module, target = make_loss(cfg, actor, env)
         optimizer = torch.optim.Adam(loss_module.parameters(), lr=1e-4, fused=True)
-        replay = make_replay(cfg, Path(tmp))
-        replay.extend(env.rollout(64, actor, break_when_any_done=False).select(*replay_keys(cfg)))
-        base = env.base_env
-
-        def render() -> None:
-            base.scene.render(base._ep.pose, depth=False)
-
-        def perceive() -> None:
-            env.transform[0]._call(td.clone())
-
-        def act() -> None:
-            with torch.no_grad():
-                actor(td.clone())
-
-        def update() -> None:
-            gradient_step(replay, loss_module, optimizer, target, torch.device("cpu"))
-
-        parts = {"render": timed(render, args.repeats), "FCRNO2": timed(perceive, args.repeats),
-                 "Q-network act": timed(act, args.repeats), "gradient step": timed(update, args.repeats)}
+        with tempfile.TemporaryDirectory() as tmp:
+            replay = make_replay(cfg, Path(tmp))
+            for _ in range(4):
+                store(replay, env.rollout(64 // workers, actor, break_when_any_done=False), replay_keys(cfg))
+            render = make_env(cfg, fcrno2).base_env
+            render.reset()
+            perception = env.transform[0]
+            result = {"render": timed(lambda: render.scene.render(render._ep.pose, depth=False), repeats),
+                      "FCRNO2": timed(lambda: perception._call(td.clone()), repeats) / workers,
+                      "Q-network act": timed(lambda: actor(td.clone()), repeats) / workers,
+                      "gradient step": timed(lambda: gradient_step(replay, loss_module, optimizer, target,
+                                                                   torch.device("cpu")), repeats)
+                      * cfg.optim.updates_per_batch / cfg.collector.frames_per_batch}
+            render.close()
+    finally:
         env.close()
-        cfg.episodes, cfg.random_episodes, cfg.max_frames = 10 ** 9, 0, args.frames
-        began = time.perf_counter()
-        frames = train_d3qn(cfg)["frames"]
-        rate = frames / (time.perf_counter() - began)
-    parts["gradient step"] *= cfg.optim.updates_per_batch / cfg.collector.frames_per_batch
-    total = sum(parts.values())
-    print(f"parts of one env step (ms; the gradient step spread over its {cfg.collector.frames_per_batch} frames; "
-          f"sum {total * 1e3:.1f} ms):")
-    for name, seconds in parts.items():
-        print(f"  {name:14s} {seconds * 1e3:7.2f} ms  {seconds / total:6.1%}")
-    print(f"training loop: {rate:.1f} env steps/s over {frames} frames (configuration #2, cpu FCRNO2, batch "
-          f"{cfg.optim.batch_size}, {cfg.optim.updates_per_batch} update per {cfg.collector.frames_per_batch} frame)")
-    minutes = 800 * args.mean_length / rate / 60
-    print(f"projected 800 episodes at {args.mean_length:.0f} steps each: {minutes:.0f} min (target <= 60 min)")
+    return {name: seconds * 1e3 for name, seconds in result.items()}
+
+
+def steps_per_second(cfg, frames: int) -> float:
+    cfg.episodes, cfg.random_episodes, cfg.max_frames = 10 ** 9, 0, frames
+    result = train_d3qn(cfg)
+    return result["frames"] / result["wall_seconds"]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--fcrno2", help="an FCRNO2 checkpoint (default: random weights, the cpu preset)")
+    parser.add_argument("--frames", type=int, default=1200)
+    parser.add_argument("--repeats", type=int, default=20)
+    parser.add_argument("--workers", type=int, default=None, help="collector.workers of the fast run (default: the recipe's)")
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    parser.add_argument("overrides", nargs="*", help="train_d3qn overrides for both runs")
+    args = parser.parse_args()
+    with tempfile.TemporaryDirectory() as tmp, initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
+        checkpoint = args.fcrno2 or str(save_checkpoint(Path(tmp) / "fcrno2.pt", {
+            "kind": "fcrno2", "model_config": model_config_dict(make_fcrn("cpu", L=2)),
+            "model": make_fcrn("cpu", L=2).state_dict()}))
+
+        def config(name: str, *extra: str):
+            cfg = compose("train_d3qn", overrides=[
+                "experiment=table1_2", f"perception.checkpoint={checkpoint}", f"out={tmp}/{name}",
+                "logger.backend=none", "eval.every=0", "checkpoint.every=100000", "device=cpu",
+                "collector.frames_per_batch=16", "optim.batch_size=32", *args.overrides, *extra])
+            OmegaConf.set_struct(cfg, False)
+            cfg.device_resolved = "cpu"
+            return cfg
+        fast = config("fast", *([f"collector.workers={args.workers}"] if args.workers else []))
+        baseline = config("baseline", *BASELINE)
+        rates = {"baseline": steps_per_second(baseline, args.frames), "fast": steps_per_second(fast, args.frames)}
+        parts = {"baseline": parts_ms(config("parts_baseline", *BASELINE), args.repeats),
+                 "fast": parts_ms(config("parts_fast", *([f"collector.workers={args.workers}"] if args.workers else [])),
+                                  args.repeats)}
+    result = {"steps_per_second": rates["fast"], "baseline_steps_per_second": rates["baseline"],
+              "ratio": rates["fast"] / rates["baseline"], "projected_minutes_800": FRAMES_800 / rates["fast"] / 60,
+              "baseline_projected_minutes_800": FRAMES_800 / rates["baseline"] / 60, "frames": args.frames,
+              "workers": fast.collector.workers, "threads": torch.get_num_threads(),
+              "parts_ms": parts, "shares": {run: {k: v / sum(p.values()) for k, v in p.items()} for run, p in parts.items()}}
+    if args.json:
+        print(json.dumps(result))
+        return
+    for run in ("baseline", "fast"):
+        print(f"{run}: parts of one env step (ms):", ", ".join(f"{k} {v:.2f} ({result['shares'][run][k]:.0%})"
+                                                           for k, v in parts[run].items()))
+    print(f"training loop over {args.frames} frames: {rates['fast']:.1f} env steps/s with {result['workers']} workers "
+          f"against {rates['baseline']:.1f} for the one-env eager loop (ratio {result['ratio']:.2f}, target >= 2.5); "
+          f"800 episodes ({FRAMES_800:,} frames) projected {result['projected_minutes_800']:.0f} min "
+          f"(baseline {result['baseline_projected_minutes_800']:.0f} min)")
 
 
 if __name__ == "__main__":

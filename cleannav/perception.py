@@ -20,19 +20,31 @@ MIN_DEPTH = 0.4
 DEPTH_SCALE_M = 5.0
 """Xie et al. feed depth as metres / 5."""
 PERCEPTIONS = ("fcrno2", "ground_truth")
+PRECISIONS = ("fp32", "bf16")
+"""FCRNO2 inference arithmetic: fp32, or bf16 autocast (oneDNN's bf16 kernels on the CPU, AMX where present);
+`bench/perception_speed.py` measures both, with their test-split accuracy."""
+
+
+def infer(model: torch.nn.Module, rgb: torch.Tensor, precision: str = "fp32") -> dict[str, torch.Tensor]:
+    """FCRNO2's activated outputs (fp32) for a batch of RGB in 0..1, in inference mode, at `precision`."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"perception.precision: expected one of {', '.join(PRECISIONS)}, got {precision!r}")
+    with torch.inference_mode(), torch.autocast(rgb.device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
+        out = model.activate(model(rgb))
+    return {key: value.float() for key, value in out.items()}
 
 
 class FCRNO2Perception(Transform):
     """Runs a frozen FCRNO2 (eval mode, no grad) on `pixels`, on reset observations too.
 
     Writes `depth` (1, H, W) in metres and `dirt` (1, H, W) in 0..1 at the network's output size
-    (160 x 128 for both presets, whatever the camera's size). Leading batch dims are flattened into one
+    (160 x 128 for both presets, whatever the camera's size), at `precision` (`PRECISIONS`). Leading batch dims are flattened into one
     forward, so on top of a `ParallelEnv` it runs once for all workers.
     """
 
-    def __init__(self, model: torch.nn.Module, device: str | torch.device = "cpu") -> None:
+    def __init__(self, model: torch.nn.Module, device: str | torch.device = "cpu", precision: str = "fp32") -> None:
         super().__init__(in_keys=["pixels"], out_keys=["depth", "dirt"])
-        self.device = torch.device(device)
+        self.device, self.precision = torch.device(device), precision
         self.memory = torch.channels_last if self.device.type == "cpu" else torch.contiguous_format
         self.model = model.to(self.device, memory_format=self.memory).eval().requires_grad_(False)
         self.size = tuple(model.config.output_size)
@@ -41,9 +53,7 @@ class FCRNO2Perception(Transform):
         pixels = td.get("pixels")
         batch = pixels.shape[:-3]
         rgb = pixels.reshape(-1, *pixels.shape[-3:]).to(self.device).permute(0, 3, 1, 2).float().div_(255)
-        rgb = rgb.contiguous(memory_format=self.memory)
-        with torch.no_grad():
-            out = self.model.activate(self.model(rgb))
+        out = infer(self.model, rgb.contiguous(memory_format=self.memory), self.precision)
         for key in ("depth", "dirt"):
             td.set(key, out[key].reshape(*batch, 1, *self.size).to(pixels.device))
         return td
@@ -87,7 +97,7 @@ def perception_size(perception: str, fcrno2: torch.nn.Module | None, image_size:
 
 
 def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None, device: str | torch.device = "cpu",
-                          image_size: tuple[int, int] = IMAGE_SIZE) -> Compose:
+                          image_size: tuple[int, int] = IMAGE_SIZE, precision: str = "fp32") -> Compose:
     """The chain from the env's observations to `depth_stack` (4, H, W) and `dirt_stack` (4, h, W), h the
     bottom 60 % of the rows; (4, 128, 160) and (4, 77, 160) at the paper's sizes.
 
@@ -101,7 +111,7 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
     if perception == "fcrno2":
         if fcrno2 is None:
             raise ValueError("perception: 'fcrno2' needs a trained FCRNO2 (perception.checkpoint)")
-        first: Transform = FCRNO2Perception(fcrno2, device)
+        first: Transform = FCRNO2Perception(fcrno2, device, precision)
     else:
         first = RenameTransform(["depth_gt", "dirt_gt"], ["depth", "dirt"], create_copy=True)
     h, w = perception_size(perception, fcrno2, image_size)

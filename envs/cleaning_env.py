@@ -83,6 +83,8 @@ class CleaningEnv(EnvBase):
     100,000 in eval). In `train` mode a share `random_starts` of the episodes starts from a random
     reachable free pose instead of the world's start. A reset tensordict may carry `start_pose`
     (x, y, yaw) to start anywhere (dataset collection does); the caller makes sure it is collision-free.
+    `worker` is the env's index among a `ParallelEnv`'s workers: given every worker's `resume_state()` in
+    a list, `load_resume_state` picks its own.
     """
 
     batch_locked = True
@@ -91,7 +93,7 @@ class CleaningEnv(EnvBase):
                  height: int = 128, rgb: bool = True, depth_gt: bool = False, dirt_gt: bool = False,
                  max_steps: int | None = None, reward: DirtReward | DriveReward | None = None,
                  layout: LayoutSchedule | None = None, seed: int | None = None, device: str = "cpu",
-                 bump: str = "end", random_starts: float = 0.0) -> None:
+                 bump: str = "end", random_starts: float = 0.0, worker: int = 0) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
         if bump not in BUMP_RULES:
@@ -106,6 +108,7 @@ class CleaningEnv(EnvBase):
         super().__init__(device=device, batch_size=torch.Size([]))
         self.base_world = world if isinstance(world, World) else load_world(world)
         self.mode, self.max_steps, self.bump, self.random_starts = mode, max_steps, bump, random_starts
+        self.worker = worker
         self._free: dict[str, FreeSpace] = {}
         self.rgb, self.depth_gt, self.dirt_gt = rgb, depth_gt, dirt_gt
         self.reward_fn = reward if reward is not None else DirtReward()
@@ -243,8 +246,11 @@ class CleaningEnv(EnvBase):
         return {"rng": copy.deepcopy(self._rng.bit_generator.state), "episode": self._episode,
                 "layout": self.layout.state()}
 
-    def load_resume_state(self, state: dict) -> None:
-        """Restore `resume_state()`: the next reset starts the episode it was taken in, as it started then."""
+    def load_resume_state(self, state: dict | list[dict]) -> None:
+        """Restore `resume_state()` (this worker's, from a list of all workers'): the next reset starts the
+        episode it was taken in, as it started then."""
+        if isinstance(state, list):
+            state = state[self.worker]
         self._rng.bit_generator.state = state["rng"]
         self._episode = state["episode"]
         self.layout.load_state(self.base_world, state["layout"])

@@ -12,11 +12,11 @@ import pytest
 import torch
 from hydra import compose, initialize_config_dir
 from tensordict import TensorDict
-from torchrl.envs import TransformedEnv
+from torchrl.envs import StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
-from cleannav.d3qn.factories import make_loss, make_model, make_replay
+from cleannav.d3qn.factories import make_loss, make_model, make_replay, replay_keys, store
 from cleannav.d3qn.training import summarize, train_d3qn
 from cleannav.fcrno2.network import load_fcrno2, model_config_dict
 from cleannav.perception import perception_transforms
@@ -161,21 +161,23 @@ def test_double_dqn_target_by_hand(tiny_path):
     assert out["loss"].item() == pytest.approx(((q_sa - target) ** 2).mean().item(), rel=1e-4)
 
 
-def test_priorities_are_updated_after_a_step(tiny_path, tmp_path):
+@pytest.mark.parametrize("store_as", ["frames", "stacks"])
+def test_priorities_are_updated_after_a_step(tiny_path, tmp_path, store_as):
     cfg = config("perception=ground_truth", "model.views=[depth]", "replay.storage=memory", "replay.capacity=16",
-                 "optim.batch_size=4")
+                 "optim.batch_size=4", f"replay.store={store_as}")
     env = gt_env(tiny_path)
+    env.append_transform(StepCounter())
     actor = make_model(cfg, env)
     actor(env.reset())
     loss_module, _ = make_loss(cfg, actor, env)
     replay = make_replay(cfg, tmp_path)
-    replay.extend(tiny_batch(env).select("depth_stack", ("next", "depth_stack"), "action", ("next", "reward"),
-                                         ("next", "done"), ("next", "terminated"), ("next", "truncated")))
+    store(replay, tiny_batch(env), replay_keys(cfg))
+    buffer = replay.buffer if store_as == "frames" else replay
     sample = replay.sample()
-    before = [replay.sampler._sum_tree[int(i)] for i in sample["index"]]
+    before = [buffer.sampler._sum_tree[int(i)] for i in sample["index"]]
     loss_module(sample)
     replay.update_tensordict_priority(sample)
-    after = [replay.sampler._sum_tree[int(i)] for i in sample["index"]]
+    after = [buffer.sampler._sum_tree[int(i)] for i in sample["index"]]
     assert before != after
     assert after == pytest.approx([(float(e) + 1e-8) ** 0.6 for e in sample["td_error"]], rel=1e-3)
 

@@ -13,6 +13,7 @@ from typing import Any, Optional
 from omegaconf import MISSING
 
 from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
+from cleannav.perception import PRECISIONS
 from modules.d3qn import HEADS, VIEWS
 
 SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
@@ -52,6 +53,7 @@ class FCRNO2PerceptionConfig:
 
     name: str = one_of("fcrno2")
     checkpoint: str = MISSING
+    precision: str = one_of(*PRECISIONS)
 
 
 @dataclass
@@ -67,6 +69,7 @@ class PrioritizedReplayConfig:
 
     name: str = one_of("prioritized")
     capacity: int = ranged(**COUNT)
+    store: str = one_of("frames", "stacks")
     storage: str = one_of("memmap", "memory")
     alpha: float = ranged(0)
     beta: float = ranged(**FRACTION)
@@ -78,6 +81,7 @@ class UniformReplayConfig:
 
     name: str = one_of("uniform")
     capacity: int = ranged(**COUNT)
+    store: str = one_of("frames", "stacks")
     storage: str = one_of("memmap", "memory")
 
 
@@ -121,7 +125,10 @@ class OptimConfig:
 
 @dataclass
 class CollectorConfig:
+    """Env steps per collected batch (over all workers) and env worker processes (`ParallelEnv` when > 1)."""
+
     frames_per_batch: int = ranged(**COUNT)
+    workers: int = ranged(**COUNT)
 
 
 @dataclass

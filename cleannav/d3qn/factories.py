@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import functools
 import shutil
 from pathlib import Path
 
@@ -12,10 +13,11 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torchrl.data import (LazyMemmapStorage, LazyTensorStorage, RandomSampler, TensorDictPrioritizedReplayBuffer,
                           TensorDictReplayBuffer)
-from torchrl.envs import RewardSum, StepCounter, TransformedEnv
+from torchrl.envs import ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
+from cleannav.d3qn.replay import FrameStackReplay
 from cleannav.perception import perception_transforms
 from envs import CleaningEnv, LayoutSchedule, make_reward
 from modules.d3qn import D3QNI2, VIEWS
@@ -23,17 +25,34 @@ from modules.d3qn import D3QNI2, VIEWS
 REPLAY_KEYS = ["action", ("next", "reward"), ("next", "done"), ("next", "terminated"), ("next", "truncated")]
 
 
+WORKER_SEED_STRIDE = 1_000_003
+"""Worker i's env is seeded `seed + i * WORKER_SEED_STRIDE` (worker 0: `seed`, as one env is)."""
+
+
 def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train",
-             world: str | None = None, max_steps: int | None = None) -> TransformedEnv:
+             world: str | None = None, max_steps: int | None = None, workers: int = 1) -> TransformedEnv:
     """The CleaningEnv of the config with the perception chain on top, then TorchRL's `RewardSum` and
-    `StepCounter` for the per-episode reward and length."""
-    ground_truth = cfg.perception.name == "ground_truth"
-    base = CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
-                       depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
-                       layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
-                       max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None), seed=cfg.seed,
-                       **({"bump": cfg.bump, "random_starts": cfg.random_starts} if mode == "train" else {}))
-    chain = perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved, (cfg.image.height, cfg.image.width))
+    `StepCounter` for the per-episode reward and length.
+
+    `workers` > 1: TorchRL's `ParallelEnv` of that many CleaningEnvs, one process each (their renders run side
+    by side, each with its own layout schedule and seed); the chain runs here on the batch of all workers, so
+    FCRNO2 and the Q-network see one batch a step.
+    """
+    def cleaning_env(worker: int) -> CleaningEnv:
+        ground_truth = cfg.perception.name == "ground_truth"
+        train = {"bump": cfg.bump, "random_starts": cfg.random_starts} if mode == "train" else {}
+        return CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
+                           depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
+                           layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
+                           max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None),
+                           seed=cfg.seed + worker * WORKER_SEED_STRIDE, worker=worker, **train)
+
+    # ParallelEnv would drop this process to max(1, threads - workers) torch threads; FCRNO2 and the gradient
+    # step run here, so it keeps its own (on 2 cores: 36 against 27 env steps/s, bench/train_speed.py)
+    base = cleaning_env(0) if workers == 1 else ParallelEnv(
+        workers, [functools.partial(cleaning_env, i) for i in range(workers)], num_threads=torch.get_num_threads())
+    chain = perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved, (cfg.image.height, cfg.image.width),
+                                  cfg.perception.get("precision", "fp32"))
     # per-episode statistics, kept per worker: `episode_reward` and `step_count` (the env counts bumps and dirt)
     chain.append(RewardSum())
     chain.append(StepCounter())
@@ -46,7 +65,7 @@ def make_model(cfg: DictConfig, env: TransformedEnv) -> TensorDictSequential:
     size = tuple(env.observation_spec["depth"].shape[-2:])
     qnet = D3QNI2(list(cfg.model.views), cfg.model.head, size)
     module = TensorDictModule(qnet, in_keys=qnet.in_keys, out_keys=["action_value"])
-    return TensorDictSequential(module, QValueModule(spec=env.action_spec, action_space="categorical"))
+    return TensorDictSequential(module, QValueModule(spec=env.action_spec_unbatched, action_space="categorical"))
 
 
 class RandomWarmup(TensorDictModuleBase):
@@ -66,15 +85,15 @@ class RandomWarmup(TensorDictModuleBase):
 def make_exploration(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv
                      ) -> tuple[RandomWarmup, EGreedyModule]:
     """Random warm-up episodes, then epsilon-greedy annealed linearly (Xie: 0.1 -> 0.0001 over 20,000)."""
-    greedy = EGreedyModule(env.action_spec, eps_init=cfg.exploration.eps_init, eps_end=cfg.exploration.eps_end,
+    greedy = EGreedyModule(env.action_spec_unbatched, eps_init=cfg.exploration.eps_init, eps_end=cfg.exploration.eps_end,
                            annealing_num_steps=cfg.exploration.annealing_steps)
-    return RandomWarmup(TensorDictSequential(actor, greedy), env.action_spec), greedy
+    return RandomWarmup(TensorDictSequential(actor, greedy), env.action_spec_unbatched), greedy
 
 
 def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv) -> tuple[DQNLoss, object]:
     """Double DQN loss with a delayed target, and its soft (tau) or hard target updater."""
     loss = DQNLoss(actor, loss_function=cfg.loss.function, delay_value=True, double_dqn=True,
-                   action_space=env.action_spec)
+                   action_space=env.action_spec_unbatched)
     loss.make_value_estimator(gamma=cfg.gamma)
     if cfg.target.name == "soft":
         updater = SoftUpdate(loss, eps=1.0 - cfg.target.tau)
@@ -85,9 +104,10 @@ def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv)
     return loss, updater
 
 
-def make_replay(cfg: DictConfig, out: Path) -> TensorDictReplayBuffer:
-    """The replay of uint8 stacks, prioritized (alpha, beta) or uniform, in RAM or memory-mapped on disk
-    under `out/replay`.
+def make_replay(cfg: DictConfig, out: Path) -> FrameStackReplay | TensorDictReplayBuffer:
+    """The replay, prioritized (alpha, beta) or uniform, in RAM or memory-mapped on disk under `out/replay`:
+    `store=frames` keeps each frame once and re-stacks at sampling (`FrameStackReplay`), `store=stacks`
+    keeps both uint8 stacks of every transition (TorchRL's buffer as it is).
 
     `out/replay` is scratch space, emptied here; a saved buffer lives in `out/replay_state-<id>`, the folder
     its checkpoint names.
@@ -100,11 +120,25 @@ def make_replay(cfg: DictConfig, out: Path) -> TensorDictReplayBuffer:
     else:
         raise ValueError(f"replay.storage: expected 'memmap' or 'memory', got {cfg.replay.storage!r}")
     if cfg.replay.name == "prioritized":
-        return TensorDictPrioritizedReplayBuffer(alpha=cfg.replay.alpha, beta=cfg.replay.beta, storage=storage,
-                                                 batch_size=cfg.optim.batch_size, priority_key="td_error")
-    if cfg.replay.name == "uniform":
-        return TensorDictReplayBuffer(storage=storage, sampler=RandomSampler(), batch_size=cfg.optim.batch_size)
-    raise ValueError(f"replay.name: expected 'prioritized' or 'uniform', got {cfg.replay.name!r}")
+        buffer = TensorDictPrioritizedReplayBuffer(alpha=cfg.replay.alpha, beta=cfg.replay.beta, storage=storage,
+                                                   batch_size=cfg.optim.batch_size, priority_key="td_error")
+    elif cfg.replay.name == "uniform":
+        buffer = TensorDictReplayBuffer(storage=storage, sampler=RandomSampler(), batch_size=cfg.optim.batch_size)
+    else:
+        raise ValueError(f"replay.name: expected 'prioritized' or 'uniform', got {cfg.replay.name!r}")
+    if cfg.replay.get("store", "stacks") == "stacks":
+        return buffer
+    return FrameStackReplay(buffer, [VIEWS[v].key for v in cfg.model.views], cfg.replay.capacity,
+                            cfg.optim.batch_size, cfg.collector.workers, cfg.max_episode_steps)
+
+
+def store(replay: FrameStackReplay | TensorDictReplayBuffer, batch: TensorDictBase, keys: list) -> None:
+    """Add a collector batch to the replay: as it comes (single frames) or as flat stacked transitions."""
+    if isinstance(replay, FrameStackReplay):
+        replay.extend(batch)
+    else:
+        replay.extend(batch.select(*keys).transpose(0, 1).reshape(-1).cpu() if batch.ndim == 2
+                      else batch.select(*keys).cpu())
 
 
 def replay_keys(cfg: DictConfig) -> list:

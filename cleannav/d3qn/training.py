@@ -15,7 +15,6 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.collectors import Collector
-from torchrl.data import TensorDictPrioritizedReplayBuffer
 from torchrl.envs import ExplorationType, TransformedEnv, set_exploration_type
 from tqdm import tqdm
 
@@ -23,7 +22,8 @@ from cleannav.checkpoints import CheckpointError, check_same_config, load_checkp
 from cleannav.configs import check_config
 from cleannav.d3qn.config import SOURCE
 from cleannav.d3qn.network import CHECKPOINT_KIND
-from cleannav.d3qn.factories import make_env, make_exploration, make_loss, make_model, make_replay, replay_keys
+from cleannav.d3qn.factories import (make_env, make_exploration, make_loss, make_model, make_replay, replay_keys,
+                                     store)
 from cleannav.device import pick_device
 from cleannav.seeding import rng_states, seed_everything, set_rng_states
 from cleannav.files import atomic_write_dir
@@ -38,12 +38,30 @@ EPISODE_KEYS = {"reward": "episode_reward", "length": "step_count", "dirt_visite
 
 
 def episode_records(batch: TensorDictBase) -> list[dict]:
-    """A record per episode that ended in a collector batch, read from its last step (RewardSum,
-    StepCounter and the env's counts are per worker, so a batch of several workers is read right)."""
-    ended = batch["next", "done"].reshape(-1)
-    last = batch.reshape(-1)[ended]
+    """A record per episode that ended in a collector batch, read from its last step, in the order they
+    ended, with the `worker` that ran it (RewardSum, StepCounter and the env's counts are per worker)."""
+    if batch.ndim == 1:
+        batch = batch.unsqueeze(0)
+    workers = torch.arange(batch.shape[0]).unsqueeze(-1).expand(batch.shape)
+    by_time = batch.transpose(0, 1).reshape(-1)  # (steps, workers) -> episodes in the order they ended
+    ended = by_time["next", "done"].reshape(-1)
+    last = by_time[ended]
     columns = {field: last["next", key].reshape(-1).tolist() for field, key in EPISODE_KEYS.items()}
+    columns["worker"] = workers.transpose(0, 1).reshape(-1)[ended].tolist()
     return [{field: values[i] for field, values in columns.items()} for i in range(int(ended.sum()))]
+
+
+def env_states(env: TransformedEnv) -> list[dict]:
+    """Every env worker's `resume_state()` (one for a single env)."""
+    states = env.base_env.resume_state()
+    return states if isinstance(states, list) else [states]
+
+
+def check_workers(cfg: DictConfig) -> None:
+    """Each worker steps frames_per_batch / workers times a batch."""
+    if cfg.collector.frames_per_batch % cfg.collector.workers:
+        raise ValueError(f"{SOURCE}: collector.frames_per_batch ({cfg.collector.frames_per_batch}) must be a "
+                         f"multiple of collector.workers ({cfg.collector.workers})")
 
 
 @torch.no_grad()
@@ -75,8 +93,7 @@ def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target,
     optimizer.zero_grad(set_to_none=True)
     loss.backward()
     optimizer.step()
-    if isinstance(replay, TensorDictPrioritizedReplayBuffer):
-        replay.update_tensordict_priority(sample)
+    replay.update_tensordict_priority(sample)  # a uniform buffer ignores it
     target.step()
     return float(loss.detach())
 
@@ -90,6 +107,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     saved and one collector frame per batch a killed and resumed run repeats an uninterrupted one.
     """
     check_config(cfg, SOURCE)
+    check_workers(cfg)
     out = Path(cfg.out)
     path = out / "checkpoint.pt"
     refuse_overwrite(path, cfg.resume)
@@ -99,7 +117,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     state = _load_resume(path, cfg) if cfg.resume else None
     seed_everything(cfg.seed)
     fcrno2 = load_perception_model(cfg.perception, device)
-    env = make_env(cfg, fcrno2)
+    env = make_env(cfg, fcrno2, workers=cfg.collector.workers)
     eval_env = make_env(cfg, fcrno2, world=cfg.world)
     try:
         return _train(cfg, out, state, device, env, eval_env)
@@ -125,7 +143,7 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
         episodes, frames, updates = (state["counters"][k] for k in ("episodes", "frames", "updates"))
         seconds = state["counters"].get("seconds", 0.0)
         history, logger_state = list(state["history"]), state.get("logger")
-        env.base_env.load_resume_state(state["rng"]["env"])
+        env.base_env.load_resume_state(state["rng"]["env"])  # a list: each worker takes its own
         eval_env.base_env.load_resume_state(state["rng"]["eval_env"])
         _load_replay(replay, out, out / "checkpoint.pt", state.get("replay"))
     logger = make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode,
@@ -149,14 +167,14 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
 
     explore.active = episodes < cfg.random_episodes
     for batch in collector:
-        replay.extend(batch.select(*keys).reshape(-1).cpu())
+        store(replay, batch, keys)
         frames += batch.numel()
         egreedy.step(batch.numel())
         if len(replay) >= cfg.optim.batch_size and episodes >= cfg.learn_after_episodes:
             for _ in range(cfg.optim.updates_per_batch):
                 losses.append(gradient_step(replay, loss_module, optimizer, target, device))
                 updates += 1
-        for record in episode_records(batch):
+        for record in episode_records(batch)[:cfg.episodes - episodes]:
             episodes += 1
             record.update(episode=episodes, frames=frames, epsilon=float(egreedy.eps), updates=updates,
                           loss=float(np.mean(losses)) if losses else float("nan"),
@@ -171,7 +189,7 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
                 logger.log_metrics({f"train/{k}": v for k, v in record.items() if k != "frames"}, step=frames)
             if cfg.eval.every and episodes % cfg.eval.every == 0:
                 _log_evaluation(logger, out, eval_env, actor, episodes, frames)
-            if episodes % cfg.checkpoint.every == 0 or episodes >= cfg.episodes:
+            if episodes % cfg.checkpoint.every == 0 or episodes == cfg.episodes:
                 save()
         if episodes >= cfg.episodes:
             break
@@ -244,7 +262,7 @@ def _checkpoint(cfg: DictConfig, out: Path, actor, loss_module, optimizer, egree
         "kind": CHECKPOINT_KIND, "config": OmegaConf.to_container(cfg, resolve=True),
         "actor": actor.state_dict(), "loss": loss_module.state_dict(),
         "optimizer": optimizer.state_dict(), "egreedy": egreedy.state_dict(), "counters": counters,
-        "rng": {**rng_states(), "env": env.base_env.resume_state(), "eval_env": eval_env.base_env.resume_state()},
+        "rng": {**rng_states(), "env": env_states(env), "eval_env": eval_env.base_env.resume_state()},
         "logger": logger.state_dict() if logger is not None else None, "history": history, "replay": saved,
     })
     for old in out.glob("*replay_state*"):

@@ -69,15 +69,17 @@ def task_losses(raw: dict[str, torch.Tensor], depth: torch.Tensor, dirt: torch.T
 
 @torch.no_grad()
 def evaluate(model: FCRNO2, data: TensorDict, device: torch.device, dirt_fn: Callable, dirt_threshold: float,
-             batch_size: int = 32) -> dict[str, float]:
-    """Mean losses and metrics of a split (depth: `depth/...`, dirt: `dirt/...`)."""
+             batch_size: int = 32, precision: str = "fp32") -> dict[str, float]:
+    """Mean losses and metrics of a split (depth: `depth/...`, dirt: `dirt/...`), the forward at `precision`
+    (fp32, or bf16 autocast as `cleannav.perception.infer` runs it)."""
     model.eval()
     depth_m, dirt_m = DepthMetrics(), DirtMetrics()
     totals: dict[str, float] = {}
     n = 0
     for batch in batches(data, batch_size):
         rgb, depth, dirt = prepare(batch, device, dirt_threshold)
-        raw = model(rgb)
+        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
+            raw = {key: value.float() for key, value in model(rgb).items()}
         for task, loss in task_losses(raw, depth, dirt, dirt_fn).items():
             totals[task] = totals.get(task, 0.0) + float(loss) * len(batch)
         out = model.activate(raw)

@@ -34,6 +34,7 @@ optim:
   updates_per_batch: 1          # gradient steps per collected batch
 collector:
   frames_per_batch: 1           # Xie: one gradient step per env step
+  workers: 1                    # env worker processes (TorchRL ParallelEnv when > 1); frames_per_batch a multiple
 exploration: {eps_init: 0.1, eps_end: 0.0001, annealing_steps: 20000}
 loss: {function: l2}
 eval:

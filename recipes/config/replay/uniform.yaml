@@ -4,3 +4,4 @@ defaults:
 name: uniform
 capacity: 25000
 storage: memmap
+store: frames         # frames: each frame once, re-stacked at sampling; stacks: both stacks per transition

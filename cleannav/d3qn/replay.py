@@ -1,0 +1,148 @@
+"""A replay buffer that stores each perception frame once and re-stacks at sampling.
+
+A transition of the stacked buffer holds both 4-frame stacks, now and next (8 frames a view); here a row
+holds the newest frame of its observation and the stacks are rebuilt from the rows of the same worker's
+earlier steps (written by hand: TorchRL's slice-sampling `CatFrames` replay transform still stores the
+`next` frames, twice the 1 GB a full buffer may take). Rows are written time-major, one per worker a
+step, so a worker's previous step is `workers` rows back. What no row holds is kept beside them: the
+next frame of each worker's newest step (until its successor row is written) and the last frame of an
+episode cut by the step cap (truncated: bootstrapped from it). A terminated transition's next stack is
+never used (its target is the reward alone), so it repeats the newest frame.
+
+Sampling is TorchRL's, prioritized or uniform, over rows; the few oldest rows whose earlier frames
+were overwritten (at most 3 steps' worth, 3 x workers rows) are drawn again, which is the same
+distribution over the rows that can be stacked.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+from tensordict import TensorDict, TensorDictBase
+from torchrl.data import TensorDictReplayBuffer
+
+from modules.d3qn import FRAMES
+
+FLAGS = ("done", "terminated", "truncated")
+STATE_FILE = "frame_stacks.pt"
+
+
+class FrameStackReplay:
+    """Single-frame rows in `buffer` (a TorchRL buffer over a storage of `capacity` rows, drawing
+    `batch_size`), re-stacked into `stacks` (each view's stack key) now and next at sampling; `workers` env
+    workers; `max_episode_steps` bounds how many truncated episodes a full buffer can hold."""
+
+    def __init__(self, buffer: TensorDictReplayBuffer, stacks: list[str], capacity: int, batch_size: int,
+                 workers: int, max_episode_steps: int) -> None:
+        self.buffer, self.stacks, self.capacity, self.workers = buffer, list(stacks), capacity, workers
+        self.batch_size = batch_size
+        self.written = 0
+        self.pending: dict[str, torch.Tensor] = {}
+        self.end_slots = capacity // max_episode_steps + workers + 1
+        self.end_frames: dict[str, torch.Tensor] = {}
+        self.end_rows = torch.full((self.end_slots,), -1, dtype=torch.long)
+        self.ends = 0
+
+    def __len__(self) -> int:
+        return len(self.buffer)
+
+    def extend(self, batch: TensorDictBase) -> None:
+        """Store a collector batch of (workers, steps) or (steps,): one row per worker and step."""
+        batch = batch.unsqueeze(0) if batch.ndim == 1 else batch
+        if batch.shape[0] != self.workers:
+            raise ValueError(f"replay: a batch of {batch.shape[0]} workers for a buffer of {self.workers}")
+        steps = batch.transpose(0, 1).reshape(-1).cpu()
+        n = steps.numel()
+        rows = torch.arange(self.written, self.written + n)
+        end_slot = torch.full((n,), -1, dtype=torch.long)
+        cut = steps["next", "truncated"].reshape(-1) & ~steps["next", "terminated"].reshape(-1)
+        for i in cut.nonzero().reshape(-1).tolist():
+            end_slot[i] = self._keep_end_frame(steps[i], int(rows[i]))
+        data = {key: steps[key][..., -1:, :, :] for key in self.stacks}
+        data.update(action=steps["action"], step_count=steps["step_count"].reshape(-1), row=rows, end_slot=end_slot,
+                    next={key: steps["next", key] for key in ("reward", *FLAGS)})
+        self.buffer.extend(TensorDict(data, [n]))
+        last = batch[:, -1]
+        self.pending = {key: last["next", key][..., -1:, :, :].clone() for key in self.stacks}
+        self.written += n
+
+    def _keep_end_frame(self, step: TensorDictBase, row: int) -> int:
+        slot = self.ends % self.end_slots
+        for key in self.stacks:
+            frame = step["next", key][-1:]
+            if key not in self.end_frames:
+                self.end_frames[key] = torch.zeros(self.end_slots, *frame.shape, dtype=frame.dtype)
+            self.end_frames[key][slot] = frame
+        self.end_rows[slot] = row
+        self.ends += 1
+        return slot
+
+    def _history(self, rows: torch.Tensor, step_count: torch.Tensor) -> torch.Tensor:
+        """(B, FRAMES) row ids of the frames of each row's observation stack, oldest first (CatFrames
+        repeats the episode's first frame until the stack is full)."""
+        back = torch.arange(FRAMES - 1, -1, -1)
+        return rows.unsqueeze(-1) - torch.minimum(back, step_count.unsqueeze(-1)) * self.workers
+
+    def _stored(self, ids: torch.Tensor) -> torch.Tensor:
+        """Whether each row id is still in the storage (not yet overwritten)."""
+        return ids >= max(self.written - self.capacity, 0)
+
+    def sample(self) -> TensorDictBase:
+        """A batch of transitions with their stacks rebuilt, drawn by the buffer's sampler; rows whose
+        history is gone are drawn again."""
+        size, parts = self.batch_size, []
+        while size > 0:
+            rows = self.buffer.sample()
+            keep = rows[self._stored(self._history(rows["row"], rows["step_count"])).all(-1)][:size]
+            parts.append(keep)
+            size -= keep.numel()
+        return self.restack(torch.cat(parts))
+
+    def restack(self, rows: TensorDictBase) -> TensorDictBase:
+        """The stacked transitions of stored rows (as `buffer.sample()` or `buffer.storage` returns them)."""
+        history = self._history(rows["row"], rows["step_count"])
+        storage = self.buffer.storage
+        frames = storage[(history % self.capacity).reshape(-1)].reshape(*history.shape)
+        out = rows.exclude(*self.stacks, "row", "step_count", "end_slot")
+        done = rows["next", "done"].reshape(-1)
+        successor = rows["row"] + self.workers
+        for key in self.stacks:
+            stack = frames[key].squeeze(-3)                          # (B, FRAMES, h, w)
+            newest = stack[:, -1].clone()                            # terminated: never used
+            written = ~done & (successor < self.written)
+            if written.any():
+                newest[written] = storage[successor[written] % self.capacity][key].squeeze(-3)
+            waiting = ~done & (successor >= self.written)
+            if waiting.any():
+                workers = (rows["row"][waiting] % self.workers)
+                newest[waiting] = self.pending[key][workers].squeeze(-3)
+            cut = rows["end_slot"] >= 0
+            if cut.any():
+                slots = rows["end_slot"][cut]
+                if not torch.equal(self.end_rows[slots], rows["row"][cut]):
+                    raise RuntimeError("replay: a truncated episode's last frame was overwritten")
+                newest[cut] = self.end_frames[key][slots].squeeze(-3)
+            out.set(key, stack)
+            out.set(("next", key), torch.cat([stack[:, 1:], newest.unsqueeze(1)], dim=1))
+        return out
+
+    def update_tensordict_priority(self, sample: TensorDictBase) -> None:
+        self.buffer.update_tensordict_priority(sample)
+
+    def state_dict(self) -> dict:
+        return {"written": self.written, "pending": self.pending, "end_frames": self.end_frames,
+                "end_rows": self.end_rows, "ends": self.ends, "workers": self.workers}
+
+    def dumps(self, path: str | Path) -> None:
+        """The buffer (TorchRL's dump) and what lies beside its rows, in one folder."""
+        self.buffer.dumps(str(path))
+        torch.save(self.state_dict(), Path(path) / STATE_FILE)
+
+    def loads(self, path: str | Path) -> None:
+        self.buffer.loads(str(path))
+        state = torch.load(Path(path) / STATE_FILE, weights_only=True)
+        if state["workers"] != self.workers:
+            raise ValueError(f"{path}: saved with {state['workers']} workers, loaded for {self.workers}")
+        self.written, self.pending, self.end_frames = state["written"], state["pending"], state["end_frames"]
+        self.end_rows, self.ends = state["end_rows"], state["ends"]

@@ -1,0 +1,121 @@
+"""Issue 12's fast paths against the plain ones: env workers (specs, per-worker episodes, resume), bf16
+perception, the compiled gradient step and the single-frame replay."""
+
+from __future__ import annotations
+
+import pytest
+import torch
+from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
+from torchrl.envs.utils import check_env_specs
+
+import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
+from cleannav.d3qn.factories import make_env
+from cleannav.d3qn.training import env_states, train_d3qn
+from tests.test_d3qn import CONFIG_DIR
+
+WORKERS = ["perception=ground_truth", "collector.workers=2", "collector.frames_per_batch=4", "image.width=32",
+           "image.height=24", "logger.backend=csv", "eval.every=0", "replay.storage=memory",
+           "replay.capacity=400", "random_episodes=1", "max_episode_steps=20", "optim.batch_size=4"]
+
+
+def config(*overrides: str):
+    with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
+        cfg = compose("train_d3qn", overrides=list(overrides))
+    OmegaConf.set_struct(cfg, False)
+    cfg.device_resolved = "cpu"
+    return cfg
+
+
+@pytest.fixture
+def random_yaw_world(write_world, tiny_raw):
+    tiny_raw["start"]["yaw"] = "random"
+    return write_world(tiny_raw)
+
+
+def test_two_workers_have_batched_specs_and_their_own_seeds(random_yaw_world):
+    env = make_env(config(*WORKERS, f"world={random_yaw_world}"), None, workers=2)
+    try:
+        check_env_specs(env)
+        assert env.batch_size == torch.Size([2]) and env.observation_spec["depth_stack"].shape == (2, 4, 24, 32)
+        yaws = env.reset()["pose"][:, 2]
+        assert yaws[0] != yaws[1]
+    finally:
+        env.close()
+
+
+def test_a_resume_gives_each_worker_its_own_state(random_yaw_world):
+    """Each worker's state replays its own last reset; handing the states over swapped swaps the starts."""
+    cfg = config(*WORKERS, f"world={random_yaw_world}")
+    env = make_env(cfg, None, workers=2)
+    try:
+        env.reset()
+        env.rollout(3, break_when_any_done=False)
+        poses = env.reset()["pose"]
+        states = env_states(env)
+    finally:
+        env.close()
+    assert len(states) == 2
+    for order in ([0, 1], [1, 0]):
+        fresh = make_env(cfg, None, workers=2)
+        try:
+            fresh.reset()
+            fresh.base_env.load_resume_state([states[i] for i in order])
+            assert torch.equal(fresh.reset()["pose"], poses[order])
+        finally:
+            fresh.close()
+
+
+def test_two_workers_train_and_resume(tiny_path, tmp_path):
+    common = [*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "checkpoint.every=2"]
+    first = train_d3qn(config(*common, "episodes=4"))
+    assert [h["episode"] for h in first["history"]] == [1, 2, 3, 4]
+    assert {h["worker"] for h in first["history"]} == {0, 1}
+    saved = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    assert len(saved["rng"]["env"]) == 2
+    second = train_d3qn(config(*common, "episodes=6", "resume=true"))
+    assert [h["episode"] for h in second["history"]] == [1, 2, 3, 4, 5, 6]
+    assert second["frames"] > first["frames"]
+
+
+def test_frames_per_batch_must_split_over_the_workers(tiny_path, tmp_path):
+    with pytest.raises(ValueError, match=r"collector.frames_per_batch \(3\) must be a multiple of collector.workers \(2\)"):
+        train_d3qn(config(*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "collector.frames_per_batch=3"))
+
+
+def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, tmp_path):
+    """Two workers, episodes ended by bumps and by a 7-step cap, batches of 3 steps and a buffer that wraps:
+    every transition re-stacked from single frames equals the one the stacked buffer stored (its next stack
+    too, but after a termination, whose next stack no target uses)."""
+    from torchrl.collectors import Collector
+    from cleannav.d3qn.factories import make_replay, replay_keys, store
+    tiny_raw["start"] = {"x": 1.8, "y": 0.0, "yaw": "random"}  # near a wall: some episodes end on a bump
+    world = write_world(tiny_raw)
+    common = [*WORKERS, f"world={world}", "max_episode_steps=7", "replay.capacity=40", "collector.frames_per_batch=6"]
+    frames = make_replay(config(*common, "replay.store=frames"), tmp_path / "frames")
+    stacks = make_replay(config(*common, "replay.store=stacks"), tmp_path / "stacks")
+    env = make_env(config(*common), None, workers=2)
+    torch.manual_seed(0)
+    collector = Collector(env, None, frames_per_batch=6, total_frames=90)
+    ends = []
+    try:
+        for batch in collector:
+            ends.append(batch["next"].select("terminated", "truncated").reshape(-1))
+            for replay in (frames, stacks):
+                store(replay, batch, replay_keys(config(*common)))
+            rows = frames.buffer.storage[torch.arange(len(frames))]
+            stored = frames._stored(frames._history(rows["row"], rows["step_count"])).all(-1)
+            assert (~stored).sum() <= 3 * 2
+            rebuilt, truth = frames.restack(rows[stored]), stacks.storage[torch.arange(len(stacks))][stored]
+            for key in ("depth_stack", "dirt_stack"):
+                assert torch.equal(rebuilt[key], truth[key])
+                live = ~truth["next", "terminated"].reshape(-1)
+                assert torch.equal(rebuilt["next", key][live], truth["next", key][live])
+    finally:
+        collector.shutdown()
+        env.close(raise_if_closed=False)
+    ends = torch.cat(ends)
+    assert ends["terminated"].any() and (ends["truncated"] & ~ends["terminated"]).any()
+    assert frames.written == 90 > 40 == len(frames)
+    sample = frames.sample()
+    assert sample.shape == (4,) and sample["next", "depth_stack"].shape == (4, 4, 24, 32)
