@@ -1,8 +1,8 @@
 """FCRNO2 speed on this machine: inference ms per image at batch 1 and 8, and training images/s.
 
 Both presets run in this process (channels-last fp32 on the CPU, as the training recipe uses), so
-the `cpu` preset is also given as a speed-up over the `paper` preset. Target: `cpu` at <= 15 ms
-per image at batch 1.
+the `cpu` preset is also given as a speed-up over the `paper` preset; the `cpu` preset's training is
+also timed in bf16 autocast (`optim.precision=bf16`). Target: `cpu` at <= 15 ms per image at batch 1.
 
     python bench/fcrn_speed.py [--presets cpu paper] [--repeats 20] [--train-steps 5]
 """
@@ -40,12 +40,15 @@ def inference_ms(preset: str, batch: int, repeats: int, device: torch.device) ->
     return (time.perf_counter() - began) / repeats / batch * 1e3
 
 
-def train_images_per_s(preset: str, steps: int, device: torch.device) -> float:
+def train_images_per_s(preset: str, steps: int, device: torch.device, precision: str = "fp32") -> float:
+    """Training images/s at batch 16, the forward in fp32 or bf16 autocast (`optim.precision`)."""
     model, x = _model(preset, device).train(), _inputs(preset, 16, device)
     optimizer = torch.optim.Adam(model.parameters(), lr=5e-5)
 
     def step() -> None:
-        loss = sum(y.abs().mean() for y in model(x).values())
+        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
+            out = model(x)
+        loss = sum(y.float().abs().mean() for y in out.values())
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()
@@ -81,6 +84,8 @@ def main() -> None:
               f"training x{rows['cpu'][2] / rows['paper'][2]:.1f}")
     if "cpu" in rows:
         print(f"target: cpu preset <= 15 ms/image at batch 1: {'met' if rows['cpu'][0] <= 15 else 'NOT met'}")
+        bf16 = train_images_per_s("cpu", args.train_steps, device, "bf16")
+        print(f"cpu preset training in bf16 autocast: {bf16:.1f} images/s (x{bf16 / rows['cpu'][2]:.2f} over fp32)")
 
 
 if __name__ == "__main__":

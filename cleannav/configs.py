@@ -12,7 +12,7 @@ from __future__ import annotations
 
 import dataclasses
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Optional
 
 from hydra.core.config_store import ConfigStore
 from omegaconf import MISSING, DictConfig, OmegaConf
@@ -96,10 +96,11 @@ class LoggerConfig:
 
 @dataclass
 class RunConfig:
-    """What every training recipe ends with: the device (`auto`: CUDA when present), the seed, the output
-    folder, whether to resume it, and the logger."""
+    """What every training recipe ends with: the device (`auto`: CUDA when present), torch's CPU threads
+    (null: torch's default, one per core), the seed, the output folder, whether to resume it, and the logger."""
 
     device: str = MISSING
+    threads: Optional[int] = ranged(1, integer=True, optional=True)
     seed: int = ranged(0, integer=True)
     out: str = MISSING
     resume: bool = MISSING

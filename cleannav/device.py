@@ -1,4 +1,4 @@
-"""The compute device: CUDA when present, else the CPU (`device=auto` in every recipe)."""
+"""The compute device: CUDA when present, else the CPU (`device=auto` in every recipe), and torch's CPU threads."""
 
 from __future__ import annotations
 
@@ -10,3 +10,9 @@ def pick_device(name: str = "auto") -> torch.device:
     if name == "auto":
         return torch.device("cuda" if torch.cuda.is_available() else "cpu")
     return torch.device(name)
+
+
+def set_threads(threads: int | None) -> None:
+    """torch's intra-op CPU threads for this process (`threads=`); None keeps torch's default."""
+    if threads is not None:
+        torch.set_num_threads(threads)

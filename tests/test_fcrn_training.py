@@ -52,6 +52,20 @@ def test_training_smoke_checkpoint_and_resume(data, tmp_path):
         train_fcrno2(config(**common, **{"optim.epochs": 3, "resume": True, "fcrn.L": 3}))
 
 
+def test_bf16_training_from_the_memmap_follows_fp32_in_ram(data, tmp_path):
+    """bf16 autocast (reading batches from the memmap) and fp32 (the split in RAM) start from the same
+    weights and batches: their first epoch's losses agree to a few percent, and neither is NaN."""
+    runs = {}
+    for precision, in_ram in (("fp32", True), ("bf16", False)):
+        train_fcrno2(config(data=data, out=tmp_path / precision, **{"optim.precision": precision, "data_in_ram": in_ram,
+                                                                    "optim.epochs": 1, "optim.batch_size": 4,
+                                                                    "logger.backend": "none"}))
+        runs[precision] = torch.load(tmp_path / precision / "checkpoint.pt", weights_only=True)["history"][0]
+    for key in ("train/depth/loss", "train/dirt/loss"):
+        assert runs["bf16"][key] == pytest.approx(runs["fp32"][key], rel=0.05)
+        assert runs["bf16"][key] != runs["fp32"][key]
+
+
 def test_resume_without_checkpoint_is_clear(data, tmp_path):
     with pytest.raises(CheckpointError, match="checkpoint.pt: checkpoint not found"):
         train_fcrno2(config(data=data, out=tmp_path, resume=True, **{"logger.backend": "none"}))

@@ -24,7 +24,7 @@ from cleannav.d3qn.config import SOURCE
 from cleannav.d3qn.network import CHECKPOINT_KIND
 from cleannav.d3qn.factories import (make_env, make_exploration, make_loss, make_model, make_replay, replay_keys,
                                      store)
-from cleannav.device import pick_device
+from cleannav.device import pick_device, set_threads
 from cleannav.seeding import rng_states, seed_everything, set_rng_states
 from cleannav.files import atomic_write_dir
 from cleannav.loggers import log_image, log_video_file, make_logger
@@ -112,6 +112,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     path = out / "checkpoint.pt"
     refuse_overwrite(path, cfg.resume)
     device = pick_device(cfg.device)
+    set_threads(cfg.threads)
     OmegaConf.set_struct(cfg, False)
     cfg.device_resolved = str(device)
     state = _load_resume(path, cfg) if cfg.resume else None
@@ -218,7 +219,7 @@ def summarize(result: dict) -> dict:
 REQUIRED = ("config", "loss", "optimizer", "egreedy", "history", "counters.episodes", "counters.frames",
             "counters.updates", "rng.torch", "rng.numpy", "rng.python", "rng.env", "rng.eval_env")
 MAY_CHANGE = ("episodes", "max_frames", "max_minutes", "eval", "checkpoint.every", "logger", "device",
-              "device_resolved", "resume", "out")
+              "device_resolved", "resume", "out", "threads")
 """Settings a resume may set anew; every other one must be the run's own (shapes, rewards, schedules)."""
 
 

@@ -52,9 +52,13 @@ class TaskLossConfig:
 
 @dataclass
 class FCRNOptimConfig:
+    """Adam's rate, batch and epochs; `precision` bf16 runs the forward and losses in bf16 autocast (fp32
+    weights and Adam), fp32 the exact arithmetic."""
+
     lr: float = ranged(**POSITIVE)
     batch_size: int = ranged(**COUNT)
     epochs: int = ranged(**COUNT)
+    precision: str = one_of("fp32", "bf16")
 
 
 @dataclass
@@ -74,6 +78,7 @@ class TrainFCRNO2Config(RunConfig):
     augment: AugmentConfig = MISSING
     time_limit_min: Optional[float] = ranged(0, open_low=True, optional=True)
     log_images: int = ranged(0, integer=True)
+    data_in_ram: bool = MISSING
 
 
 @dataclass

@@ -26,11 +26,12 @@ from cleannav.loggers import log_image, make_logger
 from cleannav.fcrno2.losses import berhu, dirt_loss
 from cleannav.fcrno2.metrics import DepthMetrics, DirtMetrics
 from cleannav.report.images import colour_depth, gray
-from cleannav.device import pick_device
+from cleannav.device import pick_device, set_threads
 from cleannav.fcrno2.network import CHECKPOINT_KIND, model_config_dict
 from modules.fcrn import FCRNO2, make_fcrn
 
-MAY_CHANGE = ("optim.epochs", "time_limit_min", "log_images", "logger", "device", "resume", "out", "data")
+MAY_CHANGE = ("optim.epochs", "time_limit_min", "log_images", "logger", "device", "resume", "out", "data",
+              "data_in_ram", "threads")
 """Settings a resume may set anew (a longer run, the dataset moved); the others must be the run's own."""
 
 
@@ -133,8 +134,11 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
     out, dirt_fn = Path(cfg.out), dirt_loss(**cfg.dirt_loss)
     path = out / "checkpoint.pt"
     device = pick_device(cfg.device)
+    set_threads(cfg.threads)
     torch.manual_seed(cfg.seed)
     train, val = load_split(cfg.data, "train"), load_split(cfg.data, "val")
+    if cfg.data_in_ram:
+        train = train.to_tensordict()  # the memmap's dtypes (uint8 RGB) in RAM: batches gather without page faults
     sizes = {"input_size": tuple(cfg.fcrn.input_size)} if cfg.fcrn.input_size else {}
     model = make_fcrn(cfg.fcrn.preset, L=cfg.fcrn.L, tasks=list(cfg.fcrn.tasks), **sizes,
                       output_size=tuple(train["depth"].shape[-2:]),
@@ -168,7 +172,9 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
                    total=math.ceil(len(train) / cfg.optim.batch_size))
         for batch in bar:
             rgb, depth, dirt = prepare(batch, device, cfg.loss.dirt_threshold, cfg.augment.hflip, generator)
-            losses = task_losses(model(rgb), depth, dirt, dirt_fn)
+            with torch.autocast(device.type, dtype=torch.bfloat16, enabled=cfg.optim.precision == "bf16"):
+                raw = {key: value.float() for key, value in model(rgb).items()}
+            losses = task_losses(raw, depth, dirt, dirt_fn)
             loss = sum(weights[task] * value for task, value in losses.items())
             optimizer.zero_grad(set_to_none=True)
             loss.backward()

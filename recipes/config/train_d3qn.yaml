@@ -44,6 +44,7 @@ checkpoint:
   replay: false                 # also save the replay buffer (large) for an exact resume
 logger: {backend: wandb, mode: offline, project: cleannav, name: d3qni2}
 device: auto
+threads: null                   # torch CPU threads (null: one per core)
 seed: 0
 out: runs/d3qn
 resume: false

@@ -17,11 +17,14 @@ optim:
   lr: 5.0e-5                  # the paper's Adam learning rate
   batch_size: 16
   epochs: 150                 # the paper's; cap wall time with time_limit_min
+  precision: fp32             # fp32, or bf16 autocast for the forward and losses (fp32 weights and Adam)
 augment:
   hflip: true
 time_limit_min: null          # stop after the epoch that crosses this many minutes
 log_images: 4                 # validation samples pictured each epoch
+data_in_ram: true             # read the train split into RAM as stored (uint8 RGB) rather than from its memmap
 device: auto                  # auto = cuda when present, else cpu
+threads: null                 # torch CPU threads (null: one per core)
 seed: 0
 out: runs/fcrno2
 resume: false
