@@ -18,7 +18,7 @@ fcrno2:                                    # recipes/config/train_fcrno2.yaml
 experiments: [table1_2, table1_3, table1_4, table1_5, table1_6, table1_7, table1_8]
 d3qn:                                      # recipes/config/train_d3qn.yaml, for every experiment
   episodes: 800
-  collector: {frames_per_batch: 16, workers: 8}   # one update of 32 per 16 frames; 8 env processes
+  collector: {frames_per_batch: 16}   # one update of 32 per 16 frames (workers: 1 until 8 are shown to learn as well)
   optim: {batch_size: 32}             # (Xie's 1 update of 8 per frame runs at about 10 env steps/s)
 evaluate:                                  # recipes/config/evaluate.yaml
   world: test
