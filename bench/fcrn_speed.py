@@ -14,6 +14,7 @@ import time
 
 import torch
 
+from cleannav.fcrno2.network import forward_at
 from modules.fcrn import PRESETS, make_fcrn
 
 
@@ -46,9 +47,7 @@ def train_images_per_s(preset: str, steps: int, device: torch.device, precision:
     optimizer = torch.optim.Adam(model.parameters(), lr=5e-5)
 
     def step() -> None:
-        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
-            out = model(x)
-        loss = sum(y.float().abs().mean() for y in out.values())
+        loss = sum(y.abs().mean() for y in forward_at(model, x, precision).values())
         optimizer.zero_grad()
         loss.backward()
         optimizer.step()

@@ -12,7 +12,7 @@ from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import CatFrames, Compose, Crop, RenameTransform, Transform
 
-from cleannav.fcrno2.network import load_fcrno2
+from cleannav.fcrno2.network import forward_at, load_fcrno2
 from modules.d3qn import FRAMES, IMAGE_SIZE, VIEWS, dirt_rows
 
 MIN_DEPTH = 0.4
@@ -20,26 +20,22 @@ MIN_DEPTH = 0.4
 DEPTH_SCALE_M = 5.0
 """Xie et al. feed depth as metres / 5."""
 PERCEPTIONS = ("fcrno2", "ground_truth")
-PRECISIONS = ("fp32", "bf16")
-"""FCRNO2 inference arithmetic: fp32, or bf16 autocast (oneDNN's bf16 kernels on the CPU, AMX where present);
-`bench/perception_speed.py` measures both, with their test-split accuracy."""
 
 
 def infer(model: torch.nn.Module, rgb: torch.Tensor, precision: str = "fp32") -> dict[str, torch.Tensor]:
-    """FCRNO2's activated outputs (fp32) for a batch of RGB in 0..1, in inference mode, at `precision`."""
-    if precision not in PRECISIONS:
-        raise ValueError(f"perception.precision: expected one of {', '.join(PRECISIONS)}, got {precision!r}")
-    with torch.inference_mode(), torch.autocast(rgb.device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
-        out = model.activate(model(rgb))
-    return {key: value.float() for key, value in out.items()}
+    """FCRNO2's activated outputs (fp32) for a batch of RGB in 0..1, in inference mode, the forward at
+    `precision` (`cleannav.fcrno2.network.PRECISIONS`)."""
+    with torch.inference_mode():
+        return model.activate(forward_at(model, rgb, precision))
 
 
 class FCRNO2Perception(Transform):
     """Runs a frozen FCRNO2 (eval mode, no grad) on `pixels`, on reset observations too.
 
     Writes `depth` (1, H, W) in metres and `dirt` (1, H, W) in 0..1 at the network's output size
-    (160 x 128 for both presets, whatever the camera's size), at `precision` (`PRECISIONS`). Leading batch dims are flattened into one
-    forward, so on top of a `ParallelEnv` it runs once for all workers.
+    (160 x 128 for both presets, whatever the camera's size), the forward at `precision` (fp32 or bf16).
+    Leading batch dims are flattened into one forward, so on top of a `ParallelEnv` it runs once for all
+    workers.
     """
 
     def __init__(self, model: torch.nn.Module, device: str | torch.device = "cpu", precision: str = "fp32") -> None:

@@ -13,7 +13,7 @@ from typing import Any, Optional
 from omegaconf import MISSING
 
 from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
-from cleannav.perception import PRECISIONS
+from cleannav.fcrno2.network import PRECISIONS
 from modules.d3qn import HEADS, VIEWS
 
 SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"

@@ -17,7 +17,7 @@ from torchrl.envs import ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
-from cleannav.d3qn.replay import FrameStackReplay
+from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.perception import perception_transforms
 from envs import CleaningEnv, LayoutSchedule, make_reward
 from modules.d3qn import D3QNI2, VIEWS
@@ -137,8 +137,7 @@ def store(replay: FrameStackReplay | TensorDictReplayBuffer, batch: TensorDictBa
     if isinstance(replay, FrameStackReplay):
         replay.extend(batch)
     else:
-        replay.extend(batch.select(*keys).transpose(0, 1).reshape(-1).cpu() if batch.ndim == 2
-                      else batch.select(*keys).cpu())
+        replay.extend(time_major(batch.select(*keys)).cpu())
 
 
 def replay_keys(cfg: DictConfig) -> list:

@@ -28,6 +28,16 @@ FLAGS = ("done", "terminated", "truncated")
 STATE_FILE = "frame_stacks.pt"
 
 
+def by_worker(batch: TensorDictBase) -> TensorDictBase:
+    """A collector batch as (workers, steps): one env's (steps,) batch gets a worker dim of 1."""
+    return batch.unsqueeze(0) if batch.ndim == 1 else batch
+
+
+def time_major(batch: TensorDictBase) -> TensorDictBase:
+    """A collector batch flattened step by step, each step's workers in order: (steps * workers,)."""
+    return by_worker(batch).transpose(0, 1).reshape(-1)
+
+
 class FrameStackReplay:
     """Single-frame rows in `buffer` (a TorchRL buffer over a storage of `capacity` rows, drawing
     `batch_size`), re-stacked into `stacks` (each view's stack key) now and next at sampling; `workers` env
@@ -49,10 +59,10 @@ class FrameStackReplay:
 
     def extend(self, batch: TensorDictBase) -> None:
         """Store a collector batch of (workers, steps) or (steps,): one row per worker and step."""
-        batch = batch.unsqueeze(0) if batch.ndim == 1 else batch
+        batch = by_worker(batch)
         if batch.shape[0] != self.workers:
             raise ValueError(f"replay: a batch of {batch.shape[0]} workers for a buffer of {self.workers}")
-        steps = batch.transpose(0, 1).reshape(-1).cpu()
+        steps = time_major(batch).cpu()
         n = steps.numel()
         rows = torch.arange(self.written, self.written + n)
         end_slot = torch.full((n,), -1, dtype=torch.long)

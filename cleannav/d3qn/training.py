@@ -22,6 +22,7 @@ from cleannav.checkpoints import CheckpointError, check_same_config, load_checkp
 from cleannav.configs import check_config
 from cleannav.d3qn.config import SOURCE
 from cleannav.d3qn.network import CHECKPOINT_KIND
+from cleannav.d3qn.replay import by_worker, time_major
 from cleannav.d3qn.factories import (make_env, make_exploration, make_loss, make_model, make_replay, replay_keys,
                                      store)
 from cleannav.device import pick_device, set_threads
@@ -40,14 +41,13 @@ EPISODE_KEYS = {"reward": "episode_reward", "length": "step_count", "dirt_visite
 def episode_records(batch: TensorDictBase) -> list[dict]:
     """A record per episode that ended in a collector batch, read from its last step, in the order they
     ended, with the `worker` that ran it (RewardSum, StepCounter and the env's counts are per worker)."""
-    if batch.ndim == 1:
-        batch = batch.unsqueeze(0)
-    workers = torch.arange(batch.shape[0]).unsqueeze(-1).expand(batch.shape)
-    by_time = batch.transpose(0, 1).reshape(-1)  # (steps, workers) -> episodes in the order they ended
-    ended = by_time["next", "done"].reshape(-1)
-    last = by_time[ended]
+    batch = by_worker(batch)
+    steps = time_major(batch)  # episodes in the order they ended
+    ended = steps["next", "done"].reshape(-1)
+    last = steps[ended]
     columns = {field: last["next", key].reshape(-1).tolist() for field, key in EPISODE_KEYS.items()}
-    columns["worker"] = workers.transpose(0, 1).reshape(-1)[ended].tolist()
+    workers = torch.arange(batch.shape[0]).repeat(batch.shape[1])  # time-major: 0, 1, ..., N-1, 0, 1, ...
+    columns["worker"] = workers[ended].tolist()
     return [{field: values[i] for field, values in columns.items()} for i in range(int(ended.sum()))]
 
 

@@ -11,6 +11,7 @@ from omegaconf import MISSING
 
 from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
 from cleannav.fcrno2.losses import DIRT_LOSSES
+from cleannav.fcrno2.network import PRECISIONS
 from modules.fcrn import PRESETS, TASKS
 
 SOURCE = "recipes/config/train_fcrno2.yaml (with its overrides)"
@@ -58,7 +59,7 @@ class FCRNOptimConfig:
     lr: float = ranged(**POSITIVE)
     batch_size: int = ranged(**COUNT)
     epochs: int = ranged(**COUNT)
-    precision: str = one_of("fp32", "bf16")
+    precision: str = one_of(*PRECISIONS)
 
 
 @dataclass

@@ -12,6 +12,17 @@ from cleannav.checkpoints import CheckpointError, load_checkpoint
 from modules.fcrn import FCRNO2, FCRNConfig
 
 CHECKPOINT_KIND = "fcrno2"
+PRECISIONS = ("fp32", "bf16")
+"""FCRNO2's forward arithmetic: fp32, or bf16 autocast (oneDNN's bf16 kernels on the CPU, AMX where present);
+`bench/perception_speed.py` and `bench/fcrn_speed.py` measure both."""
+
+
+def forward_at(model: FCRNO2, rgb: torch.Tensor, precision: str = "fp32") -> dict[str, torch.Tensor]:
+    """FCRNO2's raw outputs as fp32, its forward run at `precision` (training, evaluation and perception alike)."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision: expected one of {', '.join(PRECISIONS)}, got {precision!r}")
+    with torch.autocast(rgb.device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
+        return {key: value.float() for key, value in model(rgb).items()}
 
 
 def load_fcrno2(path: str | Path, device: str | torch.device = "cpu") -> FCRNO2:

@@ -27,7 +27,7 @@ from cleannav.fcrno2.losses import berhu, dirt_loss
 from cleannav.fcrno2.metrics import DepthMetrics, DirtMetrics
 from cleannav.report.images import colour_depth, gray
 from cleannav.device import pick_device, set_threads
-from cleannav.fcrno2.network import CHECKPOINT_KIND, model_config_dict
+from cleannav.fcrno2.network import CHECKPOINT_KIND, forward_at, model_config_dict
 from modules.fcrn import FCRNO2, make_fcrn
 
 MAY_CHANGE = ("optim.epochs", "time_limit_min", "log_images", "logger", "device", "resume", "out", "data",
@@ -72,15 +72,14 @@ def task_losses(raw: dict[str, torch.Tensor], depth: torch.Tensor, dirt: torch.T
 def evaluate(model: FCRNO2, data: TensorDict, device: torch.device, dirt_fn: Callable, dirt_threshold: float,
              batch_size: int = 32, precision: str = "fp32") -> dict[str, float]:
     """Mean losses and metrics of a split (depth: `depth/...`, dirt: `dirt/...`), the forward at `precision`
-    (fp32, or bf16 autocast as `cleannav.perception.infer` runs it)."""
+    (`forward_at`: fp32, or bf16 autocast as perception runs it)."""
     model.eval()
     depth_m, dirt_m = DepthMetrics(), DirtMetrics()
     totals: dict[str, float] = {}
     n = 0
     for batch in batches(data, batch_size):
         rgb, depth, dirt = prepare(batch, device, dirt_threshold)
-        with torch.autocast(device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
-            raw = {key: value.float() for key, value in model(rgb).items()}
+        raw = forward_at(model, rgb, precision)
         for task, loss in task_losses(raw, depth, dirt, dirt_fn).items():
             totals[task] = totals.get(task, 0.0) + float(loss) * len(batch)
         out = model.activate(raw)
@@ -172,9 +171,7 @@ def train_fcrno2(cfg: DictConfig) -> dict[str, dict[str, float]]:
                    total=math.ceil(len(train) / cfg.optim.batch_size))
         for batch in bar:
             rgb, depth, dirt = prepare(batch, device, cfg.loss.dirt_threshold, cfg.augment.hflip, generator)
-            with torch.autocast(device.type, dtype=torch.bfloat16, enabled=cfg.optim.precision == "bf16"):
-                raw = {key: value.float() for key, value in model(rgb).items()}
-            losses = task_losses(raw, depth, dirt, dirt_fn)
+            losses = task_losses(forward_at(model, rgb, cfg.optim.precision), depth, dirt, dirt_fn)
             loss = sum(weights[task] * value for task, value in losses.items())
             optimizer.zero_grad(set_to_none=True)
             loss.backward()
