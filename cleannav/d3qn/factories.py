@@ -48,7 +48,7 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
                            seed=cfg.seed + worker * WORKER_SEED_STRIDE, worker=worker, **train)
 
     # ParallelEnv would drop this process to max(1, threads - workers) torch threads; FCRNO2 and the gradient
-    # step run here, so it keeps its own (on 2 cores: 36 against 27 env steps/s, bench/train_speed.py)
+    # step run here, so it keeps its own (8 workers on 2 cores: 36.4 env steps/s against 27.0 at 1 thread)
     base = cleaning_env(0) if workers == 1 else ParallelEnv(
         workers, [functools.partial(cleaning_env, i) for i in range(workers)], num_threads=torch.get_num_threads())
     chain = perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved, (cfg.image.height, cfg.image.width),

@@ -47,7 +47,8 @@ def line_chart(series: Mapping[str, tuple[Sequence[float], Sequence[float]]], ti
             cv2.circle(image, tuple(points[0]), 3, colour, -1)
         cv2.line(image, (left + 10, top + 15 + 16 * i), (left + 30, top + 15 + 16 * i), colour, 2)
         cv2.putText(image, name, (left + 35, top + 19 + 16 * i), font, 0.4, black, 1, cv2.LINE_AA)
-    cv2.putText(image, title, (left, top - 10), font, 0.5, black, 1, cv2.LINE_AA)
+    (title_width, _), _ = cv2.getTextSize(title, font, 0.5, 1)  # right-aligned: the y label holds the top left
+    cv2.putText(image, title, (width - right - title_width, top - 10), font, 0.5, black, 1, cv2.LINE_AA)
     cv2.putText(image, xlabel, (width // 2 - 40, height - 12), font, 0.45, black, 1, cv2.LINE_AA)
     cv2.putText(image, ylabel, (5, top - 10), font, 0.4, black, 1, cv2.LINE_AA)
     return image
