@@ -1,10 +1,11 @@
-# Two entry points: `make demo` and `make test`; both create .venv and install on first use.
+# Entry points: `make demo` (the shipped robot, minutes), `make test`, and `make reproduce` (the paper's whole
+# pipeline from scratch, hours); each creates .venv and installs on first use.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test bench
+.PHONY: demo test reproduce bench
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -13,6 +14,9 @@ $(STAMP): pyproject.toml
 
 demo: $(STAMP)
 	$(PY) recipes/demo.py
+
+reproduce: $(STAMP)
+	$(PY) recipes/reproduce_paper.py
 
 test: $(STAMP)
 	$(PY) -m pytest -q tests

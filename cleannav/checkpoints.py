@@ -33,26 +33,33 @@ def refuse_overwrite(path: str | Path, resume: bool) -> None:
                               f"or choose another out")
 
 
-def load_checkpoint(path: str | Path, kind: str, required: tuple[str, ...] = ()) -> dict[str, Any]:
-    """Load a checkpoint of the given `kind` and check its required fields (dotted: ``config.model.views``)."""
+def load_checkpoint(path: str | Path, kind: str | tuple[str, ...], required: tuple[str, ...] = ()) -> dict[str, Any]:
+    """Load a checkpoint of the given `kind` (or one of several) and check its required fields (dotted:
+    ``config.model.views``)."""
     path = Path(path)
+    kinds = (kind,) if isinstance(kind, str) else tuple(kind)
     if not path.is_file():
         raise CheckpointError(f"{path}: checkpoint not found")
     try:
         state = torch.load(path, map_location="cpu", weights_only=True)
     except Exception as err:
         raise CheckpointError(f"{path}: not a readable checkpoint (truncated or not a torch file): {err}") from err
-    if not isinstance(state, dict) or state.get("kind") != kind:
+    if not isinstance(state, dict) or state.get("kind") not in kinds:
         found = state.get("kind") if isinstance(state, dict) else type(state).__name__
-        raise CheckpointError(f"{path}: kind is {found!r}, expected a {kind!r} checkpoint")
+        raise CheckpointError(f"{path}: kind is {found!r}, expected a {' or '.join(map(repr, kinds))} checkpoint")
+    require(path, state, required)
+    return state
+
+
+def require(path: str | Path, state: dict[str, Any], required: tuple[str, ...]) -> None:
+    """Check that a loaded checkpoint holds every dotted field in `required`."""
     for key in required:
         node = state
         for part in key.split("."):
             if not isinstance(node, dict) or part not in node:
-                raise CheckpointError(f"{path}: field {key!r} is missing (a {kind!r} checkpoint of another "
-                                      f"version, or not written by CleanNav)")
+                raise CheckpointError(f"{path}: field {key!r} is missing (a {state.get('kind')!r} checkpoint of "
+                                      f"another version, or not written by CleanNav)")
             node = node[part]
-    return state
 
 
 def _leaves(tree: Any, prefix: str = "") -> dict[str, Any]:

@@ -1,11 +1,11 @@
-"""The whole pipeline, stage by stage (collect, FCRNO2, D3QNI2, evaluate, report), for `make demo`
-and the paper reproduction. A stage whose output is already there is reused (or resumed), so a run
-that was stopped picks up where it was.
+"""The whole pipeline, stage by stage (collect, FCRNO2, D3QNI2, evaluate, report), for the paper
+reproduction (`make reproduce`), and its evaluate-and-report stage, which the demo (`make demo`) shares. A
+stage whose output is already there is reused (or resumed), so a run that was stopped picks up where it was.
 
-One way to configure a stage: `stage_config` composes the stage's own recipe YAML with hydra, its
-groups, schema and presets included, plus the pipeline's overrides of it (`dataset:`, `fcrno2:`,
-`d3qn:`, `evaluate:` in demo.yaml and reproduce_paper.yaml). `check_stages` composes and checks them
-all before the first stage writes anything.
+One way to configure a stage: `stage_config` composes the stage's own recipe YAML with hydra, its groups,
+schema and presets included, plus the pipeline's overrides of it (`dataset:`, `fcrno2:`, `d3qn:`, `evaluate:`
+in reproduce_paper.yaml; `evaluate:` in demo.yaml). `check_stages` composes and checks them all before the
+first stage writes anything.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from typing import Any
 from hydra import compose
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from cleannav.configs import check_config, register
+from cleannav.configs import COUNT, POSITIVE, check_config, ranged, register
 from cleannav.d3qn.config import SOURCE as D3QN_SOURCE
 from cleannav.d3qn.training import summarize, train_d3qn
 from cleannav.evaluation.config import SOURCE as EVALUATE_SOURCE
@@ -28,7 +28,8 @@ from cleannav.fcrno2.dataset import SOURCE as DATASET_SOURCE
 from cleannav.fcrno2.dataset import collect, dataset_settings
 from cleannav.fcrno2.training import train_fcrno2
 from cleannav.files import atomic_write_bytes
-from cleannav.report.tables import paper_table, table
+from cleannav.report.document import write_report
+from cleannav.report.tables import BUMP_DEFINITION, paper_table, table
 from envs import load_world
 
 STAGES = {"collect_dataset": DATASET_SOURCE, "train_fcrno2": FCRNO2_SOURCE, "train_d3qn": D3QN_SOURCE,
@@ -37,20 +38,37 @@ STAGES = {"collect_dataset": DATASET_SOURCE, "train_fcrno2": FCRNO2_SOURCE, "tra
 
 
 @dataclass
+class VideoConfig:
+    """The demo's video: the first `steps` steps of the robot's first test run, every `every`-th step, at `fps`
+    frames a second, scaled by `scale`."""
+
+    steps: int = ranged(**COUNT)
+    every: int = ranged(**COUNT)
+    fps: int = ranged(**COUNT)
+    scale: float = ranged(**POSITIVE)
+
+
+@dataclass
 class DemoConfig:
-    """`recipes/config/demo.yaml`: where it writes, and each stage's overrides of its recipe's YAML."""
+    """`recipes/config/demo.yaml`: the shipped robot to show, where to write, the evaluate stage's overrides
+    and the video."""
+
+    policy: str = MISSING
+    out: str = MISSING
+    evaluate: Any = field(default_factory=dict)
+    video: VideoConfig = MISSING
+
+
+@dataclass
+class ReproduceConfig:
+    """`recipes/config/reproduce_paper.yaml`: each stage's overrides of its recipe's YAML and the Table I
+    configurations to train."""
 
     out: str = MISSING
     dataset: Any = field(default_factory=dict)
     fcrno2: Any = field(default_factory=dict)
     d3qn: Any = field(default_factory=dict)
     evaluate: Any = field(default_factory=dict)
-
-
-@dataclass
-class ReproduceConfig(DemoConfig):
-    """`recipes/config/reproduce_paper.yaml`: the demo's stages and the Table I configurations to train."""
-
     experiments: list[str] = MISSING
 
 
@@ -81,13 +99,14 @@ def stage_config(recipe: str, *settings: dict | DictConfig, **extra: Any) -> Dic
 
 
 def check_stages(cfg: DictConfig, source: str, experiments: list[str] | tuple[str, ...] = ()) -> None:
-    """Check a pipeline config (`source` names its file), then compose and check every stage, all before
-    anything is written."""
+    """Check a pipeline config (`source` names its file), then compose and check every stage it has, all
+    before anything is written."""
     check_config(cfg, source)
-    stage_config("collect_dataset", cfg.dataset)
-    stage_config("train_fcrno2", cfg.fcrno2)
-    for name in experiments or [None]:
-        stage_config("train_d3qn", cfg.d3qn, **({"experiment": name} if name else {}))
+    if "dataset" in cfg:
+        stage_config("collect_dataset", cfg.dataset)
+        stage_config("train_fcrno2", cfg.fcrno2)
+        for name in experiments or [None]:
+            stage_config("train_d3qn", cfg.d3qn, **({"experiment": name} if name else {}))
     stage_config("evaluate", cfg.evaluate)
 
 
@@ -122,8 +141,9 @@ def ensure_d3qn(settings: dict | DictConfig, **extra: Any) -> Path:
 
 
 def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], out: Path, title: str, notes: str,
-                        with_paper: bool = False) -> Path:
-    """Evaluate the named policies (name: spec) by the evaluate stage's settings; write `out/report.md`."""
+                        with_paper: bool = False, sections: str = "") -> Path:
+    """Evaluate the named policies (name: spec) by the evaluate stage's settings; write `out/report.md` and
+    `out/report.html` (Table II, coverage, route maps, then the Markdown `sections`); returns the HTML page."""
     cfg = stage_config("evaluate", settings)
     results = evaluate(load_world(cfg.world), list(policies.values()), cfg.runs, out, cfg.max_steps, cfg.seed,
                        stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance), epsilons=tuple(cfg.epsilons),
@@ -131,11 +151,11 @@ def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], o
     names = {spec: name for name, spec in policies.items()}
     named = {names[r["policy"]] + (f" eps={r['epsilon']:g}" if r["epsilon"] else ""): r for r in results.values()}
     lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(named).rstrip(), ""]
-    if with_paper:
-        lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(named)]
-    lines += ["## Dirt visited over steps", "", "![coverage](coverage.png)", "", "## Route maps", ""]
+    lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(named)] if with_paper else [BUMP_DEFINITION, ""]
+    lines += ["## Dirt visited over steps", "", "![coverage chart](coverage.png)", "", "## Route maps", ""]
     for name, result in named.items():
-        lines += [f"![{name} run {k + 1}]({Path(r['route_map']).relative_to(out)})" for k, r in enumerate(result["runs"])]
-    report = atomic_write_bytes(out / "report.md", ("\n".join(lines) + "\n").encode())
+        lines += [" ".join(f"![{name} run {k + 1}]({Path(r['route_map']).relative_to(out)})"
+                           for k, r in enumerate(result["runs"])), ""]
+    _, page = write_report(out, "\n".join(lines) + "\n" + sections, title)
     print(table(named))
-    return report
+    return page

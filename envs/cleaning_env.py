@@ -18,7 +18,7 @@ from envs.reward import DirtReward, DriveReward
 from envs.robot import DT, INITIAL_VELOCITY, N_ACTIONS, apply_action, integrate
 from envs.scene import Scene
 from envs.geometry import FreeSpace
-from envs.world import ROBOT_RADIUS, VISIT_RADIUS, World, load_world
+from envs.world import ROBOT_RADIUS, VISIT_RADIUS, World, load_world, same_room
 
 DIRT_CROP_TOP = 0.4
 """The top 40 % of every dirt image is blank: walls, not floor (Section III-F)."""
@@ -154,7 +154,12 @@ class CleaningEnv(EnvBase):
     def _reset(self, tensordict: TensorDictBase | None = None, **kwargs) -> TensorDictBase:
         self._before_reset = self._snapshot()
         world = self.layout.layout(self.base_world, self._episode, self._rng)
-        if world is not self.world:
+        if not same_room(world, self.world):  # a procedural room: a new scene
+            self.scene.close()
+            self.scene = Scene(world, self.scene.width, self.scene.height)
+            self._free.clear()
+            self.world = world
+        elif world is not self.world:
             self.scene.set_dirt(world)
             self.world = world
         else:

@@ -7,7 +7,12 @@ import dataclasses
 import numpy as np
 
 from envs.geometry import FreeSpace
+from envs.procedural import generate_room
 from envs.world import ROBOT_RADIUS, VISIT_RADIUS, World
+
+TRAINING_ROOM_SEEDS = 1_000_000
+"""`layout=procedural` trains in the rooms of seeds 0 .. 999,999; the unseen-room suite's seeds lie above."""
+KINDS = ("static", "random", "procedural")
 
 
 def free_dirt_tiles(world: World) -> list[tuple[int, int]]:
@@ -37,10 +42,12 @@ def random_dirt_layout(world: World, rng: np.random.Generator, n_min: int = 15, 
 
 @dataclasses.dataclass
 class LayoutSchedule:
-    """Which dirt layout each training episode uses.
+    """Which dirt layout (or room) each training episode uses.
 
     `static`: the world's own layout always. `random`: the world's layout for the first
     `warmup` episodes, then a new random layout every `every` episodes (the paper: 100 and 5).
+    `procedural`: the world for the first `warmup` episodes, then a new procedural room
+    (`envs.procedural`, a seed below `TRAINING_ROOM_SEEDS`) every `every` episodes, its own dirt included.
     """
 
     kind: str = "static"
@@ -50,27 +57,40 @@ class LayoutSchedule:
     n_max: int = 25
 
     def __post_init__(self) -> None:
-        if self.kind not in ("static", "random"):
-            raise ValueError(f"layout.kind: expected 'static' or 'random', got {self.kind!r}")
+        if self.kind not in KINDS:
+            raise ValueError(f"layout.kind: expected one of {', '.join(KINDS)}, got {self.kind!r}")
         if self.warmup < 0 or self.every < 1:
             raise ValueError(f"layout: need warmup >= 0 and every >= 1, got {self.warmup}, {self.every}")
         self._tiles: dict[str, list[tuple[int, int]]] = {}
         self._current: World | None = None
+        self._room: int | None = None
 
     def layout(self, base: World, episode: int, rng: np.random.Generator) -> World:
         """The world for episode number `episode` (0-based)."""
         if self.kind == "static" or episode < self.warmup:
             return base
         if self._current is None or (episode - self.warmup) % self.every == 0:
+            if self.kind == "procedural":
+                self._room = int(rng.integers(TRAINING_ROOM_SEEDS))
+                self._current = generate_room(self._room)
+                return self._current
             if base.name not in self._tiles:
                 self._tiles[base.name] = free_dirt_tiles(base)
             self._current = random_dirt_layout(base, rng, self.n_min, self.n_max, self._tiles[base.name])
         return self._current
 
-    def state(self) -> list[list[float]] | None:
-        """The random layout now in use (its dirt spots), or None; plain data for a checkpoint."""
-        return None if self._current is None else [list(spot) for spot in self._current.dirt]
+    def state(self) -> list[list[float]] | int | None:
+        """The layout now in use as plain data for a checkpoint: a random layout's dirt spots, a procedural
+        room's seed, or None."""
+        if self._current is None:
+            return None
+        return self._room if self.kind == "procedural" else [list(spot) for spot in self._current.dirt]
 
-    def load_state(self, base: World, state: list[list[float]] | None) -> None:
-        """Use again the layout `state()` described, in the room of `base`."""
-        self._current = None if state is None else base.with_dirt([tuple(spot) for spot in state])
+    def load_state(self, base: World, state: list[list[float]] | int | None) -> None:
+        """Use again the layout `state()` described (a random one in the room of `base`)."""
+        if state is None:
+            self._current = None
+        elif isinstance(state, int):
+            self._room, self._current = state, generate_room(state)
+        else:
+            self._current = base.with_dirt([tuple(spot) for spot in state])

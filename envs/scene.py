@@ -25,10 +25,9 @@ CAMERA_HFOV = 60.0
 NEAR, FAR = 0.05, 20.0
 WALL_HEIGHT, WALL_THICKNESS = 2.5, 0.2
 ROBOT_HEIGHT = 0.11
-FLOOR_RGB = (205, 198, 184)
-GROUT_RGB = (140, 134, 126)
+GROUT_SHADE = np.array([140 / 205, 134 / 198, 126 / 184])
+"""Grout lines are the floor colour darkened by these factors (140, 134, 126 for the shipped floor's 205, 198, 184)."""
 DIRT_RGBA = (0.36, 0.22, 0.08, 1.0)
-WALL_RGBA = (0.78, 0.80, 0.86, 1.0)
 _HIDDEN_Z = -1.0
 
 
@@ -36,11 +35,13 @@ def _floor_texture(world: World, directory: Path) -> Path:
     """A floor image with one light square per tile and darker grout lines between them."""
     px = 16
     n = world.tiles_per_side
+    floor = np.round(np.array(world.floor_color) * 255)
+    grout = np.round(floor * GROUT_SHADE)
     image = np.empty((n * px, n * px, 3), np.uint8)
-    image[:] = FLOOR_RGB[::-1]
+    image[:] = floor[::-1]
     for k in range(n + 1):
-        image[max(k * px - 1, 0):k * px + 1, :] = GROUT_RGB[::-1]
-        image[:, max(k * px - 1, 0):k * px + 1] = GROUT_RGB[::-1]
+        image[max(k * px - 1, 0):k * px + 1, :] = grout[::-1]
+        image[:, max(k * px - 1, 0):k * px + 1] = grout[::-1]
     path = directory / "floor.png"
     cv2.imwrite(str(path), image)
     return path
@@ -114,7 +115,7 @@ class Scene:
             extents = [lx / 2, ly / 2, WALL_HEIGHT / 2]
             self._solids.append(self._body(
                 p.createCollisionShape(p.GEOM_BOX, halfExtents=extents, physicsClientId=c),
-                p.createVisualShape(p.GEOM_BOX, halfExtents=extents, rgbaColor=WALL_RGBA, physicsClientId=c),
+                p.createVisualShape(p.GEOM_BOX, halfExtents=extents, rgbaColor=[*world.wall_color, 1.0], physicsClientId=c),
                 (x, y, WALL_HEIGHT / 2)))
         for obstacle in world.obstacles:
             self._solids.append(self._obstacle(obstacle))

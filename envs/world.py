@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import os
 from pathlib import Path
 from typing import Any, Union
 
@@ -28,6 +29,9 @@ MAX_ROOM_SIZE = 30.0
 """Rooms up to 30 m a side (the paper's are 10 m): the free-space search and the floor texture grow with it."""
 MAX_TILES_PER_SIDE = 200
 MAX_OBSTACLES, MAX_DIRT = 100, 500
+WALL_COLOR = (0.78, 0.80, 0.86)
+FLOOR_COLOR = (205 / 255, 198 / 255, 184 / 255)
+"""The walls' and the floor tiles' colours when a world file names none (the shipped worlds)."""
 _LOADER = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
 
 WORLDS_DIR = Path(__file__).parent / "worlds"
@@ -95,6 +99,8 @@ class World:
     obstacles: tuple[Obstacle, ...]
     dirt: tuple[tuple[float, float], ...]
     path: Path | None = None
+    wall_color: tuple[float, float, float] = WALL_COLOR
+    floor_color: tuple[float, float, float] = FLOOR_COLOR
 
     @property
     def tiles_per_side(self) -> int:
@@ -125,7 +131,7 @@ _OBSTACLE_KEYS = {
     "cylinder": ({"shape", "x", "y", "radius"}, {"height", "color"}),
     "prism": ({"shape", "x", "y", "side"}, {"yaw", "height", "color"}),
 }
-_TOP_KEYS = ({"start", "obstacles", "dirt"}, {"name", "size", "tile"})
+_TOP_KEYS = ({"start", "obstacles", "dirt"}, {"name", "size", "tile", "wall_color", "floor_color"})
 
 
 def resolve_world_path(world: str | Path) -> Path:
@@ -175,9 +181,39 @@ def parse_world(raw: Any, source: Path | str = "<world>") -> World:
     obstacles = tuple(check.obstacle(o, f"obstacles[{i}]", size) for i, o in enumerate(obstacles))
     start = check.start(raw["start"], size)
     dirt = tuple(check.point(d, f"dirt[{i}]") for i, d in enumerate(check.sequence(raw["dirt"], "dirt", MAX_DIRT)))
-    world = World(name, size, tile, start, obstacles, dirt, Path(str(source)))
+    colors = {key: check.color(raw[key], key) for key in ("wall_color", "floor_color") if key in raw}
+    world = World(name, size, tile, start, obstacles, dirt, Path(str(source)), **colors)
     _check_placement(world, check)
     return world
+
+
+def same_room(a: World, b: World) -> bool:
+    """Whether two worlds share the room (size, tiles, obstacles, colours), whatever their dirt."""
+    return (a.size, a.tile, a.obstacles, a.wall_color, a.floor_color) == (b.size, b.tile, b.obstacles, b.wall_color,
+                                                                          b.floor_color)
+
+
+def world_to_dict(world: World) -> dict:
+    """A world as the plain mapping of its file (`parse_world` reads it back to an equal world)."""
+    def obstacle(o: Obstacle) -> dict:
+        raw = {"shape": {Box: "box", Cylinder: "cylinder", Prism: "prism"}[type(o)]}
+        raw.update({k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(o).items()})
+        return raw
+    start = world.start
+    return {"name": world.name, "size": world.size, "tile": world.tile,
+            "start": {"x": start.x, "y": start.y, "yaw": "random" if start.yaw is None else start.yaw},
+            "wall_color": list(world.wall_color), "floor_color": list(world.floor_color),
+            "obstacles": [obstacle(o) for o in world.obstacles], "dirt": [list(d) for d in world.dirt]}
+
+
+def save_world(world: World, path: str | Path) -> Path:
+    """Write a world file (YAML), atomically: a temp file beside it, then a rename."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = path.with_name(f".{path.name}.tmp")
+    tmp.write_text(yaml.safe_dump(world_to_dict(world), sort_keys=False, default_flow_style=None))
+    os.replace(tmp, path)
+    return path
 
 
 def _check_placement(world: World, check: "_Checker") -> None:

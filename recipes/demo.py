@@ -1,4 +1,5 @@
-"""The main job (`make demo`): collect, train FCRNO2, train D3QNI2, evaluate, and write report.md."""
+"""The main job (`make demo`): the shipped robot cleaning the test world, beside random, bump_turn and the
+oracle, as a table and a report page (`outputs/demo/report.html`). Trains nothing: `make reproduce` does."""
 
 from __future__ import annotations
 
@@ -8,26 +9,38 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from cleannav.pipeline import check_stages, ensure_d3qn, ensure_dataset, ensure_fcrno2, evaluate_and_report, stage_config
+from cleannav.d3qn.policy_file import load_robot
+from cleannav.evaluation.protocol import record_run
+from cleannav.files import save_png
+from cleannav.pipeline import check_stages, evaluate_and_report, stage_config
+from cleannav.report.charts import reward_chart
+from cleannav.report.video import episode_video, save_gif, with_route
+from envs import load_world
+
+SOURCE = "recipes/config/demo.yaml (with its overrides)"
 
 
 @hydra.main(config_path="config", config_name="demo", version_base=None)
 def main(cfg: DictConfig) -> None:
-    check_stages(cfg, "recipes/config/demo.yaml (with its overrides)")
-    out, began = Path(cfg.out), time.perf_counter()
-    data = ensure_dataset(cfg.dataset, out / "data")
-    fcrno2, metrics = ensure_fcrno2(cfg.fcrno2, data=str(data), out=str(out / "fcrno2"))
-    policy = ensure_d3qn(cfg.d3qn, **{"perception.checkpoint": str(fcrno2)}, out=str(out / "d3qn"))
-    test, d3qn, evaluation = metrics["test"], stage_config("train_d3qn", cfg.d3qn), stage_config("evaluate", cfg.evaluate)
-    notes = (f"A short run: {stage_config('collect_dataset', cfg.dataset).frames} frames, FCRNO2 `cpu` for "
-             f"{metrics['epochs']} epochs (test depth delta<1.25 {test['depth/delta1']:.3f}, dirt spot recall "
-             f"{test['dirt/spot_recall']:.3f} at {test['dirt/spot_fp_rate']:.3f} false positives), D3QNI2 "
-             f"configuration #2 for {d3qn.episodes} episodes, each test run capped at {evaluation.max_steps} steps. "
-             f"It shows the pipeline working end to end, not a trained robot: see the README for the full-length runs.")
-    report = evaluate_and_report(cfg.evaluate, {"cleannav_demo": str(policy), "random": "random",
-                                                "bump_turn": "bump_turn", "oracle": "oracle"},
-                                 out / "evaluation", "CleanNav demo", notes)
-    print(f"report: {report}  (whole demo {(time.perf_counter() - began) / 60:.1f} min)")
+    check_stages(cfg, SOURCE)
+    out, began, policy = Path(cfg.out), time.perf_counter(), str(Path(cfg.policy).expanduser())
+    training = load_robot(policy).training
+    evaluation = stage_config("evaluate", cfg.evaluate)
+    world = load_world(evaluation.world)
+    save_png(out / "reward.png", reward_chart(training["rewards"], "the shipped robot's training reward"))
+    rollout = record_run(policy, world, cfg.video.steps, evaluation.seed)[::cfg.video.every]
+    save_gif(out / "video.gif", with_route(episode_video(rollout), rollout, world), cfg.video.fps, cfg.video.scale)
+    s = training["summary"]
+    notes = (f"The shipped robot `{cfg.policy}` ({s['experiment']}, seed {s['seed']}: {s['episodes']} training "
+             f"episodes, {s['frames']:,} frames, {s['minutes']:.0f} min; mean reward of the last 50 episodes "
+             f"{s['reward_last_50']:+.2f}) in the `{evaluation.world}` world, {evaluation.runs} runs capped at "
+             f"{evaluation.max_steps:,} steps; `pretrained/README.md` is its model card.")
+    sections = ("## The robot's first test run\n\nRGB | FCRNO2 depth | FCRNO2 dirt (bottom 60 %) | route from above, "
+                f"one frame in {cfg.video.every} of its first {cfg.video.steps} steps.\n\n![video of the first run](video.gif)\n\n"
+                "## Its training\n\n![reward chart](reward.png)\n")
+    page = evaluate_and_report(cfg.evaluate, {"cleannav": policy, "random": "random", "bump_turn": "bump_turn",
+                                              "oracle": "oracle"}, out, "CleanNav demo", notes, sections=sections)
+    print(f"report: {page} and {out / 'report.md'}  (demo {time.perf_counter() - began:.0f} s)")
 
 
 if __name__ == "__main__":

@@ -11,6 +11,7 @@ from omegaconf import DictConfig
 from cleannav.configs import check_config
 from cleannav.evaluation.config import SOURCE
 from cleannav.evaluation.protocol import StuckRule, evaluate, log_results
+from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, suite_worlds, summary_table
 from cleannav.report.tables import table
 from cleannav.loggers import make_logger
 from envs import load_world
@@ -21,15 +22,23 @@ def main(cfg: DictConfig) -> None:
     check_config(cfg, SOURCE)
     # `policies=random` (no brackets) is one policy, not the letters of its name
     policies = [cfg.policies] if isinstance(cfg.policies, str) else list(cfg.policies)
-    world, out = load_world(cfg.world), Path(cfg.out)
+    out = Path(cfg.out)
 
     def progress(name: str, k: int, row: dict) -> None:
         print(f"{name} run {k + 1}: {row['outcome']}, {row['steps']} steps, {row['bumps']} bumps "
               f"({row['contact_steps']} contact steps), "
               f"dirt {row['dirt_visited']}/{row['dirt_total']}, {row['wall_seconds']:.1f} s", flush=True)
 
-    results = evaluate(world, policies, cfg.runs, out, cfg.max_steps, cfg.seed, progress,
-                       StuckRule(cfg.stuck_steps, cfg.stuck_distance), tuple(cfg.epsilons), cfg.progress_bars)
+    stuck = StuckRule(cfg.stuck_steps, cfg.stuck_distance)
+    if cfg.suite:
+        worlds = suite_worlds(cfg.suite, UnseenSuite(**cfg.unseen))
+        summary = evaluate_suite(worlds, policies, cfg.runs, out, cfg.max_steps, cfg.seed, stuck, tuple(cfg.epsilons),
+                                 cfg.progress_bars, progress)
+        print(summary_table(summary))
+        print(f"written: {out / 'summary.json'}, {out / 'rooms.json'}, {out}/route_maps_*.png, {out / 'rooms'}/")
+        return
+    results = evaluate(load_world(cfg.world), policies, cfg.runs, out, cfg.max_steps, cfg.seed, progress, stuck,
+                       tuple(cfg.epsilons), cfg.progress_bars)
     log_results(make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode),
                 results, out)
     print(table(results))

@@ -74,3 +74,25 @@ def read_only_dir(tmp_path: Path):
         pytest.skip("root without the right to mount a read-only tmpfs: no read-only folder to test with")
     yield folder
     subprocess.run(["umount", str(folder)], check=True)
+
+
+@pytest.fixture(scope="session")
+def trained_run(tmp_path_factory) -> Path:
+    """A 2-episode FCRNO2-perception run on the tiny world (its FCRNO2 random, written beside it)."""
+    from hydra import compose, initialize_config_dir
+    from cleannav.checkpoints import save_checkpoint
+    from cleannav.d3qn.training import train_d3qn
+    from cleannav.fcrno2.network import model_config_dict
+    from modules.fcrn import make_fcrn
+    root = tmp_path_factory.mktemp("run")
+    (root / "tiny.yaml").write_text(yaml.safe_dump(TINY))
+    model = make_fcrn("cpu", L=2)
+    fcrno2 = save_checkpoint(root / "fcrno2" / "checkpoint.pt", {"kind": "fcrno2", "model": model.state_dict(),
+                                                                 "model_config": model_config_dict(model)})
+    with initialize_config_dir(config_dir=str(Path(__file__).resolve().parents[1] / "recipes" / "config"), version_base=None):
+        cfg = compose("train_d3qn", overrides=[f"perception.checkpoint={fcrno2}", f"world={root / 'tiny.yaml'}",
+                                               f"out={root / 'd3qn'}", "logger.backend=none", "replay.storage=memory",
+                                               "episodes=2", "random_episodes=1", "eval.every=0", "checkpoint.every=1",
+                                               "max_episode_steps=20"])
+    train_d3qn(cfg)
+    return root

@@ -54,6 +54,22 @@ def test_the_stuck_rule_ends_a_frozen_run(tiny_path):
     assert run_episode(env, Straight(), 300, StuckRule(steps=0))["outcome"] == "did not finish"
 
 
+class Circler(BlindPolicy):
+    """Slow and hard left: a circle of v / w = 0.2 / (pi / 6) = 0.38 m radius, 0.76 m across."""
+
+    def __call__(self, td):
+        return self._set(td, 1 if float(td["velocity"][0]) > 0.3 else 2)
+
+
+def test_the_stuck_rule_ends_a_robot_circling_on_the_spot(tiny_path):
+    from cleannav.evaluation.protocol import StuckRule
+    env = CleaningEnv(tiny_path, mode="eval", rgb=False)
+    row = run_episode(env, Circler(), 1000, StuckRule(steps=100, distance=1.0))
+    assert row["outcome"] == "stuck" and row["steps"] == 100 and row["bumps"] == 0   # never 1 m from its start
+    # a 0.3 m radius is crossed by the 0.76 m circle over and over: the anchor moves on, the run goes to the cap
+    assert run_episode(env, Circler(), 1000, StuckRule(steps=100, distance=0.3))["outcome"] == "did not finish"
+
+
 def test_results_schema_and_files(tiny_path, tmp_path):
     results = evaluate(load_world(tiny_path), ["random", "bump_turn", "oracle"], 2, tmp_path, max_steps=3000)
     on_disk = json.loads((tmp_path / "results.json").read_text())

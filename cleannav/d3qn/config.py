@@ -17,6 +17,7 @@ from cleannav.fcrno2.network import PRECISIONS
 from modules.d3qn import HEADS, VIEWS
 
 SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
+EXPORT_SOURCE = "recipes/config/export.yaml (with its overrides)"
 FRACTION = dict(low=0, high=1)
 
 
@@ -109,7 +110,9 @@ class ImageConfig:
 
 @dataclass
 class LayoutConfig:
-    kind: str = one_of("static", "random")
+    """Which dirt layout or room each training episode uses (`envs.LayoutSchedule`)."""
+
+    kind: str = one_of("static", "random", "procedural")
     warmup: int = ranged(0, integer=True)
     every: int = ranged(**COUNT)
     n_min: int = ranged(**COUNT)
@@ -192,7 +195,17 @@ GROUPS = {
 }
 """Each group's schemas by name; an option's YAML names its schema as `<name>_schema` in its defaults."""
 
+@dataclass
+class ExportConfig:
+    """`recipes/config/export.yaml`: a training run (its folder or checkpoint) to one policy file."""
+
+    run: str = MISSING
+    out: str = MISSING
+    encoding: str = one_of("fp32", "fp16", "int8")
+
+
 register(TrainD3QNConfig, "train_d3qn_schema")
+register(ExportConfig, "export_schema")
 for group, schemas in GROUPS.items():
     for name, schema in schemas.items():
         register(schema, f"{name}_schema", group)

@@ -3,7 +3,7 @@
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, Optional
 
 from omegaconf import MISSING
 
@@ -14,11 +14,24 @@ RANDOM_EPISODE_SOURCE = "recipes/config/random_episode.yaml (with its overrides)
 
 
 @dataclass
+class UnseenConfig:
+    """The unseen-room suite (`cleannav.evaluation.suite.UnseenSuite`): how many procedural rooms, the first
+    room's seed (never a training room's) and whether the shipped test world is in it."""
+
+    rooms: int = ranged(**COUNT)
+    first_seed: int = ranged(0, integer=True)
+    with_test: bool = MISSING
+
+
+@dataclass
 class EvaluateConfig:
     """`recipes/config/evaluate.yaml`; `policies` is a list of names or checkpoint paths (one bare name
-    is one policy)."""
+    is one policy); `suite` (unseen, or a folder of world files) evaluates over a suite of rooms instead of
+    `world`."""
 
     world: str = MISSING
+    suite: Optional[str] = None
+    unseen: UnseenConfig = MISSING
     policies: Any = MISSING
     runs: int = ranged(**COUNT)
     max_steps: int = ranged(**COUNT)

@@ -15,8 +15,7 @@ from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from cleannav.checkpoints import CheckpointError
 from cleannav.d3qn.factories import make_env, make_model
-from cleannav.d3qn.network import load_acting_state
-from cleannav.perception import load_perception_model
+from cleannav.d3qn.policy_file import load_robot
 from cleannav.evaluation.oracle import Planner, plan_tour
 from envs import VISIT_RADIUS, CleaningEnv, World
 from envs.robot import ACTIONS, DT, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, TURNS
@@ -137,17 +136,19 @@ class OraclePolicy(BlindPolicy):
 
 
 class CheckpointPolicy:
-    """A trained D3QNI2 acting through the same perception stack it was trained with: greedily, or with a
-    uniformly random action at a rate `epsilon` (the DQN evaluation convention, e.g. 0.05)."""
+    """A trained D3QNI2 (a policy file or a training checkpoint) acting through the same perception stack it
+    was trained with: greedily, or with a uniformly random action at a rate `epsilon` (the DQN evaluation
+    convention, e.g. 0.05)."""
 
     looks = True
     epsilon = 0.0
 
     def __init__(self, path: str | Path, device: str = "cpu") -> None:
-        self.state = load_acting_state(path)
-        self.cfg = OmegaConf.create(self.state["config"])
+        robot = load_robot(path, device)
+        self.weights = robot.actor
+        self.cfg = OmegaConf.create(robot.config)
         self.cfg.device_resolved = device
-        self.fcrno2 = load_perception_model(self.cfg.perception, device)
+        self.fcrno2, self.training = robot.fcrno2, robot.training
         self.path, self.actor = Path(path), None
 
     def make_env(self, world: World, max_steps: int) -> EnvBase:
@@ -156,7 +157,7 @@ class CheckpointPolicy:
             self.actor = make_model(self.cfg, env)
             self.actor(env.reset())
             try:
-                self.actor.load_state_dict(self.state["actor"])
+                self.actor.load_state_dict(self.weights)
             except RuntimeError as err:
                 raise CheckpointError(f"{self.path}: field 'actor' does not fit its config ({err})") from err
         return env
@@ -181,10 +182,10 @@ BUILTIN = {"random": RandomPolicy, "bump_turn": BumpTurnPolicy, "oracle": Oracle
 
 
 def make_policy(spec: str, index: int = 0):
-    """A policy by name (`random`, `bump_turn`, `oracle`) or the path of a D3QNI2 checkpoint."""
+    """A policy by name (`random`, `bump_turn`, `oracle`) or the path of a policy file or D3QNI2 checkpoint."""
     if spec in BUILTIN:
         return BUILTIN[spec]()
     if spec.endswith(".pt") or Path(spec).exists():
         return CheckpointPolicy(spec)
     raise ValueError(f"policies[{index}]: unknown policy {spec!r} (known: {', '.join(BUILTIN)}, "
-                     f"or the path of a D3QNI2 checkpoint ending in .pt)")
+                     f"or the path of a policy file or D3QNI2 checkpoint ending in .pt)")

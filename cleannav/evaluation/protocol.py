@@ -33,7 +33,7 @@ class StuckRule:
     for `steps` steps (`steps=0`: never), so a frozen robot costs seconds, not its whole step cap."""
 
     steps: int = 300
-    distance: float = 0.3
+    distance: float = 1.0
 
 
 OUTCOMES = ("finished", "stuck", "did not finish")
@@ -77,6 +77,21 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
             "finished": outcome == "finished", "outcome": outcome, "sim_seconds": steps * DT,
             "wall_seconds": time.perf_counter() - began, "dirt_visited": total - left, "dirt_total": total,
             "visit_steps": visits, "route": np.array(poses), "bump_xy": np.array(bumps).reshape(-1, 2)}
+
+
+def record_run(spec: str, world: World, steps: int, seed: int = 0):
+    """One run of a camera policy (a policy file or checkpoint) as a TorchRL rollout of at most `steps` steps,
+    pictures included, for a video; it starts as the protocol's run `seed` does."""
+    policy = make_policy(spec)
+    if not policy.looks:
+        raise ValueError(f"video: {spec!r} renders nothing; a video needs a trained robot")
+    env = policy.make_env(world, steps)
+    try:
+        env.set_seed(seed)
+        policy.reset(seed, _base(env))
+        return env.rollout(steps, policy)
+    finally:
+        env.close()
 
 
 def averages(runs: list[dict]) -> dict:
@@ -185,4 +200,4 @@ def coverage_chart(results: dict[str, dict]) -> np.ndarray:
     for name, result in results.items():
         counts = [np.searchsorted(np.array(r["visit_steps"]), grid, side="right") for r in result["runs"]]
         series[name] = (grid, np.mean(counts, axis=0))
-    return line_chart(series, "dirt visited over steps (mean of runs)", "steps", "dirt spots visited")
+    return line_chart(series, "dirt visited over steps (mean of runs)", "steps", "dirt spots visited", integer_y=True)

@@ -28,18 +28,23 @@ def forward_at(model: FCRNO2, rgb: torch.Tensor, precision: str = "fp32") -> dic
 def load_fcrno2(path: str | Path, device: str | torch.device = "cpu") -> FCRNO2:
     """A trained FCRNO2 from its checkpoint, in eval mode; its preset and L come from the file."""
     state = load_checkpoint(path, CHECKPOINT_KIND, ("model_config", "model"))
+    return build_fcrno2(state["model_config"], state["model"], path).to(device).eval()
+
+
+def build_fcrno2(model_config: dict, weights: dict, path: str | Path, field: str = "") -> FCRNO2:
+    """An FCRNO2 from a checkpoint's `model_config` and `model` fields (under `field` in the file `path`)."""
     try:
-        config = dict(state["model_config"])
+        config = dict(model_config)
         for key in ("input_size", "output_size", "tasks"):
             config[key] = tuple(config[key])
         model = FCRNO2(FCRNConfig(**config))
     except (TypeError, KeyError, ValueError) as err:
-        raise CheckpointError(f"{path}: field 'model_config' is not a valid FCRNO2 config ({err})") from err
+        raise CheckpointError(f"{path}: field '{field}model_config' is not a valid FCRNO2 config ({err})") from err
     try:
-        model.load_state_dict(state["model"])
+        model.load_state_dict(weights)
     except RuntimeError as err:
-        raise CheckpointError(f"{path}: field 'model' does not fit its model_config ({err})") from err
-    return model.to(device).eval()
+        raise CheckpointError(f"{path}: field '{field}model' does not fit its model_config ({err})") from err
+    return model.eval()
 
 
 def model_config_dict(model: FCRNO2) -> dict:

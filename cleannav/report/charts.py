@@ -1,54 +1,64 @@
-"""Line charts drawn with OpenCV (no plotting library in the stack): loss curves, coverage curves."""
+"""Line charts drawn with matplotlib (Agg, no screen): loss curves, reward curves, coverage curves, as RGB
+arrays for PNG files and loggers alike."""
 
 from __future__ import annotations
 
 from typing import Mapping, Sequence
 
-import cv2
-import numpy as np
+import matplotlib
+
+matplotlib.use("Agg")
+import matplotlib.pyplot as plt  # noqa: E402  (after the backend is chosen)
+import numpy as np  # noqa: E402
+from matplotlib.ticker import MaxNLocator  # noqa: E402
+
+Series = Mapping[str, tuple[Sequence[float], Sequence[float]]]
 
 
-PALETTE = [(31, 119, 180), (255, 127, 14), (44, 160, 44), (214, 39, 40), (148, 103, 189), (140, 86, 75),
-           (227, 119, 194), (127, 127, 127), (188, 189, 34), (23, 190, 207)]
-"""RGB colours, one per series (the tab10 palette)."""
+def line_chart(series: Series, title: str, xlabel: str, ylabel: str, size: tuple[int, int] = (640, 420),
+               integer_y: bool = False, bands: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None,
+               faint: Sequence[str] = ()) -> np.ndarray:
+    """An RGB uint8 chart (`size` in pixels) of named (x, y) series with a legend; `integer_y` puts y ticks
+    on whole numbers only (counts), `bands` shades a (low, high) range under a series of the same name, the
+    series named in `faint` are drawn thin and pale (raw values under their moving mean)."""
+    dpi = 100
+    figure, axes = plt.subplots(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
+    try:
+        for name, (x, y) in series.items():
+            line, = axes.plot(np.asarray(x, float), np.asarray(y, float), label=name,
+                              linewidth=0.8 if name in faint else 1.8, alpha=0.35 if name in faint else 1.0,
+                              marker="o" if len(x) == 1 else None)
+            if bands and name in bands:
+                low, high = bands[name]
+                axes.fill_between(np.asarray(x, float), low, high, color=line.get_color(), alpha=0.2, linewidth=0)
+        axes.set_title(title, fontsize=11)
+        axes.set_xlabel(xlabel)
+        axes.set_ylabel(ylabel)
+        axes.grid(True, alpha=0.3)
+        if integer_y:
+            axes.yaxis.set_major_locator(MaxNLocator(integer=True))
+        if series:
+            axes.legend(fontsize=8, loc="best")
+        figure.tight_layout()
+        figure.canvas.draw()
+        return np.ascontiguousarray(np.asarray(figure.canvas.buffer_rgba())[..., :3])
+    finally:
+        plt.close(figure)
 
 
-def line_chart(series: Mapping[str, tuple[Sequence[float], Sequence[float]]], title: str, xlabel: str,
-               ylabel: str, size: tuple[int, int] = (640, 420)) -> np.ndarray:
-    """An RGB uint8 chart of named (x, y) series with axes, tick labels and a legend."""
-    width, height = size
-    image = np.full((height, width, 3), 255, np.uint8)
-    left, right, top, bottom = 70, 20, 30, 50
-    xs = np.concatenate([np.asarray(x, float) for x, _ in series.values()] or [np.zeros(1)])
-    ys = np.concatenate([np.asarray(y, float) for _, y in series.values()] or [np.zeros(1)])
-    x0, x1 = float(xs.min()), float(xs.max()) if xs.max() > xs.min() else float(xs.min()) + 1
-    y0, y1 = float(ys.min()), float(ys.max()) if ys.max() > ys.min() else float(ys.min()) + 1
+def moving_average(values: Sequence[float], window: int) -> np.ndarray:
+    """The mean of each value and the `window - 1` before it (fewer at the start)."""
+    values = np.asarray(values, float)
+    if len(values) == 0:
+        return values
+    sums = np.cumsum(np.insert(values, 0, 0.0))
+    counts = np.minimum(np.arange(1, len(values) + 1), window)
+    return (sums[1:] - sums[np.arange(1, len(values) + 1) - counts]) / counts
 
-    def to_px(x: np.ndarray, y: np.ndarray) -> np.ndarray:
-        px = left + (np.asarray(x, float) - x0) / (x1 - x0) * (width - left - right)
-        py = height - bottom - (np.asarray(y, float) - y0) / (y1 - y0) * (height - top - bottom)
-        return np.stack([px, py], axis=1).round().astype(np.int32)
 
-    black, grey, font = (0, 0, 0), (220, 220, 220), cv2.FONT_HERSHEY_SIMPLEX
-    for k in range(5):
-        fx, fy = x0 + (x1 - x0) * k / 4, y0 + (y1 - y0) * k / 4
-        (gx, _), (_, gy) = to_px([fx], [y0])[0], to_px([x0], [fy])[0]
-        cv2.line(image, (gx, top), (gx, height - bottom), grey, 1)
-        cv2.line(image, (left, gy), (width - right, gy), grey, 1)
-        cv2.putText(image, f"{fx:.4g}", (gx - 15, height - bottom + 15), font, 0.35, black, 1, cv2.LINE_AA)
-        cv2.putText(image, f"{fy:.3g}", (5, gy + 4), font, 0.35, black, 1, cv2.LINE_AA)
-    cv2.rectangle(image, (left, top), (width - right, height - bottom), black, 1)
-    for i, (name, (x, y)) in enumerate(series.items()):
-        colour = PALETTE[i % len(PALETTE)]
-        points = to_px(x, y)
-        if len(points) > 1:
-            cv2.polylines(image, [points], False, colour, 2, cv2.LINE_AA)
-        elif len(points) == 1:
-            cv2.circle(image, tuple(points[0]), 3, colour, -1)
-        cv2.line(image, (left + 10, top + 15 + 16 * i), (left + 30, top + 15 + 16 * i), colour, 2)
-        cv2.putText(image, name, (left + 35, top + 19 + 16 * i), font, 0.4, black, 1, cv2.LINE_AA)
-    (title_width, _), _ = cv2.getTextSize(title, font, 0.5, 1)  # right-aligned: the y label holds the top left
-    cv2.putText(image, title, (width - right - title_width, top - 10), font, 0.5, black, 1, cv2.LINE_AA)
-    cv2.putText(image, xlabel, (width // 2 - 40, height - 12), font, 0.45, black, 1, cv2.LINE_AA)
-    cv2.putText(image, ylabel, (5, top - 10), font, 0.4, black, 1, cv2.LINE_AA)
-    return image
+def reward_chart(rewards: Sequence[float], title: str, window: int = 50) -> np.ndarray:
+    """A training reward curve: each episode's reward and its moving mean over `window` episodes (Fig. 10)."""
+    episodes = np.arange(1, len(rewards) + 1)
+    return line_chart({"episode reward": (episodes, rewards),
+                       f"mean of {window}": (episodes, moving_average(rewards, window))},
+                      title, "episode", "reward", faint=("episode reward",))

@@ -1,27 +1,20 @@
-# `make demo`: the whole pipeline on a small budget: a small dataset, a short FCRNO2 `cpu` training, a
-# short D3QNI2 training of configuration #2, then the test protocol for that policy, random, bump_turn
-# and oracle. Each block holds overrides of its stage's recipe YAML (add another with +, e.g.
-# +dataset.width=304); finished stages are reused.
+# `make demo`: the shipped robot (pretrained/cleannav.pt) in the test world by the paper's protocol, beside
+# random, bump_turn and the map-knowing oracle; writes outputs/demo/report.html and report.md (Table II,
+# route maps, dirt visited over steps, the robot's training reward curve, a video). Show another robot:
+#   python recipes/demo.py policy=pretrained/table1_2.pt out=outputs/demo_table1_2
 defaults:
   - demo_schema
   - _self_
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
+policy: pretrained/cleannav.pt             # a policy file (recipes/export.py) or a D3QNI2 training checkpoint
 out: outputs/demo
-dataset: {frames: 1500}                    # recipes/config/collect_dataset.yaml
-fcrno2:                                    # recipes/config/train_fcrno2.yaml
-  optim: {epochs: 4, lr: 5.0e-4}
-  logger: {backend: wandb}
-d3qn:                                      # recipes/config/train_d3qn.yaml
-  experiment: table1_2
-  episodes: 60
-  eval: {every: 30}
-  checkpoint: {every: 30}
 evaluate:                                  # recipes/config/evaluate.yaml
   world: test
   runs: 3
-  max_steps: 2000            # short: a run still short of all dirt here "did not finish"
+  max_steps: 10000                         # the unseen suite's cap (bump_turn needs about 5,600); the stuck rule ends a frozen run
+video: {steps: 600, every: 2, fps: 10, scale: 2.0}   # the first run: RGB | depth | dirt | route from above
 
 hydra:
   run:

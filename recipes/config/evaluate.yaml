@@ -1,12 +1,17 @@
 # The paper's test protocol (Table II). Override anything, e.g.
 #   python recipes/evaluate.py world=envs/worlds/test.yaml 'policies=[random,oracle,runs/table1_2/checkpoint.pt]'
+#   python recipes/evaluate.py suite=unseen 'policies=[pretrained/cleannav.pt,bump_turn,random]' max_steps=10000
 world: test                           # a shipped world name or the path of any world file
+suite: null                           # unseen (the rooms below and the test world) or a folder of world files:
+                                      #   the protocol in every room, beside the oracle, and summary.json
+unseen: {rooms: 20, first_seed: 1000000, with_test: true}   # training rooms' seeds are below 1,000,000
 policies: [random, bump_turn, oracle] # names, or paths of trained D3QNI2 checkpoints (.pt)
 runs: 3
 max_steps: 100000                     # a run still short of all dirt here "did not finish"
 seed: 0
 stuck_steps: 300                      # a run ends as "stuck" after this many steps within stuck_distance m of one
-stuck_distance: 0.3                   #   point with no dirt visited (0: never)
+stuck_distance: 1.0                   #   point with no dirt visited (0: never); 1 m also catches a robot
+                                      #   circling on the spot (0.76 m across at its slowest, hardest turn)
 epsilons: [0.0]                       # trained robots run once per rate: 0 greedy, e.g. [0.0, 0.05] side by side
 progress_bars: true                   # a bar over each run's steps
 out: outputs/evaluate

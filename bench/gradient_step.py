@@ -1,0 +1,77 @@
+"""D3QNI2's gradient step at configuration #2's batch (32): where its time goes, and what `torch.compile`
+and bf16 autocast make of the Q-network's forward and backward, timed here in one process against eager fp32.
+
+The recipe keeps the eager fp32 step unless a variant here is faster with the same arithmetic.
+
+    python bench/gradient_step.py [--batch 32] [--repeats 20] [--json]
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+
+import torch
+
+from modules.d3qn import D3QNI2, VIEWS
+
+
+def timed(fn, repeats: int) -> float:
+    """ms a call, after two warm-up calls (the first compiles)."""
+    fn()
+    fn()
+    began = time.perf_counter()
+    for _ in range(repeats):
+        fn()
+    return (time.perf_counter() - began) / repeats * 1e3
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--batch", type=int, default=32)
+    parser.add_argument("--repeats", type=int, default=20)
+    parser.add_argument("--json", action="store_true", help="print one JSON object")
+    args = parser.parse_args()
+    torch.manual_seed(0)
+    qnet = D3QNI2(["depth", "dirt"])
+    stacks = [torch.randint(0, 256, (args.batch, *VIEWS[v].shape()), dtype=torch.uint8) for v in ("depth", "dirt")]
+
+    def step(model, precision: str = "fp32"):
+        def run() -> None:
+            qnet.zero_grad(set_to_none=True)
+            with torch.autocast("cpu", torch.bfloat16, enabled=precision == "bf16"):
+                out = model(*stacks)
+            out.float().sum().backward()
+        return run
+
+    def forward(model):
+        def run() -> None:
+            with torch.no_grad():
+                model(*stacks)
+        return run
+
+    compiled = torch.compile(qnet)
+    began = time.perf_counter()
+    step(compiled)()
+    compile_seconds = time.perf_counter() - began
+    ms = {"eager fp32 forward (no grad)": timed(forward(qnet), args.repeats),
+          "compiled fp32 forward (no grad)": timed(forward(compiled), args.repeats),
+          "eager fp32 forward+backward": timed(step(qnet), args.repeats),
+          "compiled fp32 forward+backward": timed(step(compiled), args.repeats),
+          "eager bf16 autocast forward+backward": timed(step(qnet, "bf16"), args.repeats)}
+    result = {"batch": args.batch, "threads": torch.get_num_threads(), "compile_seconds": compile_seconds,
+              "ms": ms, "compiled_ratio": ms["eager fp32 forward+backward"] / ms["compiled fp32 forward+backward"],
+              "bf16_ratio": ms["eager fp32 forward+backward"] / ms["eager bf16 autocast forward+backward"]}
+    if args.json:
+        print(json.dumps(result))
+        return
+    for name, value in ms.items():
+        print(f"{name}: {value:.2f} ms")
+    print(f"compile: {compile_seconds:.1f} s; forward+backward speed-up: compiled x{result['compiled_ratio']:.2f}, "
+          f"bf16 autocast x{result['bf16_ratio']:.2f} (against eager fp32, batch {args.batch}, "
+          f"{result['threads']} threads)")
+
+
+if __name__ == "__main__":
+    main()

@@ -1,0 +1,141 @@
+"""A trained robot as one self-contained file: the D3QNI2 weights, the FCRNO2 weights it perceives with, its
+config, a format version and its training summary; no optimizer, target network or replay. Evaluation and
+the demo load these files and D3QNI2 training checkpoints alike (`load_robot`), so a robot moved to another
+folder or machine still acts.
+
+Weights are stored in one of `ENCODINGS`: fp32, fp16, or int8 (the large linear layers as int8 with one fp32
+scale per output row, the rest fp16), each turned back into fp32 on loading. The int8 encoding is written
+here because TorchRL and torch.ao's quantized modules do not load through `torch.load(weights_only=True)`.
+"""
+
+from __future__ import annotations
+
+import datetime
+import subprocess
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+import torch
+
+from cleannav.checkpoints import CheckpointError, load_checkpoint, require, save_checkpoint
+from cleannav.d3qn.network import ACTING_FIELDS, CHECKPOINT_KIND
+from cleannav.fcrno2.network import build_fcrno2, load_fcrno2, model_config_dict
+
+POLICY_KIND = "cleannav_policy"
+FORMAT_VERSION = 1
+ENCODINGS = ("fp32", "fp16", "int8")
+INT8_MIN_ELEMENTS = 1 << 20
+"""With `int8`, 2-D weights of at least this many elements (D3QNI2's 8,320 x 512 dueling layers) go to int8."""
+REQUIRED = ("format_version", "encoding", "config", "actor", "fcrno2", "training.summary", "training.rewards")
+
+
+@dataclass
+class Robot:
+    """What acting needs: the training config (plain data), the actor's fp32 weights and the FCRNO2 (None for
+    ground-truth perception); and the training record (`training_record`) for reports."""
+
+    config: dict
+    actor: dict
+    fcrno2: torch.nn.Module | None
+    training: dict
+
+
+def encode(weights: dict[str, torch.Tensor], encoding: str) -> dict:
+    """A state dict in `encoding` (see the module docstring)."""
+    if encoding not in ENCODINGS:
+        raise ValueError(f"weights: expected one of {', '.join(ENCODINGS)}, got {encoding!r}")
+    out: dict = {}
+    for name, tensor in weights.items():
+        if not tensor.is_floating_point() or encoding == "fp32":
+            out[name] = tensor.clone()
+        elif encoding == "int8" and tensor.ndim == 2 and tensor.numel() >= INT8_MIN_ELEMENTS:
+            scale = tensor.abs().amax(dim=1).clamp_min(1e-12) / 127.0
+            out[name] = {"int8": (tensor / scale[:, None]).round().clamp(-127, 127).to(torch.int8), "scale": scale}
+        else:
+            out[name] = tensor.to(torch.float16)
+    return out
+
+
+def decode(weights: dict) -> dict[str, torch.Tensor]:
+    """An encoded state dict back in fp32."""
+    out = {}
+    for name, value in weights.items():
+        if isinstance(value, dict):
+            value = value["int8"].float() * value["scale"].float()[:, None]
+        out[name] = value.float() if value.is_floating_point() else value
+    return out
+
+
+def training_summary(history: list[dict], config: dict) -> dict:
+    """Episodes, frames, minutes and the reward's start and end (means of the first/last 50 episodes)."""
+    rewards = [float(h["reward"]) for h in history]
+    last = history[-1] if history else {}
+    return {"episodes": len(history), "frames": int(last.get("frames", 0)), "updates": int(last.get("updates", 0)),
+            "minutes": float(last.get("minutes", float("nan"))), "seed": config.get("seed"),
+            "experiment": config.get("logger", {}).get("name"),
+            "reward_first_50": float(np.mean(rewards[:50])) if rewards else float("nan"),
+            "reward_last_50": float(np.mean(rewards[-50:])) if rewards else float("nan")}
+
+
+def training_record(history: list[dict], config: dict) -> dict:
+    """What a policy file keeps of its training: the summary and every episode's reward (the curve)."""
+    return {"summary": training_summary(history, config), "rewards": [float(h["reward"]) for h in history]}
+
+
+def _commit() -> str | None:
+    try:
+        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
+                              cwd=Path(__file__).parent, check=True).stdout.strip() or None
+    except (OSError, subprocess.CalledProcessError):
+        return None
+
+
+def export_policy(run: str | Path, out: str | Path, encoding: str = "fp16") -> Path:
+    """Write the policy file of a D3QNI2 training run (its folder or its checkpoint.pt) to `out`; the FCRNO2
+    is read from the path its config names."""
+    source = Path(run) / "checkpoint.pt" if Path(run).is_dir() else Path(run)
+    state = load_checkpoint(source, CHECKPOINT_KIND, ("actor", "history", *(f"config.{k}" for k in ACTING_FIELDS)))
+    config = state["config"]
+    fcrno2 = None
+    if config["perception"]["name"] == "fcrno2":
+        model = load_fcrno2(config["perception"]["checkpoint"])
+        fcrno2 = {"model_config": model_config_dict(model), "model": encode(model.state_dict(), encoding)}
+    return save_checkpoint(out, {
+        "kind": POLICY_KIND, "format_version": FORMAT_VERSION, "encoding": encoding, "config": config,
+        "actor": encode(state["actor"], encoding), "fcrno2": fcrno2,
+        "training": training_record(state["history"], config),
+        "provenance": {"exported_from": str(source.resolve()), "commit": _commit(),
+                       "exported_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")},
+    })
+
+
+def check_policy_file(path: str | Path, state: dict) -> None:
+    """A loaded policy file's format version and fields (errors name the file and the field)."""
+    if state.get("format_version") != FORMAT_VERSION:
+        raise CheckpointError(f"{path}: field 'format_version' is {state.get('format_version')!r}; this CleanNav "
+                              f"reads format {FORMAT_VERSION} (export the run again with recipes/export.py)")
+    require(path, state, REQUIRED + tuple(f"config.{k}" for k in ACTING_FIELDS))
+    if state["encoding"] not in ENCODINGS:
+        raise CheckpointError(f"{path}: field 'encoding' is {state['encoding']!r}, expected one of {ENCODINGS}")
+
+
+def load_robot(path: str | Path, device: str | torch.device = "cpu") -> Robot:
+    """A robot from a policy file (everything inside) or a D3QNI2 training checkpoint (its FCRNO2 read from
+    the path its config names)."""
+    state = load_checkpoint(path, (POLICY_KIND, CHECKPOINT_KIND))
+    acting = tuple(f"config.{k}" for k in ACTING_FIELDS)
+    if state["kind"] == CHECKPOINT_KIND:
+        require(path, state, ("actor", *acting, "history"))
+        perception = state["config"]["perception"]
+        fcrno2 = load_fcrno2(perception["checkpoint"], device) if perception["name"] == "fcrno2" else None
+        return Robot(state["config"], state["actor"], fcrno2, training_record(state["history"], state["config"]))
+    check_policy_file(path, state)
+    fcrno2 = None
+    if state["config"]["perception"]["name"] == "fcrno2":
+        if not isinstance(state["fcrno2"], dict) or "model" not in state["fcrno2"]:
+            raise CheckpointError(f"{path}: field 'fcrno2' holds no FCRNO2 weights, but config.perception.name is "
+                                  f"'fcrno2'")
+        fcrno2 = build_fcrno2(state["fcrno2"]["model_config"], decode(state["fcrno2"]["model"]), path,
+                              "fcrno2.").to(device)
+    return Robot(state["config"], decode(state["actor"]), fcrno2, state["training"])

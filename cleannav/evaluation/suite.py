@@ -1,0 +1,138 @@
+"""The unseen-room benchmark: the test protocol over a suite of rooms (procedural rooms that training never
+uses, and the shipped test world), each policy beside the map-knowing oracle in the same room.
+
+Per room it writes what `evaluate` writes (under `rooms/<room>/`); over the suite, `summary.json` with each
+policy's finished fraction, median steps / oracle steps and median bump events per run, `rooms.json` with
+every room's rows, and one picture per policy with its first run's route map in every room.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import dataclass
+from pathlib import Path
+
+import cv2
+import numpy as np
+
+from cleannav.evaluation.protocol import StuckRule, evaluate
+from cleannav.files import atomic_write_bytes, read_png, save_png
+from envs import World, load_world
+from envs.layouts import TRAINING_ROOM_SEEDS
+from envs.procedural import generate_room
+
+
+@dataclass(frozen=True)
+class UnseenSuite:
+    """`rooms` procedural rooms of seeds `first_seed`, `first_seed + 1`, ... (at or above
+    `TRAINING_ROOM_SEEDS`, so never a training room), then the shipped `test` world when `with_test`."""
+
+    rooms: int = 20
+    first_seed: int = TRAINING_ROOM_SEEDS
+    with_test: bool = True
+
+    def worlds(self) -> list[World]:
+        if self.first_seed < TRAINING_ROOM_SEEDS:
+            raise ValueError(f"unseen.first_seed: {self.first_seed} is a training room's seed; the unseen suite "
+                             f"starts at {TRAINING_ROOM_SEEDS} or above")
+        rooms = [generate_room(self.first_seed + k, name=f"unseen_{self.first_seed + k}") for k in range(self.rooms)]
+        return rooms + ([load_world("test")] if self.with_test else [])
+
+
+def suite_worlds(suite: str, unseen: UnseenSuite) -> list[World]:
+    """`unseen` (the fixed suite), or a folder: every world file in it, by name."""
+    if suite == "unseen":
+        return unseen.worlds()
+    folder = Path(suite).expanduser()
+    files = sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")]) if folder.is_dir() else []
+    if not files:
+        raise ValueError(f"suite: expected 'unseen' or a folder of world files, got {suite!r} "
+                         f"({'no .yaml files in it' if folder.is_dir() else 'not a folder'})")
+    return [load_world(f) for f in files]
+
+
+def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, max_steps: int, seed: int = 0,
+                   stuck: StuckRule = StuckRule(), epsilons: tuple[float, ...] = (0.0,), bars: bool = False,
+                   progress=None) -> dict:
+    """Every policy (and the oracle) `runs` times in every room; returns and writes the summary."""
+    specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
+    rooms = {}
+    for world in worlds:
+        report = (lambda name, k, row, room=world.name: progress(f"{room}: {name}", k, row)) if progress else None
+        rooms[world.name] = evaluate(world, specs, runs, out / "rooms" / world.name, max_steps, seed, report,
+                                     stuck, epsilons, bars)
+    table = room_rows(rooms)
+    summary = {"rooms": len(worlds), "runs_per_room": runs, "max_steps": max_steps,
+               "policies": summarize(rooms), "worlds": [w.name for w in worlds]}
+    atomic_write_bytes(out / "rooms.json", json.dumps(table, indent=2).encode())
+    atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=2).encode())
+    atomic_write_bytes(out / "summary.md", summary_table(summary).encode())
+    for policy in summary["policies"]:
+        save_png(out / f"route_maps_{policy}.png", route_grid([rooms[w.name][policy]["runs"][0]["route_map"]
+                                                             for w in worlds], [w.name for w in worlds]))
+    return summary
+
+
+def _oracle_steps(room: dict) -> float:
+    return float(np.mean([r["steps"] for r in room["oracle"]["runs"]]))
+
+
+def room_rows(rooms: dict[str, dict]) -> list[dict]:
+    """One row per room and policy: mean steps of its finished runs, mean bump events, outcomes, the oracle's
+    steps in that room and the ratio."""
+    rows = []
+    for name, room in rooms.items():
+        oracle = _oracle_steps(room)
+        for policy, result in room.items():
+            done = [r["steps"] for r in result["runs"] if r["finished"]]
+            steps = float(np.mean(done)) if done else None
+            rows.append({"room": name, "policy": policy, "steps": steps, "bumps": result["averages"]["bumps"],
+                         "outcomes": [r["outcome"] for r in result["runs"]], "oracle_steps": oracle,
+                         "steps_over_oracle": steps / oracle if steps is not None else None})
+    return rows
+
+
+def summarize(rooms: dict[str, dict]) -> dict:
+    """Per policy over all rooms and runs: the finished fraction, the median of steps / oracle steps (a run
+    that did not finish counts as infinitely long; None when the median run did not finish) and the median
+    bump events per run."""
+    out = {}
+    for policy in next(iter(rooms.values())):
+        ratios, bumps, finished = [], [], []
+        for room in rooms.values():
+            oracle = _oracle_steps(room)
+            for run in room[policy]["runs"]:
+                ratios.append(run["steps"] / oracle if run["finished"] else math.inf)
+                bumps.append(run["bumps"])
+                finished.append(run["finished"])
+        median = float(np.median(ratios))
+        out[policy] = {"finished_fraction": float(np.mean(finished)), "runs": len(finished),
+                       "median_steps_over_oracle": median if math.isfinite(median) else None,
+                       "median_bumps": float(np.median(bumps))}
+    return out
+
+
+def summary_table(summary: dict) -> str:
+    """The suite's summary as Markdown."""
+    lines = [f"{summary['rooms']} rooms, {summary['runs_per_room']} runs each, capped at {summary['max_steps']:,} "
+             f"steps.", "", "| policy | finished | median steps / oracle | median bump events a run |",
+             "|---|---|---|---|"]
+    for policy, s in summary["policies"].items():
+        ratio = f"{s['median_steps_over_oracle']:.2f}" if s["median_steps_over_oracle"] is not None else "did not finish"
+        lines.append(f"| {policy} | {s['finished_fraction']:.0%} of {s['runs']} | {ratio} | {s['median_bumps']:g} |")
+    return "\n".join(lines) + "\n"
+
+
+def route_grid(pictures: list[str], labels: list[str], tile: int = 260, columns: int = 6) -> np.ndarray:
+    """Route maps side by side, `columns` a row, each `tile` pixels square under its label, on white."""
+    band = 22
+    rows = math.ceil(len(pictures) / columns)
+    grid = np.full((rows * (tile + band), min(columns, len(pictures)) * tile, 3), 255, np.uint8)
+    for k, (picture, label) in enumerate(zip(pictures, labels)):
+        r, c = divmod(k, columns)
+        top, left = r * (tile + band), c * tile
+        cv2.putText(grid, label, (left + 6, top + 16), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
+        grid[top + band:top + band + tile, left:left + tile] = cv2.resize(read_png(picture), (tile, tile),
+                                                                          interpolation=cv2.INTER_AREA)
+    return grid

@@ -1,0 +1,115 @@
+"""Self-contained policy files: the export round trip (train tiny, export, act from another folder with the
+training files gone), the weight encodings against hand computation, and each bad file's error."""
+
+from __future__ import annotations
+
+import shutil
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+import torch
+
+from cleannav.checkpoints import CheckpointError, save_checkpoint
+from cleannav.d3qn.policy_file import (FORMAT_VERSION, INT8_MIN_ELEMENTS, POLICY_KIND, decode, encode, export_policy,
+                                       load_robot)
+from cleannav.evaluation.policies import make_policy
+from envs import load_world
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def q_values(policy, world) -> torch.Tensor:
+    env = policy.make_env(world, 10)
+    try:
+        td = env.reset()
+        return policy.actor(td)["action_value"].detach()
+    finally:
+        env.close()
+
+
+def test_export_then_act_from_another_folder_with_the_training_files_gone(trained_run, tmp_path):
+    world = load_world(trained_run / "tiny.yaml")
+    torch.manual_seed(0)
+    expected = q_values(make_policy(str(trained_run / "d3qn" / "checkpoint.pt")), world)
+    exported = {e: export_policy(trained_run / "d3qn", tmp_path / f"robot_{e}.pt", e) for e in ("fp32", "int8")}
+    elsewhere = tmp_path / "elsewhere"
+    elsewhere.mkdir()
+    shutil.copy(trained_run / "tiny.yaml", elsewhere / "tiny.yaml")
+    for encoding, path in exported.items():
+        shutil.move(path, elsewhere / path.name)
+    hidden = trained_run.with_name(trained_run.name + "_hidden")
+    trained_run.rename(hidden)  # neither the training checkpoint nor its FCRNO2 is where the config says
+    try:
+        torch.manual_seed(0)
+        assert torch.equal(q_values(make_policy(str(elsewhere / "robot_fp32.pt")), world), expected)
+        torch.manual_seed(0)
+        close = q_values(make_policy(str(elsewhere / "robot_int8.pt")), world)
+        assert torch.allclose(close, expected, rtol=0.05, atol=0.05 * float(expected.abs().max()))
+        robot = load_robot(elsewhere / "robot_int8.pt")
+        assert robot.training["summary"]["episodes"] == 2 and len(robot.training["rewards"]) == 2
+        assert "optimizer" not in torch.load(elsewhere / "robot_int8.pt", weights_only=True)
+        done = subprocess.run([sys.executable, str(ROOT / "recipes" / "evaluate.py"), "world=tiny.yaml",
+                               "policies=[robot_int8.pt,random]", "runs=1", "max_steps=15", "out=eval",
+                               "progress_bars=false"], cwd=elsewhere, capture_output=True, text=True, timeout=300)
+        assert done.returncode == 0, done.stderr[-2000:]
+        assert "| robot_int8 |" in done.stdout and (elsewhere / "eval" / "results.json").exists()
+    finally:
+        hidden.rename(trained_run)
+
+
+def test_encodings_against_hand_computation():
+    weight = torch.zeros(1024, INT8_MIN_ELEMENTS // 1024)
+    weight[0, :3] = torch.tensor([1.27, -0.635, 0.004])   # row scale 1.27 / 127 = 0.01
+    small = torch.tensor([0.1, -0.3])
+    weights = {"big": weight, "small": small, "steps": torch.tensor(7)}
+    int8 = encode(weights, "int8")
+    assert int8["big"]["int8"].dtype == torch.int8 and int8["small"].dtype == torch.float16
+    assert int8["big"]["int8"][0, :3].tolist() == [127, -64, 0]   # -63.5 rounds to even; 0.4 to 0
+    back = decode(int8)
+    assert back["big"][0, :3].tolist() == pytest.approx([1.27, -0.64, 0.0], abs=1e-6)
+    assert back["small"].dtype == torch.float32 and back["small"].tolist() == pytest.approx([0.1, -0.3], abs=2e-4)
+    assert back["steps"].item() == 7
+    assert torch.equal(decode(encode(weights, "fp32"))["big"], weight)
+    with pytest.raises(ValueError, match="weights: expected one of fp32, fp16, int8, got 'int4'"):
+        encode(weights, "int4")
+
+
+def test_export_recipe_writes_a_small_file(trained_run, tmp_path):
+    done = subprocess.run([sys.executable, "recipes/export.py", f"run={trained_run / 'd3qn'}",
+                           f"out={tmp_path / 'robot.pt'}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    assert "(int8); trained 2 episodes" in done.stdout
+    assert (tmp_path / "robot.pt").stat().st_size < (trained_run / "d3qn" / "checkpoint.pt").stat().st_size / 3
+
+
+@pytest.fixture
+def policy_state(trained_run, tmp_path) -> dict:
+    return torch.load(export_policy(trained_run / "d3qn", tmp_path / "good.pt", "fp16"), weights_only=True)
+
+
+@pytest.mark.parametrize("change, message", [
+    (lambda s: s.update(format_version=FORMAT_VERSION + 1),
+     rf"bad\.pt: field 'format_version' is {FORMAT_VERSION + 1}; this CleanNav reads format {FORMAT_VERSION}"),
+    (lambda s: s.pop("fcrno2"), r"bad\.pt: field 'fcrno2' is missing"),
+    (lambda s: s["config"]["model"].pop("views"), r"bad\.pt: field 'config\.model\.views' is missing"),
+    (lambda s: s.update(encoding="int4"), r"bad\.pt: field 'encoding' is 'int4'"),
+    (lambda s: s.update(fcrno2=None), r"bad\.pt: field 'fcrno2' holds no FCRNO2 weights"),
+    (lambda s: s.update(kind="fcrno2"), r"bad\.pt: kind is 'fcrno2', expected a 'cleannav_policy' or 'd3qni2'"),
+    (lambda s: s["fcrno2"]["model"].pop(next(iter(s["fcrno2"]["model"]))),
+     r"bad\.pt: field 'fcrno2\.model' does not fit its model_config"),
+])
+def test_a_bad_policy_file_names_the_file_and_the_field(policy_state, tmp_path, change, message):
+    change(policy_state)
+    bad = save_checkpoint(tmp_path / "bad.pt", policy_state)
+    with pytest.raises(CheckpointError, match=message):
+        load_robot(bad)
+
+
+def test_a_truncated_policy_file_is_clear(trained_run, tmp_path):
+    good = export_policy(trained_run / "d3qn", tmp_path / "good.pt")
+    (tmp_path / "cut.pt").write_bytes(good.read_bytes()[: good.stat().st_size // 2])
+    with pytest.raises(CheckpointError, match=r"cut\.pt: not a readable checkpoint \(truncated"):
+        load_robot(tmp_path / "cut.pt")
+    assert POLICY_KIND == torch.load(good, weights_only=True)["kind"]

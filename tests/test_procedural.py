@@ -1,0 +1,121 @@
+"""Procedural rooms: every room of 200 seeds valid by search, one room per seed, the oracle finishing a
+sample, world files written and read back, `layout=procedural` training rooms, and the unseen-room suite."""
+
+from __future__ import annotations
+
+import json
+import math
+import subprocess
+import sys
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cleannav.evaluation.protocol import evaluate
+from cleannav.evaluation.suite import UnseenSuite, suite_worlds, summarize
+from envs import CleaningEnv, LayoutSchedule, load_world
+from envs.geometry import FreeSpace
+from envs.layouts import TRAINING_ROOM_SEEDS
+from envs.procedural import PASSAGE, RoomSpec, generate_room
+from envs.world import FLOOR_COLOR, ROBOT_RADIUS, VISIT_RADIUS, Box, Cylinder, Prism, parse_world, save_world, \
+    world_to_dict
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_every_room_of_200_seeds_is_valid_by_search():
+    spec, shapes = RoomSpec(), set()
+    for seed in range(200):
+        room = generate_room(seed)
+        assert spec.size[0] <= room.size <= spec.size[1] and room.size / room.tile == round(room.size / room.tile)
+        assert spec.obstacles[0] <= len(room.obstacles) <= spec.obstacles[1]
+        assert spec.dirt[0] <= len(room.dirt) <= spec.dirt[1]
+        shapes |= {type(o) for o in room.obstacles}
+        wide = FreeSpace(room, PASSAGE / 2)   # through passages PASSAGE wide, from the start
+        assert all(wide.can_reach(x, y) for x, y in room.dirt_centers), seed
+        robot = FreeSpace(room, ROBOT_RADIUS)
+        assert all(robot.can_visit(x, y, VISIT_RADIUS) for x, y in room.dirt_centers), seed
+        parse_world(world_to_dict(room), source=f"room {seed}")   # the world file's own checks
+    assert shapes == {Box, Cylinder, Prism}
+
+
+def test_one_room_per_seed_and_rooms_differ():
+    assert generate_room(7) == generate_room(7)
+    a, b = generate_room(7), generate_room(8)
+    assert (a.size, a.obstacles, a.dirt, a.floor_color) != (b.size, b.obstacles, b.dirt, b.floor_color)
+    assert len({generate_room(s).wall_color for s in range(5)}) == 5 and load_world("test").floor_color == FLOOR_COLOR
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_the_oracle_finishes_a_generated_room(seed, tmp_path):
+    room = generate_room(seed)
+    run = evaluate(room, ["oracle"], 1, tmp_path, max_steps=20_000)["oracle"]["runs"][0]
+    assert run["finished"] and run["dirt_visited"] == len(room.dirt)
+
+
+def test_a_room_written_as_a_world_file_reads_back_equal(tmp_path):
+    room = generate_room(11)
+    path = save_world(room, tmp_path / "room.yaml")
+    back = load_world(path)
+    assert (back.size, back.obstacles, back.dirt, back.start, back.wall_color, back.floor_color) == \
+        (room.size, room.obstacles, room.dirt, room.start, room.wall_color, room.floor_color)
+
+
+def test_layout_procedural_trains_in_a_new_room_every_k_episodes_and_resumes_it():
+    env = CleaningEnv("train", layout=LayoutSchedule(kind="procedural", warmup=1, every=2), seed=3, max_steps=5)
+    try:
+        names, floors = [], []
+        for _ in range(5):
+            td = env.reset()
+            names.append(env.world.name)
+            floors.append(td["pixels"][-1, 80].clone())   # the floor just ahead, bottom row
+        assert names[0] == "train" and names[1] == names[2] != names[3] == names[4]
+        assert not np.array_equal(floors[0].numpy(), floors[1].numpy())
+        state = env.resume_state()
+        again = CleaningEnv("train", layout=LayoutSchedule(kind="procedural", warmup=1, every=2), seed=99, max_steps=5)
+        again.load_resume_state(state)
+        again.reset()
+        assert again.world.name == names[4] and again.world.dirt == env.world.dirt
+        again.close()
+    finally:
+        env.close()
+    assert isinstance(state["layout"], int) and 0 <= state["layout"] < TRAINING_ROOM_SEEDS
+
+
+def test_suite_summary_against_hand_computation():
+    def runs(*steps):   # None: did not finish
+        return {"runs": [{"steps": s or 999, "finished": s is not None, "bumps": b, "outcome": "x"}
+                         for s, b in zip(steps, (1, 4))], "averages": {"bumps": 2.5}}
+    rooms = {"a": {"oracle": runs(100, 100), "robot": runs(150, None)},
+             "b": {"oracle": runs(200, 200), "robot": runs(300, 500)}}
+    robot = summarize(rooms)["robot"]
+    # ratios 1.5, inf, 1.5, 2.5: the median of four is the mean of 1.5 and 2.5
+    assert robot["finished_fraction"] == 0.75 and robot["median_steps_over_oracle"] == 2.0
+    assert robot["median_bumps"] == 2.5 and summarize(rooms)["oracle"]["median_steps_over_oracle"] == 1.0
+    rooms["b"]["robot"] = runs(None, None)
+    assert summarize(rooms)["robot"]["median_steps_over_oracle"] is None   # the median run did not finish
+
+
+def test_the_unseen_suite_is_fixed_and_disjoint_from_training_rooms(tmp_path):
+    worlds = UnseenSuite(rooms=2).worlds()
+    assert [w.name for w in worlds] == [f"unseen_{TRAINING_ROOM_SEEDS}", f"unseen_{TRAINING_ROOM_SEEDS + 1}", "test"]
+    with pytest.raises(ValueError, match="unseen.first_seed: 5 is a training room's seed"):
+        UnseenSuite(first_seed=5).worlds()
+    with pytest.raises(ValueError, match="suite: expected 'unseen' or a folder of world files"):
+        suite_worlds(str(tmp_path), UnseenSuite())
+    save_world(generate_room(1), tmp_path / "mine.yaml")
+    assert [w.name for w in suite_worlds(str(tmp_path), UnseenSuite())] == ["room_1"]
+
+
+def test_evaluate_suite_unseen_writes_the_summary(tmp_path):
+    done = subprocess.run([sys.executable, "recipes/evaluate.py", "suite=unseen", "unseen.rooms=1",
+                           "unseen.with_test=false", "policies=[random]", "runs=1", "max_steps=60",
+                           f"out={tmp_path}", "progress_bars=false"], cwd=ROOT, capture_output=True, text=True,
+                          timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    summary = json.loads((tmp_path / "summary.json").read_text())
+    assert summary["rooms"] == 1 and set(summary["policies"]) == {"random", "oracle"}
+    assert 0 <= summary["policies"]["random"]["finished_fraction"] <= 1
+    assert (tmp_path / "route_maps_random.png").is_file() and (tmp_path / "rooms.json").is_file()
+    assert math.isfinite(summary["policies"]["oracle"]["median_bumps"])
