@@ -33,7 +33,7 @@ def main(cfg: DictConfig) -> None:
     s = training["summary"]
     notes = (f"The shipped robot `{cfg.policy}` ({s['experiment']}, seed {s['seed']}: {s['episodes']} training "
              f"episodes, {s['frames']:,} frames, {s['minutes']:.0f} min; mean reward of the last 50 episodes "
-             f"{s['reward_last_50']:+.2f}) in the `{evaluation.world}` world, {evaluation.runs} runs capped at "
+             f"{s['reward_last_50']:+.2f}) in the `{evaluation.world}` world, {evaluation.runs} run{'s' * (evaluation.runs != 1)} capped at "
              f"{evaluation.max_steps:,} steps; `pretrained/README.md` is its model card.")
     sections = ("## The robot's first test run\n\nRGB | FCRNO2 depth | FCRNO2 dirt (bottom 60 %) | route from above, "
                 f"one frame in {cfg.video.every} of its first {cfg.video.steps} steps.\n\n![video of the first run](video.gif)\n\n"

@@ -80,7 +80,7 @@ def test_export_recipe_writes_a_small_file(trained_run, tmp_path):
     done = subprocess.run([sys.executable, "recipes/export.py", f"run={trained_run / 'd3qn'}",
                            f"out={tmp_path / 'robot.pt'}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "(int8); trained 2 episodes" in done.stdout
+    assert "(fp16); trained 2 episodes" in done.stdout
     assert (tmp_path / "robot.pt").stat().st_size < (trained_run / "d3qn" / "checkpoint.pt").stat().st_size / 3
 
 

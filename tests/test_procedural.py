@@ -119,3 +119,15 @@ def test_evaluate_suite_unseen_writes_the_summary(tmp_path):
     assert 0 <= summary["policies"]["random"]["finished_fraction"] <= 1
     assert (tmp_path / "route_maps_random.png").is_file() and (tmp_path / "rooms.json").is_file()
     assert math.isfinite(summary["policies"]["oracle"]["median_bumps"])
+
+
+def test_training_in_procedural_rooms_smoke(tmp_path):
+    from hydra import compose, initialize_config_dir
+    from cleannav.d3qn.training import train_d3qn
+    with initialize_config_dir(config_dir=str(ROOT / "recipes" / "config"), version_base=None):
+        cfg = compose("train_d3qn", overrides=["perception=ground_truth", "layout.kind=procedural", "layout.warmup=0",
+                                               "layout.every=1", f"out={tmp_path}", "logger.backend=none",
+                                               "replay.storage=memory", "episodes=3", "random_episodes=1",
+                                               "eval.every=0", "checkpoint.every=1", "max_episode_steps=12"])
+    result = train_d3qn(cfg)
+    assert result["episodes"] == 3 and all(h["length"] <= 12 for h in result["history"])

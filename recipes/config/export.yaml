@@ -9,7 +9,8 @@ defaults:
 
 run: runs/table1_2           # a D3QNI2 training folder (its checkpoint.pt) or checkpoint file
 out: outputs/export/policy.pt # the policy file to write (.pt)
-encoding: int8               # fp32, fp16, or int8 (the two 8,320 x 512 dueling layers as int8, the rest fp16)
+encoding: fp16               # fp32, fp16, or int8 (the two 8,320 x 512 dueling layers as int8, the rest fp16;
+                             #   smaller, but it lost the shipped robot's test-world result: pretrained/README.md)
 
 hydra:
   run:
