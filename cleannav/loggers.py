@@ -33,7 +33,8 @@ def make_logger(backend: str, out: str | Path, name: str, project: str = "cleann
             prune_csv_log(out / "csv", resume_step)
         logger: Logger = CSVLogger(name, log_dir=str(out / "csv"))
     else:
-        run_id = state.get("id") if state else None
+        # torchrl 0.15 keeps the run's id under "local" (earlier releases at the top level)
+        run_id = (state.get("local") or state).get("id") if state else None
         logger = WandbLogger(name, offline=mode == "offline", save_dir=str(out), project=project, id=run_id,
                              log_env_packages=False, config=config or {})
     if state:

@@ -51,3 +51,16 @@ def test_a_full_disk_names_the_file_and_keeps_the_old_one(small_disk, tmp_path, 
         save_checkpoint(path, big)
     assert torch.load(path, weights_only=True)["w"].shape == (10,)
     assert [p.name for p in folder.iterdir()] == ["checkpoint.pt"]
+
+
+def test_a_wandb_run_resumes_as_the_same_run(tmp_path):
+    """A checkpoint's logger state reopens the same offline wandb run (a resumed training logs on to it)."""
+    from cleannav.loggers import make_logger
+    first = make_logger("wandb", tmp_path, "resume_me", mode="offline")
+    first.log_metrics({"train/reward": 1.0}, step=10)
+    state = first.state_dict()
+    first.close()
+    again = make_logger("wandb", tmp_path, "resume_me", mode="offline", state=state, resume_step=10)
+    again.log_metrics({"train/reward": 2.0}, step=20)
+    assert again.experiment.id == first.experiment.id
+    again.close()
