@@ -147,15 +147,13 @@ def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], o
     cfg = stage_config("evaluate", settings)
     results = evaluate(load_world(cfg.world), list(policies.values()), cfg.runs, out, cfg.max_steps, cfg.seed,
                        stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance), epsilons=tuple(cfg.epsilons),
-                       bars=cfg.progress_bars)
-    names = {spec: name for name, spec in policies.items()}
-    named = {names[r["policy"]] + (f" eps={r['epsilon']:g}" if r["epsilon"] else ""): r for r in results.values()}
-    lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(named).rstrip(), ""]
-    lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(named)] if with_paper else [BUMP_DEFINITION, ""]
+                       bars=cfg.progress_bars, names=list(policies))
+    lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(results).rstrip(), ""]
+    lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(results)] if with_paper else [BUMP_DEFINITION, ""]
     lines += ["## Dirt visited over steps", "", "![coverage chart](coverage.png)", "", "## Route maps", ""]
-    for name, result in named.items():
+    for name, result in results.items():
         lines += [" ".join(f"![{name} run {k + 1}]({Path(r['route_map']).relative_to(out)})"
                            for k, r in enumerate(result["runs"])), ""]
     _, page = write_report(out, "\n".join(lines) + "\n" + sections, title)
-    print(table(named))
+    print(table(results))
     return page

@@ -41,7 +41,7 @@ def test_demo_shows_a_shipped_robot(trained_run, tmp_path):
     for name in ("cleannav", "random", "bump_turn", "oracle"):
         assert f"| {name} |" in done.stdout
     page = (out / "report.html").read_text()
-    for picture in ("video.gif", "reward.png", "coverage.png", "routes/robot_run1.png"):   # rows named by file
+    for picture in ("video.gif", "reward.png", "coverage.png", "routes/cleannav_run1.png"):
         assert (out / picture).is_file() and f'src="{picture}"' in page
     assert "<table>" in page and "2 training episodes" in (out / "report.md").read_text()
     from PIL import Image

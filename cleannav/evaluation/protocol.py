@@ -133,11 +133,12 @@ def prepare_out(out: Path) -> None:
 
 def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: int = 100_000, seed: int = 0,
              progress=None, stuck: StuckRule = StuckRule(0), epsilons: tuple[float, ...] = (0.0,),
-             bars: bool = False) -> dict:
+             bars: bool = False, names: list[str] | None = None) -> dict:
     """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure.
 
     A trained checkpoint is run once per exploration rate in `epsilons` (0: greedy; rows `x` and
-    `x eps=0.05`); `stuck` ends frozen runs; `bars` shows a progress bar over each run's steps.
+    `x eps=0.05`); `stuck` ends frozen runs; `bars` shows a progress bar over each run's steps; `names` names
+    the rows (default: `row_names`).
     """
     if isinstance(specs, str) or not specs:
         raise ValueError(f"policies: expected a non-empty list of policies, got {specs!r}")
@@ -146,7 +147,7 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
     policies = [make_policy(spec, i) for i, spec in enumerate(specs)]
     prepare_out(out)
     results: dict[str, dict] = {}
-    for name, spec, policy, epsilon in _variants(row_names(specs), specs, policies, epsilons):
+    for name, spec, policy, epsilon in _variants(names or row_names(specs), specs, policies, epsilons):
         env, rows = policy.make_env(world, max_steps), []
         for k in range(runs):
             env.set_seed(seed + k)
