@@ -67,20 +67,21 @@ def decode(weights: dict) -> dict[str, torch.Tensor]:
     return out
 
 
-def training_summary(history: list[dict], config: dict) -> dict:
-    """Episodes, frames, minutes and the reward's start and end (means of the first/last 50 episodes)."""
+def reward_ends(history: list[dict]) -> dict:
+    """The reward curve's start and end: the mean reward of the first and of the last 50 episodes."""
     rewards = [float(h["reward"]) for h in history]
-    last = history[-1] if history else {}
-    return {"episodes": len(history), "frames": int(last.get("frames", 0)), "updates": int(last.get("updates", 0)),
-            "minutes": float(last.get("minutes", float("nan"))), "seed": config.get("seed"),
-            "experiment": config.get("logger", {}).get("name"),
-            "reward_first_50": float(np.mean(rewards[:50])) if rewards else float("nan"),
+    return {"reward_first_50": float(np.mean(rewards[:50])) if rewards else float("nan"),
             "reward_last_50": float(np.mean(rewards[-50:])) if rewards else float("nan")}
 
 
 def training_record(history: list[dict], config: dict) -> dict:
-    """What a policy file keeps of its training: the summary and every episode's reward (the curve)."""
-    return {"summary": training_summary(history, config), "rewards": [float(h["reward"]) for h in history]}
+    """What a policy file keeps of its training: a summary (episodes, frames, updates, minutes, seed, preset and
+    the reward's start and end) and every episode's reward (the curve)."""
+    last = history[-1] if history else {}
+    summary = {"episodes": len(history), "frames": int(last.get("frames", 0)), "updates": int(last.get("updates", 0)),
+               "minutes": float(last.get("minutes", float("nan"))), "seed": config.get("seed"),
+               "experiment": config.get("logger", {}).get("name"), **reward_ends(history)}
+    return {"summary": summary, "rewards": [float(h["reward"]) for h in history]}
 
 
 def _commit() -> str | None:

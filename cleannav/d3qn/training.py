@@ -22,6 +22,7 @@ from cleannav.checkpoints import CheckpointError, check_same_config, load_checkp
 from cleannav.configs import check_config
 from cleannav.d3qn.config import SOURCE
 from cleannav.d3qn.network import CHECKPOINT_KIND
+from cleannav.d3qn.policy_file import reward_ends
 from cleannav.d3qn.replay import by_worker, time_major
 from cleannav.d3qn.factories import (make_env, make_exploration, make_loss, make_model, make_replay, replay_keys,
                                      store)
@@ -208,12 +209,9 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
 
 def summarize(result: dict) -> dict:
     """Episodes, frames, wall time and the reward curve's start and end (mean of the first/last 50 episodes)."""
-    rewards = [h["reward"] for h in result["history"]]
     return {"episodes": result["episodes"], "frames": result["frames"],
             "wall_minutes_this_run": result["wall_seconds"] / 60,
-            "training_minutes_total": result["total_seconds"] / 60,
-            "reward_first_50": float(np.mean(rewards[:50])) if rewards else float("nan"),
-            "reward_last_50": float(np.mean(rewards[-50:])) if rewards else float("nan")}
+            "training_minutes_total": result["total_seconds"] / 60, **reward_ends(result["history"])}
 
 
 REQUIRED = ("config", "loss", "optimizer", "egreedy", "history", "counters.episodes", "counters.frames",
