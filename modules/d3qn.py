@@ -58,14 +58,18 @@ def _truncated_normal_(module: nn.Module) -> None:
 
 
 class SameConv(nn.Conv2d):
-    """A conv with TensorFlow's SAME padding for any stride: output = ceil(input / stride)."""
+    """A conv with TensorFlow's SAME padding for any stride: output = ceil(input / stride).
+
+    The even part of the padding is the conv's own (no padded copy of the input); only an odd total pads
+    one more row or column at the bottom or right, where TensorFlow puts it.
+    """
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        pads = []
-        for size, k, s in zip(x.shape[-2:][::-1], self.kernel_size[::-1], self.stride[::-1]):
-            total = max((math.ceil(size / s) - 1) * s + k - size, 0)
-            pads += [total // 2, total - total // 2]
-        return super().forward(F.pad(x, pads))
+        pads = [max((math.ceil(size / s) - 1) * s + k - size, 0)
+                for size, k, s in zip(x.shape[-2:], self.kernel_size, self.stride)]
+        if any(total % 2 for total in pads):
+            x = F.pad(x, [0, pads[1] % 2, 0, pads[0] % 2])
+        return F.conv2d(x, self.weight, self.bias, self.stride, [total // 2 for total in pads])
 
 
 class ViewCNN(nn.Module):
@@ -81,7 +85,7 @@ class ViewCNN(nn.Module):
         self.features = 64 * math.ceil(math.ceil(h / 8) / 2) * math.ceil(math.ceil(w / 8) / 2)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net(x.float() / self.scale)
+        return self.net(x.to(torch.float32).div_(self.scale))
 
 
 class DuelingHead(nn.Module):

@@ -12,9 +12,10 @@ import pytest
 import torch
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
-from cleannav.d3qn.policy_file import (FORMAT_VERSION, INT8_MIN_ELEMENTS, POLICY_KIND, decode, encode, export_policy,
-                                       load_robot)
+from cleannav.d3qn.policy_file import export_policy, load_robot
+from cleannav.policy_format import FORMAT_VERSION, INT8_MIN_ELEMENTS, POLICY_KIND, decode, encode
 from cleannav.evaluation.policies import make_policy
+from cleannav.fcrno2.network import load_fcrno2
 from envs import load_world
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -113,3 +114,14 @@ def test_a_truncated_policy_file_is_clear(trained_run, tmp_path):
     with pytest.raises(CheckpointError, match=r"cut\.pt: not a readable checkpoint \(truncated"):
         load_robot(tmp_path / "cut.pt")
     assert POLICY_KIND == torch.load(good, weights_only=True)["kind"]
+
+
+def test_a_policy_file_is_the_perception_of_a_new_training(trained_run, tmp_path):
+    """perception.checkpoint may name a policy file: its FCRNO2, weight for weight (fp32 export), is loaded."""
+    robot = export_policy(trained_run / "d3qn", tmp_path / "robot.pt", "fp32")
+    held, original = load_fcrno2(robot).state_dict(), load_fcrno2(trained_run / "fcrno2" / "checkpoint.pt").state_dict()
+    assert held.keys() == original.keys() and all(torch.equal(held[k], original[k]) for k in held)
+    state = torch.load(robot, weights_only=True)
+    state["fcrno2"] = None
+    with pytest.raises(CheckpointError, match=r"blind\.pt: field 'fcrno2' holds no FCRNO2 weights"):
+        load_fcrno2(save_checkpoint(tmp_path / "blind.pt", state))

@@ -12,6 +12,7 @@ from torchrl.envs.utils import check_env_specs
 import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
 from cleannav.d3qn.factories import make_env
 from cleannav.d3qn.training import env_states, train_d3qn
+from modules.d3qn import SameConv
 from tests.test_d3qn import CONFIG_DIR
 
 WORKERS = ["perception=ground_truth", "collector.workers=2", "collector.frames_per_batch=4", "image.width=32",
@@ -119,3 +120,26 @@ def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, t
     assert frames.written == 90 > 40 == len(frames)
     sample = frames.sample()
     assert sample.shape == (4,) and sample["next", "depth_stack"].shape == (4, 4, 24, 32)
+
+
+@pytest.mark.parametrize("size, kernel, stride", [((128, 160), (10, 14), (8, 8)),   # depth: even totals
+                                                  ((77, 160), (10, 14), (8, 8)),    # dirt: 5 rows, one more below
+                                                  ((10, 20), (4, 4), (2, 2)), ((5, 10), (3, 3), (1, 1))])
+def test_same_conv_is_the_padded_conv_forward_and_backward(size, kernel, stride):
+    """The faster SAME conv (the conv's own padding, one extra row or column padded only when the total is odd)
+    gives the explicitly padded conv's outputs and gradients (TensorFlow: the odd pixel at the bottom/right)."""
+    torch.manual_seed(0)
+    conv = SameConv(4, 8, kernel, stride)
+    x = torch.rand(3, 4, *size, requires_grad=True)
+    pads = []
+    for n, k, s in zip(size[::-1], kernel[::-1], stride[::-1]):
+        total = max((-(-n // s) - 1) * s + k - n, 0)
+        pads += [total // 2, total - total // 2]
+    reference = torch.nn.functional.conv2d(torch.nn.functional.pad(x, pads), conv.weight, conv.bias, stride)
+    out = conv(x)
+    assert out.shape[-2:] == tuple(-(-n // s) for n, s in zip(size, stride))
+    torch.testing.assert_close(out, reference)
+    grads = torch.autograd.grad(out.square().sum(), (x, conv.weight, conv.bias))
+    ref_grads = torch.autograd.grad(reference.square().sum(), (x, conv.weight, conv.bias))
+    for grad, ref in zip(grads, ref_grads):
+        torch.testing.assert_close(grad, ref)

@@ -3,9 +3,7 @@ config, a format version and its training summary; no optimizer, target network 
 the demo load these files and D3QNI2 training checkpoints alike (`load_robot`), so a robot moved to another
 folder or machine still acts.
 
-Weights are stored in one of `ENCODINGS`: fp32, fp16, or int8 (the large linear layers as int8 with one fp32
-scale per output row, the rest fp16), each turned back into fp32 on loading. The int8 encoding is written
-here because TorchRL and torch.ao's quantized modules do not load through `torch.load(weights_only=True)`.
+Weights are stored as `cleannav.policy_format` encodes them (fp32, fp16 or int8).
 """
 
 from __future__ import annotations
@@ -18,15 +16,11 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cleannav.checkpoints import CheckpointError, load_checkpoint, require, save_checkpoint
+from cleannav.checkpoints import load_checkpoint, require, save_checkpoint
 from cleannav.d3qn.network import ACTING_FIELDS, CHECKPOINT_KIND
-from cleannav.fcrno2.network import build_fcrno2, load_fcrno2, model_config_dict
+from cleannav.fcrno2.network import load_fcrno2, model_config_dict, policy_fcrno2
+from cleannav.policy_format import FORMAT_VERSION, POLICY_KIND, check_format, decode, encode
 
-POLICY_KIND = "cleannav_policy"
-FORMAT_VERSION = 1
-ENCODINGS = ("fp32", "fp16", "int8")
-INT8_MIN_ELEMENTS = 1 << 20
-"""With `int8`, 2-D weights of at least this many elements (D3QNI2's 8,320 x 512 dueling layers) go to int8."""
 REQUIRED = ("format_version", "encoding", "config", "actor", "fcrno2", "training.summary", "training.rewards")
 
 
@@ -39,32 +33,6 @@ class Robot:
     actor: dict
     fcrno2: torch.nn.Module | None
     training: dict
-
-
-def encode(weights: dict[str, torch.Tensor], encoding: str) -> dict:
-    """A state dict in `encoding` (see the module docstring)."""
-    if encoding not in ENCODINGS:
-        raise ValueError(f"weights: expected one of {', '.join(ENCODINGS)}, got {encoding!r}")
-    out: dict = {}
-    for name, tensor in weights.items():
-        if not tensor.is_floating_point() or encoding == "fp32":
-            out[name] = tensor.clone()
-        elif encoding == "int8" and tensor.ndim == 2 and tensor.numel() >= INT8_MIN_ELEMENTS:
-            scale = tensor.abs().amax(dim=1).clamp_min(1e-12) / 127.0
-            out[name] = {"int8": (tensor / scale[:, None]).round().clamp(-127, 127).to(torch.int8), "scale": scale}
-        else:
-            out[name] = tensor.to(torch.float16)
-    return out
-
-
-def decode(weights: dict) -> dict[str, torch.Tensor]:
-    """An encoded state dict back in fp32."""
-    out = {}
-    for name, value in weights.items():
-        if isinstance(value, dict):
-            value = value["int8"].float() * value["scale"].float()[:, None]
-        out[name] = value.float() if value.is_floating_point() else value
-    return out
 
 
 def reward_ends(history: list[dict]) -> dict:
@@ -94,7 +62,7 @@ def _commit() -> str | None:
 
 def export_policy(run: str | Path, out: str | Path, encoding: str = "fp16") -> Path:
     """Write the policy file of a D3QNI2 training run (its folder or its checkpoint.pt) to `out`; the FCRNO2
-    is read from the path its config names."""
+    is read from the path its config names (an FCRNO2 checkpoint or another policy file)."""
     source = Path(run) / "checkpoint.pt" if Path(run).is_dir() else Path(run)
     state = load_checkpoint(source, CHECKPOINT_KIND, ("actor", "history", *(f"config.{k}" for k in ACTING_FIELDS)))
     config = state["config"]
@@ -112,13 +80,9 @@ def export_policy(run: str | Path, out: str | Path, encoding: str = "fp16") -> P
 
 
 def check_policy_file(path: str | Path, state: dict) -> None:
-    """A loaded policy file's format version and fields (errors name the file and the field)."""
-    if state.get("format_version") != FORMAT_VERSION:
-        raise CheckpointError(f"{path}: field 'format_version' is {state.get('format_version')!r}; this CleanNav "
-                              f"reads format {FORMAT_VERSION} (export the run again with recipes/export.py)")
+    """A loaded policy file's format version, encoding and fields (errors name the file and the field)."""
+    check_format(path, state)
     require(path, state, REQUIRED + tuple(f"config.{k}" for k in ACTING_FIELDS))
-    if state["encoding"] not in ENCODINGS:
-        raise CheckpointError(f"{path}: field 'encoding' is {state['encoding']!r}, expected one of {ENCODINGS}")
 
 
 def load_robot(path: str | Path, device: str | torch.device = "cpu") -> Robot:
@@ -132,11 +96,5 @@ def load_robot(path: str | Path, device: str | torch.device = "cpu") -> Robot:
         fcrno2 = load_fcrno2(perception["checkpoint"], device) if perception["name"] == "fcrno2" else None
         return Robot(state["config"], state["actor"], fcrno2, training_record(state["history"], state["config"]))
     check_policy_file(path, state)
-    fcrno2 = None
-    if state["config"]["perception"]["name"] == "fcrno2":
-        if not isinstance(state["fcrno2"], dict) or "model" not in state["fcrno2"]:
-            raise CheckpointError(f"{path}: field 'fcrno2' holds no FCRNO2 weights, but config.perception.name is "
-                                  f"'fcrno2'")
-        fcrno2 = build_fcrno2(state["fcrno2"]["model_config"], decode(state["fcrno2"]["model"]), path,
-                              "fcrno2.").to(device)
+    fcrno2 = policy_fcrno2(path, state).to(device) if state["config"]["perception"]["name"] == "fcrno2" else None
     return Robot(state["config"], decode(state["actor"]), fcrno2, state["training"])

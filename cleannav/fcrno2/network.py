@@ -8,7 +8,8 @@ from pathlib import Path
 
 import torch
 
-from cleannav.checkpoints import CheckpointError, load_checkpoint
+from cleannav.checkpoints import CheckpointError, load_checkpoint, require
+from cleannav.policy_format import POLICY_KIND, check_format, decode
 from modules.fcrn import FCRNO2, FCRNConfig
 
 CHECKPOINT_KIND = "fcrno2"
@@ -26,9 +27,24 @@ def forward_at(model: FCRNO2, rgb: torch.Tensor, precision: str = "fp32") -> dic
 
 
 def load_fcrno2(path: str | Path, device: str | torch.device = "cpu") -> FCRNO2:
-    """A trained FCRNO2 from its checkpoint, in eval mode; its preset and L come from the file."""
-    state = load_checkpoint(path, CHECKPOINT_KIND, ("model_config", "model"))
+    """A trained FCRNO2, in eval mode, from its checkpoint or from a policy file (the FCRNO2 that robot
+    perceives with, so a new robot can be trained on a shipped one's perception); its preset and L come from
+    the file."""
+    state = load_checkpoint(path, (CHECKPOINT_KIND, POLICY_KIND))
+    if state["kind"] == POLICY_KIND:
+        check_format(path, state)
+        return policy_fcrno2(path, state).to(device)
+    require(path, state, ("model_config", "model"))
     return build_fcrno2(state["model_config"], state["model"], path).to(device).eval()
+
+
+def policy_fcrno2(path: str | Path, state: dict) -> FCRNO2:
+    """The FCRNO2 held in a loaded policy file's `fcrno2` field, in fp32."""
+    held = state.get("fcrno2")
+    if not isinstance(held, dict) or "model" not in held or "model_config" not in held:
+        raise CheckpointError(f"{path}: field 'fcrno2' holds no FCRNO2 weights (a robot with "
+                              f"{state.get('config', {}).get('perception', {}).get('name')!r} perception)")
+    return build_fcrno2(held["model_config"], decode(held["model"]), path, "fcrno2.")
 
 
 def build_fcrno2(model_config: dict, weights: dict, path: str | Path, field: str = "") -> FCRNO2:

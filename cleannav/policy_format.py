@@ -1,0 +1,56 @@
+"""What a policy file is, for every loader that reads one (FCRNO2 perception and D3QNI2 acting): its kind, its
+format version, and the weight encodings.
+
+Weights are stored in one of `ENCODINGS`: fp32, fp16, or int8 (the large linear layers as int8 with one fp32
+scale per output row, the rest fp16), each turned back into fp32 on loading. The int8 encoding is written
+here because TorchRL and torch.ao's quantized modules do not load through `torch.load(weights_only=True)`.
+"""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import torch
+
+from cleannav.checkpoints import CheckpointError
+
+POLICY_KIND = "cleannav_policy"
+FORMAT_VERSION = 1
+ENCODINGS = ("fp32", "fp16", "int8")
+INT8_MIN_ELEMENTS = 1 << 20
+"""With `int8`, 2-D weights of at least this many elements (D3QNI2's 8,320 x 512 dueling layers) go to int8."""
+
+
+def encode(weights: dict[str, torch.Tensor], encoding: str) -> dict:
+    """A state dict in `encoding` (see the module docstring)."""
+    if encoding not in ENCODINGS:
+        raise ValueError(f"weights: expected one of {', '.join(ENCODINGS)}, got {encoding!r}")
+    out: dict = {}
+    for name, tensor in weights.items():
+        if not tensor.is_floating_point() or encoding == "fp32":
+            out[name] = tensor.clone()
+        elif encoding == "int8" and tensor.ndim == 2 and tensor.numel() >= INT8_MIN_ELEMENTS:
+            scale = tensor.abs().amax(dim=1).clamp_min(1e-12) / 127.0
+            out[name] = {"int8": (tensor / scale[:, None]).round().clamp(-127, 127).to(torch.int8), "scale": scale}
+        else:
+            out[name] = tensor.to(torch.float16)
+    return out
+
+
+def decode(weights: dict) -> dict[str, torch.Tensor]:
+    """An encoded state dict back in fp32."""
+    out = {}
+    for name, value in weights.items():
+        if isinstance(value, dict):
+            value = value["int8"].float() * value["scale"].float()[:, None]
+        out[name] = value.float() if value.is_floating_point() else value
+    return out
+
+
+def check_format(path: str | Path, state: dict) -> None:
+    """A loaded policy file's format version and weight encoding (errors name the file and the field)."""
+    if state.get("format_version") != FORMAT_VERSION:
+        raise CheckpointError(f"{path}: field 'format_version' is {state.get('format_version')!r}; this CleanNav "
+                              f"reads format {FORMAT_VERSION} (export the run again with recipes/export.py)")
+    if state.get("encoding") not in ENCODINGS:
+        raise CheckpointError(f"{path}: field 'encoding' is {state.get('encoding')!r}, expected one of {ENCODINGS}")
