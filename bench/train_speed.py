@@ -7,7 +7,10 @@ FCRNO2 once a step for all of them in bf16, single-frame replay (what train_d3qn
 this process on the same inputs (the render of one env; FCRNO2 and the Q-network per frame at the batch
 of the workers; the gradient step spread over its 16 frames) and given as shares.
 
-    python bench/train_speed.py [--frames 1200] [--workers 8] [--json] [overrides for both runs ...]
+    python bench/train_speed.py [--frames 1200] [--workers 8] [--ray] [--json] [overrides for both runs ...]
+
+`--ray` also runs the fast loop with its workers as Ray remote collectors (`collector.backend=ray`, a local Ray
+of this machine's cores; the distributed extra), each with its own perception chain, beside the local workers.
 """
 
 from __future__ import annotations
@@ -86,6 +89,7 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=1200)
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--workers", type=int, default=None, help="collector.workers of the fast run (default: the recipe's)")
+    parser.add_argument("--ray", action="store_true", help="also time the fast loop on Ray remote collectors")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("overrides", nargs="*", help="train_d3qn overrides for both runs")
     args = parser.parse_args()
@@ -105,6 +109,9 @@ def main() -> None:
         fast = config("fast", *([f"collector.workers={args.workers}"] if args.workers else []))
         baseline = config("baseline", *BASELINE)
         rates = {"baseline": steps_per_second(baseline, args.frames), "fast": steps_per_second(fast, args.frames)}
+        if args.ray:
+            rates["ray"] = steps_per_second(config("ray", *([f"collector.workers={args.workers}"] if args.workers else []),
+                                                   "collector.backend=ray"), args.frames)
         parts = {"baseline": parts_ms(config("parts_baseline", *BASELINE), args.repeats),
                  "fast": parts_ms(config("parts_fast", *([f"collector.workers={args.workers}"] if args.workers else [])),
                                   args.repeats)}
@@ -112,6 +119,7 @@ def main() -> None:
               "ratio": rates["fast"] / rates["baseline"], "projected_minutes_800": FRAMES_800 / rates["fast"] / 60,
               "baseline_projected_minutes_800": FRAMES_800 / rates["baseline"] / 60, "frames": args.frames,
               "workers": fast.collector.workers, "threads": torch.get_num_threads(),
+              **({"ray_steps_per_second": rates["ray"], "ray_vs_local": rates["ray"] / rates["fast"]} if args.ray else {}),
               "parts_ms": parts, "shares": {run: {k: v / sum(p.values()) for k, v in p.items()} for run, p in parts.items()}}
     if args.json:
         print(json.dumps(result))
@@ -123,6 +131,9 @@ def main() -> None:
           f"against {rates['baseline']:.1f} for the one-env eager loop (ratio {result['ratio']:.2f}, target >= 2.5); "
           f"800 episodes ({FRAMES_800:,} frames) projected {result['projected_minutes_800']:.0f} min "
           f"(baseline {result['baseline_projected_minutes_800']:.0f} min)")
+    if args.ray:
+        print(f"the same loop with {result['workers']} Ray remote collectors: {rates['ray']:.1f} env steps/s "
+              f"({result['ray_vs_local']:.2f} of the local workers' rate)")
 
 
 if __name__ == "__main__":

@@ -12,7 +12,7 @@ ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("cleannav", "envs", "modules")
 TRAINING_LOOPS = {"cleannav.fcrno2.training", "cleannav.d3qn.training"}
 SHARED = ("cleannav.files", "cleannav.checkpoints", "cleannav.loggers", "cleannav.configs", "cleannav.device",
-          "cleannav.seeding")
+          "cleannav.seeding", "cleannav.policy_format", "cleannav.sweeps")
 
 
 def module_name(path: Path) -> str:

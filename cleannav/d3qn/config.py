@@ -13,6 +13,7 @@ from typing import Any, Optional
 from omegaconf import MISSING
 
 from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
+from cleannav.d3qn.factories import BACKENDS
 from cleannav.fcrno2.network import PRECISIONS
 from modules.d3qn import HEADS, VIEWS
 
@@ -128,10 +129,24 @@ class OptimConfig:
 
 @dataclass
 class CollectorConfig:
-    """Env steps per collected batch (over all workers) and env worker processes (`ParallelEnv` when > 1)."""
+    """Env steps per collected batch (over all workers) and env workers: local processes (`ParallelEnv` when
+    > 1) or, with `backend=ray`, remote collectors whose policy weights are refreshed every
+    `weight_update_interval` batches (`cleannav.d3qn.factories.make_collector`)."""
 
     frames_per_batch: int = ranged(**COUNT)
     workers: int = ranged(**COUNT)
+    backend: str = one_of(*BACKENDS)
+    weight_update_interval: int = ranged(**COUNT)
+
+
+@dataclass
+class RayConfig:
+    """`ray:` for `collector.backend=ray`: a cluster's address (`auto`, or host:port) or, when null, a local
+    Ray of `num_cpus` (null: every core); the memory each remote collector reserves."""
+
+    address: Optional[str] = None
+    num_cpus: Optional[int] = ranged(1, integer=True, optional=True)
+    memory_gb: float = ranged(**POSITIVE)
 
 
 @dataclass
@@ -178,6 +193,7 @@ class TrainD3QNConfig(RunConfig):
     gamma: float = ranged(0, 1, open_low=True)
     optim: OptimConfig = MISSING
     collector: CollectorConfig = MISSING
+    ray: RayConfig = MISSING
     replay: Any = MISSING
     exploration: ExplorationConfig = MISSING
     target: Any = MISSING

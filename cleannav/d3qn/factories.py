@@ -8,17 +8,18 @@ import shutil
 from pathlib import Path
 
 import torch
-from omegaconf import DictConfig
+from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torchrl.data import (LazyMemmapStorage, LazyTensorStorage, RandomSampler, TensorDictPrioritizedReplayBuffer,
                           TensorDictReplayBuffer)
-from torchrl.envs import ParallelEnv, RewardSum, StepCounter, TransformedEnv
+from torchrl.collectors import Collector
+from torchrl.envs import ExplorationType, ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
 from cleannav.d3qn.replay import FrameStackReplay, time_major
-from cleannav.perception import perception_transforms
+from cleannav.perception import load_perception_model, perception_transforms
 from envs import CleaningEnv, LayoutSchedule, make_reward
 from modules.d3qn import D3QNI2, VIEWS
 
@@ -30,13 +31,14 @@ WORKER_SEED_STRIDE = 1_000_003
 
 
 def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train",
-             world: str | None = None, max_steps: int | None = None, workers: int = 1) -> TransformedEnv:
+             world: str | None = None, max_steps: int | None = None, workers: int = 1,
+             worker: int = 0) -> TransformedEnv:
     """The CleaningEnv of the config with the perception chain on top, then TorchRL's `RewardSum` and
     `StepCounter` for the per-episode reward and length.
 
     `workers` > 1: TorchRL's `ParallelEnv` of that many CleaningEnvs, one process each (their renders run side
     by side, each with its own layout schedule and seed); the chain runs here on the batch of all workers, so
-    FCRNO2 and the Q-network see one batch a step.
+    FCRNO2 and the Q-network see one batch a step. One env is worker `worker` (a remote collector's).
     """
     def cleaning_env(worker: int) -> CleaningEnv:
         ground_truth = cfg.perception.name == "ground_truth"
@@ -49,7 +51,7 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
 
     # ParallelEnv would drop this process to max(1, threads - workers) torch threads; FCRNO2 and the gradient
     # step run here, so it keeps its own (8 workers on 2 cores: 36.4 env steps/s against 27.0 at 1 thread)
-    base = cleaning_env(0) if workers == 1 else ParallelEnv(
+    base = cleaning_env(worker) if workers == 1 else ParallelEnv(
         workers, [functools.partial(cleaning_env, i) for i in range(workers)], num_threads=torch.get_num_threads())
     chain = perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved, (cfg.image.height, cfg.image.width),
                                   cfg.perception.get("precision", "fp32"))
@@ -69,12 +71,19 @@ def make_model(cfg: DictConfig, env: TransformedEnv) -> TensorDictSequential:
 
 
 class RandomWarmup(TensorDictModuleBase):
-    """Acts uniformly at random while `active` (the paper's first 10 episodes), else runs `policy`."""
+    """Acts uniformly at random while `active` (the paper's first 10 episodes), else runs `policy`.
+
+    `active` is a buffer, so remote collectors receive it with the weights (`collector.backend=ray`).
+    """
 
     def __init__(self, policy: TensorDictModuleBase, spec) -> None:
         super().__init__()
-        self.policy, self.action_spec, self.active = policy, spec, True
+        self.policy, self.action_spec = policy, spec
+        self.register_buffer("active", torch.tensor(True))
         self.in_keys, self.out_keys = policy.in_keys, policy.out_keys
+
+    def set_active(self, active: bool) -> None:
+        self.active.fill_(active)
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
         if self.active:
@@ -102,6 +111,66 @@ def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv)
     else:
         raise ValueError(f"target.name: expected 'soft' or 'hard', got {cfg.target.name!r}")
     return loss, updater
+
+
+BACKENDS = ("local", "ray")
+RAY_EXTRA = "pip install -e '.[distributed]'"
+
+
+def make_collector(cfg: DictConfig, env: TransformedEnv | None, policy: TensorDictModuleBase, device: torch.device,
+                   total_frames: int):
+    """TorchRL's `Collector` over the local env (one, or a `ParallelEnv` of workers), or with
+    `collector.backend=ray` TorchRL's `RayCollector`: `collector.workers` remote collectors on a Ray cluster
+    (`ray.address`: `auto` or an address joins one; null starts a local one of `ray.num_cpus`), each a
+    CleaningEnv with its own perception chain (worker i seeded as the local worker i), acting with a copy of
+    `policy` whose weights the learner sends with `update_weights`. Synchronous: a batch stacks one rollout per
+    remote collector, (workers, steps) as a `ParallelEnv` gives it.
+    """
+    if cfg.collector.backend == "local":
+        return Collector(env, policy, frames_per_batch=cfg.collector.frames_per_batch, total_frames=total_frames,
+                         device=device, exploration_type=ExplorationType.RANDOM, auto_register_policy_transforms=True)
+    if cfg.collector.backend != "ray":
+        raise ValueError(f"collector.backend: expected one of {', '.join(BACKENDS)}, got {cfg.collector.backend!r}")
+    try:
+        from torchrl.collectors.distributed import RayCollector
+        import ray  # noqa: F401  (RayCollector imports it only when it starts)
+    except ImportError as err:
+        raise ImportError(f"collector.backend=ray needs Ray: {RAY_EXTRA} ({err})") from err
+    plain = _portable(OmegaConf.to_container(cfg, resolve=True))
+    init = {"address": cfg.ray.address} if cfg.ray.address else {"num_cpus": cfg.ray.num_cpus}
+    # RayCollector stops once total_frames are collected and has no "-1: never" as Collector does
+    total = total_frames if total_frames >= 0 else float("inf")
+    envs = [functools.partial(remote_env, plain, i) for i in range(cfg.collector.workers)]
+    collector = RayCollector(envs, policy, frames_per_batch=cfg.collector.frames_per_batch, total_frames=total,
+                             sync=True, collector_class=Collector,
+                             collector_kwargs={"exploration_type": ExplorationType.RANDOM},
+                             ray_init_config={**init, "ignore_reinit_error": True, "log_to_driver": False},
+                             remote_configs={"num_cpus": 1, "memory": cfg.ray.memory_gb * 1024 ** 3})
+    collector.update_policy_weights_(policy)  # weight sync starts from the learner's policy
+    return collector
+
+
+def update_weights(cfg: DictConfig, collector, policy: TensorDictModuleBase, batches: int) -> None:
+    """Send the learner's policy weights (and buffers: epsilon, the warm-up flag) to the remote collectors every
+    `collector.weight_update_interval` batches (TorchRL's weight sync); a local collector shares them already."""
+    if cfg.collector.backend == "ray" and batches % cfg.collector.weight_update_interval == 0:
+        collector.update_policy_weights_(policy)
+
+
+def remote_env(plain: dict, worker: int) -> TransformedEnv:
+    """A remote collector's env: worker `worker` of the config (plain data), its FCRNO2 loaded where it runs."""
+    cfg = OmegaConf.create(plain)
+    return make_env(cfg, load_perception_model(cfg.perception, cfg.device_resolved), worker=worker)
+
+
+def _portable(plain: dict) -> dict:
+    """The config with the files it names made absolute, for processes that start in another folder."""
+    checkpoint = plain["perception"].get("checkpoint")
+    if checkpoint:
+        plain["perception"]["checkpoint"] = str(Path(checkpoint).resolve())
+    if Path(plain["world"]).is_file():
+        plain["world"] = str(Path(plain["world"]).resolve())
+    return plain
 
 
 def make_replay(cfg: DictConfig, out: Path) -> FrameStackReplay | TensorDictReplayBuffer:

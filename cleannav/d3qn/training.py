@@ -14,7 +14,6 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
-from torchrl.collectors import Collector
 from torchrl.envs import ExplorationType, TransformedEnv, set_exploration_type
 from tqdm import tqdm
 
@@ -24,8 +23,8 @@ from cleannav.d3qn.config import SOURCE
 from cleannav.d3qn.network import CHECKPOINT_KIND
 from cleannav.d3qn.policy_file import reward_ends
 from cleannav.d3qn.replay import by_worker, time_major
-from cleannav.d3qn.factories import (make_env, make_exploration, make_loss, make_model, make_replay, replay_keys,
-                                     store)
+from cleannav.d3qn.factories import (make_collector, make_env, make_exploration, make_loss, make_model, make_replay,
+                                     replay_keys, store, update_weights)
 from cleannav.device import pick_device, set_threads
 from cleannav.seeding import rng_states, seed_everything, set_rng_states
 from cleannav.files import atomic_write_dir
@@ -52,8 +51,10 @@ def episode_records(batch: TensorDictBase) -> list[dict]:
     return [{field: values[i] for field, values in columns.items()} for i in range(int(ended.sum()))]
 
 
-def env_states(env: TransformedEnv) -> list[dict]:
-    """Every env worker's `resume_state()` (one for a single env)."""
+def env_states(env: TransformedEnv | None) -> list[dict] | None:
+    """Every env worker's `resume_state()` (one for a single env); None for remote collectors' envs."""
+    if env is None:
+        return None
     states = env.base_env.resume_state()
     return states if isinstance(states, list) else [states]
 
@@ -105,7 +106,9 @@ def train_d3qn(cfg: DictConfig) -> dict:
     Every `checkpoint.every` episodes an atomic checkpoint holds the networks (online and target),
     optimizer, counters, epsilon, every RNG state and the logger run (and, when `checkpoint.replay`,
     names the replay buffer saved beside it); `resume=true` continues from it, and with the replay
-    saved and one collector frame per batch a killed and resumed run repeats an uninterrupted one.
+    saved and one collector frame per batch a killed and resumed run repeats an uninterrupted one. With
+    `collector.backend=ray` the envs live in the remote collectors: a resume restores the learner (networks,
+    optimizer, counters, RNGs) and the remote envs start again from their seeds.
     """
     check_config(cfg, SOURCE)
     check_workers(cfg)
@@ -119,21 +122,23 @@ def train_d3qn(cfg: DictConfig) -> dict:
     state = _load_resume(path, cfg) if cfg.resume else None
     seed_everything(cfg.seed)
     fcrno2 = load_perception_model(cfg.perception, device)
-    env = make_env(cfg, fcrno2, workers=cfg.collector.workers)
+    env = make_env(cfg, fcrno2, workers=cfg.collector.workers) if cfg.collector.backend == "local" else None
     eval_env = make_env(cfg, fcrno2, world=cfg.world)
     try:
         return _train(cfg, out, state, device, env, eval_env)
     finally:
-        env.close(raise_if_closed=False)
-        eval_env.close(raise_if_closed=False)
+        for opened in (env, eval_env):
+            if opened is not None:
+                opened.close(raise_if_closed=False)
 
 
-def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device, env: TransformedEnv,
+def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device, env: TransformedEnv | None,
            eval_env: TransformedEnv) -> dict:
-    actor = make_model(cfg, env).to(device)
-    actor(env.reset().to(device))
-    explore, egreedy = make_exploration(cfg, actor, env)
-    loss_module, target = make_loss(cfg, actor, env)
+    specs = env if env is not None else eval_env  # remote collectors' envs have the eval env's specs
+    actor = make_model(cfg, specs).to(device)
+    actor(specs.reset().to(device))
+    explore, egreedy = make_exploration(cfg, actor, specs)
+    loss_module, target = make_loss(cfg, actor, specs)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)
     replay = make_replay(cfg, out)
     keys = replay_keys(cfg)
@@ -145,16 +150,15 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
         episodes, frames, updates = (state["counters"][k] for k in ("episodes", "frames", "updates"))
         seconds = state["counters"].get("seconds", 0.0)
         history, logger_state = list(state["history"]), state.get("logger")
-        env.base_env.load_resume_state(state["rng"]["env"])  # a list: each worker takes its own
+        if env is not None:
+            env.base_env.load_resume_state(state["rng"]["env"])  # a list: each worker takes its own
         eval_env.base_env.load_resume_state(state["rng"]["eval_env"])
         _load_replay(replay, out, out / "checkpoint.pt", state.get("replay"))
     logger = make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode,
                          state=logger_state, config=OmegaConf.to_container(cfg, resolve=True),
                          resume_step=frames if state is not None else None)
     total = cfg.max_frames - frames if cfg.max_frames else -1
-    collector = Collector(env, explore, frames_per_batch=cfg.collector.frames_per_batch, total_frames=total,
-                          device=device, exploration_type=ExplorationType.RANDOM,
-                          auto_register_policy_transforms=True)
+    collector = make_collector(cfg, env, explore, device, total)
     if state is not None:  # after the collector's start-up reset, which replays the saved episode start
         set_rng_states(state["rng"])
     bar = tqdm(total=cfg.episodes, initial=episodes, desc="episodes", unit="ep")
@@ -163,12 +167,15 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     def trained_seconds() -> float:
         return seconds + time.perf_counter() - began
 
+    saved_at = [frames]
+
     def save() -> None:
         _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, (env, eval_env), replay, logger, history,
                     {"episodes": episodes, "frames": frames, "updates": updates, "seconds": trained_seconds()})
+        saved_at[0] = frames
 
-    explore.active = episodes < cfg.random_episodes
-    for batch in collector:
+    explore.set_active(episodes < cfg.random_episodes)
+    for batches, batch in enumerate(collector, start=1):
         store(replay, batch, keys)
         frames += batch.numel()
         egreedy.step(batch.numel())
@@ -176,6 +183,7 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
             for _ in range(cfg.optim.updates_per_batch):
                 losses.append(gradient_step(replay, loss_module, optimizer, target, device))
                 updates += 1
+        update_weights(cfg, collector, explore, batches)
         for record in episode_records(batch)[:cfg.episodes - episodes]:
             episodes += 1
             record.update(episode=episodes, frames=frames, epsilon=float(egreedy.eps), updates=updates,
@@ -184,7 +192,7 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
                           minutes=trained_seconds() / 60)
             history.append(record)
             losses = []
-            explore.active = episodes < cfg.random_episodes
+            explore.set_active(episodes < cfg.random_episodes)
             bar.update(1)
             bar.set_postfix(reward=f"{record['reward']:.2f}", dirt=record["dirt_visited"])
             if logger is not None:
@@ -201,6 +209,8 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     collector.shutdown()
     bar.close()
     wall = time.perf_counter() - began
+    if saved_at[0] != frames:  # the frame budget (max_frames) ended it between checkpoints
+        save()
     if logger is not None:
         logger.close()
     return {"history": history, "wall_seconds": wall, "total_seconds": seconds + wall, "episodes": episodes,
@@ -217,7 +227,7 @@ def summarize(result: dict) -> dict:
 REQUIRED = ("config", "loss", "optimizer", "egreedy", "history", "counters.episodes", "counters.frames",
             "counters.updates", "rng.torch", "rng.numpy", "rng.python", "rng.env", "rng.eval_env")
 MAY_CHANGE = ("episodes", "max_frames", "max_minutes", "eval", "checkpoint.every", "logger", "device",
-              "device_resolved", "resume", "out", "threads")
+              "device_resolved", "resume", "out", "threads", "ray")
 """Settings a resume may set anew; every other one must be the run's own (shapes, rewards, schedules)."""
 
 

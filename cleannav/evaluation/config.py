@@ -11,6 +11,7 @@ from cleannav.configs import COUNT, LoggerConfig, ranged, register
 
 SOURCE = "recipes/config/evaluate.yaml (with its overrides)"
 RANDOM_EPISODE_SOURCE = "recipes/config/random_episode.yaml (with its overrides)"
+AGGREGATE_SOURCE = "recipes/config/aggregate.yaml (with its overrides)"
 
 
 @dataclass
@@ -54,5 +55,22 @@ class RandomEpisodeConfig:
     out: str = MISSING
 
 
+@dataclass
+class AggregateConfig:
+    """`recipes/config/aggregate.yaml`: a sweep's folder, where to write (null: inside it), and the protocol
+    each job's robot is evaluated by."""
+
+    sweep: str = MISSING
+    out: Optional[str] = None
+    world: str = MISSING
+    runs: int = ranged(**COUNT)
+    max_steps: int = ranged(**COUNT)
+    seed: int = ranged(0, integer=True)
+    stuck_steps: int = ranged(0, integer=True)
+    stuck_distance: float = ranged(0)
+    window: int = ranged(**COUNT)
+
+
 register(EvaluateConfig, "evaluate_schema")
+register(AggregateConfig, "aggregate_schema")
 register(RandomEpisodeConfig, "random_episode_schema")

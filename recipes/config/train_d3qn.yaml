@@ -34,7 +34,13 @@ optim:
   updates_per_batch: 1          # gradient steps per collected batch
 collector:
   frames_per_batch: 1           # Xie: one gradient step per env step
-  workers: 1                    # env worker processes (TorchRL ParallelEnv when > 1); frames_per_batch a multiple
+  workers: 1                    # env workers (ParallelEnv processes, or remote collectors); frames_per_batch a multiple
+  backend: local                # local, or ray (TorchRL's RayCollector; pip install -e '.[distributed]')
+  weight_update_interval: 1     # ray: batches between sending the policy's weights to the remote collectors
+ray:
+  address: null                 # null: start a local Ray; auto or host:port: join a running cluster
+  num_cpus: null                # a local Ray's CPUs (null: every core)
+  memory_gb: 2                  # memory each remote collector reserves
 exploration: {eps_init: 0.1, eps_end: 0.0001, annealing_steps: 20000}
 loss: {function: l2}
 eval:
@@ -52,4 +58,7 @@ resume: false
 hydra:
   run:
     dir: .
+  sweep:                                     # -m: one parent folder, a folder per job named by its swept values
+    dir: runs/sweeps/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${folder_name:${hydra.sweep.dir},${hydra.overrides.task}}
   output_subdir: null

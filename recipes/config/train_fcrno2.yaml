@@ -37,4 +37,7 @@ logger:
 hydra:
   run:
     dir: .
+  sweep:                                     # -m: one parent folder, a folder per job named by its swept values
+    dir: runs/sweeps/${now:%Y-%m-%d_%H-%M-%S}
+    subdir: ${folder_name:${hydra.sweep.dir},${hydra.overrides.task}}
   output_subdir: null

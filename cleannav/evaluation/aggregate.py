@@ -1,0 +1,149 @@
+"""A sweep's training runs gathered per configuration, seeds pooled (`recipes/aggregate.py`): each
+configuration's reward curve as the mean over seeds with a +- std band (one picture), and Table II's columns as
+mean +- std over seeds and runs, written as JSON, Markdown and PNG.
+
+A job is a folder of the sweep holding a D3QNI2 `checkpoint.pt`; its configuration is its folder name (the
+job's overrides, `cleannav.sweeps`) less `seed`, and a table row names only the settings that differ between
+the sweep's configurations. Each job is evaluated once by the paper's protocol into `<job>/eval/` (kept and
+reused while the protocol's settings stay the same).
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+
+from cleannav.checkpoints import load_checkpoint
+from cleannav.d3qn.network import CHECKPOINT_KIND
+from cleannav.evaluation.protocol import StuckRule, evaluate
+from cleannav.files import atomic_write_bytes, save_png
+from cleannav.report.charts import line_chart, moving_average
+from cleannav.sweeps import job_settings
+from envs import World
+
+COLUMNS = ("steps", "bumps", "contact_steps", "dirt_visited", "sim_seconds")
+"""Table II's per-run columns that are averaged (steps and simulated time over finished runs only)."""
+
+
+@dataclass
+class Job:
+    """One training run of a sweep: its folder, its overrides, its seed and its episodes' rewards."""
+
+    folder: Path
+    settings: dict[str, str]
+    seed: int
+    rewards: list[float]
+
+
+def sweep_jobs(sweep: Path) -> list[Job]:
+    """The sweep's training runs, in folder order; an error names the sweep when it holds none."""
+    if not Path(sweep).is_dir():
+        raise ValueError(f"sweep: {sweep} is not a folder (a hydra multirun's hydra.sweep.dir)")
+    jobs = []
+    for checkpoint in sorted(Path(sweep).glob("*/checkpoint.pt")):
+        state = load_checkpoint(checkpoint, CHECKPOINT_KIND, ("config.seed", "history"))
+        jobs.append(Job(checkpoint.parent, job_settings(checkpoint.parent.name), int(state["config"]["seed"]),
+                        [float(h["reward"]) for h in state["history"]]))
+    if not jobs:
+        raise ValueError(f"sweep: {sweep} holds no training run (no <job>/checkpoint.pt)")
+    return jobs
+
+
+def configurations(jobs: list[Job]) -> dict[str, list[Job]]:
+    """Jobs grouped by their settings less `seed`, each group named by the settings that vary between groups."""
+    groups: dict[tuple, list[Job]] = {}
+    for job in jobs:
+        key = tuple(sorted((k, v) for k, v in job.settings.items() if k != "seed"))
+        groups.setdefault(key, []).append(job)
+    varying = sorted({k for key in groups for k, v in key if any(dict(other).get(k) != v for other in groups)})
+    return {(", ".join(f"{k}={dict(key).get(k, '-')}" for k in varying) or "all"): members
+            for key, members in groups.items()}
+
+
+def evaluate_job(job: Job, world: World, runs: int, max_steps: int, stuck: StuckRule, seed: int = 0) -> list[dict]:
+    """The job's protocol runs in `world`: read from `<job>/eval/results.json` when it holds these settings,
+    else run and written there."""
+    out = job.folder / "eval"
+    protocol = {"world": world.name, "runs": runs, "max_steps": max_steps, "seed": seed,
+                "stuck_steps": stuck.steps, "stuck_distance": stuck.distance}
+    saved = out / "protocol.json"
+    if saved.is_file() and (out / "results.json").is_file() and json.loads(saved.read_text()) == protocol:
+        return next(iter(json.loads((out / "results.json").read_text()).values()))["runs"]
+    results = evaluate(world, [str(job.folder / "checkpoint.pt")], runs, out, max_steps, seed, stuck=stuck,
+                       names=[f"seed{job.seed}"])
+    atomic_write_bytes(saved, json.dumps(protocol, indent=2).encode())
+    return next(iter(results.values()))["runs"]
+
+
+def mean_std(values: list[float]) -> dict:
+    """{"mean", "std", "n"} of the values (population std; None for no values)."""
+    if not values:
+        return {"mean": None, "std": None, "n": 0}
+    return {"mean": float(np.mean(values)), "std": float(np.std(values)), "n": len(values)}
+
+
+def configuration_stats(jobs: list[Job], runs: dict[str, list[dict]]) -> dict:
+    """One configuration's seeds, final 50-episode reward over seeds, and Table II's columns over seeds and runs."""
+    pooled = [run for job in jobs for run in runs[str(job.folder)]]
+    finished = [run for run in pooled if run["finished"]]
+    columns = {key: mean_std([run[key] for run in (finished if key in ("steps", "sim_seconds") else pooled)])
+               for key in COLUMNS}
+    return {"seeds": [job.seed for job in jobs], "jobs": [job.folder.name for job in jobs],
+            "episodes": [len(job.rewards) for job in jobs],
+            "reward_last_50": mean_std([float(np.mean(job.rewards[-50:])) for job in jobs if job.rewards]),
+            "runs": len(pooled), "finished": len(finished), "stuck": sum(r["outcome"] == "stuck" for r in pooled),
+            **columns}
+
+
+def reward_band(jobs: list[Job], window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """(episodes, mean, std) over seeds of each seed's moving-average reward, up to the shortest seed's run."""
+    curves = [moving_average(job.rewards, window) for job in jobs if job.rewards]
+    length = min(len(c) for c in curves)
+    stacked = np.stack([c[:length] for c in curves])
+    return np.arange(1, length + 1), stacked.mean(0), stacked.std(0)
+
+
+def reward_picture(groups: dict[str, list[Job]], window: int) -> np.ndarray:
+    """Every configuration's reward curve, mean over seeds with a +- std band."""
+    series, bands = {}, {}
+    for name, jobs in groups.items():
+        x, mean, std = reward_band(jobs, window)
+        label = f"{name} ({len(jobs)} seeds)"
+        series[label], bands[label] = (x, mean), (mean - std, mean + std)
+    return line_chart(series, f"Episode reward, {window}-episode mean over seeds (band: +- std)", "episode",
+                      "reward", size=(800, 480), bands=bands)
+
+
+def _cell(stat: dict, digits: int = 0) -> str:
+    return "-" if stat["mean"] is None else f"{stat['mean']:,.{digits}f} +- {stat['std']:,.{digits}f}"
+
+
+def aggregate_table(stats: dict[str, dict]) -> str:
+    """Markdown: a row per configuration, mean +- std over seeds (reward) and over seeds and runs (the rest)."""
+    lines = ["| configuration | seeds | final 50-ep. reward | finished | stuck | steps (finished) | bumps "
+             "| contact steps | dirt visited |", "|---" * 9 + "|"]
+    for name, s in stats.items():
+        lines.append(f"| {name} | {len(s['seeds'])} | {_cell(s['reward_last_50'], 2)} | {s['finished']}/{s['runs']} | "
+                     f"{s['stuck']} | {_cell(s['steps'])} | {_cell(s['bumps'], 1)} | {_cell(s['contact_steps'])} | "
+                     f"{_cell(s['dirt_visited'], 1)} |")
+    return "\n".join(lines) + "\n"
+
+
+def aggregate_sweep(sweep: Path, world: World, runs: int, max_steps: int, stuck: StuckRule, out: Path,
+                    seed: int = 0, window: int = 50) -> dict:
+    """Evaluate every job of `sweep` (or reuse its evaluation) and write aggregate.json, aggregate.md and
+    rewards.png under `out`; returns the per-configuration statistics."""
+    groups = configurations(sweep_jobs(sweep))
+    out.mkdir(parents=True, exist_ok=True)
+    runs_of = {str(job.folder): evaluate_job(job, world, runs, max_steps, stuck, seed)
+               for jobs in groups.values() for job in jobs}
+    stats = {name: configuration_stats(jobs, runs_of) for name, jobs in groups.items()}
+    summary = {"sweep": str(sweep), "world": world.name, "runs_per_job": runs, "max_steps": max_steps,
+               "configurations": stats}
+    atomic_write_bytes(out / "aggregate.json", json.dumps(summary, indent=2).encode())
+    atomic_write_bytes(out / "aggregate.md", aggregate_table(stats).encode())
+    save_png(out / "rewards.png", reward_picture(groups, window))
+    return stats
