@@ -49,14 +49,25 @@ class VideoConfig:
 
 
 @dataclass
+class DemoUnseenConfig:
+    """The demo's unseen rooms: the first `rooms` of the unseen suite (0: none), `runs` each, capped at
+    `max_steps`."""
+
+    rooms: int = ranged(0, integer=True)
+    runs: int = ranged(**COUNT)
+    max_steps: int = ranged(**COUNT)
+
+
+@dataclass
 class DemoConfig:
-    """`recipes/config/demo.yaml`: the shipped robot to show, where to write, the evaluate stage's overrides
-    and the video."""
+    """`recipes/config/demo.yaml`: the shipped robot to show, where to write, the evaluate stage's overrides,
+    the video and the unseen rooms."""
 
     policy: str = MISSING
     out: str = MISSING
     evaluate: Any = field(default_factory=dict)
     video: VideoConfig = MISSING
+    unseen: DemoUnseenConfig = MISSING
 
 
 @dataclass

@@ -1,5 +1,6 @@
 """The main job (`make demo`): the shipped robot cleaning the test world, beside random, bump_turn and the
-oracle, as a table and a report page (`outputs/demo/report.html`). Trains nothing: `make reproduce` does."""
+oracle, then in rooms it has never seen, as tables and a report page (`outputs/demo/report.html`). Trains
+nothing: `make reproduce` does."""
 
 from __future__ import annotations
 
@@ -10,7 +11,8 @@ import hydra
 from omegaconf import DictConfig
 
 from cleannav.d3qn.policy_file import load_robot
-from cleannav.evaluation.protocol import record_run
+from cleannav.evaluation.protocol import StuckRule, record_run
+from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, summary_table
 from cleannav.files import save_png
 from cleannav.pipeline import check_stages, evaluate_and_report, stage_config
 from cleannav.report.charts import reward_chart
@@ -18,6 +20,20 @@ from cleannav.report.video import episode_video, save_gif, with_route
 from envs import load_world
 
 SOURCE = "recipes/config/demo.yaml (with its overrides)"
+
+
+def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Path) -> str:
+    """The robot in the first rooms of the unseen suite beside random, bump_turn and the oracle, as Markdown."""
+    rooms = UnseenSuite(rooms=cfg.unseen.rooms, with_test=False).worlds()
+    summary = evaluate_suite(rooms, [policy, "random", "bump_turn"], cfg.unseen.runs, out / "unseen",
+                             cfg.unseen.max_steps, evaluation.seed,
+                             StuckRule(evaluation.stuck_steps, evaluation.stuck_distance))
+    print(summary_table(summary))
+    grids = "\n\n".join(f"![{name} in every room](unseen/route_maps_{name}.png)" for name in summary["policies"])
+    return (f"\n## {len(rooms)} room{'s' * (len(rooms) != 1)} it has never seen\n\nProcedural rooms of the unseen suite (seeds "
+            f"{', '.join(w.name.removeprefix('unseen_') for w in rooms)}), never used in training; the median of steps / "
+            f"the oracle's steps counts a run that did not finish as infinitely long.\n\n{summary_table(summary)}\n"
+            f"{grids}\n")
 
 
 @hydra.main(config_path="config", config_name="demo", version_base=None)
@@ -38,6 +54,8 @@ def main(cfg: DictConfig) -> None:
     sections = ("## The robot's first test run\n\nRGB | FCRNO2 depth | FCRNO2 dirt (bottom 60 %) | route from above, "
                 f"one frame in {cfg.video.every} of its first {cfg.video.steps} steps.\n\n![video of the first run](video.gif)\n\n"
                 "## Its training\n\n![reward chart](reward.png)\n")
+    if cfg.unseen.rooms:
+        sections += unseen_section(cfg, policy, evaluation, out)
     page = evaluate_and_report(cfg.evaluate, {"cleannav": policy, "random": "random", "bump_turn": "bump_turn",
                                               "oracle": "oracle"}, out, "CleanNav demo", notes, sections=sections)
     print(f"report: {page} and {out / 'report.md'}  (demo {time.perf_counter() - began:.0f} s)")

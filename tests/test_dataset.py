@@ -13,7 +13,7 @@ from cleannav.fcrno2.dataset import CollectConfig, DatasetError, collect, load_s
 from cleannav.files import DiskFullError
 
 TINY = dict(frames=12, width=32, height=24, label_width=32, label_height=24, trajectory_steps=6, every=2, val_fraction=0.25, test_fraction=0.25,
-            random_layouts=0.5, seed=0)
+            random_layouts=0.5, procedural_rooms=0.0, unseen_rooms=1, seed=0)
 
 
 @pytest.fixture
@@ -197,3 +197,19 @@ def test_space_is_reserved_not_sparse(cfg, small_disk, tmp_path, monkeypatch):
     with pytest.raises(DiskFullError, match=r"train: the disk is full .* it needs"):
         collect(big, small_disk / "data", progress=False)
     assert [p.name for p in (small_disk / "data.partial").iterdir()] == ["progress.json"]
+
+
+def test_frames_from_procedural_training_rooms_and_unseen_test_rooms(cfg, tmp_path):
+    """procedural_rooms=1: every train and val trajectory in a new procedural training room; test_world=unseen:
+    the test trajectories in the unseen suite's rooms, in turn (their seeds recorded in meta.json)."""
+    from envs.layouts import TRAINING_ROOM_SEEDS
+    rooms = CollectConfig(**{**cfg.__dict__, "frames": 24, "procedural_rooms": 1.0, "test_world": "unseen",
+                             "unseen_rooms": 2})
+    data = collect(rooms, tmp_path / "rooms", progress=False)
+    meta = json.loads((data / "meta.json").read_text())
+    assert all(seed is not None and seed < TRAINING_ROOM_SEEDS for s in ("train", "val") for seed in meta["rooms"][s])
+    assert meta["rooms"]["test"][:2] == [TRAINING_ROOM_SEEDS, TRAINING_ROOM_SEEDS + 1]
+    plain = collect(CollectConfig(**{**cfg.__dict__, "frames": 24}), tmp_path / "plain", progress=False)
+    assert json.loads((plain / "meta.json").read_text())["rooms"]["train"][0] is None
+    for split in ("train", "test"):  # other rooms, other pictures
+        assert not torch.equal(load_split(data, split)["rgb"], load_split(plain, split)["rgb"])

@@ -66,8 +66,26 @@ def test_the_stuck_rule_ends_a_robot_circling_on_the_spot(tiny_path):
     env = CleaningEnv(tiny_path, mode="eval", rgb=False)
     row = run_episode(env, Circler(), 1000, StuckRule(steps=100, distance=1.0))
     assert row["outcome"] == "stuck" and row["steps"] == 100 and row["bumps"] == 0   # never 1 m from its start
-    # a 0.3 m radius is crossed by the 0.76 m circle over and over: the anchor moves on, the run goes to the cap
+    # the 0.76 m circle does not fit within 0.3 m of one point: the run goes to the cap
     assert run_episode(env, Circler(), 1000, StuckRule(steps=100, distance=0.3))["outcome"] == "did not finish"
+
+
+class WideCircler(BlindPolicy):
+    """Fast and hard left: a circle of 0.4 / (pi / 6) = 0.76 m radius, 1.53 m across."""
+
+    def __call__(self, td):
+        return self._set(td, 2)
+
+
+def test_the_stuck_rule_ends_a_wider_circle_within_its_distance_of_one_point(write_world, tiny_raw):
+    """A trained robot seen circling 1.1 m across: within 1 m of the circle's middle, though never of one of its
+    own earlier positions for long."""
+    from cleannav.evaluation.protocol import StuckRule
+    tiny_raw["obstacles"] = []
+    env = CleaningEnv(write_world(tiny_raw), mode="eval", rgb=False)
+    row = run_episode(env, WideCircler(), 1000, StuckRule(steps=100, distance=1.0))
+    assert row["outcome"] == "stuck" and row["bumps"] == 0 and row["steps"] == 100
+    assert run_episode(env, WideCircler(), 400, StuckRule(steps=100, distance=0.7))["outcome"] == "did not finish"
 
 
 def test_results_schema_and_files(tiny_path, tmp_path):

@@ -30,7 +30,8 @@ def data(tmp_path_factory):
     world = root.parent / "tiny.yaml"
     world.write_text(yaml.safe_dump(TINY))
     cfg = CollectConfig(frames=20, width=40, height=32, label_width=40, label_height=32, train_world=str(world), test_world=str(world),
-                        trajectory_steps=8, every=2, val_fraction=0.2, test_fraction=0.2, random_layouts=0.5, seed=0)
+                        trajectory_steps=8, every=2, val_fraction=0.2, test_fraction=0.2, random_layouts=0.5, procedural_rooms=0.0,
+                        unseen_rooms=1, seed=0)
     return collect(cfg, root, progress=False)
 
 
@@ -122,3 +123,19 @@ def test_ablation_recipe_writes_table_and_loss_curves(data, tmp_path):
     results = json.loads((tmp_path / "results.json").read_text())
     assert "depth/delta1" in results["L1"]["test"] and "depth/delta1" not in results["dirt_only"]["test"]
     assert (tmp_path / "loss_depth.png").stat().st_size > 0 and (tmp_path / "loss_dirt.png").stat().st_size > 0
+
+
+def test_evaluate_fcrno2_gives_the_training_runs_test_metrics(data, tmp_path):
+    import subprocess
+    import sys
+    out = tmp_path / "run"
+    trained = train_fcrno2(config(data=data, out=out, **{"logger.backend": "none", "optim.batch_size": 4,
+                                                         "optim.epochs": 1, "log_images": 0}))
+    root = Path(__file__).resolve().parents[1]
+    done = subprocess.run([sys.executable, "recipes/evaluate_fcrno2.py", f"checkpoint={out / 'checkpoint.pt'}",
+                           f"data={data}", "precision=fp32", f"out={tmp_path / 'metrics.json'}"],
+                          cwd=root, capture_output=True, text=True, timeout=300)
+    assert done.returncode == 0, done.stderr[-2000:]
+    measured = json.loads((tmp_path / "metrics.json").read_text())["test"]
+    for key in ("depth/delta1", "depth/abs_rel", "dirt/f1", "dirt/spot_recall"):
+        assert measured[key] == pytest.approx(trained["test"][key], abs=1e-6), key

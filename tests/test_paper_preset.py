@@ -26,7 +26,8 @@ def config(name: str, *overrides: str):
 def test_paper_preset_end_to_end_at_tiny_sizes(tiny_path, tmp_path):
     data = collect(CollectConfig(frames=12, width=76, height=57, label_width=40, label_height=32,
                                  train_world=str(tiny_path), test_world=str(tiny_path), val_fraction=0.25,
-                                 test_fraction=0.25, trajectory_steps=6, every=2, random_layouts=0.5, seed=0),
+                                 test_fraction=0.25, trajectory_steps=6, every=2, random_layouts=0.5,
+                                 procedural_rooms=0.0, unseen_rooms=1, seed=0),
                    tmp_path / "data", progress=False)
     train = load_split(data, "train")
     assert train["rgb"].shape[1:] == (57, 76, 3) and train["depth"].shape[1:] == (1, 32, 40)

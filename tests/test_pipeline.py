@@ -34,16 +34,18 @@ def test_demo_shows_a_shipped_robot(trained_run, tmp_path):
     policy = export_policy(trained_run / "d3qn", tmp_path / "robot.pt")
     done = subprocess.run([sys.executable, "recipes/demo.py", f"policy={policy}", f"out={tmp_path / 'demo'}",
                            f"evaluate.world={trained_run / 'tiny.yaml'}", "evaluate.runs=1", "evaluate.max_steps=30",
-                           "+evaluate.progress_bars=false", "video.steps=6"],
+                           "+evaluate.progress_bars=false", "video.steps=6", "unseen.rooms=1", "unseen.max_steps=30"],
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     out = tmp_path / "demo"
     for name in ("cleannav", "random", "bump_turn", "oracle"):
         assert f"| {name} |" in done.stdout
     page = (out / "report.html").read_text()
-    for picture in ("video.gif", "reward.png", "coverage.png", "routes/cleannav_run1.png"):
+    for picture in ("video.gif", "reward.png", "coverage.png", "routes/cleannav_run1.png",
+                    "unseen/route_maps_robot.png", "unseen/route_maps_oracle.png"):
         assert (out / picture).is_file() and f'src="{picture}"' in page
     assert "<table>" in page and "2 training episodes" in (out / "report.md").read_text()
+    assert "1 room it has never seen" in page and "(seeds 1000000)" in page  # the unseen suite's first room
     from PIL import Image
     assert Image.open(out / "video.gif").n_frames == 3   # steps 1, 3, 5 of 6
     if shutil.which("chromium"):  # .ci/run installs Debian's chromium: the page as a real browser draws it

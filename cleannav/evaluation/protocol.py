@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import tempfile
 import time
+from collections import deque
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -29,8 +30,9 @@ def _base(env):
 
 @dataclass(frozen=True)
 class StuckRule:
-    """A run ends as `stuck` once the robot has stayed within `distance` m of one point and visited no dirt
-    for `steps` steps (`steps=0`: never), so a frozen robot costs seconds, not its whole step cap."""
+    """A run ends as `stuck` once the robot has stayed within `distance` m of one point (the mean of its last
+    `steps` positions) and visited no dirt for `steps` steps (`steps=0`: never), so a frozen robot, or one
+    circling on the spot (up to 2 x `distance` across), costs seconds, not its whole step cap."""
 
     steps: int = 300
     distance: float = 1.0
@@ -50,7 +52,7 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
     poses, bumps, visits = [td["pose"].double().numpy()], [], []
     last_bumps, left = 0, int(td["dirt_left"])
     visits += [0] * (total - left)
-    anchor, anchor_step, outcome = poses[0][:2], 0, "did not finish"
+    window, outcome = deque([poses[0][:2]], maxlen=stuck.steps + 1), "did not finish"  # since the last dirt visit
     began = time.perf_counter()
     steps = 0
     for steps in range(1, max_steps + 1):
@@ -62,21 +64,28 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
             bumps.append(pose[:2])
         now = int(td["dirt_left"])
         visits += [steps] * (left - now)
-        if now < left or np.hypot(*(pose[:2] - anchor)) > stuck.distance:
-            anchor, anchor_step = pose[:2], steps
+        if now < left:
+            window.clear()
+        window.append(pose[:2])
         left = now
         if bar is not None and steps % 100 == 0:
             bar.update(100)
         if bool(td["done"]):
             outcome = "finished" if left == 0 else outcome
             break
-        if stuck.steps and steps - anchor_step >= stuck.steps:
+        if stuck.steps and len(window) > stuck.steps and _within(window, stuck.distance):
             outcome = "stuck"
             break
     return {"steps": steps, "bumps": last_bumps, "contact_steps": int(td["contact_steps"]),
             "finished": outcome == "finished", "outcome": outcome, "sim_seconds": steps * DT,
             "wall_seconds": time.perf_counter() - began, "dirt_visited": total - left, "dirt_total": total,
             "visit_steps": visits, "route": np.array(poses), "bump_xy": np.array(bumps).reshape(-1, 2)}
+
+
+def _within(points: deque, distance: float) -> bool:
+    """Whether every point lies within `distance` of their mean."""
+    xy = np.asarray(points)
+    return bool(np.hypot(*(xy - xy.mean(0)).T).max() <= distance)
 
 
 def record_run(spec: str, world: World, steps: int, seed: int = 0):

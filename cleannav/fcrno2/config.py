@@ -15,6 +15,7 @@ from cleannav.fcrno2.network import PRECISIONS
 from modules.fcrn import PRESETS, TASKS
 
 SOURCE = "recipes/config/train_fcrno2.yaml (with its overrides)"
+EVALUATE_SOURCE = "recipes/config/evaluate_fcrno2.yaml (with its overrides)"
 
 
 @dataclass
@@ -92,7 +93,20 @@ class AblateFCRNO2Config:
     train: Any = MISSING
 
 
+@dataclass
+class EvaluateFCRNO2Config:
+    """`recipes/config/evaluate_fcrno2.yaml`: a trained FCRNO2 (checkpoint or policy file) on splits of a dataset."""
+
+    checkpoint: str = MISSING
+    data: str = MISSING
+    splits: list[str] = one_of("train", "val", "test")
+    precision: str = one_of(*PRECISIONS)
+    dirt_threshold: float = ranged(0, 1)
+    out: Optional[str] = None
+
+
 register(TrainFCRNO2Config, "train_fcrno2_schema")
+register(EvaluateFCRNO2Config, "evaluate_fcrno2_schema")
 register(AblateFCRNO2Config, "ablate_fcrno2_schema")
 register(FCRNModelConfig, "fcrn_schema", "fcrn")
 register(DirtLossConfig, "dirt_loss_schema", "dirt_loss")

@@ -30,18 +30,27 @@ from tqdm import tqdm
 from cleannav.configs import COUNT, check_config, ranged, register
 from cleannav.files import atomic_write_bytes, atomic_write_dir, disk_full, free_bytes
 from envs import CleaningEnv, LayoutSchedule, load_world
+from envs.layouts import TRAINING_ROOM_SEEDS
+from envs.procedural import generate_room
 from envs.geometry import FreeSpace
 from envs.robot import LEFT, N_ACTIONS, RIGHT, STRAIGHT
 from envs.world import ROBOT_RADIUS, World
 
 SPLITS = ("train", "val", "test")
+UNSEEN = "unseen"
+"""`test_world: unseen`: the test split from the unseen suite's rooms."""
 FORMAT = "cleannav-fcrn-dataset/1"
 
 
 @dataclasses.dataclass
 class CollectConfig:
     """What to collect (the schema of recipes/config/collect_dataset.yaml, which holds the values):
-    frame counts, image size, worlds, trajectory shape and the seed."""
+    frame counts, image size, worlds, trajectory shape and the seed.
+
+    `procedural_rooms`: the share of train and val trajectories in a procedural training room (seeds below
+    `TRAINING_ROOM_SEEDS`, a new room each) instead of `train_world`; `test_world: unseen` takes the test
+    trajectories in the first `unseen_rooms` rooms of the unseen suite, in turn, so FCRNO2 can be measured on
+    rooms it never saw."""
 
     frames: int = ranged(3, integer=True)
     width: int = ranged(8, integer=True)
@@ -55,6 +64,8 @@ class CollectConfig:
     trajectory_steps: int = ranged(**COUNT)
     every: int = ranged(**COUNT)
     random_layouts: float = ranged(0, 1)
+    procedural_rooms: float = ranged(0, 1)
+    unseen_rooms: int = ranged(**COUNT)
     seed: int = ranged(0, integer=True)
 
     def counts(self) -> dict[str, int]:
@@ -178,7 +189,9 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
     partial = out.with_name(out.name + ".partial")
     if out.exists():
         raise FileExistsError(f"{out}: a finished dataset is already there; choose another `out` or delete it")
-    worlds = {"train": load_world(cfg.train_world), "test": load_world(cfg.test_world)}
+    worlds = {"train": load_world(cfg.train_world),
+              "test": generate_room(TRAINING_ROOM_SEEDS, name=unseen_name(0)) if cfg.test_world == UNSEEN
+              else load_world(cfg.test_world)}
     if (partial / "meta.json").exists():  # killed while it was being renamed: it is complete
         return _finish(partial, out)
     _check_room(out, partial, cfg)
@@ -201,16 +214,50 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
     bar.close()
     elapsed = time.perf_counter() - began
     meta = {"format": FORMAT, "config": dataclasses.asdict(cfg), "counts": counts,
-            "trajectories": state["trajectories"], "frames_per_second": new_frames / max(elapsed, 1e-9)}
+            "trajectories": state["trajectories"], "rooms": state.get("rooms"), "frames_per_second": new_frames / max(elapsed, 1e-9)}
     _write_json(partial / "meta.json", meta)
     return _finish(partial, out)
+
+
+def unseen_name(k: int) -> str:
+    """The name of the unseen suite's room k (`cleannav.evaluation.suite.UnseenSuite`)."""
+    return f"unseen_{TRAINING_ROOM_SEEDS + k}"
+
+
+def _room_of(cfg: CollectConfig, split: str, k: int, rng: np.random.Generator) -> int | None:
+    """The procedural room (its seed) trajectory k of `split` runs in, or None for the split's world. No random
+    number is drawn when `procedural_rooms` is 0, so such a dataset is the one collected before the option."""
+    if split == "test":
+        return TRAINING_ROOM_SEEDS + k % cfg.unseen_rooms if cfg.test_world == UNSEEN else None
+    if cfg.procedural_rooms and rng.random() < cfg.procedural_rooms:
+        return int(rng.integers(TRAINING_ROOM_SEEDS))
+    return None
 
 
 def _collect_trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, data: TensorDict,
                         state: dict, split: str, split_id: int, bar) -> int:
     """Write the next trajectory of `split` into `data`; returns its number of frames."""
-    k, count, written = state["trajectories"][split], data.batch_size[0], 0
+    k = state["trajectories"][split]
     rng = np.random.default_rng([cfg.seed, split_id, k])
+    room = _room_of(cfg, split, k, rng)
+    state.setdefault("rooms", {s: [] for s in SPLITS})[split].append(room)
+    if room is not None:
+        world = generate_room(room, name=unseen_name(room - TRAINING_ROOM_SEEDS) if split == "test" else None)
+        envs, space = [CleaningEnv(world, mode="eval", width=cfg.width, height=cfg.height, depth_gt=True,
+                                   dirt_gt=True)] * 2, FreeSpace(world, ROBOT_RADIUS)
+    try:
+        written = _write_trajectory(envs, space, cfg, data, state, split, k, rng, bar)
+    finally:
+        if room is not None:
+            envs[0].close()
+    state["trajectories"][split] = k + 1
+    return written
+
+
+def _write_trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, data: TensorDict, state: dict,
+                      split: str, k: int, rng: np.random.Generator, bar) -> int:
+    """Write trajectory k's frames into `data` until the split is full; returns their number."""
+    count, written = data.batch_size[0], 0
     for td in _trajectory(envs, space, cfg, rng):
         i = state["frames"][split]
         if i >= count:
@@ -219,7 +266,6 @@ def _collect_trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectC
         state["frames"][split] = i + 1
         written += 1
         bar.update(1)
-    state["trajectories"][split] = k + 1
     return written
 
 

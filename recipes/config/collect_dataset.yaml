@@ -13,12 +13,14 @@ height: 128
 label_width: 160       # depth and dirt truth: 160 x 128, both FCRNO2 presets' output (Laina et al.)
 label_height: 128
 train_world: train     # train and val frames: this world, its own layout and random layouts
-test_world: test       # test frames: this world
+test_world: test       # test frames: this world, or unseen (the unseen suite's first unseen_rooms rooms, in turn)
+unseen_rooms: 20
 val_fraction: 0.1
 test_fraction: 0.1
 trajectory_steps: 40   # steps per trajectory, each from a random free pose
 every: 2               # keep every 2nd frame of a trajectory
 random_layouts: 0.5    # share of trajectories with a random dirt layout
+procedural_rooms: 0.0  # share of train and val trajectories in a new procedural training room (seeds < 1,000,000)
 seed: 0
 out: data/fcrn
 progress: true

@@ -1,5 +1,5 @@
 # `make demo`: the shipped robot (pretrained/cleannav.pt) in the test world by the paper's protocol, beside
-# random, bump_turn and the map-knowing oracle; writes outputs/demo/report.html and report.md (Table II,
+# random, bump_turn and the map-knowing oracle, then in 3 rooms of the unseen suite; writes outputs/demo/report.html and report.md (Table II,
 # route maps, dirt visited over steps, the robot's training reward curve, a video). Show another robot:
 #   python recipes/demo.py policy=pretrained/table1_2.pt out=outputs/demo_table1_2
 defaults:
@@ -15,6 +15,7 @@ evaluate:                                  # recipes/config/evaluate.yaml
   runs: 3
   max_steps: 10000                         # the unseen suite's cap (bump_turn needs about 5,600); the stuck rule ends a frozen run
 video: {steps: 600, every: 2, fps: 10, scale: 2.0}   # the first run: RGB | depth | dirt | route from above
+unseen: {rooms: 3, runs: 1, max_steps: 3000}       # the first rooms of the unseen suite (seeds 1,000,000 up; 0: none)
 
 hydra:
   run:

@@ -10,8 +10,8 @@ runs: 3
 max_steps: 100000                     # a run still short of all dirt here "did not finish"
 seed: 0
 stuck_steps: 300                      # a run ends as "stuck" after this many steps within stuck_distance m of one
-stuck_distance: 1.0                   #   point with no dirt visited (0: never); 1 m also catches a robot
-                                      #   circling on the spot (0.76 m across at its slowest, hardest turn)
+stuck_distance: 1.0                   #   point (their mean) with no dirt visited (0: never); 1 m also catches a
+                                      #   robot circling on the spot (up to 2 m across; its fastest, hardest turn: 1.5 m)
 epsilons: [0.0]                       # trained robots run once per rate: 0 greedy, e.g. [0.0, 0.05] side by side
 progress_bars: true                   # a bar over each run's steps
 out: outputs/evaluate
