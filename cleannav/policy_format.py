@@ -1,9 +1,11 @@
 """What a policy file is, for every loader that reads one (FCRNO2 perception and D3QNI2 acting): its kind, its
 format version, and the weight encodings.
 
-Weights are stored in one of `ENCODINGS`: fp32, fp16, or int8 (the large linear layers as int8 with one fp32
-scale per output row, the rest fp16), each turned back into fp32 on loading. The int8 encoding is written
-here because TorchRL and torch.ao's quantized modules do not load through `torch.load(weights_only=True)`.
+Weights are stored in one of `ENCODINGS`, each turned back into fp32 on loading: fp32; fp16; compact (fp16, but
+the dueling head's value stream as int8 with one fp32 scale per output row: Q = V + A - mean(A), so V adds the
+same number to every action's Q and the greedy action, argmax A, is the fp16 file's, up to fp32 rounding of the
+sum); or int8 (every large linear layer as int8, the rest fp16). The int8 rows are written here because
+TorchRL and torch.ao's quantized modules do not load through `torch.load(weights_only=True)`.
 """
 
 from __future__ import annotations
@@ -16,9 +18,11 @@ from cleannav.checkpoints import CheckpointError
 
 POLICY_KIND = "cleannav_policy"
 FORMAT_VERSION = 1
-ENCODINGS = ("fp32", "fp16", "int8")
+ENCODINGS = ("fp32", "fp16", "compact", "int8")
 INT8_MIN_ELEMENTS = 1 << 20
-"""With `int8`, 2-D weights of at least this many elements (D3QNI2's 8,320 x 512 dueling layers) go to int8."""
+"""2-D weights of at least this many elements (D3QNI2's 8,320 x 512 dueling layers) go to int8: with `int8` all of
+them, with `compact` the value stream's (its state-dict name holds `VALUE_STREAM`)."""
+VALUE_STREAM = ".head.value."
 
 
 def encode(weights: dict[str, torch.Tensor], encoding: str) -> dict:
@@ -29,7 +33,8 @@ def encode(weights: dict[str, torch.Tensor], encoding: str) -> dict:
     for name, tensor in weights.items():
         if not tensor.is_floating_point() or encoding == "fp32":
             out[name] = tensor.clone()
-        elif encoding == "int8" and tensor.ndim == 2 and tensor.numel() >= INT8_MIN_ELEMENTS:
+        elif tensor.ndim == 2 and tensor.numel() >= INT8_MIN_ELEMENTS and (
+                encoding == "int8" or (encoding == "compact" and VALUE_STREAM in name)):
             scale = tensor.abs().amax(dim=1).clamp_min(1e-12) / 127.0
             out[name] = {"int8": (tensor / scale[:, None]).round().clamp(-127, 127).to(torch.int8), "scale": scale}
         else:

@@ -73,15 +73,37 @@ def test_encodings_against_hand_computation():
     assert back["small"].dtype == torch.float32 and back["small"].tolist() == pytest.approx([0.1, -0.3], abs=2e-4)
     assert back["steps"].item() == 7
     assert torch.equal(decode(encode(weights, "fp32"))["big"], weight)
-    with pytest.raises(ValueError, match="weights: expected one of fp32, fp16, int8, got 'int4'"):
+    with pytest.raises(ValueError, match="weights: expected one of fp32, fp16, compact, int8, got 'int4'"):
         encode(weights, "int4")
+    compact = encode({"m.head.value.0.weight": weight, "m.head.advantage.0.weight": weight}, "compact")
+    assert compact["m.head.value.0.weight"]["int8"].dtype == torch.int8   # the value stream: never an action
+    assert compact["m.head.advantage.0.weight"].dtype == torch.float16
+
+
+def test_a_compact_file_acts_as_its_fp16_file(trained_run, tmp_path):
+    """`compact` stores the value stream as int8; Q = V + A - mean(A), so the greedy actions are the fp16 file's,
+    and writing a policy file again in another encoding keeps its training record and provenance."""
+    fp16 = export_policy(trained_run / "d3qn", tmp_path / "fp16.pt", "fp16")
+    compact = export_policy(fp16, tmp_path / "compact.pt", "compact")
+    assert compact.stat().st_size < fp16.stat().st_size
+    again = load_robot(compact)
+    assert again.training == load_robot(fp16).training and again.provenance["source"]["exported_from"]
+    world = load_world(trained_run / "tiny.yaml")
+    actions = {}
+    for name, path in (("fp16", fp16), ("compact", compact)):
+        policy = make_policy(str(path))
+        env = policy.make_env(world, 40)
+        env.set_seed(0)
+        actions[name] = env.rollout(40, policy)["action"]
+        env.close()
+    assert torch.equal(actions["fp16"], actions["compact"])
 
 
 def test_export_recipe_writes_a_small_file(trained_run, tmp_path):
     done = subprocess.run([sys.executable, "recipes/export.py", f"run={trained_run / 'd3qn'}",
                            f"out={tmp_path / 'robot.pt'}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode == 0, done.stderr[-2000:]
-    assert "(fp16); trained 2 episodes" in done.stdout
+    assert "(compact); trained 2 episodes" in done.stdout
     assert (tmp_path / "robot.pt").stat().st_size < (trained_run / "d3qn" / "checkpoint.pt").stat().st_size / 3
 
 

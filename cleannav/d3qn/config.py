@@ -15,6 +15,7 @@ from omegaconf import MISSING
 from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
 from cleannav.d3qn.factories import BACKENDS
 from cleannav.fcrno2.network import PRECISIONS
+from cleannav.policy_format import ENCODINGS
 from modules.d3qn import HEADS, VIEWS
 
 SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
@@ -217,7 +218,7 @@ class ExportConfig:
 
     run: str = MISSING
     out: str = MISSING
-    encoding: str = one_of("fp32", "fp16", "int8")
+    encoding: str = one_of(*ENCODINGS)
 
 
 register(TrainD3QNConfig, "train_d3qn_schema")

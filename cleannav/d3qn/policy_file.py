@@ -27,12 +27,14 @@ REQUIRED = ("format_version", "encoding", "config", "actor", "fcrno2", "training
 @dataclass
 class Robot:
     """What acting needs: the training config (plain data), the actor's fp32 weights and the FCRNO2 (None for
-    ground-truth perception); and the training record (`training_record`) for reports."""
+    ground-truth perception); and the training record (`training_record`) for reports, and a policy file's
+    provenance."""
 
     config: dict
     actor: dict
     fcrno2: torch.nn.Module | None
     training: dict
+    provenance: dict | None = None
 
 
 def reward_ends(history: list[dict]) -> dict:
@@ -60,22 +62,20 @@ def _commit() -> str | None:
         return None
 
 
-def export_policy(run: str | Path, out: str | Path, encoding: str = "fp16") -> Path:
-    """Write the policy file of a D3QNI2 training run (its folder or its checkpoint.pt) to `out`; the FCRNO2
-    is read from the path its config names (an FCRNO2 checkpoint or another policy file)."""
+def export_policy(run: str | Path, out: str | Path, encoding: str = "compact") -> Path:
+    """Write the policy file of a D3QNI2 training run (its folder or its checkpoint.pt; its FCRNO2 read from the
+    path its config names, an FCRNO2 checkpoint or another policy file) to `out`, or write a policy file again
+    in another encoding (its provenance kept under `provenance.source`)."""
     source = Path(run) / "checkpoint.pt" if Path(run).is_dir() else Path(run)
-    state = load_checkpoint(source, CHECKPOINT_KIND, ("actor", "history", *(f"config.{k}" for k in ACTING_FIELDS)))
-    config = state["config"]
-    fcrno2 = None
-    if config["perception"]["name"] == "fcrno2":
-        model = load_fcrno2(config["perception"]["checkpoint"])
-        fcrno2 = {"model_config": model_config_dict(model), "model": encode(model.state_dict(), encoding)}
+    robot = load_robot(source)
+    fcrno2 = None if robot.fcrno2 is None else {"model_config": model_config_dict(robot.fcrno2),
+                                                "model": encode(robot.fcrno2.state_dict(), encoding)}
     return save_checkpoint(out, {
-        "kind": POLICY_KIND, "format_version": FORMAT_VERSION, "encoding": encoding, "config": config,
-        "actor": encode(state["actor"], encoding), "fcrno2": fcrno2,
-        "training": training_record(state["history"], config),
+        "kind": POLICY_KIND, "format_version": FORMAT_VERSION, "encoding": encoding, "config": robot.config,
+        "actor": encode(robot.actor, encoding), "fcrno2": fcrno2, "training": robot.training,
         "provenance": {"exported_from": str(source.resolve()), "commit": _commit(),
-                       "exported_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds")},
+                       "exported_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                       **({"source": robot.provenance} if robot.provenance else {})},
     })
 
 
@@ -97,4 +97,4 @@ def load_robot(path: str | Path, device: str | torch.device = "cpu") -> Robot:
         return Robot(state["config"], state["actor"], fcrno2, training_record(state["history"], state["config"]))
     check_policy_file(path, state)
     fcrno2 = policy_fcrno2(path, state).to(device) if state["config"]["perception"]["name"] == "fcrno2" else None
-    return Robot(state["config"], decode(state["actor"]), fcrno2, state["training"])
+    return Robot(state["config"], decode(state["actor"]), fcrno2, state["training"], state.get("provenance"))

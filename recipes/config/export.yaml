@@ -7,10 +7,11 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-run: runs/table1_2           # a D3QNI2 training folder (its checkpoint.pt) or checkpoint file
+run: runs/table1_2           # a D3QNI2 training folder (its checkpoint.pt), its checkpoint, or a policy file
 out: outputs/export/policy.pt # the policy file to write (.pt)
-encoding: fp16               # fp32, fp16, or int8 (the two 8,320 x 512 dueling layers as int8, the rest fp16;
-                             #   smaller, but it lost the shipped robot's test-world result: pretrained/README.md)
+encoding: compact            # fp32, fp16, compact (fp16 with the dueling head's value stream as int8: the value
+                             #   adds the same to every action's Q, so the greedy actions are fp16's), or int8
+                             #   (both 8,320 x 512 dueling layers as int8; it lost the shipped robot's result)
 
 hydra:
   run:
