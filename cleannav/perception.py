@@ -33,13 +33,13 @@ class FCRNO2Perception(Transform):
     """Runs a frozen FCRNO2 (eval mode, no grad) on `pixels`, on reset observations too.
 
     Writes `depth` (1, H, W) in metres and `dirt` (1, H, W) in 0..1 at the network's output size
-    (160 x 128 for both presets, whatever the camera's size), the forward at `precision` (fp32 or bf16).
-    Leading batch dims are flattened into one forward, so on top of a `ParallelEnv` it runs once for all
-    workers.
+    (160 x 128 for both presets, whatever the camera's size), each that the network has (a single-task
+    FCRN writes its one), the forward at `precision` (fp32 or bf16). Leading batch dims are flattened into
+    one forward, so on top of a `ParallelEnv` it runs once for all workers.
     """
 
     def __init__(self, model: torch.nn.Module, device: str | torch.device = "cpu", precision: str = "fp32") -> None:
-        super().__init__(in_keys=["pixels"], out_keys=["depth", "dirt"])
+        super().__init__(in_keys=["pixels"], out_keys=list(model.config.tasks))
         self.device, self.precision = torch.device(device), precision
         self.memory = torch.channels_last if self.device.type == "cpu" else torch.contiguous_format
         self.model = model.to(self.device, memory_format=self.memory).eval().requires_grad_(False)
@@ -50,7 +50,7 @@ class FCRNO2Perception(Transform):
         batch = pixels.shape[:-3]
         rgb = pixels.reshape(-1, *pixels.shape[-3:]).to(self.device).permute(0, 3, 1, 2).float().div_(255)
         out = infer(self.model, rgb.contiguous(memory_format=self.memory), self.precision)
-        for key in ("depth", "dirt"):
+        for key in self.out_keys:
             td.set(key, out[key].reshape(*batch, 1, *self.size).to(pixels.device))
         return td
 
@@ -59,30 +59,34 @@ class FCRNO2Perception(Transform):
 
     def transform_observation_spec(self, spec: Composite) -> Composite:
         device, shape = spec.device, (*spec.shape, 1, *self.size)
-        spec["depth"] = Unbounded(shape, dtype=torch.float32, device=device)
-        spec["dirt"] = Bounded(0.0, 1.0, shape, dtype=torch.float32, device=device)
+        if "depth" in self.out_keys:
+            spec["depth"] = Unbounded(shape, dtype=torch.float32, device=device)
+        if "dirt" in self.out_keys:
+            spec["dirt"] = Bounded(0.0, 1.0, shape, dtype=torch.float32, device=device)
         return spec
 
 
 class ToBytes(Transform):
-    """Depth as Xie feeds it (below 0.4 m set to 0, metres / 5) and dirt, both quantised to uint8."""
+    """Depth as Xie feeds it (below 0.4 m set to 0, metres / 5) and dirt, each of `views` quantised to uint8."""
 
-    def __init__(self, min_depth: float = MIN_DEPTH) -> None:
-        super().__init__(in_keys=["depth", "dirt"], out_keys=["depth", "dirt"])
+    def __init__(self, min_depth: float = MIN_DEPTH, views: tuple[str, ...] = ("depth", "dirt")) -> None:
+        super().__init__(in_keys=list(views), out_keys=list(views))
         self.min_depth = min_depth
 
     def _call(self, td: TensorDictBase) -> TensorDictBase:
-        depth = td.get("depth")
-        depth = torch.where(depth < self.min_depth, torch.zeros_like(depth), depth) / DEPTH_SCALE_M
-        td.set("depth", (depth * VIEWS["depth"].scale).round().clamp(0, 255).to(torch.uint8))
-        td.set("dirt", (td.get("dirt") * VIEWS["dirt"].scale).round().clamp(0, 255).to(torch.uint8))
+        if "depth" in self.in_keys:
+            depth = td.get("depth")
+            depth = torch.where(depth < self.min_depth, torch.zeros_like(depth), depth) / DEPTH_SCALE_M
+            td.set("depth", (depth * VIEWS["depth"].scale).round().clamp(0, 255).to(torch.uint8))
+        if "dirt" in self.in_keys:
+            td.set("dirt", (td.get("dirt") * VIEWS["dirt"].scale).round().clamp(0, 255).to(torch.uint8))
         return td
 
     def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
         return self._call(td_reset)
 
     def transform_observation_spec(self, spec: Composite) -> Composite:
-        for key in ("depth", "dirt"):
+        for key in self.in_keys:
             spec[key] = Bounded(0, 255, spec[key].shape, dtype=torch.uint8, device=spec.device)
         return spec
 
@@ -93,33 +97,37 @@ def perception_size(perception: str, fcrno2: torch.nn.Module | None, image_size:
 
 
 def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None, device: str | torch.device = "cpu",
-                          image_size: tuple[int, int] = IMAGE_SIZE, precision: str = "fp32") -> Compose:
-    """The chain from the env's observations to `depth_stack` (4, H, W) and `dirt_stack` (4, h, W), h the
-    bottom 60 % of the rows; (4, 128, 160) and (4, 77, 160) at the paper's sizes.
+                          image_size: tuple[int, int] = IMAGE_SIZE, precision: str = "fp32",
+                          views: tuple[str, ...] | list[str] = ("depth", "dirt")) -> Compose:
+    """The chain from the env's observations to the stacks of `views`: `depth_stack` (4, H, W) and `dirt_stack`
+    (4, h, W), h the bottom 60 % of the rows; (4, 128, 160) and (4, 77, 160) at the paper's sizes.
 
-    `fcrno2`: the paper's pipeline on `pixels` (H, W its output size). `ground_truth`: the env's
-    `depth_gt` / `dirt_gt` at the camera's `image_size` through the same preparation, crop and stacks (a
-    privileged upper bound; how Xie et al. trained). CatFrames keeps the newest frame last and fills the
-    stack with the first frame after a reset.
+    `fcrno2`: the paper's pipeline on `pixels` (H, W its output size); a single-task FCRN serves a Q-network of its
+    one view (a dirt-only FCRN for #8). `ground_truth`: the env's `depth_gt` / `dirt_gt` at the camera's
+    `image_size` through the same preparation, crop and stacks (a privileged upper bound; how Xie et al.
+    trained). CatFrames keeps the newest frame last and fills the stack with the first frame after a reset.
     """
+    views = tuple(v for v in ("depth", "dirt") if v in views)
     if perception not in PERCEPTIONS:
         raise ValueError(f"perception: unknown perception {perception!r} (known: {', '.join(PERCEPTIONS)})")
     if perception == "fcrno2":
         if fcrno2 is None:
             raise ValueError("perception: 'fcrno2' needs a trained FCRNO2 (perception.checkpoint)")
+        missing = [v for v in views if v not in fcrno2.config.tasks]
+        if missing:
+            raise ValueError(f"perception.checkpoint: its FCRN predicts {', '.join(fcrno2.config.tasks)} only, but "
+                             f"model.views asks for {', '.join(missing)}")
         first: Transform = FCRNO2Perception(fcrno2, device, precision)
     else:
-        first = RenameTransform(["depth_gt", "dirt_gt"], ["depth", "dirt"], create_copy=True)
+        first = RenameTransform([f"{v}_gt" for v in views], list(views), create_copy=True)
     h, w = perception_size(perception, fcrno2, image_size)
-    return Compose(
-        first,
-        ToBytes(),
+    chain = [first, ToBytes(views=views)]
+    if "dirt" in views:
         # torchrl 0.15's Crop hands (w, h) to torchvision's crop(top, left, height, width): the
         # rows go in `w`. tests/test_d3qn.py::test_crop_keeps_the_bottom_77_rows_and_depth_is_xies checks them.
-        Crop(dirt_rows(h), w, top=h - dirt_rows(h), left=0, in_keys=["dirt"]),
-        CatFrames(N=FRAMES, dim=-3, in_keys=["depth"], out_keys=["depth_stack"]),
-        CatFrames(N=FRAMES, dim=-3, in_keys=["dirt"], out_keys=["dirt_stack"]),
-    )
+        chain.append(Crop(dirt_rows(h), w, top=h - dirt_rows(h), left=0, in_keys=["dirt"]))
+    chain += [CatFrames(N=FRAMES, dim=-3, in_keys=[v], out_keys=[VIEWS[v].key]) for v in views]
+    return Compose(*chain)
 
 
 def load_perception_model(perception, device: str | torch.device):

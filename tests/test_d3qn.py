@@ -353,3 +353,19 @@ def test_training_closes_its_envs(tiny_path, tmp_path):
     train_d3qn(config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "logger.backend=none",
                       "replay.storage=memory", "episodes=1", "eval.every=0", "max_episode_steps=10"))
     assert sum(p.isConnected(i) for i in range(256)) == before
+
+
+def test_a_dirt_only_fcrn_is_the_perception_of_configuration_8(tiny_path, tmp_path):
+    """#8 (views [dirt]) perceives with a dirt-only FCRN (the single-task network of the FCRNO2 ablation); a
+    Q-network that also wants depth is refused before anything is written, naming the setting."""
+    model = make_fcrn("cpu", tasks=("dirt",))
+    dirt_only = save_checkpoint(tmp_path / "dirt_fcrn.pt", {"kind": "fcrno2", "model_config": model_config_dict(model),
+                                                             "model": model.state_dict()})
+    common = [f"perception.checkpoint={dirt_only}", f"world={tiny_path}", "logger.backend=none",
+              "replay.storage=memory", "random_episodes=1", "eval.every=2", "checkpoint.every=2", "max_episode_steps=15"]
+    result = train_d3qn(config("experiment=table1_8", *common, "episodes=2", f"out={tmp_path / 'run8'}"))
+    assert result["episodes"] == 2
+    with pytest.raises(ValueError, match=r"perception.checkpoint: its FCRN predicts dirt only, but model.views "
+                                         r"asks for depth"):
+        train_d3qn(config("experiment=table1_2", *common, "episodes=2", f"out={tmp_path / 'run2'}"))
+    assert not (tmp_path / "run2" / "checkpoint.pt").exists()

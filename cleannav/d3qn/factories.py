@@ -19,7 +19,7 @@ from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 
 from cleannav.d3qn.replay import FrameStackReplay, time_major
-from cleannav.perception import load_perception_model, perception_transforms
+from cleannav.perception import FCRNO2Perception, load_perception_model, perception_transforms
 from envs import CleaningEnv, LayoutSchedule, make_reward
 from modules.d3qn import D3QNI2, VIEWS
 
@@ -54,7 +54,7 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
     base = cleaning_env(worker) if workers == 1 else ParallelEnv(
         workers, [functools.partial(cleaning_env, i) for i in range(workers)], num_threads=torch.get_num_threads())
     chain = perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved, (cfg.image.height, cfg.image.width),
-                                  cfg.perception.get("precision", "fp32"))
+                                  cfg.perception.get("precision", "fp32"), tuple(cfg.model.views))
     # per-episode statistics, kept per worker: `episode_reward` and `step_count` (the env counts bumps and dirt)
     chain.append(RewardSum())
     chain.append(StepCounter())
@@ -62,9 +62,10 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
 
 
 def make_model(cfg: DictConfig, env: TransformedEnv) -> TensorDictSequential:
-    """D3QNI2 for the config's views at the size the env's perception hands on (read from its specs),
-    wrapped to write `action_value` and the greedy `action`."""
-    size = tuple(env.observation_spec["depth"].shape[-2:])
+    """D3QNI2 for the config's views at the size the env's perception hands on (FCRNO2's output size, or the
+    camera's for ground truth), wrapped to write `action_value` and the greedy `action`."""
+    first = env.transform[0]
+    size = tuple(first.size) if isinstance(first, FCRNO2Perception) else (cfg.image.height, cfg.image.width)
     qnet = D3QNI2(list(cfg.model.views), cfg.model.head, size)
     module = TensorDictModule(qnet, in_keys=qnet.in_keys, out_keys=["action_value"])
     return TensorDictSequential(module, QValueModule(spec=env.action_spec_unbatched, action_space="categorical"))

@@ -20,14 +20,18 @@ from modules.d3qn import VIEWS
 
 
 def episode_video(rollout: TensorDictBase) -> np.ndarray:
-    """Frames (T, H, 3W, 3) uint8 of RGB | depth | dirt (the dirt crop sits at the bottom, as seen)."""
+    """Frames (T, H, 3W, 3) uint8 of RGB | depth | dirt (the dirt crop sits at the bottom, as seen); a view the
+    robot does not perceive (a single-view Q-network) stays black."""
     rgb = rollout["next", "pixels"].numpy()
     t, h, w, _ = rgb.shape
-    metres = rollout["next", "depth"][:, 0].numpy() / VIEWS["depth"].scale * DEPTH_SCALE_M
-    depth = np.stack([cv2.resize(colour_depth(d), (w, h), interpolation=cv2.INTER_NEAREST) for d in metres])
-    dirt = np.zeros((t, h, w, 3), np.uint8)
-    crop = rollout["next", "dirt"][:, 0].numpy()
-    dirt[:, h - crop.shape[1]:, :, :] = np.stack([cv2.resize(c, (w, crop.shape[1])) for c in crop])[..., None]
+    depth, dirt = np.zeros((t, h, w, 3), np.uint8), np.zeros((t, h, w, 3), np.uint8)
+    keys = rollout["next"].keys()
+    if "depth" in keys:
+        metres = rollout["next", "depth"][:, 0].numpy() / VIEWS["depth"].scale * DEPTH_SCALE_M
+        depth = np.stack([cv2.resize(colour_depth(d), (w, h), interpolation=cv2.INTER_NEAREST) for d in metres])
+    if "dirt" in keys:
+        crop = rollout["next", "dirt"][:, 0].numpy()
+        dirt[:, h - crop.shape[1]:, :, :] = np.stack([cv2.resize(c, (w, crop.shape[1])) for c in crop])[..., None]
     return np.concatenate([rgb, depth, dirt], axis=2)
 
 
