@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import tempfile
 from pathlib import Path
 
@@ -55,6 +56,8 @@ def main() -> None:
     parser.add_argument("--store", default="frames", choices=["frames", "stacks"])
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     args = parser.parse_args()
+    if args.json:  # stdout holds the JSON object alone (torchrl logs its storages' start-up there)
+        logging.getLogger("torchrl").setLevel(logging.WARNING)
     with tempfile.TemporaryDirectory(dir=".") as tmp, initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
         cfg = compose("train_d3qn", overrides=[f"replay.capacity={args.capacity}", f"replay.storage={args.storage}",
                                                f"replay.store={args.store}", f"collector.workers={WORKERS}",

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import logging
 import tempfile
 import time
 from pathlib import Path
@@ -93,6 +94,8 @@ def main() -> None:
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("overrides", nargs="*", help="train_d3qn overrides for both runs")
     args = parser.parse_args()
+    if args.json:  # stdout holds the JSON object alone (torchrl logs its storages' start-up there)
+        logging.getLogger("torchrl").setLevel(logging.WARNING)
     with tempfile.TemporaryDirectory() as tmp, initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
         checkpoint = args.fcrno2 or str(save_checkpoint(Path(tmp) / "fcrno2.pt", {
             "kind": "fcrno2", "model_config": model_config_dict(make_fcrn("cpu", L=2)),

@@ -37,7 +37,7 @@ def test_ray_collectors_feed_the_replay_and_act_with_the_weights_sent(tiny_path,
     actor = make_model(cfg, specs)
     actor(specs.reset())
     explore, _ = make_exploration(cfg, actor, specs)
-    collector = make_collector(cfg, None, explore, torch.device("cpu"), total_frames=-1)
+    collector = make_collector(cfg, None, explore, torch.device("cpu"))
     try:
         replay = make_replay(cfg, tmp_path / "run")
         batches = iter(collector)
@@ -80,7 +80,7 @@ def test_without_ray_the_error_names_the_extra(tiny_path, tmp_path, monkeypatch)
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray fails
     cfg = config(*TINY_RUN, *RAY, f"world={tiny_path}", f"out={tmp_path / 'run'}")
     with pytest.raises(ImportError, match=r"collector.backend=ray needs Ray: pip install -e '\.\[distributed\]'"):
-        make_collector(cfg, None, None, torch.device("cpu"), total_frames=-1)
+        make_collector(cfg, None, None, torch.device("cpu"))
 
 
 def test_a_two_by_two_sweep_gets_a_folder_per_job_and_aggregates(tiny_path, tmp_path):

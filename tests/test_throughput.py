@@ -143,3 +143,11 @@ def test_same_conv_is_the_padded_conv_forward_and_backward(size, kernel, stride)
     ref_grads = torch.autograd.grad(reference.square().sum(), (x, conv.weight, conv.bias))
     for grad, ref in zip(grads, ref_grads):
         torch.testing.assert_close(grad, ref)
+
+
+def test_a_run_its_frame_budget_ends_writes_its_last_checkpoint(tiny_path, tmp_path):
+    cfg = config(*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "episodes=1000", "max_frames=48",
+                 "checkpoint.every=1000")
+    result = train_d3qn(cfg)
+    state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
+    assert result["frames"] == 48 and state["counters"]["frames"] == 48 and len(state["rng"]["env"]) == 2

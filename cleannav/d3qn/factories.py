@@ -118,17 +118,17 @@ BACKENDS = ("local", "ray")
 RAY_EXTRA = "pip install -e '.[distributed]'"
 
 
-def make_collector(cfg: DictConfig, env: TransformedEnv | None, policy: TensorDictModuleBase, device: torch.device,
-                   total_frames: int):
+def make_collector(cfg: DictConfig, env: TransformedEnv | None, policy: TensorDictModuleBase, device: torch.device):
     """TorchRL's `Collector` over the local env (one, or a `ParallelEnv` of workers), or with
     `collector.backend=ray` TorchRL's `RayCollector`: `collector.workers` remote collectors on a Ray cluster
     (`ray.address`: `auto` or an address joins one; null starts a local one of `ray.num_cpus`), each a
     CleaningEnv with its own perception chain (worker i seeded as the local worker i), acting with a copy of
     `policy` whose weights the learner sends with `update_weights`. Synchronous: a batch stacks one rollout per
-    remote collector, (workers, steps) as a `ParallelEnv` gives it.
+    remote collector, (workers, steps) as a `ParallelEnv` gives it. Both collect until the caller stops (a
+    collector that reaches its own frame total closes its envs before the last batch is checkpointed).
     """
     if cfg.collector.backend == "local":
-        return Collector(env, policy, frames_per_batch=cfg.collector.frames_per_batch, total_frames=total_frames,
+        return Collector(env, policy, frames_per_batch=cfg.collector.frames_per_batch, total_frames=-1,
                          device=device, exploration_type=ExplorationType.RANDOM, auto_register_policy_transforms=True)
     if cfg.collector.backend != "ray":
         raise ValueError(f"collector.backend: expected one of {', '.join(BACKENDS)}, got {cfg.collector.backend!r}")
@@ -139,10 +139,9 @@ def make_collector(cfg: DictConfig, env: TransformedEnv | None, policy: TensorDi
         raise ImportError(f"collector.backend=ray needs Ray: {RAY_EXTRA} ({err})") from err
     plain = _portable(OmegaConf.to_container(cfg, resolve=True))
     init = {"address": cfg.ray.address} if cfg.ray.address else {"num_cpus": cfg.ray.num_cpus}
-    # RayCollector stops once total_frames are collected and has no "-1: never" as Collector does
-    total = total_frames if total_frames >= 0 else float("inf")
     envs = [functools.partial(remote_env, plain, i) for i in range(cfg.collector.workers)]
-    collector = RayCollector(envs, policy, frames_per_batch=cfg.collector.frames_per_batch, total_frames=total,
+    collector = RayCollector(envs, policy, frames_per_batch=cfg.collector.frames_per_batch,
+                             total_frames=float("inf"),  # RayCollector has no "-1: endless" as Collector does
                              sync=True, collector_class=Collector,
                              collector_kwargs={"exploration_type": ExplorationType.RANDOM},
                              ray_init_config={**init, "ignore_reinit_error": True, "log_to_driver": False},

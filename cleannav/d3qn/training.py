@@ -157,8 +157,7 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     logger = make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode,
                          state=logger_state, config=OmegaConf.to_container(cfg, resolve=True),
                          resume_step=frames if state is not None else None)
-    total = cfg.max_frames - frames if cfg.max_frames else -1
-    collector = make_collector(cfg, env, explore, device, total)
+    collector = make_collector(cfg, env, explore, device)  # endless: the loop stops it (episodes, max_frames, minutes)
     if state is not None:  # after the collector's start-up reset, which replays the saved episode start
         set_rng_states(state["rng"])
     bar = tqdm(total=cfg.episodes, initial=episodes, desc="episodes", unit="ep")
@@ -167,12 +166,9 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     def trained_seconds() -> float:
         return seconds + time.perf_counter() - began
 
-    saved_at = [frames]
-
     def save() -> None:
         _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, (env, eval_env), replay, logger, history,
                     {"episodes": episodes, "frames": frames, "updates": updates, "seconds": trained_seconds()})
-        saved_at[0] = frames
 
     explore.set_active(episodes < cfg.random_episodes)
     for batches, batch in enumerate(collector, start=1):
@@ -203,14 +199,13 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
                 save()
         if episodes >= cfg.episodes:
             break
-        if cfg.max_minutes and time.perf_counter() - began > 60 * cfg.max_minutes:
+        out_of_time = cfg.max_minutes and time.perf_counter() - began > 60 * cfg.max_minutes
+        if out_of_time or (cfg.max_frames and frames >= cfg.max_frames):  # a budget ends it: a last checkpoint
             save()
             break
+    wall = time.perf_counter() - began
     collector.shutdown()
     bar.close()
-    wall = time.perf_counter() - began
-    if saved_at[0] != frames:  # the frame budget (max_frames) ended it between checkpoints
-        save()
     if logger is not None:
         logger.close()
     return {"history": history, "wall_seconds": wall, "total_seconds": seconds + wall, "episodes": episodes,
