@@ -158,7 +158,7 @@ def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], o
     cfg = stage_config("evaluate", settings)
     results = evaluate(load_world(cfg.world), list(policies.values()), cfg.runs, out, cfg.max_steps, cfg.seed,
                        stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance), epsilons=tuple(cfg.epsilons),
-                       bars=cfg.progress_bars, names=list(policies), side_by_side=cfg.side_by_side)
+                       bars=cfg.progress_bars, names=list(policies))
     lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(results).rstrip(), ""]
     lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(results)] if with_paper else [BUMP_DEFINITION, ""]
     lines += ["## Dirt visited over steps", "", "![coverage chart](coverage.png)", "", "## Route maps", ""]

@@ -27,8 +27,7 @@ def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Pa
     rooms = UnseenSuite(rooms=cfg.unseen.rooms, with_test=False).worlds()
     summary = evaluate_suite(rooms, [policy, "random", "bump_turn"], cfg.unseen.runs, out / "unseen",
                              cfg.unseen.max_steps, evaluation.seed,
-                             StuckRule(evaluation.stuck_steps, evaluation.stuck_distance),
-                             side_by_side=evaluation.side_by_side)
+                             StuckRule(evaluation.stuck_steps, evaluation.stuck_distance))
     print(summary_table(summary))
     grids = "\n\n".join(f"![{name} in every room](unseen/route_maps_{name}.png)" for name in summary["policies"])
     return (f"\n## {len(rooms)} room{'s' * (len(rooms) != 1)} it has never seen\n\nProcedural rooms of the unseen suite (seeds "

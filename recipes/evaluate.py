@@ -33,12 +33,12 @@ def main(cfg: DictConfig) -> None:
     if cfg.suite:
         worlds = suite_worlds(cfg.suite, UnseenSuite(**cfg.unseen))
         summary = evaluate_suite(worlds, policies, cfg.runs, out, cfg.max_steps, cfg.seed, stuck, tuple(cfg.epsilons),
-                                 cfg.progress_bars, progress, cfg.side_by_side)
+                                 cfg.progress_bars, progress)
         print(summary_table(summary))
         print(f"written: {out / 'summary.json'}, {out / 'rooms.json'}, {out}/route_maps_*.png, {out / 'rooms'}/")
         return
     results = evaluate(load_world(cfg.world), policies, cfg.runs, out, cfg.max_steps, cfg.seed, progress, stuck,
-                       tuple(cfg.epsilons), cfg.progress_bars, side_by_side=cfg.side_by_side)
+                       tuple(cfg.epsilons), cfg.progress_bars)
     log_results(make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode),
                 results, out)
     print(table(results))

@@ -202,16 +202,3 @@ def test_a_checkpoint_with_wrong_content_names_the_field(tmp_path):
     path = save_checkpoint(tmp_path / "x.pt", {"kind": "d3qni2", "actor": {}, "config": {"image": {"width": 160}}})
     with pytest.raises(CheckpointError, match=r"x\.pt: field 'config\.perception\.name' is missing"):
         make_policy(str(path))
-
-
-def test_runs_side_by_side_are_the_runs_one_after_another(trained_run, tmp_path):
-    """A greedy robot's 3 runs as 3 env workers on one batch: each run's row is the one-at-a-time run's."""
-    world = load_world(trained_run / "tiny.yaml")
-    robot = str(trained_run / "d3qn" / "checkpoint.pt")
-    rows = {}
-    for side_by_side in (False, True):
-        result = evaluate(world, [robot], 3, tmp_path / str(side_by_side), max_steps=40, seed=5,
-                          side_by_side=side_by_side)
-        rows[side_by_side] = [{k: r[k] for k in ("steps", "bumps", "contact_steps", "outcome", "dirt_visited",
-                                                 "visit_steps")} for r in result["d3qn"]["runs"]]
-    assert rows[True] == rows[False]

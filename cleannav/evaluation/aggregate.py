@@ -68,12 +68,12 @@ def evaluate_job(job: Job, world: World, runs: int, max_steps: int, stuck: Stuck
     else run and written there."""
     out = job.folder / "eval"
     protocol = {"world": world.name, "runs": runs, "max_steps": max_steps, "seed": seed,
-                "stuck_steps": stuck.steps, "stuck_distance": stuck.distance, "side_by_side": True}
+                "stuck_steps": stuck.steps, "stuck_distance": stuck.distance}
     saved = out / "protocol.json"
     if saved.is_file() and (out / "results.json").is_file() and json.loads(saved.read_text()) == protocol:
         return next(iter(json.loads((out / "results.json").read_text()).values()))["runs"]
     results = evaluate(world, [str(job.folder / "checkpoint.pt")], runs, out, max_steps, seed, stuck=stuck,
-                       names=[f"seed{job.seed}"], side_by_side=True)
+                       names=[f"seed{job.seed}"])
     atomic_write_bytes(saved, json.dumps(protocol, indent=2).encode())
     return next(iter(results.values()))["runs"]
 

@@ -41,7 +41,6 @@ class EvaluateConfig:
     stuck_distance: float = ranged(0)
     epsilons: list[float] = ranged(0, 1)
     progress_bars: bool = MISSING
-    side_by_side: bool = MISSING
     out: str = MISSING
     logger: LoggerConfig = MISSING
 

@@ -151,9 +151,8 @@ class CheckpointPolicy:
         self.fcrno2, self.training = robot.fcrno2, robot.training
         self.path, self.actor = Path(path), None
 
-    def make_env(self, world: World, max_steps: int, seeds: list[int] | None = None) -> EnvBase:
-        """Its env in eval mode; with `seeds`, one env worker per seed (runs side by side)."""
-        env = make_env(self.cfg, self.fcrno2, mode="eval", world=world, max_steps=max_steps, seeds=seeds)
+    def make_env(self, world: World, max_steps: int) -> EnvBase:
+        env = make_env(self.cfg, self.fcrno2, mode="eval", world=world, max_steps=max_steps)
         if self.actor is None:
             self.actor = make_model(self.cfg, env)
             self.actor(env.reset())

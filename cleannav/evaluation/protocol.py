@@ -11,7 +11,6 @@ from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
-from tensordict import TensorDictBase
 from tqdm import tqdm
 
 from cleannav.files import atomic_write_bytes, read_png, save_png
@@ -42,43 +41,6 @@ class StuckRule:
 OUTCOMES = ("finished", "stuck", "did not finish")
 
 
-class RunLog:
-    """One evaluation run as it goes, from its reset observation `td`: the route, bump positions, the steps of
-    each dirt visit and the stuck rule's window (positions since the last visit); `step` returns the run's
-    outcome once it ends (finished, stuck), None while it goes on."""
-
-    def __init__(self, td: TensorDictBase, total: int, stuck: StuckRule) -> None:
-        self.total, self.stuck, self.began = total, stuck, time.perf_counter()
-        self.poses, self.bumps, self.last_bumps, self.left = [td["pose"].double().numpy()], [], 0, int(td["dirt_left"])
-        self.visits = [0] * (total - self.left)
-        self.window = deque([self.poses[0][:2]], maxlen=stuck.steps + 1)
-
-    def step(self, td: TensorDictBase, steps: int) -> str | None:
-        pose = td["pose"].double().numpy()
-        self.poses.append(pose)
-        if int(td["bumps"]) > self.last_bumps:
-            self.last_bumps = int(td["bumps"])
-            self.bumps.append(pose[:2])
-        now = int(td["dirt_left"])
-        self.visits += [steps] * (self.left - now)
-        if now < self.left:
-            self.window.clear()
-        self.window.append(pose[:2])
-        self.left = now
-        if bool(td["done"]):
-            return "finished" if now == 0 else "did not finish"
-        if self.stuck.steps and len(self.window) > self.stuck.steps and _within(self.window, self.stuck.distance):
-            return "stuck"
-        return None
-
-    def result(self, td: TensorDictBase, steps: int, outcome: str) -> dict:
-        return {"steps": steps, "bumps": self.last_bumps, "contact_steps": int(td["contact_steps"]),
-                "finished": outcome == "finished", "outcome": outcome, "sim_seconds": steps * DT,
-                "wall_seconds": time.perf_counter() - self.began, "dirt_visited": self.total - self.left,
-                "dirt_total": self.total, "visit_steps": self.visits, "route": np.array(self.poses),
-                "bump_xy": np.array(self.bumps).reshape(-1, 2)}
-
-
 def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), bar: tqdm | None = None) -> dict:
     """One evaluation run; keeps only the route, bump positions and the steps of each dirt visit.
 
@@ -86,37 +48,38 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
     `outcome` is finished, stuck (`stuck`) or did not finish (the step cap).
     """
     td = env.reset()
-    log, outcome, steps = RunLog(td, len(_base(env).world.dirt), stuck), "did not finish", 0
+    total = len(_base(env).world.dirt)
+    poses, bumps, visits = [td["pose"].double().numpy()], [], []
+    last_bumps, left = 0, int(td["dirt_left"])
+    visits += [0] * (total - left)
+    window, outcome = deque([poses[0][:2]], maxlen=stuck.steps + 1), "did not finish"  # since the last dirt visit
+    began = time.perf_counter()
+    steps = 0
     for steps in range(1, max_steps + 1):
         td = env.step(policy(td))["next"]
+        pose = td["pose"].double().numpy()
+        poses.append(pose)
+        if int(td["bumps"]) > last_bumps:
+            last_bumps = int(td["bumps"])
+            bumps.append(pose[:2])
+        now = int(td["dirt_left"])
+        visits += [steps] * (left - now)
+        if now < left:
+            window.clear()
+        window.append(pose[:2])
+        left = now
         if bar is not None and steps % 100 == 0:
             bar.update(100)
-        ended = log.step(td, steps)
-        if ended:
-            outcome = ended
+        if bool(td["done"]):
+            outcome = "finished" if left == 0 else outcome
             break
-    return log.result(td, steps, outcome)
-
-
-def run_episodes(env, policy, world: World, max_steps: int, stuck: StuckRule = StuckRule(0),
-                 bar: tqdm | None = None) -> list[dict]:
-    """Runs side by side, one a worker of a batched `env` (each seeded as its run), the policy acting on the
-    batch: run_episode's rows, in worker order. A run that has ended is stepped on with the others and not
-    recorded; its wall time is the batch's at its end."""
-    td = env.reset()
-    logs = [RunLog(td[k], len(world.dirt), stuck) for k in range(td.shape[0])]
-    rows: list[dict | None] = [None] * len(logs)
-    for steps in range(1, max_steps + 1):
-        td = env.step(policy(td))["next"]
-        if bar is not None and steps % 100 == 0:
-            bar.update(100)
-        for k, log in enumerate(logs):
-            if rows[k] is None:
-                ended = log.step(td[k], steps) or ("did not finish" if steps == max_steps else None)
-                rows[k] = log.result(td[k], steps, ended) if ended else None
-        if all(row is not None for row in rows):
+        if stuck.steps and len(window) > stuck.steps and _within(window, stuck.distance):
+            outcome = "stuck"
             break
-    return rows
+    return {"steps": steps, "bumps": last_bumps, "contact_steps": int(td["contact_steps"]),
+            "finished": outcome == "finished", "outcome": outcome, "sim_seconds": steps * DT,
+            "wall_seconds": time.perf_counter() - began, "dirt_visited": total - left, "dirt_total": total,
+            "visit_steps": visits, "route": np.array(poses), "bump_xy": np.array(bumps).reshape(-1, 2)}
 
 
 def _within(points: deque, distance: float) -> bool:
@@ -179,13 +142,12 @@ def prepare_out(out: Path) -> None:
 
 def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: int = 100_000, seed: int = 0,
              progress=None, stuck: StuckRule = StuckRule(0), epsilons: tuple[float, ...] = (0.0,),
-             bars: bool = False, names: list[str] | None = None, side_by_side: bool = False) -> dict:
+             bars: bool = False, names: list[str] | None = None) -> dict:
     """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure.
 
     A trained checkpoint is run once per exploration rate in `epsilons` (0: greedy; rows `x` and
     `x eps=0.05`); `stuck` ends frozen runs; `bars` shows a progress bar over each run's steps; `names` names
-    the rows (default: `row_names`). `side_by_side`: a greedy trained robot's runs go at once, one env worker
-    each, its FCRNO2 and Q-network on the batch (the same seeds; batched arithmetic may round differently).
+    the rows (default: `row_names`).
     """
     if isinstance(specs, str) or not specs:
         raise ValueError(f"policies: expected a non-empty list of policies, got {specs!r}")
@@ -195,8 +157,12 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
     prepare_out(out)
     results: dict[str, dict] = {}
     for name, spec, policy, epsilon in _variants(names or row_names(specs), specs, policies, epsilons):
-        rows = []
-        for k, row in enumerate(_runs(name, policy, world, runs, max_steps, seed, stuck, bars, side_by_side)):
+        env, rows = policy.make_env(world, max_steps), []
+        for k in range(runs):
+            env.set_seed(seed + k)
+            policy.reset(seed + k, _base(env))
+            with tqdm(total=max_steps, desc=f"{name} run {k + 1}", unit="step", leave=False, disable=not bars) as bar:
+                row = run_episode(env, policy, max_steps, stuck, bar)
             picture = out / "routes" / f"{name}_run{k + 1}.png"
             save_route_map(picture, world, row.pop("route"), row.pop("bump_xy"),
                            title=f"{name} run {k + 1}: {row['outcome']}, {row['steps']} steps, "
@@ -204,36 +170,13 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
             rows.append({**row, "route_map": str(picture)})
             if progress:
                 progress(name, k, row)
+        env.close()
         results[name] = {"policy": spec, "epsilon": epsilon, **policy.describe(), "runs": rows,
                          "averages": averages(rows)}
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
     atomic_write_bytes(out / "table.md", table(results).encode())
     save_png(out / "coverage.png", coverage_chart(results))
     return results
-
-
-def _runs(name: str, policy, world: World, runs: int, max_steps: int, seed: int, stuck: StuckRule, bars: bool,
-          side_by_side: bool):
-    """The policy's rows, run `seed`, `seed + 1`, ... one after another, or side by side (see `evaluate`)."""
-    if side_by_side and runs > 1 and policy.looks and not policy.epsilon:
-        env = policy.make_env(world, max_steps, seeds=[seed + k for k in range(runs)])
-        policy.reset(seed, None)
-        try:
-            with tqdm(total=max_steps, desc=f"{name}, {runs} runs", unit="step", leave=False, disable=not bars) as bar:
-                yield from run_episodes(env, policy, world, max_steps, stuck, bar)
-        finally:
-            env.close()
-        return
-    env = policy.make_env(world, max_steps)
-    try:
-        for k in range(runs):
-            env.set_seed(seed + k)
-            policy.reset(seed + k, _base(env))
-            with tqdm(total=max_steps, desc=f"{name} run {k + 1}", unit="step", leave=False, disable=not bars) as bar:
-                row = run_episode(env, policy, max_steps, stuck, bar)
-            yield row
-    finally:
-        env.close()
 
 
 def _variants(names: list[str], specs: list[str], policies: list, epsilons: tuple[float, ...]):

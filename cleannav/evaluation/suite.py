@@ -54,14 +54,14 @@ def suite_worlds(suite: str, unseen: UnseenSuite) -> list[World]:
 
 def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, max_steps: int, seed: int = 0,
                    stuck: StuckRule = StuckRule(), epsilons: tuple[float, ...] = (0.0,), bars: bool = False,
-                   progress=None, side_by_side: bool = False) -> dict:
+                   progress=None) -> dict:
     """Every policy (and the oracle) `runs` times in every room; returns and writes the summary."""
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
     rooms = {}
     for world in worlds:
         report = (lambda name, k, row, room=world.name: progress(f"{room}: {name}", k, row)) if progress else None
         rooms[world.name] = evaluate(world, specs, runs, out / "rooms" / world.name, max_steps, seed, report,
-                                     stuck, epsilons, bars, side_by_side=side_by_side)
+                                     stuck, epsilons, bars)
     table = room_rows(rooms)
     summary = {"rooms": len(worlds), "runs_per_room": runs, "max_steps": max_steps,
                "policies": summarize(rooms), "worlds": [w.name for w in worlds]}

@@ -14,8 +14,6 @@ stuck_distance: 1.0                   #   point (their mean) with no dirt visite
                                       #   robot circling on the spot (up to 2 m across; its fastest, hardest turn: 1.5 m)
 epsilons: [0.0]                       # trained robots run once per rate: 0 greedy, e.g. [0.0, 0.05] side by side
 progress_bars: true                   # a bar over each run's steps
-side_by_side: true                    # a greedy trained robot's runs at once, one env worker each, FCRNO2 batched
-                                      #   (about 2x faster on 2 cores; false: one after another, as before)
 out: outputs/evaluate
 logger: {backend: none, mode: offline, project: cleannav, name: evaluate}   # wandb or csv to log it too
 
