@@ -64,7 +64,7 @@ RANGE_ERRORS = [
     ("random_episode", "seed=-2", "random_episode.yaml (with its overrides): seed must be an integer >= 0, got -2"),
     ("demo", "evaluate.runs=0", "evaluate.yaml (with its overrides): runs must be an integer >= 1, got 0"),
     ("demo", "video.fps=0", "demo.yaml (with its overrides): video.fps must be an integer >= 1, got 0"),
-    ("export", "encoding=int4", "export.yaml (with its overrides): encoding must be one of fp32, fp16, int8"),
+    ("export", "encoding=int4", "export.yaml (with its overrides): encoding must be one of fp32, fp16, compact, int8"),
     ("reproduce_paper", "+d3qn.gamma=2", "train_d3qn.yaml (with its overrides): gamma must be a number in (0, 1], got 2"),
     ("ablate_fcrno2", "+variants.bad.fcrn.L=-1", "train_fcrno2.yaml (with its overrides): fcrn.L must be an integer >= 0"),
 ]

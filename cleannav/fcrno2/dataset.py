@@ -30,9 +30,9 @@ from tqdm import tqdm
 from cleannav.configs import COUNT, check_config, ranged, register
 from cleannav.files import atomic_write_bytes, atomic_write_dir, disk_full, free_bytes
 from envs import CleaningEnv, LayoutSchedule, load_world
+from envs.geometry import FreeSpace
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import generate_room
-from envs.geometry import FreeSpace
 from envs.robot import LEFT, N_ACTIONS, RIGHT, STRAIGHT
 from envs.world import ROBOT_RADIUS, World
 
