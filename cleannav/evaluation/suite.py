@@ -115,7 +115,8 @@ def summarize(rooms: dict[str, dict]) -> dict:
 
 def summary_table(summary: dict) -> str:
     """The suite's summary as Markdown."""
-    lines = [f"{summary['rooms']} rooms, {summary['runs_per_room']} runs each, capped at {summary['max_steps']:,} "
+    rooms, runs = summary["rooms"], summary["runs_per_room"]
+    lines = [f"{rooms} room{'s' * (rooms != 1)}, {runs} run{'s' * (runs != 1)} each, capped at {summary['max_steps']:,} "
              f"steps.", "", "| policy | finished | median steps / oracle | median bump events a run |",
              "|---|---|---|---|"]
     for policy, s in summary["policies"].items():
