@@ -25,20 +25,27 @@ class UnseenConfig:
 
 
 @dataclass
-class EvaluateConfig:
-    """`recipes/config/evaluate.yaml`; `policies` is a list of names or checkpoint paths (one bare name
-    is one policy); `suite` (unseen, or a folder of world files) evaluates over a suite of rooms instead of
-    `world`."""
+class ProtocolConfig:
+    """The test protocol's settings, shared by `evaluate.yaml` and `aggregate.yaml`: the world, runs, step cap,
+    first seed and the stuck rule."""
 
     world: str = MISSING
-    suite: Optional[str] = None
-    unseen: UnseenConfig = MISSING
-    policies: Any = MISSING
     runs: int = ranged(**COUNT)
     max_steps: int = ranged(**COUNT)
     seed: int = ranged(0, integer=True)
     stuck_steps: int = ranged(0, integer=True)
     stuck_distance: float = ranged(0)
+
+
+@dataclass
+class EvaluateConfig(ProtocolConfig):
+    """`recipes/config/evaluate.yaml`; `policies` is a list of names or checkpoint paths (one bare name
+    is one policy); `suite` (unseen, or a folder of world files) evaluates over a suite of rooms instead of
+    `world`."""
+
+    suite: Optional[str] = None
+    unseen: UnseenConfig = MISSING
+    policies: Any = MISSING
     epsilons: list[float] = ranged(0, 1)
     progress_bars: bool = MISSING
     out: str = MISSING
@@ -56,18 +63,12 @@ class RandomEpisodeConfig:
 
 
 @dataclass
-class AggregateConfig:
-    """`recipes/config/aggregate.yaml`: a sweep's folder, where to write (null: inside it), and the protocol
-    each job's robot is evaluated by."""
+class AggregateConfig(ProtocolConfig):
+    """`recipes/config/aggregate.yaml`: a sweep's folder, where to write (null: inside it), the protocol each job's
+    robot is evaluated by, and the reward curves' window."""
 
     sweep: str = MISSING
     out: Optional[str] = None
-    world: str = MISSING
-    runs: int = ranged(**COUNT)
-    max_steps: int = ranged(**COUNT)
-    seed: int = ranged(0, integer=True)
-    stuck_steps: int = ranged(0, integer=True)
-    stuck_distance: float = ranged(0)
     window: int = ranged(**COUNT)
 
 

@@ -95,11 +95,13 @@ class DatasetError(ValueError):
     """A dataset folder that cannot be used; the message names the file and the field."""
 
 
-def _layout_envs(world: World, cfg: CollectConfig) -> list[CleaningEnv]:
-    """The world with its own dirt layout, and the same world with a new random layout each episode."""
+def _layout_envs(world: World, cfg: CollectConfig, random_layouts: bool = True) -> list[CleaningEnv]:
+    """The world with its own dirt layout, and the same world with a new random layout each episode (or, without
+    `random_layouts`, the one env twice: a procedural room's layout is already random)."""
     kwargs = dict(mode="eval", width=cfg.width, height=cfg.height, depth_gt=True, dirt_gt=True)
-    return [CleaningEnv(world, **kwargs),
-            CleaningEnv(world, layout=LayoutSchedule("random", warmup=0, every=1), **kwargs)]
+    own = CleaningEnv(world, **kwargs)
+    return [own, CleaningEnv(world, layout=LayoutSchedule("random", warmup=0, every=1), **kwargs) if random_layouts
+            else own]
 
 
 def _wander(depth: np.ndarray, rng: np.random.Generator, turning: int) -> tuple[int, int]:
@@ -190,8 +192,7 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
     if out.exists():
         raise FileExistsError(f"{out}: a finished dataset is already there; choose another `out` or delete it")
     worlds = {"train": load_world(cfg.train_world),
-              "test": generate_room(TRAINING_ROOM_SEEDS, name=unseen_name(0)) if cfg.test_world == UNSEEN
-              else load_world(cfg.test_world)}
+              "test": None if cfg.test_world == UNSEEN else load_world(cfg.test_world)}
     if (partial / "meta.json").exists():  # killed while it was being renamed: it is complete
         return _finish(partial, out)
     _check_room(out, partial, cfg)
@@ -202,8 +203,8 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
     bar = tqdm(total=cfg.frames, initial=sum(state["frames"].values()), desc="collect", unit="frame",
                disable=not progress)
     for split_id, split in enumerate(SPLITS):
-        world = worlds["test" if split == "test" else "train"]
-        envs, space = _layout_envs(world, cfg), FreeSpace(world, ROBOT_RADIUS)
+        world = worlds["test" if split == "test" else "train"]  # None: every trajectory in its own unseen room
+        envs, space = (_layout_envs(world, cfg), FreeSpace(world, ROBOT_RADIUS)) if world else ([], None)
         try:
             while state["frames"][split] < counts[split]:
                 new_frames += _collect_trajectory(envs, space, cfg, splits[split], state, split, split_id, bar)
@@ -214,7 +215,8 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
     bar.close()
     elapsed = time.perf_counter() - began
     meta = {"format": FORMAT, "config": dataclasses.asdict(cfg), "counts": counts,
-            "trajectories": state["trajectories"], "rooms": state.get("rooms"), "frames_per_second": new_frames / max(elapsed, 1e-9)}
+            "trajectories": state["trajectories"], "rooms": state.get("rooms"),
+            "frames_per_second": new_frames / max(elapsed, 1e-9)}
     _write_json(partial / "meta.json", meta)
     return _finish(partial, out)
 
@@ -243,8 +245,7 @@ def _collect_trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectC
     state.setdefault("rooms", {s: [] for s in SPLITS})[split].append(room)
     if room is not None:
         world = generate_room(room, name=unseen_name(room - TRAINING_ROOM_SEEDS) if split == "test" else None)
-        envs, space = [CleaningEnv(world, mode="eval", width=cfg.width, height=cfg.height, depth_gt=True,
-                                   dirt_gt=True)] * 2, FreeSpace(world, ROBOT_RADIUS)
+        envs, space = _layout_envs(world, cfg, random_layouts=False), FreeSpace(world, ROBOT_RADIUS)
     try:
         written = _write_trajectory(envs, space, cfg, data, state, split, k, rng, bar)
     finally:
