@@ -22,7 +22,7 @@ from cleannav.configs import COUNT, POSITIVE, check_config, ranged, register
 from cleannav.d3qn.config import SOURCE as D3QN_SOURCE
 from cleannav.d3qn.training import summarize, train_d3qn
 from cleannav.evaluation.config import SOURCE as EVALUATE_SOURCE
-from cleannav.evaluation.protocol import StuckRule, evaluate
+from cleannav.evaluation.protocol import StuckRule, Variants, evaluate
 from cleannav.fcrno2.config import SOURCE as FCRNO2_SOURCE
 from cleannav.fcrno2.dataset import SOURCE as DATASET_SOURCE
 from cleannav.fcrno2.dataset import collect, dataset_settings
@@ -152,13 +152,16 @@ def ensure_d3qn(settings: dict | DictConfig, **extra: Any) -> Path:
 
 
 def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], out: Path, title: str, notes: str,
-                        with_paper: bool = False, sections: str = "") -> Path:
+                        with_paper: bool = False, sections: str = "", recorder=None, pool=None) -> Path:
     """Evaluate the named policies (name: spec) by the evaluate stage's settings; write `out/report.md` and
-    `out/report.html` (Table II, coverage, route maps, then the Markdown `sections`); returns the HTML page."""
+    `out/report.html` (Table II, coverage, route maps, then the Markdown `sections`); returns the HTML page.
+    `recorder`, `pool`: as `cleannav.evaluation.protocol.evaluate` takes them."""
     cfg = stage_config("evaluate", settings)
     results = evaluate(load_world(cfg.world), list(policies.values()), cfg.runs, out, cfg.max_steps, cfg.seed,
-                       stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance), epsilons=tuple(cfg.epsilons),
-                       bars=cfg.progress_bars, names=list(policies))
+                       stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance),
+                       variants=Variants(tuple(cfg.epsilons), tuple(cfg.reflexes)),
+                       bars=cfg.progress_bars, names=list(policies), recorder=recorder,
+                       pool=pool)
     lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(results).rstrip(), ""]
     lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(results)] if with_paper else [BUMP_DEFINITION, ""]
     lines += ["## Dirt visited over steps", "", "![coverage chart](coverage.png)", "", "## Route maps", ""]

@@ -11,7 +11,7 @@ import hydra
 from omegaconf import DictConfig
 
 from cleannav.d3qn.policy_file import load_robot
-from cleannav.evaluation.protocol import StuckRule, record_run
+from cleannav.evaluation.protocol import StuckRule, Variants, file_stem, run_pool
 from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, summary_table
 from cleannav.files import save_png
 from cleannav.pipeline import check_stages, evaluate_and_report, stage_config
@@ -22,14 +22,30 @@ from envs import load_world
 SOURCE = "recipes/config/demo.yaml (with its overrides)"
 
 
-def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Path) -> str:
+class GifRecorder:
+    """The demo's video: the first recorded run (the shipped robot's first test run, as the protocol ran it),
+    one frame in `every` of its first `steps` steps, with its route from above."""
+
+    def __init__(self, path: Path, world, video: DictConfig) -> None:
+        self.path, self.world, self.video, self.steps, self.written = path, world, video, video.steps, False
+
+    def __call__(self, name: str, rollout) -> None:
+        if not self.written:
+            rollout = rollout[::self.video.every]
+            save_gif(self.path, with_route(episode_video(rollout), rollout, self.world), self.video.fps,
+                     self.video.scale)
+            self.written = True
+
+
+def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Path, pool) -> str:
     """The robot in the first rooms of the unseen suite beside random, bump_turn and the oracle, as Markdown."""
     rooms = UnseenSuite(rooms=cfg.unseen.rooms, with_test=False).worlds()
     summary = evaluate_suite(rooms, [policy, "random", "bump_turn"], cfg.unseen.runs, out / "unseen",
                              cfg.unseen.max_steps, evaluation.seed,
-                             StuckRule(evaluation.stuck_steps, evaluation.stuck_distance))
+                             StuckRule(evaluation.stuck_steps, evaluation.stuck_distance),
+                             Variants(tuple(evaluation.epsilons), tuple(evaluation.reflexes)), pool=pool)
     print(summary_table(summary))
-    grids = "\n\n".join(f"![{name} in every room](unseen/route_maps_{name}.png)" for name in summary["policies"])
+    grids = "\n\n".join(f"![{name} in every room](unseen/route_maps_{file_stem(name)}.png)" for name in summary["policies"])
     return (f"\n## {len(rooms)} room{'s' * (len(rooms) != 1)} it has never seen\n\nProcedural rooms of the unseen suite (seeds "
             f"{', '.join(w.name.removeprefix('unseen_') for w in rooms)}), never used in training; the median of steps / "
             f"the oracle's steps counts a run that did not finish as infinitely long.\n\n{summary_table(summary)}\n"
@@ -44,20 +60,24 @@ def main(cfg: DictConfig) -> None:
     evaluation = stage_config("evaluate", cfg.evaluate)
     world = load_world(evaluation.world)
     save_png(out / "reward.png", reward_chart(training["rewards"], "the shipped robot's training reward"))
-    rollout = record_run(policy, world, cfg.video.steps, evaluation.seed)[::cfg.video.every]
-    save_gif(out / "video.gif", with_route(episode_video(rollout), rollout, world), cfg.video.fps, cfg.video.scale)
     s = training["summary"]
     notes = (f"The shipped robot `{cfg.policy}` ({s['experiment']}, seed {s['seed']}: {s['episodes']} training "
              f"episodes, {s['frames']:,} frames, {s['minutes']:.0f} min; mean reward of the last 50 episodes "
              f"{s['reward_last_50']:+.2f}) in the `{evaluation.world}` world, {evaluation.runs} run{'s' * (evaluation.runs != 1)} capped at "
-             f"{evaluation.max_steps:,} steps; `pretrained/README.md` is its model card.")
+             f"{evaluation.max_steps:,} steps, its network greedy"
+             + (f", with the scripted reflex{'es' * (len(evaluation.reflexes) > 1)} "
+                f"{', '.join(evaluation.reflexes)} (turn: on a bumper press, turn away; walk: turn, and walk straight "
+                f"after 150 steps without dirt)" if list(evaluation.reflexes) != ["none"] else "")
+             + "; `pretrained/README.md` is its model card.")
     sections = ("## The robot's first test run\n\nRGB | FCRNO2 depth | FCRNO2 dirt (bottom 60 %) | route from above, "
                 f"one frame in {cfg.video.every} of its first {cfg.video.steps} steps.\n\n![video of the first run](video.gif)\n\n"
                 "## Its training\n\n![reward chart](reward.png)\n")
-    if cfg.unseen.rooms:
-        sections += unseen_section(cfg, policy, evaluation, out)
-    page = evaluate_and_report(cfg.evaluate, {"cleannav": policy, "random": "random", "bump_turn": "bump_turn",
-                                              "oracle": "oracle"}, out, "CleanNav demo", notes, sections=sections)
+    with run_pool(evaluation.workers) as pool:
+        if cfg.unseen.rooms:
+            sections += unseen_section(cfg, policy, evaluation, out, pool)
+        page = evaluate_and_report(cfg.evaluate, {"cleannav": policy, "random": "random", "bump_turn": "bump_turn",
+                                                  "oracle": "oracle"}, out, "CleanNav demo", notes, sections=sections,
+                                   recorder=GifRecorder(out / "video.gif", world, cfg.video), pool=pool)
     print(f"report: {page} and {out / 'report.md'}  (demo {time.perf_counter() - began:.0f} s)")
 
 

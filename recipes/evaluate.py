@@ -10,7 +10,7 @@ from omegaconf import DictConfig
 
 from cleannav.configs import check_config
 from cleannav.evaluation.config import SOURCE
-from cleannav.evaluation.protocol import StuckRule, evaluate, log_results
+from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, log_results, run_pool
 from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, suite_worlds, summary_table
 from cleannav.report.tables import table
 from cleannav.loggers import make_logger
@@ -30,15 +30,18 @@ def main(cfg: DictConfig) -> None:
               f"dirt {row['dirt_visited']}/{row['dirt_total']}, {row['wall_seconds']:.1f} s", flush=True)
 
     stuck = StuckRule(cfg.stuck_steps, cfg.stuck_distance)
+    variants = Variants(tuple(cfg.epsilons), tuple(cfg.reflexes))
     if cfg.suite:
         worlds = suite_worlds(cfg.suite, UnseenSuite(**cfg.unseen))
-        summary = evaluate_suite(worlds, policies, cfg.runs, out, cfg.max_steps, cfg.seed, stuck, tuple(cfg.epsilons),
-                                 cfg.progress_bars, progress)
+        with run_pool(cfg.workers) as pool:
+            summary = evaluate_suite(worlds, policies, cfg.runs, out, cfg.max_steps, cfg.seed, stuck, variants,
+                                     cfg.progress_bars, progress, pool)
         print(summary_table(summary))
         print(f"written: {out / 'summary.json'}, {out / 'rooms.json'}, {out}/route_maps_*.png, {out / 'rooms'}/")
         return
-    results = evaluate(load_world(cfg.world), policies, cfg.runs, out, cfg.max_steps, cfg.seed, progress, stuck,
-                       tuple(cfg.epsilons), cfg.progress_bars)
+    with run_pool(cfg.workers) as pool:
+        results = evaluate(load_world(cfg.world), policies, cfg.runs, out, cfg.max_steps, cfg.seed, progress, stuck,
+                           variants, cfg.progress_bars, pool=pool)
     log_results(make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode),
                 results, out)
     print(table(results))

@@ -369,3 +369,20 @@ def test_a_dirt_only_fcrn_is_the_perception_of_configuration_8(tiny_path, tmp_pa
                                          r"asks for depth"):
         train_d3qn(config("experiment=table1_2", *common, "episodes=2", f"out={tmp_path / 'run2'}"))
     assert not (tmp_path / "run2" / "checkpoint.pt").exists()
+
+
+def test_init_from_starts_from_another_robots_weights_and_refuses_other_shapes(tiny_path, tmp_path):
+    common = ["perception=ground_truth", f"world={tiny_path}", "logger.backend=none", "replay.storage=memory",
+              "eval.every=0", "max_episode_steps=20", "optim.batch_size=4"]
+    train_d3qn(config(*common, f"out={tmp_path / 'a'}", "episodes=2", "random_episodes=1"))
+    first = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=True)
+    # no gradient step in the second run: its weights are the first run's, where a fresh seed would differ
+    train_d3qn(config(*common, f"out={tmp_path / 'b'}", "episodes=1", "random_episodes=0", "seed=5",
+                      "learn_after_episodes=5", f"init_from={tmp_path / 'a' / 'checkpoint.pt'}", "bump=continue"))
+    second = torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=True)
+    assert second["counters"]["updates"] == 0 and second["config"]["init_from"].endswith("checkpoint.pt")
+    assert all(torch.equal(first["actor"][k], second["actor"][k]) for k in first["actor"])
+    with pytest.raises(CheckpointError, match=r"checkpoint\.pt: field 'config\.model\.views' is \['depth', 'dirt'\]"):
+        train_d3qn(config(*common, f"out={tmp_path / 'c'}", "episodes=1", "model=depth_only",
+                          f"init_from={tmp_path / 'a' / 'checkpoint.pt'}"))
+    assert not (tmp_path / "c").exists()

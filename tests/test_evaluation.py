@@ -202,3 +202,79 @@ def test_a_checkpoint_with_wrong_content_names_the_field(tmp_path):
     path = save_checkpoint(tmp_path / "x.pt", {"kind": "d3qni2", "actor": {}, "config": {"image": {"width": 160}}})
     with pytest.raises(CheckpointError, match=r"x\.pt: field 'config\.perception\.name' is missing"):
         make_policy(str(path))
+
+
+def test_the_turn_reflex_frees_a_network_that_presses_on(tiny_path, tmp_path):
+    """A network that always drives straight presses on at the wall (step 22); with `reflex="turn"` each bumper
+    press hands the wheels to bump_turn's turn, after which the network drives again."""
+    from hydra import compose, initialize_config_dir
+    from cleannav.d3qn.training import train_d3qn
+    from cleannav.evaluation.protocol import Variants
+    with initialize_config_dir(config_dir=str(ROOT / "recipes" / "config"), version_base=None):
+        cfg = compose("train_d3qn", overrides=["perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}",
+                                               "logger.backend=none", "replay.storage=memory", "episodes=1",
+                                               "random_episodes=1", "eval.every=0", "max_episode_steps=10"])
+    train_d3qn(cfg)
+    policy = make_policy(str(tmp_path / "checkpoint.pt"))
+    env = policy.make_env(load_world(tiny_path), 60)
+    policy.actor = lambda td: td.set("action", torch.tensor(4))  # straight ahead, whatever it sees
+    rows = {}
+    for reflex in ("none", "turn"):
+        policy.reflex = reflex
+        policy.reset(0, env)
+        rows[reflex] = run_episode(env, policy, 60)
+    assert (rows["none"]["bumps"], rows["none"]["contact_steps"]) == (1, 38)
+    # it turns away, leaves the wall and meets the next one: more presses, far fewer steps pressed
+    assert rows["turn"]["bumps"] >= 2 and rows["turn"]["contact_steps"] <= 20
+    with pytest.raises(ValueError, match="reflexes: unknown reflex 'wiggle'"):
+        Variants(reflexes=("wiggle",))
+    results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], 1, tmp_path / "eval", max_steps=5,
+                       variants=Variants(reflexes=("none", "turn")))
+    assert list(results) == [tmp_path.name, f"{tmp_path.name} reflex=turn"]
+    assert [r["reflex"] for r in results.values()] == ["none", "turn"]
+
+
+def test_the_wander_reflex_walks_straight_after_its_patience_and_stops_on_dirt():
+    from tensordict import TensorDict
+    from cleannav.evaluation.policies import Wander
+    from envs.robot import FAST, STRAIGHT
+
+    def step(left: int, w: float = 0.5) -> TensorDict:
+        return TensorDict({"dirt_left": torch.tensor([left]), "velocity": torch.tensor([0.2, w])})
+
+    wander = Wander(patience=3, steps=2)
+    assert [wander(step(5)) for _ in range(2)] == [None, None]
+    assert wander(step(5)) == STRAIGHT  # 3 steps without dirt: its walk straightens the robot first
+    assert wander(step(5, w=0.0)) == FAST  # then full speed, for its 2 steps
+    assert [wander(step(5)) for _ in range(2)] == [None, None] and wander(step(5)) == STRAIGHT  # patience again
+    assert wander(step(4)) is None  # a spot cleaned: the walk stops, patience starts over
+    assert [wander(step(4)) for _ in range(2)] == [None, None] and wander(step(4)) == STRAIGHT
+
+
+def test_runs_on_a_pool_are_the_runs_of_one_process(tiny_path, tmp_path, trained_run):
+    """Two spawned workers run the same runs as this process does, step for step, recording included."""
+    from cleannav.evaluation.protocol import Variants, run_pool
+    checkpoint = str(trained_run / "d3qn" / "checkpoint.pt")
+    world = load_world(trained_run / "tiny.yaml")
+
+    class Recorder:
+        steps, rollouts = 5, {}
+
+        def __call__(self, name, rollout):
+            self.rollouts[name] = rollout
+
+    results = {}
+    for workers in (1, 2):
+        recorder = Recorder()
+        with run_pool(workers) as pool:
+            results[workers] = evaluate(world, [checkpoint, "random", "bump_turn"], 2, tmp_path / str(workers),
+                                        max_steps=40, variants=Variants(reflexes=("none", "walk")),
+                                        recorder=recorder, pool=pool)
+        assert list(recorder.rollouts) == ["d3qn", "d3qn reflex=walk"]
+        assert recorder.rollouts["d3qn"]["next", "pixels"].shape[0] == 5
+    keys = ("steps", "bumps", "contact_steps", "outcome", "dirt_visited", "visit_steps")
+    for name in results[1]:
+        assert [{k: r[k] for k in keys} for r in results[1][name]["runs"]] == \
+               [{k: r[k] for k in keys} for r in results[2][name]["runs"]]
+    with pytest.raises(ValueError, match="workers: need at least 1"):
+        run_pool(0)

@@ -201,6 +201,7 @@ class TrainD3QNConfig(RunConfig):
     loss: LossConfig = MISSING
     eval: EvalConfig = MISSING
     checkpoint: CheckpointConfig = MISSING
+    init_from: Optional[str] = None
 
 
 GROUPS = {

@@ -21,7 +21,7 @@ from cleannav.checkpoints import CheckpointError, check_same_config, load_checkp
 from cleannav.configs import check_config
 from cleannav.d3qn.config import SOURCE
 from cleannav.d3qn.network import CHECKPOINT_KIND
-from cleannav.d3qn.policy_file import reward_ends
+from cleannav.d3qn.policy_file import load_robot, reward_ends
 from cleannav.d3qn.replay import by_worker, time_major
 from cleannav.d3qn.factories import (make_collector, make_env, make_exploration, make_loss, make_model, make_replay,
                                      replay_keys, store, update_weights)
@@ -87,6 +87,28 @@ def _log_evaluation(logger, out: Path, env: TransformedEnv, actor, episode: int,
     return stats
 
 
+INIT_FIELDS = ("model.views", "model.head", "image.width", "image.height")
+"""What a run started from another robot's weights (`init_from`) must share with it: the Q-network's shapes."""
+
+
+def init_weights(cfg: DictConfig) -> dict:
+    """The Q-network weights of the robot `init_from` names (a training checkpoint or a policy file), checked
+    against this run's views, head and image size; the run's optimizer, replay and counters start afresh."""
+    robot, ours = load_robot(cfg.init_from), OmegaConf.to_container(cfg, resolve=True)
+    for key in INIT_FIELDS:
+        theirs, mine = _dotted(robot.config, key), _dotted(ours, key)
+        if theirs != mine:
+            raise CheckpointError(f"{cfg.init_from}: field 'config.{key}' is {theirs!r}, but this run's {key} is "
+                                  f"{mine!r}: init_from needs a robot of the same Q-network shapes")
+    return robot.actor
+
+
+def _dotted(tree: dict, key: str):
+    for part in key.split("."):
+        tree = tree.get(part) if isinstance(tree, dict) else None
+    return tree
+
+
 def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> float:
     """One double-DQN update on a sampled batch: loss, Adam step, new priorities (prioritized replay),
     target update; returns the loss."""
@@ -137,6 +159,8 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     specs = env if env is not None else eval_env  # remote collectors' envs have the eval env's specs
     actor = make_model(cfg, specs).to(device)
     actor(specs.reset().to(device))
+    if cfg.init_from and state is None:
+        actor.load_state_dict(init_weights(cfg))  # before make_loss: the target network starts as a copy
     explore, egreedy = make_exploration(cfg, actor, specs)
     loss_module, target = make_loss(cfg, actor, specs)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)

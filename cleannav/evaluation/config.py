@@ -7,7 +7,8 @@ from typing import Any, Optional
 
 from omegaconf import MISSING
 
-from cleannav.configs import COUNT, LoggerConfig, ranged, register
+from cleannav.configs import COUNT, LoggerConfig, one_of, ranged, register
+from cleannav.evaluation.policies import REFLEXES
 
 SOURCE = "recipes/config/evaluate.yaml (with its overrides)"
 RANDOM_EPISODE_SOURCE = "recipes/config/random_episode.yaml (with its overrides)"
@@ -47,7 +48,9 @@ class EvaluateConfig(ProtocolConfig):
     unseen: UnseenConfig = MISSING
     policies: Any = MISSING
     epsilons: list[float] = ranged(0, 1)
+    reflexes: list[str] = one_of(*REFLEXES)
     progress_bars: bool = MISSING
+    workers: int = ranged(**COUNT)
     out: str = MISSING
     logger: LoggerConfig = MISSING
 

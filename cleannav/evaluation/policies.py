@@ -54,27 +54,67 @@ class RandomPolicy(BlindPolicy):
         return self._set(td, int(self.rng.integers(N_ACTIONS)))
 
 
-class BumpTurnPolicy(BlindPolicy):
-    """The cheap cleaning robot's walk: straight at full speed; when the bumper is pressed, turn a random angle."""
+class BumperTurn:
+    """The cheap cleaning robot's reflex: on a bumper press (a new contact step) turn a random 45-180 degrees,
+    left or right at random, at the slow speed; `__call__` gives the action while it turns, else None."""
 
-    def reset(self, seed: int, env: EnvBase) -> None:
-        super().reset(seed, env)
-        self.contacts, self.turn_steps, self.turn_action = 0, 0, LEFT
+    def __init__(self, rng: np.random.Generator) -> None:
+        self.rng, self.contacts, self.turn_steps, self.turn_action = rng, 0, 0, LEFT
 
-    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+    def __call__(self, td: TensorDictBase) -> int | None:
         contacts = int(td["contact_steps"])  # the bumper is pressed on this step
-        v, w = (float(x) for x in td["velocity"])
         if contacts > self.contacts and self.turn_steps == 0:
             angle = self.rng.uniform(math.pi / 4, math.pi)
             self.turn_action = LEFT if self.rng.random() < 0.5 else RIGHT
             self.turn_steps = int(math.ceil(angle / (ACTIONS[LEFT] * DT)))
         self.contacts = contacts
-        if self.turn_steps > 0:
-            self.turn_steps -= 1
-            if not _same(w, ACTIONS[self.turn_action]):
-                return self._set(td, self.turn_action)
-            return self._set(td, self.turn_action if _same(v, ACTIONS[SLOW]) else SLOW)
-        if not _same(w, 0.0):
+        if self.turn_steps == 0:
+            return None
+        self.turn_steps -= 1
+        v, w = (float(x) for x in td["velocity"])
+        if not _same(w, ACTIONS[self.turn_action]):
+            return self.turn_action
+        return self.turn_action if _same(v, ACTIONS[SLOW]) else SLOW
+
+
+class Wander:
+    """A restless reflex: after `patience` steps in which no dirt was cleaned, `steps` steps of bump_turn's
+    straight walk at full speed (the robot's dirt sensor, `dirt_left`, tells it when it cleaned a spot)."""
+
+    def __init__(self, patience: int = 150, steps: int = 100) -> None:
+        self.patience, self.steps, self.left, self.idle, self.walking = patience, steps, None, 0, 0
+
+    def __call__(self, td: TensorDictBase) -> int | None:
+        left = int(td["dirt_left"])
+        cleaned = self.left is not None and left < self.left
+        self.left, self.idle = left, 0 if cleaned else self.idle + (self.walking == 0)  # a walk's steps not counted
+        if cleaned:
+            self.walking = 0
+        elif self.walking == 0 and self.idle >= self.patience:
+            self.walking, self.idle = self.steps, 0
+        if self.walking == 0:
+            return None
+        self.walking -= 1
+        return FAST if _same(float(td["velocity"][1]), 0.0) else STRAIGHT
+
+
+REFLEXES = ("none", "turn", "walk")
+"""What a trained robot may do besides its network, all scripted: nothing; `turn`, `BumperTurn` on a bumper
+press; `walk`, that and `Wander` when it has cleaned nothing for a while."""
+
+
+class BumpTurnPolicy(BlindPolicy):
+    """The cheap cleaning robot's walk: straight at full speed; when the bumper is pressed, turn a random angle."""
+
+    def reset(self, seed: int, env: EnvBase) -> None:
+        super().reset(seed, env)
+        self.turn = BumperTurn(self.rng)
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        turn = self.turn(td)
+        if turn is not None:
+            return self._set(td, turn)
+        if not _same(float(td["velocity"][1]), 0.0):
             return self._set(td, STRAIGHT)
         return self._set(td, FAST)
 
@@ -138,10 +178,13 @@ class OraclePolicy(BlindPolicy):
 class CheckpointPolicy:
     """A trained D3QNI2 (a policy file or a training checkpoint) acting through the same perception stack it
     was trained with: greedily, or with a uniformly random action at a rate `epsilon` (the DQN evaluation
-    convention, e.g. 0.05)."""
+    convention, e.g. 0.05); with `reflex="turn"` a bumper press hands the wheels to `BumperTurn` until its turn
+    is done, with `reflex="walk"` also to `Wander` after a while without dirt (scripted aids beside the
+    network, not learned)."""
 
     looks = True
     epsilon = 0.0
+    reflex = "none"
 
     def __init__(self, path: str | Path, device: str = "cpu") -> None:
         robot = load_robot(path, device)
@@ -149,7 +192,7 @@ class CheckpointPolicy:
         self.cfg = OmegaConf.create(robot.config)
         self.cfg.device_resolved = device
         self.fcrno2, self.training = robot.fcrno2, robot.training
-        self.path, self.actor = Path(path), None
+        self.path, self.actor, self.reflexes = Path(path), None, []  # `reset` builds the reflexes of a run
 
     def make_env(self, world: World, max_steps: int) -> EnvBase:
         env = make_env(self.cfg, self.fcrno2, mode="eval", world=world, max_steps=max_steps)
@@ -169,8 +212,13 @@ class CheckpointPolicy:
     def reset(self, seed: int, env: EnvBase) -> None:
         torch.manual_seed(seed)
         self.rng = np.random.default_rng(seed)
+        self.reflexes = [BumperTurn(self.rng), Wander()][:REFLEXES.index(self.reflex)]
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        scripted = [reflex(td) for reflex in self.reflexes]  # each sees every step; the first that acts wins
+        scripted = next((action for action in scripted if action is not None), None)
+        if scripted is not None:
+            return td.set("action", torch.tensor(scripted))
         with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
             td = self.actor(td)
         if self.epsilon and self.rng.random() < self.epsilon:

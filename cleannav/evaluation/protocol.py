@@ -3,24 +3,33 @@ seeded start orientation each, until all dirt is visited or the step cap ("did n
 
 from __future__ import annotations
 
+import contextlib
 import json
+import multiprocessing
 import tempfile
 import time
 from collections import deque
+from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
 import numpy as np
+import torch
 from tqdm import tqdm
 
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
 from cleannav.report.charts import line_chart
-from cleannav.evaluation.policies import make_policy
+from cleannav.evaluation.policies import REFLEXES, make_policy
 from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
 from envs import World
 from envs.robot import DT
+
+
+def file_stem(name: str) -> str:
+    """A row's name as part of a file name: no spaces (`x reflex=walk` -> `x_reflex=walk`), so a link to it works."""
+    return name.replace(" ", "_")
 
 
 def _base(env):
@@ -41,11 +50,33 @@ class StuckRule:
 OUTCOMES = ("finished", "stuck", "did not finish")
 
 
-def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), bar: tqdm | None = None) -> dict:
+@dataclass(frozen=True)
+class Variants:
+    """How each trained robot runs, every combination side by side as its own row: exploration rates
+    (`epsilons`; 0 greedy, the DQN convention 0.05) and scripted reflexes (`reflexes`: none, turn or walk;
+    `cleannav.evaluation.policies.REFLEXES`)."""
+
+    epsilons: tuple[float, ...] = (0.0,)
+    reflexes: tuple[str, ...] = ("none",)
+
+    def __post_init__(self) -> None:
+        unknown = [r for r in self.reflexes if r not in REFLEXES]
+        if unknown or not self.reflexes:
+            raise ValueError(f"reflexes: unknown reflex {unknown[0] if unknown else None!r} (known: {', '.join(REFLEXES)})")
+
+
+RECORDED = ("pose", "bumps", ("next", "pose"), ("next", "bumps"), ("next", "pixels"), ("next", "depth"),
+            ("next", "dirt"))
+"""What a recorded run keeps of each step for its video (`cleannav.report.video`)."""
+
+
+def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), bar: tqdm | None = None,
+                record: int = 0) -> dict:
     """One evaluation run; keeps only the route, bump positions and the steps of each dirt visit.
 
     `bumps` are bump events (the first step of each contact), `contact_steps` every step in contact;
-    `outcome` is finished, stuck (`stuck`) or did not finish (the step cap).
+    `outcome` is finished, stuck (`stuck`) or did not finish (the step cap). `record` > 0 also keeps the
+    first `record` steps' pictures as a TorchRL rollout (`recording`), for a video of the run itself.
     """
     td = env.reset()
     total = len(_base(env).world.dirt)
@@ -54,9 +85,12 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
     visits += [0] * (total - left)
     window, outcome = deque([poses[0][:2]], maxlen=stuck.steps + 1), "did not finish"  # since the last dirt visit
     began = time.perf_counter()
-    steps = 0
+    steps, kept = 0, []
     for steps in range(1, max_steps + 1):
-        td = env.step(policy(td))["next"]
+        td = env.step(policy(td))
+        if steps <= record:
+            kept.append(td.select(*RECORDED, strict=False).clone())
+        td = td["next"]
         pose = td["pose"].double().numpy()
         poses.append(pose)
         if int(td["bumps"]) > last_bumps:
@@ -79,28 +113,14 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
     return {"steps": steps, "bumps": last_bumps, "contact_steps": int(td["contact_steps"]),
             "finished": outcome == "finished", "outcome": outcome, "sim_seconds": steps * DT,
             "wall_seconds": time.perf_counter() - began, "dirt_visited": total - left, "dirt_total": total,
-            "visit_steps": visits, "route": np.array(poses), "bump_xy": np.array(bumps).reshape(-1, 2)}
+            "visit_steps": visits, "route": np.array(poses), "bump_xy": np.array(bumps).reshape(-1, 2),
+            **({"recording": torch.stack(kept)} if kept else {})}
 
 
 def _within(points: deque, distance: float) -> bool:
     """Whether every point lies within `distance` of their mean."""
     xy = np.asarray(points)
     return bool(np.hypot(*(xy - xy.mean(0)).T).max() <= distance)
-
-
-def record_run(spec: str, world: World, steps: int, seed: int = 0):
-    """One run of a camera policy (a policy file or checkpoint) as a TorchRL rollout of at most `steps` steps,
-    pictures included, for a video; it starts as the protocol's run `seed` does."""
-    policy = make_policy(spec)
-    if not policy.looks:
-        raise ValueError(f"video: {spec!r} renders nothing; a video needs a trained robot")
-    env = policy.make_env(world, steps)
-    try:
-        env.set_seed(seed)
-        policy.reset(seed, _base(env))
-        return env.rollout(steps, policy)
-    finally:
-        env.close()
 
 
 def averages(runs: list[dict]) -> dict:
@@ -140,14 +160,87 @@ def prepare_out(out: Path) -> None:
         old.unlink()
 
 
+@dataclass(frozen=True)
+class Job:
+    """One run of the protocol: a policy (its spec, exploration rate and reflex) in a world from seed `seed`,
+    keeping the first `record` steps' pictures when `record` > 0."""
+
+    spec: str
+    world: World
+    max_steps: int
+    seed: int
+    stuck: StuckRule
+    epsilon: float = 0.0
+    reflex: str = "none"
+    record: int = 0
+
+
+class Runner:
+    """Runs jobs in this process, keeping each policy and its latest env between runs."""
+
+    def __init__(self, policies: dict | None = None) -> None:
+        self.policies, self.envs = dict(policies or {}), {}
+
+    def __call__(self, job: Job, bar: tqdm | None = None) -> dict:
+        policy = self.policies.get(job.spec)
+        if policy is None:
+            policy = self.policies[job.spec] = make_policy(job.spec)
+        key, env = self.envs.get(job.spec, (None, None))
+        if key != (job.world, job.max_steps):
+            if env is not None:
+                env.close()
+            env = policy.make_env(job.world, job.max_steps)
+            self.envs[job.spec] = ((job.world, job.max_steps), env)
+        if policy.looks:
+            policy.epsilon, policy.reflex = job.epsilon, job.reflex
+        env.set_seed(job.seed)
+        policy.reset(job.seed, _base(env))
+        return run_episode(env, policy, job.max_steps, job.stuck, bar, job.record)
+
+    def close(self) -> None:
+        for _, env in self.envs.values():
+            env.close()
+        self.envs = {}
+
+
+_WORKER: Runner | None = None
+"""A pool worker's own runner (its policies and envs)."""
+
+
+def _start_worker(threads: int) -> None:
+    global _WORKER
+    torch.set_num_threads(threads)
+    _WORKER = Runner()
+
+
+def _run_in_worker(job: Job) -> dict:
+    return _WORKER(job)
+
+
+def run_pool(workers: int) -> ProcessPoolExecutor | contextlib.nullcontext:
+    """`workers` > 1: a pool of that many processes (spawned; torch threads shared out among them), each
+    running whole runs one at a time (a run's arithmetic is the one-process run's: one image a step);
+    1: no pool (runs one after another here). Use as a context manager."""
+    if workers < 1:
+        raise ValueError(f"workers: need at least 1, got {workers}")
+    if workers == 1:
+        return contextlib.nullcontext()
+    threads = max(1, torch.get_num_threads() // workers)
+    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_start_worker,
+                               initargs=(threads,))
+
+
 def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: int = 100_000, seed: int = 0,
-             progress=None, stuck: StuckRule = StuckRule(0), epsilons: tuple[float, ...] = (0.0,),
-             bars: bool = False, names: list[str] | None = None) -> dict:
+             progress=None, stuck: StuckRule = StuckRule(0), variants: Variants = Variants(),
+             bars: bool = False, names: list[str] | None = None, recorder=None,
+             pool: ProcessPoolExecutor | None = None) -> dict:
     """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure.
 
-    A trained checkpoint is run once per exploration rate in `epsilons` (0: greedy; rows `x` and
-    `x eps=0.05`); `stuck` ends frozen runs; `bars` shows a progress bar over each run's steps; `names` names
-    the rows (default: `row_names`).
+    A trained checkpoint is run once per combination of `variants` (rows `x`, `x eps=0.05`,
+    `x reflex=turn`, ...); `stuck` ends frozen runs; `bars` shows a progress bar over each run's steps; `names` names
+    the rows (default: `row_names`); `recorder` (with `steps`), when given, is called with the name and the
+    recorded rollout of the first run of each row of a trained robot; `pool` (`run_pool`) runs the runs side
+    by side, each the same as run here.
     """
     if isinstance(specs, str) or not specs:
         raise ValueError(f"policies: expected a non-empty list of policies, got {specs!r}")
@@ -155,39 +248,57 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
         raise ValueError(f"runs, max_steps: need at least 1 each, got {runs}, {max_steps}")
     policies = [make_policy(spec, i) for i, spec in enumerate(specs)]
     prepare_out(out)
-    results: dict[str, dict] = {}
-    for name, spec, policy, epsilon in _variants(names or row_names(specs), specs, policies, epsilons):
-        env, rows = policy.make_env(world, max_steps), []
-        for k in range(runs):
-            env.set_seed(seed + k)
-            policy.reset(seed + k, _base(env))
-            with tqdm(total=max_steps, desc=f"{name} run {k + 1}", unit="step", leave=False, disable=not bars) as bar:
-                row = run_episode(env, policy, max_steps, stuck, bar)
-            picture = out / "routes" / f"{name}_run{k + 1}.png"
-            save_route_map(picture, world, row.pop("route"), row.pop("bump_xy"),
-                           title=f"{name} run {k + 1}: {row['outcome']}, {row['steps']} steps, "
-                                 f"{row['bumps']} bumps")
-            rows.append({**row, "route_map": str(picture)})
-            if progress:
-                progress(name, k, row)
-        env.close()
-        results[name] = {"policy": spec, "epsilon": epsilon, **policy.describe(), "runs": rows,
-                         "averages": averages(rows)}
+    rows = list(_variants(names or row_names(specs), specs, policies, variants))
+    jobs = [(name, k, Job(spec, world, max_steps, seed + k, stuck, epsilon, reflex,
+                          recorder.steps if recorder is not None and looks and k == 0 else 0))
+            for name, spec, looks, epsilon, reflex in rows for k in range(runs)]
+    done: dict[str, list[dict]] = {name: [] for name, *_ in rows}
+    for (name, k, job), row in zip(jobs, _run_jobs([job for _, _, job in jobs], policies, specs, pool, bars, names=[
+            f"{name} run {k + 1}" for name, k, _ in jobs])):
+        if job.record:
+            recorder(name, row.pop("recording"))
+        picture = out / "routes" / f"{file_stem(name)}_run{k + 1}.png"
+        save_route_map(picture, world, row.pop("route"), row.pop("bump_xy"),
+                       title=f"{name} run {k + 1}: {row['outcome']}, {row['steps']} steps, {row['bumps']} bumps")
+        done[name].append({**row, "route_map": str(picture)})
+        if progress:
+            progress(name, k, row)
+    results = {name: {"policy": spec, "epsilon": epsilon, "reflex": reflex if looks else "-",
+                      **policies[specs.index(spec)].describe(), "runs": done[name], "averages": averages(done[name])}
+               for name, spec, looks, epsilon, reflex in rows}
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
     atomic_write_bytes(out / "table.md", table(results).encode())
     save_png(out / "coverage.png", coverage_chart(results))
     return results
 
 
-def _variants(names: list[str], specs: list[str], policies: list, epsilons: tuple[float, ...]):
-    """(row name, spec, policy, epsilon) for each row: a trained checkpoint once per epsilon."""
+def _run_jobs(jobs: list[Job], policies: list, specs: list[str], pool: ProcessPoolExecutor | None, bars: bool,
+              names: list[str]):
+    """Each job's row, in the jobs' order: here one after another (a bar over each run's steps), or on the pool."""
+    if pool is not None:
+        futures = [pool.submit(_run_in_worker, job) for job in jobs]
+        for future in tqdm(futures, desc="runs", unit="run", leave=False, disable=not bars):
+            yield future.result()
+        return
+    runner = Runner(dict(zip(specs, policies)))
+    try:
+        for job, name in zip(jobs, names):
+            with tqdm(total=job.max_steps, desc=name, unit="step", leave=False, disable=not bars) as bar:
+                yield runner(job, bar)
+    finally:
+        runner.close()
+
+
+def _variants(names: list[str], specs: list[str], policies: list, variants: Variants):
+    """(row name, spec, looks, epsilon, reflex) for each row: a trained checkpoint once per epsilon and reflex."""
     for name, spec, policy in zip(names, specs, policies):
         if not policy.looks:
-            yield name, spec, policy, 0.0
+            yield name, spec, False, 0.0, "none"
             continue
-        for epsilon in epsilons:
-            policy.epsilon = float(epsilon)
-            yield (name if epsilon == 0 else f"{name} eps={epsilon:g}"), spec, policy, float(epsilon)
+        for epsilon in variants.epsilons:
+            for reflex in variants.reflexes:
+                suffix = (f" eps={epsilon:g}" if epsilon else "") + (f" reflex={reflex}" if reflex != "none" else "")
+                yield name + suffix, spec, True, float(epsilon), reflex
 
 
 def log_results(logger, results: dict[str, dict], out: Path) -> None:

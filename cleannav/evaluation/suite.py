@@ -16,7 +16,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from cleannav.evaluation.protocol import StuckRule, evaluate
+from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, file_stem
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from envs import World, load_world
 from envs.layouts import TRAINING_ROOM_SEEDS
@@ -53,15 +53,16 @@ def suite_worlds(suite: str, unseen: UnseenSuite) -> list[World]:
 
 
 def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, max_steps: int, seed: int = 0,
-                   stuck: StuckRule = StuckRule(), epsilons: tuple[float, ...] = (0.0,), bars: bool = False,
-                   progress=None) -> dict:
-    """Every policy (and the oracle) `runs` times in every room; returns and writes the summary."""
+                   stuck: StuckRule = StuckRule(), variants: Variants = Variants(), bars: bool = False,
+                   progress=None, pool=None) -> dict:
+    """Every policy (and the oracle) `runs` times in every room (on `pool`, `run_pool`, when given); returns and
+    writes the summary."""
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
     rooms = {}
     for world in worlds:
         report = (lambda name, k, row, room=world.name: progress(f"{room}: {name}", k, row)) if progress else None
         rooms[world.name] = evaluate(world, specs, runs, out / "rooms" / world.name, max_steps, seed, report,
-                                     stuck, epsilons, bars)
+                                     stuck, variants, bars, pool=pool)
     table = room_rows(rooms)
     summary = {"rooms": len(worlds), "runs_per_room": runs, "max_steps": max_steps,
                "policies": summarize(rooms), "worlds": [w.name for w in worlds]}
@@ -69,7 +70,7 @@ def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, 
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=2).encode())
     atomic_write_bytes(out / "summary.md", summary_table(summary).encode())
     for policy in summary["policies"]:
-        save_png(out / f"route_maps_{policy}.png", route_grid([rooms[w.name][policy]["runs"][0]["route_map"]
+        save_png(out / f"route_maps_{file_stem(policy)}.png", route_grid([rooms[w.name][policy]["runs"][0]["route_map"]
                                                              for w in worlds], [w.name for w in worlds]))
     return summary
 

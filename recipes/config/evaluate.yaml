@@ -13,7 +13,12 @@ stuck_steps: 300                      # a run ends as "stuck" after this many st
 stuck_distance: 1.0                   #   point (their mean) with no dirt visited (0: never); 1 m also catches a
                                       #   robot circling on the spot (up to 2 m across; its fastest, hardest turn: 1.5 m)
 epsilons: [0.0]                       # trained robots run once per rate: 0 greedy, e.g. [0.0, 0.05] side by side
-progress_bars: true                   # a bar over each run's steps
+reflexes: [none]                      # and once per scripted reflex: none; turn (on a bumper press, turn a random
+                                      #   45-180 degrees as bump_turn does); walk (turn, and after 150 steps without
+                                      #   dirt, 100 steps of bump_turn's straight walk), e.g. [none, turn, walk]
+progress_bars: true                   # a bar over each run's steps (over the runs with workers > 1)
+workers: 1                            # processes running whole runs side by side (each run the same as alone;
+                                      #   threads shared out among them)
 out: outputs/evaluate
 logger: {backend: none, mode: offline, project: cleannav, name: evaluate}   # wandb or csv to log it too
 

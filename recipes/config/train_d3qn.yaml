@@ -53,6 +53,8 @@ device: auto
 threads: null                   # torch CPU threads (null: one per core)
 seed: 0
 out: runs/d3qn
+init_from: null                 # a trained robot (checkpoint or policy file) whose Q-network starts this run:
+                                #   fine-tuning, e.g. bump=continue from a bump=end robot; optimizer, replay, counters anew
 resume: false
 
 hydra:
