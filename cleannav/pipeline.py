@@ -155,7 +155,8 @@ def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], o
                         with_paper: bool = False, sections: str = "", recorder=None, pool=None) -> Path:
     """Evaluate the named policies (name: spec) by the evaluate stage's settings; write `out/report.md` and
     `out/report.html` (Table II, coverage, route maps, then the Markdown `sections`); returns the HTML page.
-    `recorder`, `pool`: as `cleannav.evaluation.protocol.evaluate` takes them."""
+    `recorder`, `pool`: as `cleannav.evaluation.protocol.evaluate` takes them; `sections` may be a callable that
+    gives the Markdown once the runs are done (a section computed alongside them)."""
     cfg = stage_config("evaluate", settings)
     results = evaluate(load_world(cfg.world), list(policies.values()), cfg.runs, out, cfg.max_steps, cfg.seed,
                        stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance),
@@ -168,6 +169,7 @@ def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], o
     for name, result in results.items():
         lines += [" ".join(f"![{name} run {k + 1}]({Path(r['route_map']).relative_to(out)})"
                            for k, r in enumerate(result["runs"])), ""]
+    sections = sections() if callable(sections) else sections
     _, page = write_report(out, "\n".join(lines) + "\n" + sections, title)
     print(table(results))
     return page

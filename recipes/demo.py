@@ -4,7 +4,9 @@ nothing: `make reproduce` does."""
 
 from __future__ import annotations
 
+import functools
 import time
+from concurrent.futures import ThreadPoolExecutor
 from pathlib import Path
 
 import hydra
@@ -72,11 +74,15 @@ def main(cfg: DictConfig) -> None:
     sections = ("## The robot's first test run\n\nRGB | FCRNO2 depth | FCRNO2 dirt (bottom 60 %) | route from above, "
                 f"one frame in {cfg.video.every} of its first {cfg.video.steps} steps.\n\n![video of the first run](video.gif)\n\n"
                 "## Its training\n\n![reward chart](reward.png)\n")
-    with run_pool(evaluation.workers) as pool:
-        if cfg.unseen.rooms:
-            sections += unseen_section(cfg, policy, evaluation, out, pool)
+    with run_pool(evaluation.workers) as pool, ThreadPoolExecutor(1) as side:
+        unseen = None
+        if cfg.unseen.rooms and pool is not None:  # the unseen rooms' runs share the pool with the test world's
+            unseen = side.submit(unseen_section, cfg, policy, evaluation, out, pool).result
+        elif cfg.unseen.rooms:
+            unseen = functools.partial(unseen_section, cfg, policy, evaluation, out, None)
         page = evaluate_and_report(cfg.evaluate, {"cleannav": policy, "random": "random", "bump_turn": "bump_turn",
-                                                  "oracle": "oracle"}, out, "CleanNav demo", notes, sections=sections,
+                                                  "oracle": "oracle"}, out, "CleanNav demo", notes,
+                                   sections=lambda: sections + (unseen() if unseen else ""),
                                    recorder=GifRecorder(out / "video.gif", world, cfg.video), pool=pool)
     print(f"report: {page} and {out / 'report.md'}  (demo {time.perf_counter() - began:.0f} s)")
 

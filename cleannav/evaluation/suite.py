@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import math
+from concurrent.futures import ThreadPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -55,14 +56,19 @@ def suite_worlds(suite: str, unseen: UnseenSuite) -> list[World]:
 def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, max_steps: int, seed: int = 0,
                    stuck: StuckRule = StuckRule(), variants: Variants = Variants(), bars: bool = False,
                    progress=None, pool=None) -> dict:
-    """Every policy (and the oracle) `runs` times in every room (on `pool`, `run_pool`, when given); returns and
-    writes the summary."""
+    """Every policy (and the oracle) `runs` times in every room; returns and writes the summary. On `pool`
+    (`run_pool`) every room's runs go to the workers at once (a thread here per room collects them)."""
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
-    rooms = {}
-    for world in worlds:
-        report = (lambda name, k, row, room=world.name: progress(f"{room}: {name}", k, row)) if progress else None
-        rooms[world.name] = evaluate(world, specs, runs, out / "rooms" / world.name, max_steps, seed, report,
-                                     stuck, variants, bars, pool=pool)
+
+    def room(world: World) -> dict:
+        report = (lambda name, k, row: progress(f"{world.name}: {name}", k, row)) if progress else None
+        return evaluate(world, specs, runs, out / "rooms" / world.name, max_steps, seed, report, stuck, variants,
+                        bars and pool is None, pool=pool)
+    if pool is None:
+        rooms = {world.name: room(world) for world in worlds}
+    else:
+        with ThreadPoolExecutor(len(worlds)) as threads:
+            rooms = dict(zip([w.name for w in worlds], threads.map(room, worlds)))
     table = room_rows(rooms)
     summary = {"rooms": len(worlds), "runs_per_room": runs, "max_steps": max_steps,
                "policies": summarize(rooms), "worlds": [w.name for w in worlds]}

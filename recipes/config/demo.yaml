@@ -18,7 +18,7 @@ evaluate:                                  # recipes/config/evaluate.yaml
   reflexes: [walk]                         # the robot with its scripted reflexes (turn on a bumper press, walk when idle):
                                            #   greedy alone it freezes or circles in some runs (README); [none, walk] shows both
 video: {steps: 600, every: 2, fps: 10, scale: 2.0}   # the first run: RGB | depth | dirt | route from above
-unseen: {rooms: 3, runs: 1, max_steps: 3000}       # the first rooms of the unseen suite (seeds 1,000,000 up; 0: none)
+unseen: {rooms: 3, runs: 1, max_steps: 2000}       # the first rooms of the unseen suite (seeds 1,000,000 up; 0: none)
 
 hydra:
   run:
