@@ -187,6 +187,7 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
               "replay.storage=memmap", "replay.capacity=400", "random_episodes=2", "eval.every=3",
               "checkpoint.every=3", "max_episode_steps=60"]
     first = train_d3qn(config(*common, "episodes=3"))
+    saved_seconds = torch.load(tmp_path / "checkpoint.pt", weights_only=True)["counters"]["seconds"]
     assert first["episodes"] == 3 and first["frames"] > 0
     assert all(h["updates"] >= 0 for h in first["history"]) and first["history"][-1]["updates"] > 0
     assert list((tmp_path / "videos").glob("eval_*.mp4")) and list((tmp_path / "images").glob("eval_route_*.png"))
@@ -197,7 +198,7 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
     assert second["history"][3]["frames"] > first["frames"]
     assert second["history"][3]["updates"] > first["history"][-1]["updates"]
     assert second["total_seconds"] > first["total_seconds"] > 0
-    assert second["history"][3]["minutes"] * 60 > first["total_seconds"]
+    assert second["history"][3]["minutes"] * 60 > saved_seconds > 0  # the clock goes on from the checkpoint's
     assert summarize(second)["training_minutes_total"] == pytest.approx(second["total_seconds"] / 60)
 
 
