@@ -387,3 +387,13 @@ def test_init_from_starts_from_another_robots_weights_and_refuses_other_shapes(t
         train_d3qn(config(*common, f"out={tmp_path / 'c'}", "episodes=1", "model=depth_only",
                           f"init_from={tmp_path / 'a' / 'checkpoint.pt'}"))
     assert not (tmp_path / "c").exists()
+
+
+def test_init_from_needs_only_the_q_network(trained_run, tmp_path):
+    """A training checkpoint whose FCRNO2 file has gone still starts a run: init_from reads the Q-network alone."""
+    from cleannav.d3qn.training import init_weights
+    state = torch.load(trained_run / "d3qn" / "checkpoint.pt", weights_only=True)
+    state["config"]["perception"]["checkpoint"] = str(tmp_path / "gone.pt")
+    moved = save_checkpoint(tmp_path / "moved.pt", state)
+    weights = init_weights(config("perception=ground_truth", f"init_from={moved}"))
+    assert all(torch.equal(weights[k], state["actor"][k]) for k in state["actor"])

@@ -85,16 +85,16 @@ def check_policy_file(path: str | Path, state: dict) -> None:
     require(path, state, REQUIRED + tuple(f"config.{k}" for k in ACTING_FIELDS))
 
 
-def load_robot(path: str | Path, device: str | torch.device = "cpu") -> Robot:
+def load_robot(path: str | Path, device: str | torch.device = "cpu", with_fcrno2: bool = True) -> Robot:
     """A robot from a policy file (everything inside) or a D3QNI2 training checkpoint (its FCRNO2 read from
-    the path its config names)."""
+    the path its config names); `with_fcrno2=False` leaves the FCRNO2 out (None), for the Q-network alone."""
     state = load_checkpoint(path, (POLICY_KIND, CHECKPOINT_KIND))
     acting = tuple(f"config.{k}" for k in ACTING_FIELDS)
+    perceives = with_fcrno2 and state.get("config", {}).get("perception", {}).get("name") == "fcrno2"
     if state["kind"] == CHECKPOINT_KIND:
         require(path, state, ("actor", *acting, "history"))
-        perception = state["config"]["perception"]
-        fcrno2 = load_fcrno2(perception["checkpoint"], device) if perception["name"] == "fcrno2" else None
+        fcrno2 = load_fcrno2(state["config"]["perception"]["checkpoint"], device) if perceives else None
         return Robot(state["config"], state["actor"], fcrno2, training_record(state["history"], state["config"]))
     check_policy_file(path, state)
-    fcrno2 = policy_fcrno2(path, state).to(device) if state["config"]["perception"]["name"] == "fcrno2" else None
+    fcrno2 = policy_fcrno2(path, state).to(device) if perceives else None
     return Robot(state["config"], decode(state["actor"]), fcrno2, state["training"], state.get("provenance"))

@@ -94,19 +94,14 @@ INIT_FIELDS = ("model.views", "model.head", "image.width", "image.height")
 def init_weights(cfg: DictConfig) -> dict:
     """The Q-network weights of the robot `init_from` names (a training checkpoint or a policy file), checked
     against this run's views, head and image size; the run's optimizer, replay and counters start afresh."""
-    robot, ours = load_robot(cfg.init_from), OmegaConf.to_container(cfg, resolve=True)
+    robot = load_robot(cfg.init_from, with_fcrno2=False)  # its perception is this run's own business
+    theirs_all = OmegaConf.create(robot.config)
     for key in INIT_FIELDS:
-        theirs, mine = _dotted(robot.config, key), _dotted(ours, key)
+        theirs, mine = OmegaConf.select(theirs_all, key), OmegaConf.select(cfg, key)
         if theirs != mine:
             raise CheckpointError(f"{cfg.init_from}: field 'config.{key}' is {theirs!r}, but this run's {key} is "
                                   f"{mine!r}: init_from needs a robot of the same Q-network shapes")
     return robot.actor
-
-
-def _dotted(tree: dict, key: str):
-    for part in key.split("."):
-        tree = tree.get(part) if isinstance(tree, dict) else None
-    return tree
 
 
 def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> float:

@@ -60,9 +60,11 @@ class Variants:
     reflexes: tuple[str, ...] = ("none",)
 
     def __post_init__(self) -> None:
+        if not self.reflexes:
+            raise ValueError(f"reflexes: expected at least one of {', '.join(REFLEXES)}")
         unknown = [r for r in self.reflexes if r not in REFLEXES]
-        if unknown or not self.reflexes:
-            raise ValueError(f"reflexes: unknown reflex {unknown[0] if unknown else None!r} (known: {', '.join(REFLEXES)})")
+        if unknown:
+            raise ValueError(f"reflexes: unknown reflex {unknown[0]!r} (known: {', '.join(REFLEXES)})")
 
 
 RECORDED = ("pose", "bumps", ("next", "pose"), ("next", "bumps"), ("next", "pixels"), ("next", "depth"),
@@ -253,8 +255,9 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
                           recorder.steps if recorder is not None and looks and k == 0 else 0))
             for name, spec, looks, epsilon, reflex in rows for k in range(runs)]
     done: dict[str, list[dict]] = {name: [] for name, *_ in rows}
-    for (name, k, job), row in zip(jobs, _run_jobs([job for _, _, job in jobs], policies, specs, pool, bars, names=[
-            f"{name} run {k + 1}" for name, k, _ in jobs])):
+    ran = _run_jobs([job for *_, job in jobs], dict(zip(specs, policies)), pool, bars,
+                    [f"{name} run {k + 1}" for name, k, _ in jobs])
+    for (name, k, job), row in zip(jobs, ran):
         if job.record:
             recorder(name, row.pop("recording"))
         picture = out / "routes" / f"{file_stem(name)}_run{k + 1}.png"
@@ -272,15 +275,14 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
     return results
 
 
-def _run_jobs(jobs: list[Job], policies: list, specs: list[str], pool: ProcessPoolExecutor | None, bars: bool,
-              names: list[str]):
+def _run_jobs(jobs: list[Job], policies: dict, pool: ProcessPoolExecutor | None, bars: bool, names: list[str]):
     """Each job's row, in the jobs' order: here one after another (a bar over each run's steps), or on the pool."""
     if pool is not None:
         futures = [pool.submit(_run_in_worker, job) for job in jobs]
         for future in tqdm(futures, desc="runs", unit="run", leave=False, disable=not bars):
             yield future.result()
         return
-    runner = Runner(dict(zip(specs, policies)))
+    runner = Runner(policies)
     try:
         for job, name in zip(jobs, names):
             with tqdm(total=job.max_steps, desc=name, unit="step", leave=False, disable=not bars) as bar:
