@@ -121,6 +121,21 @@ def test_evaluate_suite_unseen_writes_the_summary(tmp_path):
     assert math.isfinite(summary["policies"]["oracle"]["median_bumps"])
 
 
+def test_a_stopped_suite_resumes_the_rooms_it_finished(tmp_path, tiny_path, monkeypatch):
+    import cleannav.evaluation.suite as suite
+    tiny = load_world(tiny_path)
+    other = parse_world({**world_to_dict(tiny), "name": "other"})
+    first = suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40)
+    ran = []
+    real = suite.evaluate
+    monkeypatch.setattr(suite, "evaluate", lambda world, *a, **k: ran.append(world.name) or real(world, *a, **k))
+    assert suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40) == first and ran == []   # read back
+    (tmp_path / "rooms" / "other" / suite.SETTINGS).unlink()      # stopped before "other" was done
+    assert suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40) == first and ran == ["other"]
+    suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 41)  # another step cap: every room again
+    assert ran == ["other", "tiny", "other"]
+
+
 def test_training_in_procedural_rooms_smoke(tmp_path):
     from hydra import compose, initialize_config_dir
     from cleannav.d3qn.training import train_d3qn

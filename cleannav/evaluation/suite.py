@@ -3,15 +3,17 @@ uses, and the shipped test world), each policy beside the map-knowing oracle in 
 
 Per room it writes what `evaluate` writes (under `rooms/<room>/`); over the suite, `summary.json` with each
 policy's finished fraction, median steps / oracle steps and median bump events per run, `rooms.json` with
-every room's rows, and one picture per policy with its first run's route map in every room.
+every room's rows, and one picture per policy with its first run's route map in every room. A suite that was
+stopped resumes: a room already evaluated into the same `out` with the same settings is read back, not rerun.
 """
 
 from __future__ import annotations
 
+import hashlib
 import json
 import math
 from concurrent.futures import ThreadPoolExecutor
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 
 import cv2
@@ -20,6 +22,7 @@ import numpy as np
 from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, file_stem
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from envs import World, load_world
+from envs.world import world_to_dict
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import generate_room
 
@@ -61,9 +64,15 @@ def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, 
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
 
     def room(world: World) -> dict:
+        folder, stamp = out / "rooms" / world.name, settings(world, specs, runs, max_steps, seed, stuck, variants)
+        done = read_room(folder, stamp)
+        if done is not None:
+            return done
         report = (lambda name, k, row: progress(f"{world.name}: {name}", k, row)) if progress else None
-        return evaluate(world, specs, runs, out / "rooms" / world.name, max_steps, seed, report, stuck, variants,
-                        bars and pool is None, pool=pool)
+        result = evaluate(world, specs, runs, folder, max_steps, seed, report, stuck, variants, bars and pool is None,
+                          pool=pool)
+        atomic_write_bytes(folder / SETTINGS, json.dumps(stamp, indent=2).encode())
+        return result
     if pool is None:
         rooms = {world.name: room(world) for world in worlds}
     else:
@@ -79,6 +88,28 @@ def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, 
         save_png(out / f"route_maps_{file_stem(policy)}.png", route_grid([rooms[w.name][policy]["runs"][0]["route_map"]
                                                              for w in worlds], [w.name for w in worlds]))
     return summary
+
+
+SETTINGS = "suite_settings.json"
+"""A finished room's settings, beside its results.json, to resume a stopped suite."""
+
+
+def settings(world: World, specs: list[str], runs: int, max_steps: int, seed: int, stuck: StuckRule,
+             variants: Variants) -> dict:
+    """What a room's results depend on: the policies, the protocol and the room itself (a digest of its file)."""
+    room = hashlib.sha256(json.dumps(world_to_dict(world), sort_keys=True).encode()).hexdigest()
+    return {"policies": list(specs), "runs": runs, "max_steps": max_steps, "seed": seed, "stuck": asdict(stuck),
+            "variants": {k: list(v) for k, v in asdict(variants).items()}, "room": room}
+
+
+def read_room(folder: Path, stamp: dict) -> dict | None:
+    """The room's results from an earlier, finished evaluation with the same settings; None otherwise."""
+    try:
+        if json.loads((folder / SETTINGS).read_text()) == stamp:
+            return json.loads((folder / "results.json").read_text())
+    except (OSError, ValueError):
+        pass
+    return None
 
 
 def _oracle_steps(room: dict) -> float:

@@ -3,7 +3,8 @@
 #   python recipes/evaluate.py suite=unseen 'policies=[pretrained/cleannav.pt,bump_turn,random]' max_steps=10000
 world: test                           # a shipped world name or the path of any world file
 suite: null                           # unseen (the rooms below and the test world) or a folder of world files:
-                                      #   the protocol in every room, beside the oracle, and summary.json
+                                      #   the protocol in every room, beside the oracle, and summary.json (run
+                                      #   again into the same out, a stopped suite resumes: finished rooms are read back)
 unseen: {rooms: 20, first_seed: 1000000, with_test: true}   # training rooms' seeds are below 1,000,000
 policies: [random, bump_turn, oracle] # names, or paths of trained D3QNI2 checkpoints (.pt)
 runs: 3
