@@ -85,8 +85,11 @@ def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, 
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=2).encode())
     atomic_write_bytes(out / "summary.md", summary_table(summary).encode())
     for policy in summary["policies"]:
-        save_png(out / f"route_maps_{file_stem(policy)}.png", route_grid([rooms[w.name][policy]["runs"][0]["route_map"]
-                                                             for w in worlds], [w.name for w in worlds]))
+        first = [rooms[w.name][policy]["runs"][0] for w in worlds]
+        save_png(out / f"route_maps_{file_stem(policy)}.png",
+                 route_grid([r["route_map"] for r in first],
+                            [(w.name, f"run 1: {r['outcome']}, {r['steps']:,} steps, {r['bumps']} bump{'s' * (r['bumps'] != 1)}")
+                             for w, r in zip(worlds, first)]))
     return summary
 
 
@@ -163,15 +166,17 @@ def summary_table(summary: dict) -> str:
     return "\n".join(lines) + "\n"
 
 
-def route_grid(pictures: list[str], labels: list[str], tile: int = 260, columns: int = 6) -> np.ndarray:
-    """Route maps side by side, `columns` a row, each `tile` pixels square under its label, on white."""
-    band = 22
+def route_grid(pictures: list[str], labels: list[tuple[str, str]], tile: int = 260, columns: int = 6) -> np.ndarray:
+    """Route maps side by side, `columns` a row, each `tile` pixels square under its two label lines (the
+    room, then how the run went), on white."""
+    band = 40
     rows = math.ceil(len(pictures) / columns)
     grid = np.full((rows * (tile + band), min(columns, len(pictures)) * tile, 3), 255, np.uint8)
-    for k, (picture, label) in enumerate(zip(pictures, labels)):
+    for k, (picture, (room, run)) in enumerate(zip(pictures, labels)):
         r, c = divmod(k, columns)
         top, left = r * (tile + band), c * tile
-        cv2.putText(grid, label, (left + 6, top + 16), cv2.FONT_HERSHEY_SIMPLEX, 0.5, (0, 0, 0), 1, cv2.LINE_AA)
+        cv2.putText(grid, room, (left + 6, top + 17), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
+        cv2.putText(grid, run, (left + 6, top + 35), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (60, 60, 60), 1, cv2.LINE_AA)
         grid[top + band:top + band + tile, left:left + tile] = cv2.resize(read_png(picture), (tile, tile),
                                                                           interpolation=cv2.INTER_AREA)
     return grid
