@@ -11,16 +11,12 @@ from pathlib import Path
 import hydra
 from omegaconf import DictConfig
 
-from cleannav.checkpoints import load_checkpoint
 from cleannav.configs import check_config
-from cleannav.fcrno2.network import CHECKPOINT_KIND
 from cleannav.fcrno2.training import train_fcrno2
-from cleannav.pipeline import stage_config
 from cleannav.files import atomic_write_bytes, save_png
-from cleannav.report.charts import line_chart
-
-COLUMNS = ["depth/abs_rel", "depth/rmse", "depth/delta1", "depth/delta2", "depth/delta3", "dirt/precision",
-           "dirt/recall", "dirt/f1", "dirt/iou", "dirt/spot_recall", "dirt/spot_fp_rate"]
+from cleannav.pipeline import stage_config
+from cleannav.report.results import loss_chart, loss_curves
+from cleannav.report.tables import ablation_table
 
 
 def variant_config(cfg: DictConfig, name: str) -> DictConfig:
@@ -32,35 +28,21 @@ def variant_config(cfg: DictConfig, name: str) -> DictConfig:
     return vcfg
 
 
-def table(results: dict[str, dict]) -> str:
-    lines = ["| variant | " + " | ".join(COLUMNS) + " |", "|---" * (len(COLUMNS) + 1) + "|"]
-    for name, result in results.items():
-        cells = [f"{result['test'][c]:.3f}" if c in result["test"] else "-" for c in COLUMNS]
-        lines.append(f"| {name} | " + " | ".join(cells) + " |")
-    return "\n".join(lines) + "\n"
-
-
 @hydra.main(config_path="config", config_name="ablate_fcrno2", version_base=None)
 def main(cfg: DictConfig) -> None:
     check_config(cfg, "recipes/config/ablate_fcrno2.yaml (with its overrides)")
     for name in cfg.variants:  # every variant composed and checked before the first one trains
         variant_config(cfg, name)
-    out, results, curves = Path(cfg.out), {}, {"depth": {}, "dirt": {}}
+    out, results = Path(cfg.out), {}
     for name in cfg.variants:
         vcfg = variant_config(cfg, name)
         done = Path(vcfg.out) / "metrics.json"
         results[name] = json.loads(done.read_text()) if done.exists() else train_fcrno2(vcfg)
-        history = load_checkpoint(Path(vcfg.out) / "checkpoint.pt", CHECKPOINT_KIND)["history"]
-        for task in curves:
-            if f"val/{task}/loss" in history[0]:
-                curves[task][name] = ([h["step"] * vcfg.optim.batch_size for h in history],
-                                      [h[f"val/{task}/loss"] for h in history])
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
-    atomic_write_bytes(out / "table.md", table(results).encode())
-    for task, series in curves.items():
-        save_png(out / f"loss_{task}.png", line_chart(series, f"validation {task} loss (paper Figure 9)",
-                                                      "training images seen", "loss"))
-    print(table(results))
+    atomic_write_bytes(out / "table.md", ablation_table(results).encode())
+    for task, series in loss_curves(out, list(results)).items():
+        save_png(out / f"loss_{task}.png", loss_chart(series, task))
+    print(ablation_table(results))
     print(f"written: {out / 'table.md'}, {out / 'loss_depth.png'}, {out / 'loss_dirt.png'}")
 
 

@@ -20,7 +20,7 @@ from cleannav.checkpoints import load_checkpoint
 from cleannav.d3qn.network import CHECKPOINT_KIND
 from cleannav.evaluation.protocol import StuckRule, evaluate
 from cleannav.files import atomic_write_bytes, save_png
-from cleannav.report.charts import line_chart, moving_average
+from cleannav.report.charts import seeds_chart
 from cleannav.sweeps import job_settings
 from envs import World
 
@@ -98,23 +98,9 @@ def configuration_stats(jobs: list[Job], runs: dict[str, list[dict]]) -> dict:
             **columns}
 
 
-def reward_band(jobs: list[Job], window: int) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
-    """(episodes, mean, std) over seeds of each seed's moving-average reward, up to the shortest seed's run."""
-    curves = [moving_average(job.rewards, window) for job in jobs if job.rewards]
-    length = min(len(c) for c in curves)
-    stacked = np.stack([c[:length] for c in curves])
-    return np.arange(1, length + 1), stacked.mean(0), stacked.std(0)
-
-
 def reward_picture(groups: dict[str, list[Job]], window: int) -> np.ndarray:
     """Every configuration's reward curve, mean over seeds with a +- std band."""
-    series, bands = {}, {}
-    for name, jobs in groups.items():
-        x, mean, std = reward_band(jobs, window)
-        label = f"{name} ({len(jobs)} seeds)"
-        series[label], bands[label] = (x, mean), (mean - std, mean + std)
-    return line_chart(series, f"Episode reward, {window}-episode mean over seeds (band: +- std)", "episode",
-                      "reward", size=(800, 480), bands=bands)
+    return seeds_chart({name: [job.rewards for job in jobs] for name, jobs in groups.items()}, window, f"Episode reward, {window}-episode mean over seeds (band: +- std)")
 
 
 def _cell(stat: dict, digits: int = 0) -> str:

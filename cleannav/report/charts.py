@@ -62,3 +62,19 @@ def reward_chart(rewards: Sequence[float], title: str, window: int = 50) -> np.n
     return line_chart({"episode reward": (episodes, rewards),
                        f"mean of {window}": (episodes, moving_average(rewards, window))},
                       title, "episode", "reward", faint=("episode reward",))
+
+
+def seeds_chart(groups: Mapping[str, Sequence[Sequence[float]]], window: int, title: str) -> np.ndarray:
+    """Each group's reward curve over episodes: every seed's moving mean over `window` episodes, averaged over
+    its seeds (up to its shortest seed's run), with a +- std band over seeds where it has more than one."""
+    series, bands = {}, {}
+    for name, rewards in groups.items():
+        curves = [moving_average(r, window) for r in rewards if len(r)]
+        length = min(len(c) for c in curves)
+        stacked = np.stack([c[:length] for c in curves])
+        mean, std = stacked.mean(0), stacked.std(0)
+        label = f"{name} ({len(curves)} seeds)" if len(curves) > 1 else name
+        series[label] = (np.arange(1, length + 1), mean)
+        if len(curves) > 1:
+            bands[label] = (mean - std, mean + std)
+    return line_chart(series, title, "episode", "reward", size=(800, 480), bands=bands)

@@ -1,4 +1,5 @@
-"""Tables as Markdown: Table II's columns for evaluated policies, and the paper's own Table II."""
+"""Tables as Markdown: Table II's columns for evaluated policies, the paper's own Table II, and the FCRNO2
+ablation's test metrics."""
 
 from __future__ import annotations
 
@@ -51,4 +52,18 @@ def paper_table(results: dict[str, dict]) -> str:
         a = result["averages"]
         lines.append(f"| {name} | {steps if steps else '-'} | {bumps if bumps else '-'} | {time_ or '-'} | "
                      f"{format_steps(a['steps'])} | {a['bumps']:,.0f} |")
+    return "\n".join(lines) + "\n"
+
+
+ABLATION_COLUMNS = ["depth/abs_rel", "depth/rmse", "depth/delta1", "depth/delta2", "depth/delta3", "dirt/precision",
+                    "dirt/recall", "dirt/f1", "dirt/iou", "dirt/spot_recall", "dirt/spot_fp_rate"]
+"""The test metrics of the FCRNO2 ablation's table (a single-task variant has its task's only)."""
+
+
+def ablation_table(results: dict[str, dict]) -> str:
+    """Every FCRNO2 variant's test metrics, one row each; "-" where a variant has no such output."""
+    lines = ["| variant | " + " | ".join(ABLATION_COLUMNS) + " |", "|---" * (len(ABLATION_COLUMNS) + 1) + "|"]
+    for name, result in results.items():
+        cells = [f"{result['test'][c]:.3f}" if c in result["test"] else "-" for c in ABLATION_COLUMNS]
+        lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -1,0 +1,26 @@
+# results/ from the runs' own outputs (cleannav.report.results). Regenerate every file with
+#   python recipes/report_results.py            (root: where the runs are; they live outside the work tree)
+defaults:
+  - report_results_schema
+  - _self_
+  - override hydra/job_logging: none
+  - override hydra/hydra_logging: none
+
+root: ~/cleannav-runs
+out: results
+window: 50              # episodes in Fig. 10's moving mean
+caption: >-
+  Configuration #2 trained by the protocol issue's recipe (half the episodes from a random free start, soft
+  target tau 0.005 for one update of 32 per 16 frames, 8 env workers, prioritized replay, FCRNO2 `cpu` L = 2):
+  400 episodes, not the paper's 800; the paper's replay is uniform and its FCRNO2 ResNet-50.
+training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
+                        #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0)
+  table1_2: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", "${root}/t12_rs_tau5_w8_s2"]
+  table1_2_ground_truth: ["${root}/t12_rs_tau5_w8_gt_s0"]
+evaluations: []         # Table II: evaluation folders (each its results.json), rows in order
+ablation: null          # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
+
+hydra:
+  run:
+    dir: .
+  output_subdir: null

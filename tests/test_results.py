@@ -1,0 +1,88 @@
+"""`results/` from run outputs (`recipes/report_results.py`): Table I's figures over seeds against hand
+computation, Table II's rows merged from evaluations, the ablation's table and loss curves, and clear errors
+before anything is written."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+from pathlib import Path
+
+import pytest
+
+from cleannav.checkpoints import save_checkpoint
+from cleannav.report.results import read_evaluations, table1, table1_markdown, write_results
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def _run(source: str, minutes: float, last: float) -> dict:
+    summary = {"episodes": 400, "frames": 1000, "updates": 60, "minutes": minutes, "reward_first_50": -5.0,
+               "reward_last_50": last}
+    return {"source": source, "summary": summary, "rewards": [0.0] * 400}
+
+
+def test_table1_mean_and_spread_over_seeds_by_hand():
+    rows = table1({"#2": [_run("a", 30.0, 10.0), _run("b", 20.0, 16.0)], "#8": [_run("c", 12.5, -1.0)]})
+    assert rows["#2"]["minutes"] == {"mean": 25.0, "min": 20.0, "max": 30.0}
+    assert rows["#2"]["reward_last_50"]["mean"] == 13.0 and [r["source"] for r in rows["#2"]["runs"]] == ["a", "b"]
+    text = table1_markdown(rows, "caption")
+    assert "| #2 | 2 | 400 | 1,000 | 60 | 25.0 (20.0 to 30.0) | -5.00 | +13.00 (+10.00 to +16.00) |" in text
+    assert "| #8 | 1 | 400 | 1,000 | 60 | 12.5 | -5.00 | -1.00 |" in text and text.startswith("caption\n")
+
+
+def _evaluation(folder: Path, rows: list[str]) -> Path:
+    folder.mkdir(parents=True)
+    run = {"steps": 500, "finished": True, "outcome": "finished", "dirt_total": 11}
+    averages = {"finished": 1, "runs": 1, "stuck": 0, "steps": 500.0, "bumps": 2.0, "contact_steps": 3.0,
+                "sim_seconds": 100.0, "dirt_visited": 11.0, "wall_seconds": 1.0}
+    (folder / "results.json").write_text(json.dumps({r: {"runs": [run], "averages": averages} for r in rows}))
+    return folder
+
+
+def test_table2_rows_merge_in_order_and_a_row_twice_names_both_files(tmp_path):
+    a, b = _evaluation(tmp_path / "a", ["random", "oracle"]), _evaluation(tmp_path / "b", ["table1_2"])
+    assert list(read_evaluations([str(a), str(b)])) == ["random", "oracle", "table1_2"]
+    with pytest.raises(ValueError, match=r"evaluations\[1\]: .*a/results.json: row 'random' is already in .*a/results"):
+        read_evaluations([str(a), str(a)])
+    with pytest.raises(ValueError, match=r"evaluations\[0\]: .*missing/results.json: not a readable results.json"):
+        read_evaluations([str(tmp_path / "missing")])
+
+
+def _ablation(folder: Path) -> Path:
+    metrics = {"L2": {"test": {"depth/delta1": 0.9, "dirt/f1": 0.8}}, "dirt_only": {"test": {"dirt/f1": 0.7}}}
+    (folder).mkdir(parents=True)
+    (folder / "results.json").write_text(json.dumps(metrics))
+    for name, tasks in (("L2", ("depth", "dirt")), ("dirt_only", ("dirt",))):
+        history = [{"step": s, **{f"val/{t}/loss": 1.0 / s for t in tasks}} for s in (1, 2, 3)]
+        save_checkpoint(folder / name / "checkpoint.pt", {"kind": "fcrno2", "history": history,
+                                                          "config": {"optim": {"batch_size": 8}}})
+    return folder
+
+
+def test_write_results_from_every_kind_of_run(tmp_path, trained_run):
+    out = tmp_path / "results"
+    written = write_results(out, {"#2": [str(trained_run / "d3qn")]}, [str(_evaluation(tmp_path / "e", ["random"]))],
+                            str(_ablation(tmp_path / "ablation")), 50, "caption")
+    assert {p.name for p in written} == {"table1.json", "table1.md", "fig10_rewards.png", "table2.json", "table2.md",
+                                         "fcrno2_ablation.json", "fcrno2_ablation.md", "fcrno2_loss_depth.png",
+                                         "fcrno2_loss_dirt.png"}
+    assert json.loads((out / "table1.json").read_text())["#2"]["episodes"]["mean"] == 2   # the tiny run's 2 episodes
+    assert "| 1 | random | - | - | 1/1 | 0 | 500 | 2 |" in (out / "table2.md").read_text()
+    ablation = (out / "fcrno2_ablation.md").read_text()
+    assert "| L2 | - | - | 0.900 |" in ablation and "| dirt_only | - | - | - | - | - | - | - | 0.700 |" in ablation
+
+
+def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, trained_run):
+    out = tmp_path / "results"
+    done = subprocess.run([sys.executable, "recipes/report_results.py", f"out={out}",
+                           f"training={{table1_2: ['{trained_run / 'd3qn'}', '{tmp_path / 'gone'}']}}"],
+                          cwd=ROOT, capture_output=True, text=True, timeout=300)
+    assert done.returncode != 0 and "training.table1_2: " in done.stderr and "gone" in done.stderr
+    assert not out.exists()
+    with pytest.raises(ValueError, match="ablation: .*results.json: not a readable ablation result"):
+        write_results(out, {}, [], str(tmp_path), 50, "caption")
+    with pytest.raises(ValueError, match="nothing to report"):
+        write_results(out, {}, [], None, 50, "caption")
+    assert not out.exists()
