@@ -2,7 +2,8 @@
 truth, then depth prepared as Xie et al., the dirt image cropped to its bottom 60 %, and stacks of 4.
 
 The images leave this chain as uint8 (depth: metres / 5 x 85, i.e. 5.9 cm steps up to 15 m; dirt:
-x 255), so the replay buffer stores bytes; the Q-network divides by the same scales.
+x 255), so the replay buffer stores bytes; the Q-network divides by the same scales. The `bumper` view (not the
+paper's) is the env's `contact` flag as a 1 x 1 frame, stacked the same way.
 """
 
 from __future__ import annotations
@@ -13,7 +14,7 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import CatFrames, Compose, Crop, RenameTransform, Transform
 
 from cleannav.fcrno2.network import forward_at, load_fcrno2
-from modules.d3qn import FRAMES, IMAGE_SIZE, VIEWS, dirt_rows
+from modules.d3qn import FRAMES, IMAGE_SIZE, IMAGE_VIEWS, VIEWS, dirt_rows
 
 MIN_DEPTH = 0.4
 """Xie et al. zero depth closer than 0.4 m (the Kinect's blind range)."""
@@ -91,6 +92,24 @@ class ToBytes(Transform):
         return spec
 
 
+class BumperFrame(Transform):
+    """The env's `contact` flag (1,) as the `bumper` view's uint8 frame (1, 1, 1), for CatFrames to stack
+    (a reshape and a cast; written here as one small transform rather than three of TorchRL's)."""
+
+    def __init__(self) -> None:
+        super().__init__(in_keys=["contact"], out_keys=["bumper"])
+
+    def _call(self, td: TensorDictBase) -> TensorDictBase:
+        return td.set("bumper", td.get("contact").reshape(1, 1, 1).to(torch.uint8))
+
+    def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
+        return self._call(td_reset)
+
+    def transform_observation_spec(self, spec: Composite) -> Composite:
+        spec["bumper"] = Bounded(0, 1, (1, 1, 1), dtype=torch.uint8, device=spec.device)
+        return spec
+
+
 def perception_size(perception: str, fcrno2: torch.nn.Module | None, image_size: tuple[int, int]) -> tuple[int, int]:
     """(H, W) of the depth and dirt images a perception hands on: FCRNO2's output size, or the camera's."""
     return tuple(fcrno2.config.output_size) if perception == "fcrno2" and fcrno2 is not None else tuple(image_size)
@@ -105,9 +124,11 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
     `fcrno2`: the paper's pipeline on `pixels` (H, W its output size); a single-task FCRN serves a Q-network of its
     one view (a dirt-only FCRN for #8). `ground_truth`: the env's `depth_gt` / `dirt_gt` at the camera's
     `image_size` through the same preparation, crop and stacks (a privileged upper bound; how Xie et al.
-    trained). CatFrames keeps the newest frame last and fills the stack with the first frame after a reset.
+    trained). `bumper` in `views` adds `bumper_stack` (4, 1, 1), the last 4 steps' contact flags. CatFrames keeps
+    the newest frame last and fills the stack with the first frame after a reset.
     """
-    views = tuple(v for v in ("depth", "dirt") if v in views)
+    bumper = "bumper" in views
+    views = tuple(v for v in IMAGE_VIEWS if v in views)
     if perception not in PERCEPTIONS:
         raise ValueError(f"perception: unknown perception {perception!r} (known: {', '.join(PERCEPTIONS)})")
     if perception == "fcrno2":
@@ -126,6 +147,9 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
         # torchrl 0.15's Crop hands (w, h) to torchvision's crop(top, left, height, width): the
         # rows go in `w`. tests/test_d3qn.py::test_crop_keeps_the_bottom_77_rows_and_depth_is_xies checks them.
         chain.append(Crop(dirt_rows(h), w, top=h - dirt_rows(h), left=0, in_keys=["dirt"]))
+    if bumper:
+        chain.append(BumperFrame())
+        views += ("bumper",)
     chain += [CatFrames(N=FRAMES, dim=-3, in_keys=[v], out_keys=[VIEWS[v].key]) for v in views]
     return Compose(*chain)
 

@@ -68,8 +68,9 @@ class CleaningEnv(EnvBase):
 
     Observations: `pixels` (H, W, 3) uint8 when `rgb`; `depth_gt` (1, H, W) metres and `dirt_gt`
     (1, H, W) in 0..1 (the frame with dirt minus the frame without it, top 40 % blank) when enabled;
-    `pose` (x, y, yaw), `velocity` (v, w), `dirt_left`, and the episode's counts so far: `bumps` and
-    `dirt_visited` (spots visited by its steps; a spot within reach at the reset is not counted).
+    `pose` (x, y, yaw), `velocity` (v, w), `dirt_left`, `contact` (the bumper: this step's motion touched
+    an obstacle), and the episode's counts so far: `bumps` and `dirt_visited` (spots visited by its steps;
+    a spot within reach at the reset is not counted).
 
     A step whose motion would touch an obstacle is a contact step: the robot stays at its last
     collision-free position, its heading still turns by w * dt (a round base turns in place, so a
@@ -127,6 +128,7 @@ class CleaningEnv(EnvBase):
             "dirt_left": Unbounded((1,), dtype=torch.int64),
             "bumps": Unbounded((1,), dtype=torch.int64),
             "contact_steps": Unbounded((1,), dtype=torch.int64),
+            "contact": Categorical(2, (1,), dtype=torch.bool),
             "dirt_visited": Unbounded((1,), dtype=torch.int64),
         }
         if self.rgb:
@@ -223,6 +225,7 @@ class CleaningEnv(EnvBase):
             "dirt_left": torch.tensor([int((~ep.visited).sum())], dtype=torch.int64),
             "bumps": torch.tensor([ep.bumps], dtype=torch.int64),
             "contact_steps": torch.tensor([ep.contact_steps], dtype=torch.int64),
+            "contact": torch.tensor([ep.contact], dtype=torch.bool),
             "dirt_visited": torch.tensor([int(ep.visited.sum()) - ep.at_start], dtype=torch.int64),
         }
         if self.rgb or self.depth_gt or self.dirt_gt:

@@ -3,8 +3,10 @@
 Each view's CNN has Xie et al.'s layers: 32@10x14/8, 64@4x4/2, 64@3x3/1, TF-style SAME padding and
 ReLU. At the paper's 160 x 128 perception output, the depth view (4 x 128 x 160) gives 16x20x32 after
 the first conv and the cropped dirt view (4 x 77 x 160) 10x20x32; any other image size gives its own
-(`view_shape`). Views arrive as uint8 stacks; each CNN first divides by its view's scale. A new view
-is one entry in `VIEWS`; a new head is one class in `HEADS`.
+(`view_shape`). Views arrive as uint8 stacks; each CNN first divides by its view's scale. Beside the
+paper's two camera views, `bumper` (not the paper's) is the last 4 steps' contact flags, the bumper every
+cleaning robot has, fed to the head as they are (4 numbers, no CNN). A new view is one entry in `VIEWS`;
+a new head is one class in `HEADS`.
 """
 
 from __future__ import annotations
@@ -32,14 +34,18 @@ def dirt_rows(height: int) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class View:
-    """A stacked image input: its tensordict key, its rows out of an image's height, and its uint8 scale."""
+    """A stacked input: its tensordict key, its uint8 scale, and its rows out of a perception image's height
+    (`cropped`), or a fixed (H, W) `size` of its own (not a picture: no CNN)."""
 
     key: str
     scale: float
     cropped: bool = False
+    size: tuple[int, int] | None = None
 
     def shape(self, image_size: tuple[int, int] = IMAGE_SIZE) -> tuple[int, int, int]:
         """(frames, H, W) of the stack for perception images of (H, W) `image_size`."""
+        if self.size is not None:
+            return FRAMES, *self.size
         h, w = image_size
         return FRAMES, dirt_rows(h) if self.cropped else h, w
 
@@ -47,7 +53,10 @@ class View:
 VIEWS = {
     "depth": View("depth_stack", 85.0),   # uint8 / 85 = metres / 5 (Xie)
     "dirt": View("dirt_stack", 255.0, cropped=True),
+    "bumper": View("bumper_stack", 1.0, size=(1, 1)),   # 0 or 1: the step's motion touched an obstacle
 }
+IMAGE_VIEWS = tuple(name for name, view in VIEWS.items() if view.size is None)
+"""The views perception draws (depth, dirt); the rest come from the robot's own sensors."""
 
 
 def _truncated_normal_(module: nn.Module) -> None:
@@ -88,6 +97,18 @@ class ViewCNN(nn.Module):
         return self.net(x.to(torch.float32).div_(self.scale))
 
 
+class ViewFlat(nn.Module):
+    """A small view that is not a picture (the bumper's 4 flags), flattened for the head as it is."""
+
+    def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE) -> None:
+        super().__init__()
+        self.scale = view.scale
+        self.features = math.prod(view.shape(image_size))
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return x.to(torch.float32).div_(self.scale).flatten(1)
+
+
 class DuelingHead(nn.Module):
     """Value and advantage streams of 512 units; Q = V + A - mean(A) (Eq. 3)."""
 
@@ -114,10 +135,13 @@ class D3QNI2(nn.Module):
         unknown = [v for v in views if v not in VIEWS]
         if not views or unknown:
             raise ValueError(f"model.views: expected a non-empty list of {list(VIEWS)}, got {list(views)}")
+        if not any(v in IMAGE_VIEWS for v in views):
+            raise ValueError(f"model.views: needs a camera view ({', '.join(IMAGE_VIEWS)}), got {list(views)}")
         if head not in HEADS:
             raise ValueError(f"model.head: unknown head {head!r} (known: {', '.join(HEADS)})")
         self.views = tuple(views)
-        self.cnns = nn.ModuleList([ViewCNN(VIEWS[v], tuple(image_size)) for v in views])
+        self.cnns = nn.ModuleList([(ViewCNN if v in IMAGE_VIEWS else ViewFlat)(VIEWS[v], tuple(image_size))
+                                   for v in views])
         self.head = HEADS[head](sum(cnn.features for cnn in self.cnns))
         self.apply(_truncated_normal_)
 

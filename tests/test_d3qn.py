@@ -124,6 +124,23 @@ def test_each_view_preset(views, flat):
         D3QNI2(["sonar"])
 
 
+def test_the_bumper_view_is_the_last_4_contact_flags_fed_to_the_head(tiny_path):
+    env = TransformedEnv(CleaningEnv(tiny_path, mode="eval", depth_gt=True, dirt_gt=True),
+                         perception_transforms("ground_truth", views=("depth", "bumper")))
+    td = env.reset()
+    assert td["bumper_stack"].shape == (4, 1, 1) and td["bumper_stack"].dtype == torch.uint8
+    flags = []
+    for _ in range(25):   # straight into the east wall: contact from the 23rd step on
+        td = env.step(td.set("action", torch.tensor(4)))["next"]
+        flags.append(td["bumper_stack"].flatten().tolist())
+    assert flags[21] == [0, 0, 0, 0] and flags[22] == [0, 0, 0, 1] and flags[24] == [0, 1, 1, 1]
+    net = D3QNI2(["depth", "bumper"])
+    assert net.cnns[1].features == 4 and net.head.value[0].in_features == 5120 + 4
+    assert net(td["depth_stack"][None], td["bumper_stack"][None]).shape == (1, 7)
+    with pytest.raises(ValueError, match=r"model.views: needs a camera view \(depth, dirt\)"):
+        D3QNI2(["bumper"])
+
+
 def test_table1_presets_pick_layout_reward_and_views():
     cfg = config("experiment=table1_8")
     assert list(cfg.model.views) == ["dirt"] and cfg.layout.kind == "static" and cfg.reward.k_a == -1
@@ -250,6 +267,15 @@ def test_bump_continue_and_random_starts_train(tiny_path, tmp_path):
     assert all(h["length"] == 40 or h["dirt_visited"] == 2 for h in result["history"])
     state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
     assert (state["config"]["bump"], state["config"]["random_starts"]) == ("continue", 0.5)
+
+
+def test_a_robot_with_a_bumper_trains_and_resumes(tiny_path, tmp_path):
+    base = ("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "bump=continue",
+            "model.views=[depth,dirt,bumper]", "logger.backend=none", "random_episodes=1", "eval.every=0",
+            "max_episode_steps=40", "optim.batch_size=4", "checkpoint.every=1")
+    train_d3qn(config(*base, "episodes=2"))
+    result = train_d3qn(config(*base, "episodes=3", "resume=true"))
+    assert result["episodes"] == 3 and result["history"][-1]["updates"] > 0
 
 
 def test_episode_records_are_per_worker(tiny_path):

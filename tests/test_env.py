@@ -96,6 +96,7 @@ def test_a_bump_is_the_start_of_a_contact(tiny_path, monkeypatch):
     assert [s["bumps"].item() for s in steps] == [0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2]
     assert steps[-1]["contact_steps"].item() == 7
     assert [s["reward"].item() == -10 for s in steps] == contacts
+    assert [s["contact"].item() for s in steps] == contacts   # the bumper: each contact step, as it happens
 
 
 def test_bump_events_of_a_real_route_along_a_wall(tiny_path):
