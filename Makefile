@@ -1,11 +1,12 @@
 # Entry points: `make demo` (the shipped robot, minutes), `make test`, and `make reproduce` (the paper's whole
-# pipeline from scratch, hours); each creates .venv and installs on first use.
+# pipeline from scratch, hours), `make results` (results/ from the runs' outputs); each creates .venv and installs
+# on first use.
 PYTHON ?= python3
 VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test reproduce bench
+.PHONY: demo test reproduce results bench
 
 $(STAMP): pyproject.toml
 	$(PYTHON) -m venv $(VENV)
@@ -17,6 +18,9 @@ demo: $(STAMP)
 
 reproduce: $(STAMP)
 	$(PY) recipes/reproduce_paper.py
+
+results: $(STAMP)
+	$(PY) recipes/report_results.py
 
 test: $(STAMP)
 	$(PY) -m pytest -q tests

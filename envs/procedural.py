@@ -5,7 +5,8 @@ own wall and floor colours, 11-25 dirt spots on free floor tiles and a free star
 fair is checked by search, not guessed: every dirt tile is reachable from the start through passages at
 least `PASSAGE` wide (a flood fill of the free space for a disc of that diameter) and the world passes
 `parse_world`'s own checks. A draw that fails is redrawn from the same generator, so a seed always gives
-the same room; `cleannav.evaluation.suite` adds the oracle's check.
+the same room. That the map-knowing oracle (`cleannav.evaluation`, which this package does not import)
+finishes a room is checked by tests: every room of the unseen suite and a sample of seeds.
 """
 
 from __future__ import annotations

@@ -12,7 +12,7 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cleannav.evaluation.protocol import evaluate
+from cleannav.evaluation.protocol import StuckRule, evaluate
 from cleannav.evaluation.suite import UnseenSuite, suite_worlds, summarize
 from envs import CleaningEnv, LayoutSchedule, load_world
 from envs.geometry import FreeSpace
@@ -50,8 +50,16 @@ def test_one_room_per_seed_and_rooms_differ():
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_oracle_finishes_a_generated_room(seed, tmp_path):
     room = generate_room(seed)
-    run = evaluate(room, ["oracle"], 1, tmp_path, max_steps=20_000)["oracle"]["runs"][0]
+    run = evaluate(room, ["oracle"], 1, tmp_path, max_steps=20_000, stuck=StuckRule())["oracle"]["runs"][0]
     assert run["finished"] and run["dirt_visited"] == len(room.dirt)
+
+
+def test_the_oracle_finishes_every_room_of_the_unseen_suite(tmp_path):
+    """With the suite's stuck rule: before the oracle looked ahead for obstacles, it pressed on against one
+    in 4 of these 20 rooms (1,000,007, 1,000,014, 1,000,016, 1,000,019) until the rule ended every run."""
+    for room in UnseenSuite(with_test=False).worlds():
+        run = evaluate(room, ["oracle"], 1, tmp_path / room.name, max_steps=10_000, stuck=StuckRule())["oracle"]
+        assert run["runs"][0]["finished"], room.name
 
 
 def test_a_room_written_as_a_world_file_reads_back_equal(tmp_path):

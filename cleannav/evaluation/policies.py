@@ -18,7 +18,7 @@ from cleannav.d3qn.factories import make_env, make_model
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.evaluation.oracle import Planner, plan_tour
 from envs import VISIT_RADIUS, CleaningEnv, World
-from envs.robot import ACTIONS, DT, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, TURNS
+from envs.robot import ACTIONS, DT, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, TURNS, apply_action, integrate
 
 TURN_RATE = {a: ACTIONS[a] for a in TURNS}
 
@@ -121,8 +121,11 @@ class BumpTurnPolicy(BlindPolicy):
 
 class OraclePolicy(BlindPolicy):
     """Knows the map and the dirt: a tour over free-space path lengths (nearest neighbour improved by
-    2-opt and relocation moves), followed by pure pursuit with the same 7 actions. Its steps are the
-    floor that no camera-based policy can beat."""
+    2-opt and relocation moves), followed by pure pursuit with the same 7 actions. It also knows the
+    obstacles' shapes: an action whose step would touch one gives way to the free action heading closest to
+    the path's carrot, or, pressed with no free step, to the turn towards the nearer free heading (the base
+    turns in place), so the oracle never presses on. Its steps are the floor that no camera-based policy
+    can beat."""
 
     lookahead = 0.5
     """Pure-pursuit carrot distance (m), beyond the 0.38 m turning radius at 0.2 m/s and pi/6 rad/s."""
@@ -130,6 +133,7 @@ class OraclePolicy(BlindPolicy):
     def reset(self, seed: int, env: EnvBase) -> None:
         super().reset(seed, env)
         world = env.world
+        self.env = env
         self.planner = Planner(world)
         self.spots = world.dirt_centers
         self.visited = np.zeros(len(self.spots), bool)
@@ -157,22 +161,54 @@ class OraclePolicy(BlindPolicy):
             self._replan(pose)
         self.contacts = contacts
         if self.target < 0 or len(self.path) == 0:
-            return self._set(td, STRAIGHT)
+            return self._set(td, self._unblocked(pose, v, w, STRAIGHT, pose[2]))
         ahead = np.hypot(*(self.path[self.index:] - pose[:2]).T)
         self.index += int(ahead.argmin())
         beyond = np.flatnonzero(ahead[ahead.argmin():] >= self.lookahead)
         carrot = self.path[min(self.index + int(beyond[0]), len(self.path) - 1)] if len(beyond) else self.path[-1]
         dx, dy = carrot - pose[:2]
-        error = math.atan2(math.sin(math.atan2(dy, dx) - pose[2]), math.cos(math.atan2(dy, dx) - pose[2]))
+        heading = math.atan2(dy, dx)
+        return self._set(td, self._unblocked(pose, v, w, self._pursue(v, w, _angle(heading - pose[2])), heading))
+
+    @staticmethod
+    def _pursue(v: float, w: float, error: float) -> int:
+        """Pure pursuit's action for a heading `error` (rad) to the carrot: slow down for a sharp turn, then
+        set the turn rate nearest 2 x error, then the speed."""
         want_w = min(TURN_RATE, key=lambda a: abs(TURN_RATE[a] - 2.0 * error))
         want_v = FAST if abs(error) < 0.3 else SLOW
         if want_v == SLOW and not _same(v, ACTIONS[SLOW]):
-            return self._set(td, SLOW)
+            return SLOW
         if not _same(TURN_RATE[want_w], w):
-            return self._set(td, want_w)
+            return want_w
         if not _same(ACTIONS[want_v], v):
-            return self._set(td, want_v)
-        return self._set(td, want_w)
+            return want_v
+        return want_w
+
+    def _free(self, pose: np.ndarray, v: float, w: float, action: int) -> np.ndarray | None:
+        """The pose after `action`, or None when that step would touch an obstacle (the env's own test)."""
+        after = integrate(pose, *apply_action(action, v, w))
+        return None if self.env.scene.collides(after[0], after[1]) else after
+
+    def _unblocked(self, pose: np.ndarray, v: float, w: float, action: int, heading: float) -> int:
+        """`action`, or where its step would touch an obstacle the free action ending closest to `heading`;
+        with none free, the turn (left or right) towards the nearer heading whose straight step is free."""
+        if self._free(pose, v, w, action) is not None:
+            return action
+        free = [(abs(_angle(after[2] - heading)), a) for a in range(N_ACTIONS)
+                if (after := self._free(pose, v, w, a)) is not None]
+        if free:
+            return min(free)[1]
+        for k in range(1, 31):            # 6-degree steps, up to 180 degrees either way
+            for turn, sign in ((LEFT, 1.0), (RIGHT, -1.0)):
+                yaw = pose[2] + sign * k * math.pi / 30
+                if self._free(np.array([pose[0], pose[1], yaw]), max(v, ACTIONS[SLOW]), 0.0, STRAIGHT) is not None:
+                    return turn
+        return LEFT
+
+
+def _angle(a: float) -> float:
+    """An angle wrapped to (-pi, pi]."""
+    return math.atan2(math.sin(a), math.cos(a))
 
 
 class CheckpointPolicy:
