@@ -68,13 +68,17 @@ def _leaves(tree: Any, prefix: str = "") -> dict[str, Any]:
     return {k: v for key, value in tree.items() for k, v in _leaves(value, f"{prefix}{key}.").items()}
 
 
-def check_same_config(path: str | Path, saved: dict, current: dict, may_change: tuple[str, ...]) -> None:
+def check_same_config(path: str | Path, saved: dict, current: dict, may_change: tuple[str, ...],
+                      added: dict[str, Any] | None = None) -> None:
     """A resume goes on with the settings it was started with: any other difference names the field.
 
     `may_change` lists the dotted fields (or their parents) that a resume may set anew (a longer run,
-    another logger, another device).
+    another logger, another device); `added` the fields newer than some checkpoints, each with the value
+    those runs had (a checkpoint without the field resumes at that value).
     """
     saved_leaves, current_leaves = _leaves(saved), _leaves(current)
+    for key, value in (added or {}).items():
+        saved_leaves.setdefault(key + ".", value)   # leaves are named with a trailing dot
     for key in sorted(saved_leaves.keys() | current_leaves.keys()):
         name = key.rstrip(".")
         if any(name == field or name.startswith(field + ".") for field in may_change):

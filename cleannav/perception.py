@@ -93,20 +93,20 @@ class ToBytes(Transform):
 
 
 class BumperFrame(Transform):
-    """The env's `contact` flag (1,) as the `bumper` view's uint8 frame (1, 1, 1), for CatFrames to stack
-    (a reshape and a cast; written here as one small transform rather than three of TorchRL's)."""
+    """The env's `contact` flag (..., 1) as the `bumper` view's uint8 frame (..., 1, 1, 1), for CatFrames to
+    stack (a reshape and a cast; written here as one small transform rather than three of TorchRL's)."""
 
     def __init__(self) -> None:
         super().__init__(in_keys=["contact"], out_keys=["bumper"])
 
     def _call(self, td: TensorDictBase) -> TensorDictBase:
-        return td.set("bumper", td.get("contact").reshape(1, 1, 1).to(torch.uint8))
+        return td.set("bumper", td.get("contact")[..., None, None].to(torch.uint8))
 
     def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
         return self._call(td_reset)
 
     def transform_observation_spec(self, spec: Composite) -> Composite:
-        spec["bumper"] = Bounded(0, 1, (1, 1, 1), dtype=torch.uint8, device=spec.device)
+        spec["bumper"] = Bounded(0, 1, (*spec.shape, 1, 1, 1), dtype=torch.uint8, device=spec.device)
         return spec
 
 

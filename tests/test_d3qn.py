@@ -272,7 +272,8 @@ def test_bump_continue_and_random_starts_train(tiny_path, tmp_path):
 def test_a_robot_with_a_bumper_trains_and_resumes(tiny_path, tmp_path):
     base = ("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "bump=continue",
             "model.views=[depth,dirt,bumper]", "logger.backend=none", "random_episodes=1", "eval.every=0",
-            "max_episode_steps=40", "optim.batch_size=4", "checkpoint.every=1")
+            "max_episode_steps=40", "optim.batch_size=4", "checkpoint.every=1", "collector.workers=2",
+            "collector.frames_per_batch=2")
     train_d3qn(config(*base, "episodes=2"))
     result = train_d3qn(config(*base, "episodes=3", "resume=true"))
     assert result["episodes"] == 3 and result["history"][-1]["updates"] > 0
@@ -372,6 +373,18 @@ def test_a_mismatched_replay_or_config_is_refused_on_resume(tiny_path, tmp_path)
     save_checkpoint(path, state)
     with pytest.raises(CheckpointError, match=r"checkpoint\.pt: field 'counters\.frames' is missing"):
         train_d3qn(config(*common, "resume=true"))
+
+
+def test_a_checkpoint_older_than_a_new_setting_resumes_at_its_old_value(tiny_path, tmp_path):
+    common = [*RESUME, f"world={tiny_path}", f"out={tmp_path}"]
+    train_d3qn(config(*common, "episodes=2"))
+    path = tmp_path / "checkpoint.pt"
+    state = torch.load(path, weights_only=True)
+    del state["config"]["init_from"]            # written before init_from existed
+    save_checkpoint(path, state)
+    assert train_d3qn(config(*common, "episodes=3", "resume=true"))["episodes"] == 3
+    with pytest.raises(CheckpointError, match=r"config\.init_from is None in the checkpoint but '.*' now"):
+        train_d3qn(config(*common, "episodes=4", "resume=true", f"init_from={path}"))
 
 
 def test_training_closes_its_envs(tiny_path, tmp_path):

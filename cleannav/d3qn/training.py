@@ -243,12 +243,14 @@ REQUIRED = ("config", "loss", "optimizer", "egreedy", "history", "counters.episo
 MAY_CHANGE = ("episodes", "max_frames", "max_minutes", "eval", "checkpoint.every", "logger", "device",
               "device_resolved", "resume", "out", "threads", "ray")
 """Settings a resume may set anew; every other one must be the run's own (shapes, rewards, schedules)."""
+ADDED = {"init_from": None}
+"""Settings newer than some checkpoints, at the value those runs had (they resume with it)."""
 
 
 def _load_resume(path: Path, cfg: DictConfig) -> dict:
     """The checkpoint to resume, checked field by field and against the settings asked for now."""
     state = load_checkpoint(path, CHECKPOINT_KIND, REQUIRED)
-    check_same_config(path, state["config"], OmegaConf.to_container(cfg, resolve=True), MAY_CHANGE)
+    check_same_config(path, state["config"], OmegaConf.to_container(cfg, resolve=True), MAY_CHANGE, ADDED)
     return state
 
 
