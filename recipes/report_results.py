@@ -16,7 +16,8 @@ from cleannav.report.results import SOURCE, write_results
 def main(cfg: DictConfig) -> None:
     check_config(cfg, SOURCE)
     training = OmegaConf.to_container(cfg.training, resolve=True)
-    written = write_results(Path(cfg.out), training, list(cfg.evaluations), cfg.ablation, cfg.window, cfg.caption)
+    written = write_results(Path(cfg.out), training, list(cfg.evaluations), cfg.ablation, cfg.window,
+                            dict(cfg.captions))
     print("written: " + ", ".join(str(p) for p in written))
 
 

@@ -15,6 +15,7 @@ from cleannav.checkpoints import save_checkpoint
 from cleannav.report.results import read_evaluations, table1, table1_markdown, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
+CAPTIONS = {"table1": "training caption", "table2": "protocol caption"}
 
 
 def _run(source: str, minutes: float, last: float) -> dict:
@@ -64,12 +65,13 @@ def _ablation(folder: Path) -> Path:
 def test_write_results_from_every_kind_of_run(tmp_path, trained_run):
     out = tmp_path / "results"
     written = write_results(out, {"#2": [str(trained_run / "d3qn")]}, [str(_evaluation(tmp_path / "e", ["random"]))],
-                            str(_ablation(tmp_path / "ablation")), 50, "caption")
+                            str(_ablation(tmp_path / "ablation")), 50, CAPTIONS)
     assert {p.name for p in written} == {"table1.json", "table1.md", "fig10_rewards.png", "table2.json", "table2.md",
                                          "fcrno2_ablation.json", "fcrno2_ablation.md", "fcrno2_loss_depth.png",
                                          "fcrno2_loss_dirt.png"}
     assert json.loads((out / "table1.json").read_text())["#2"]["episodes"]["mean"] == 2   # the tiny run's 2 episodes
     assert "| 1 | random | - | - | 1/1 | 0 | 500 | 2 |" in (out / "table2.md").read_text()
+    assert (out / "table2.md").read_text().startswith("protocol caption\n")
     ablation = (out / "fcrno2_ablation.md").read_text()
     assert "| L2 | - | - | 0.900 |" in ablation and "| dirt_only | - | - | - | - | - | - | - | 0.700 |" in ablation
 
@@ -82,7 +84,7 @@ def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, traine
     assert done.returncode != 0 and "training.table1_2: " in done.stderr and "gone" in done.stderr
     assert not out.exists()
     with pytest.raises(ValueError, match="ablation: .*results.json: not a readable ablation result"):
-        write_results(out, {}, [], str(tmp_path), 50, "caption")
+        write_results(out, {}, [], str(tmp_path), 50, CAPTIONS)
     with pytest.raises(ValueError, match="nothing to report"):
-        write_results(out, {}, [], None, 50, "caption")
+        write_results(out, {}, [], None, 50, CAPTIONS)
     assert not out.exists()

@@ -31,11 +31,19 @@ SOURCE = "recipes/config/report_results.yaml (with its overrides)"
 
 
 @dataclass
+class Captions:
+    """What each table's runs were: where their settings differ from the paper's, and the protocol."""
+
+    table1: str = MISSING
+    table2: str = MISSING
+
+
+@dataclass
 class ReportResultsConfig:
     """`recipes/config/report_results.yaml`: where the runs are (`root`, for the paths below) and where to
     write; Table I's configurations, each a list of training runs (run folders, checkpoints or policy files; one
     a seed); Table II's evaluation folders; the FCRNO2 ablation's folder; the reward curves' window; the
-    caption that states where the settings differ from the paper's."""
+    tables' captions."""
 
     root: str = MISSING
     out: str = MISSING
@@ -43,7 +51,7 @@ class ReportResultsConfig:
     evaluations: list[str] = MISSING
     ablation: Optional[str] = None
     window: int = ranged(**COUNT)
-    caption: str = MISSING
+    captions: Captions = MISSING
 
 
 register(ReportResultsConfig, "report_results_schema")
@@ -151,7 +159,7 @@ def loss_chart(series: dict, task: str) -> np.ndarray:
 
 
 def write_results(out: Path, training: dict[str, list[str]], evaluations: list[str], ablation: str | None,
-                  window: int, caption: str) -> list[Path]:
+                  window: int, captions: dict[str, str]) -> list[Path]:
     """Read every input first (a bad one fails before anything is written), then write the files; returns them."""
     runs = read_training(training) if training else None
     evaluated = read_evaluations(evaluations) if evaluations else None
@@ -165,11 +173,11 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
     if runs is not None:
         rows = table1(runs)
         text("table1.json", json.dumps(rows, indent=2))
-        text("table1.md", table1_markdown(rows, caption))
+        text("table1.md", table1_markdown(rows, captions["table1"]))
         written.append(save_png(out / "fig10_rewards.png", fig10(runs, window)))
     if evaluated is not None:
         text("table2.json", json.dumps(evaluated, indent=2))
-        text("table2.md", f"{caption}\n\n{table(evaluated)}\n{paper_table(evaluated)}")
+        text("table2.md", f"{captions['table2']}\n\n{table(evaluated)}\n{paper_table(evaluated)}")
     if ablated is not None:
         results, curves = ablated
         text("fcrno2_ablation.json", json.dumps(results, indent=2))

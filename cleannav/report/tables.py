@@ -45,13 +45,13 @@ def table(results: dict[str, dict]) -> str:
 
 def paper_table(results: dict[str, dict]) -> str:
     """Our averages beside the paper's Table II, row by row, with the bump definition stated."""
-    lines = [BUMP_DEFINITION, "", "| policy | paper avg. steps | paper avg. bumps | paper test time | ours avg. steps "
-             "| ours avg. bumps |", "|---|---|---|---|---|---|"]
+    lines = [BUMP_DEFINITION, "", "| policy | paper avg. steps | paper avg. bumps | paper test time | ours finished "
+             "| ours avg. steps (finished runs) | ours avg. bumps |", "|---|---|---|---|---|---|---|"]
     for name, result in results.items():
         steps, bumps, time_ = PAPER_TABLE_II.get(name, (None, None, None))
         a = result["averages"]
         lines.append(f"| {name} | {steps if steps else '-'} | {bumps if bumps else '-'} | {time_ or '-'} | "
-                     f"{format_steps(a['steps'])} | {a['bumps']:,.0f} |")
+                     f"{a['finished']}/{a['runs']} | {format_steps(a['steps'])} | {a['bumps']:,.0f} |")
     return "\n".join(lines) + "\n"
 
 
