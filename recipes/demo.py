@@ -47,7 +47,7 @@ def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Pa
                              StuckRule(evaluation.stuck_steps, evaluation.stuck_distance),
                              Variants(tuple(evaluation.epsilons), tuple(evaluation.reflexes)), pool=pool)
     print(summary_table(summary))
-    grids = "\n\n".join(f"![{name} in every room](unseen/route_maps_{file_stem(name)}.png)" for name in summary["policies"])
+    grids = "\n\n".join(f"![{name}: route grid of every room](unseen/route_maps_{file_stem(name)}.png)" for name in summary["policies"])
     return (f"\n## {len(rooms)} room{'s' * (len(rooms) != 1)} it has never seen\n\nProcedural rooms of the unseen suite (seeds "
             f"{', '.join(w.name.removeprefix('unseen_') for w in rooms)}), never used in training; the median of steps / "
             f"the oracle's steps counts a run that did not finish as infinitely long.\n\n{summary_table(summary)}\n"

@@ -168,15 +168,17 @@ def summary_table(summary: dict) -> str:
 
 def route_grid(pictures: list[str], labels: list[tuple[str, str]], tile: int = 260, columns: int = 6) -> np.ndarray:
     """Route maps side by side, `columns` a row, each `tile` pixels square under its two label lines (the
-    room, then how the run went), on white."""
+    room, then how the run went, each shrunk to the tile's width), on white."""
     band = 40
     rows = math.ceil(len(pictures) / columns)
     grid = np.full((rows * (tile + band), min(columns, len(pictures)) * tile, 3), 255, np.uint8)
     for k, (picture, (room, run)) in enumerate(zip(pictures, labels)):
         r, c = divmod(k, columns)
         top, left = r * (tile + band), c * tile
-        cv2.putText(grid, room, (left + 6, top + 17), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
-        cv2.putText(grid, run, (left + 6, top + 35), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (60, 60, 60), 1, cv2.LINE_AA)
+        for text, y, size, colour in ((room, 17, 0.55, (0, 0, 0)), (run, 35, 0.45, (60, 60, 60))):
+            width = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, size, 1)[0][0]
+            size *= min(1.0, (tile - 24) / width)
+            cv2.putText(grid, text, (left + 6, top + y), cv2.FONT_HERSHEY_SIMPLEX, size, colour, 1, cv2.LINE_AA)
         grid[top + band:top + band + tile, left:left + tile] = cv2.resize(read_png(picture), (tile, tile),
                                                                           interpolation=cv2.INTER_AREA)
     return grid

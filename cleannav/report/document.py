@@ -22,7 +22,7 @@ th, td { border: 1px solid #d0d0d0; padding: 0.3em 0.6em; text-align: right; }
 th { background: #f3f4f6; } td:nth-child(2), th:nth-child(2) { text-align: left; }
 tbody tr:nth-child(odd) { background: #fafafa; }
 img { max-width: 100%; margin: 0.3em 0.3em 0.3em 0; vertical-align: top; border: 1px solid #eee; }
-p img { width: 31%; min-width: 240px; } p img.wide, img[alt~="chart"], img[alt~="video"] { width: auto; }
+p img { width: 31%; min-width: 240px; } p img.wide, img[alt~="chart"], img[alt~="video"], img[alt~="grid"] { width: auto; }
 code { background: #f3f4f6; padding: 0.1em 0.3em; border-radius: 3px; }
 """
 
