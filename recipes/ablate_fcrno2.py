@@ -15,7 +15,7 @@ from cleannav.configs import check_config
 from cleannav.fcrno2.training import train_fcrno2
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.pipeline import stage_config
-from cleannav.report.results import loss_chart, loss_curves
+from cleannav.results import loss_chart, loss_curves
 from cleannav.report.tables import ablation_table
 
 

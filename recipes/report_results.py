@@ -1,5 +1,5 @@
 """Write the committed `results/` (Table I's training figures, Fig. 10, Table II, the FCRNO2 ablation) from the
-runs' own outputs named in recipes/config/report_results.yaml (`cleannav.report.results`)."""
+runs' own outputs named in recipes/config/report_results.yaml (`cleannav.results`)."""
 
 from __future__ import annotations
 
@@ -9,7 +9,7 @@ import hydra
 from omegaconf import DictConfig, OmegaConf
 
 from cleannav.configs import check_config
-from cleannav.report.results import SOURCE, write_results
+from cleannav.results import SOURCE, write_results
 
 
 @hydra.main(config_path="config", config_name="report_results", version_base=None)

@@ -14,7 +14,7 @@ from hydra import compose, initialize_config_dir
 from omegaconf import OmegaConf
 
 import cleannav.pipeline  # noqa: F401  (registers every recipe's schema)
-import cleannav.report.results  # noqa: F401  (registers report_results's schema)
+import cleannav.results  # noqa: F401  (registers report_results's schema)
 from cleannav.configs import check_config
 
 ROOT = Path(__file__).resolve().parents[1]

@@ -12,7 +12,7 @@ from pathlib import Path
 import pytest
 
 from cleannav.checkpoints import save_checkpoint
-from cleannav.report.results import read_evaluations, table1, table1_markdown, write_results
+from cleannav.results import read_evaluations, table1, table1_markdown, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 CAPTIONS = {"table1": "training caption", "table2": "protocol caption"}

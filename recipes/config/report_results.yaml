@@ -1,4 +1,4 @@
-# results/ from the runs' own outputs (cleannav.report.results). Regenerate every file with
+# results/ from the runs' own outputs (cleannav.results). Regenerate every file with
 #   python recipes/report_results.py            (root: where the runs are; they live outside the work tree)
 defaults:
   - report_results_schema
