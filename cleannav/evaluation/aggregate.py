@@ -100,7 +100,8 @@ def configuration_stats(jobs: list[Job], runs: dict[str, list[dict]]) -> dict:
 
 def reward_picture(groups: dict[str, list[Job]], window: int) -> np.ndarray:
     """Every configuration's reward curve, mean over seeds with a +- std band."""
-    return seeds_chart({name: [job.rewards for job in jobs] for name, jobs in groups.items()}, window, f"Episode reward, {window}-episode mean over seeds (band: +- std)")
+    return seeds_chart({name: [job.rewards for job in jobs] for name, jobs in groups.items()}, window,
+                       f"Episode reward, {window}-episode mean over seeds (band: +- std)")
 
 
 def _cell(stat: dict, digits: int = 0) -> str:

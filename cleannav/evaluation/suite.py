@@ -22,9 +22,9 @@ import numpy as np
 from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, file_stem
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from envs import World, load_world
-from envs.world import world_to_dict
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import generate_room
+from envs.world import world_to_dict
 
 
 @dataclass(frozen=True)
@@ -86,11 +86,15 @@ def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, 
     atomic_write_bytes(out / "summary.md", summary_table(summary).encode())
     for policy in summary["policies"]:
         first = [rooms[w.name][policy]["runs"][0] for w in worlds]
-        save_png(out / f"route_maps_{file_stem(policy)}.png",
-                 route_grid([r["route_map"] for r in first],
-                            [(w.name, f"run 1: {r['outcome']}, {r['steps']:,} steps, {r['bumps']} bump{'s' * (r['bumps'] != 1)}")
-                             for w, r in zip(worlds, first)]))
+        save_png(out / f"route_maps_{file_stem(policy)}.png", route_grid(
+            [r["route_map"] for r in first], [(w.name, _run_label(r)) for w, r in zip(worlds, first)]))
     return summary
+
+
+def _run_label(run: dict) -> str:
+    """How a room's first run went, under its tile: "run 1: stuck, 377 steps, 1 bump"."""
+    bumps = run["bumps"]
+    return f"run 1: {run['outcome']}, {run['steps']:,} steps, {bumps} bump{'s' * (bumps != 1)}"
 
 
 SETTINGS = "suite_settings.json"
