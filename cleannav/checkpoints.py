@@ -77,8 +77,9 @@ def check_same_config(path: str | Path, saved: dict, current: dict, may_change: 
     those runs had (a checkpoint without the field resumes at that value).
     """
     saved_leaves, current_leaves = _leaves(saved), _leaves(current)
-    for key, value in (added or {}).items():
-        saved_leaves.setdefault(key + ".", value)   # leaves are named with a trailing dot
+    for key, value in _leaves(added or {}).items():
+        if not any(k.startswith(key) for k in saved_leaves):  # leaves are named with a trailing dot
+            saved_leaves[key] = value
     for key in sorted(saved_leaves.keys() | current_leaves.keys()):
         name = key.rstrip(".")
         if any(name == field or name.startswith(field + ".") for field in may_change):

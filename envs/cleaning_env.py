@@ -18,6 +18,7 @@ from envs.reward import DirtReward, DriveReward
 from envs.robot import DT, INITIAL_VELOCITY, N_ACTIONS, apply_action, integrate
 from envs.scene import Scene
 from envs.geometry import FreeSpace
+from envs.stuck import StuckRule, StuckWatch
 from envs.world import ROBOT_RADIUS, VISIT_RADIUS, World, load_world, same_room
 
 DIRT_CROP_TOP = 0.4
@@ -84,6 +85,9 @@ class CleaningEnv(EnvBase):
     100,000 in eval). In `train` mode a share `random_starts` of the episodes starts from a random
     reachable free pose instead of the world's start. A reset tensordict may carry `start_pose`
     (x, y, yaw) to start anywhere (dataset collection does); the caller makes sure it is collision-free.
+    `stuck` (train mode; `StuckRule(0)`, the default, never) ends a training episode in which the robot
+    stays near one point with no dirt visited, with the collision penalty: circling on the spot, which the
+    paper's reward prices at only -0.01 a step, is then learned to be as bad as a bump.
     `worker` is the env's index among a `ParallelEnv`'s workers: given every worker's `resume_state()` in
     a list, `load_resume_state` picks its own.
     """
@@ -94,7 +98,8 @@ class CleaningEnv(EnvBase):
                  height: int = 128, rgb: bool = True, depth_gt: bool = False, dirt_gt: bool = False,
                  max_steps: int | None = None, reward: DirtReward | DriveReward | None = None,
                  layout: LayoutSchedule | None = None, seed: int | None = None, device: str = "cpu",
-                 bump: str = "end", random_starts: float = 0.0, worker: int = 0) -> None:
+                 bump: str = "end", random_starts: float = 0.0, stuck: StuckRule = StuckRule(0),
+                 worker: int = 0) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
         if bump not in BUMP_RULES:
@@ -109,6 +114,7 @@ class CleaningEnv(EnvBase):
         super().__init__(device=device, batch_size=torch.Size([]))
         self.base_world = world if isinstance(world, World) else load_world(world)
         self.mode, self.max_steps, self.bump, self.random_starts = mode, max_steps, bump, random_starts
+        self.stuck = stuck if mode == "train" else StuckRule(0)
         self.worker = worker
         self._free: dict[str, FreeSpace] = {}
         self.rgb, self.depth_gt, self.dirt_gt = rgb, depth_gt, dirt_gt
@@ -178,6 +184,7 @@ class CleaningEnv(EnvBase):
         self._ep = Episode(pose, world.dirt_centers, np.zeros(len(world.dirt), bool))
         self._ep.at_start = self._visit()
         self._ep.distance = self._ep.closest()
+        self._watch = StuckWatch(self.stuck, pose[:2])
         out = self._observation()
         out.update(self._flags(False, False))
         return out
@@ -199,7 +206,10 @@ class CleaningEnv(EnvBase):
         distance = ep.closest()
         reward = self.reward_fn(ep.v, ep.w, ep.distance, distance, visited, bumped)
         ep.distance = distance
-        terminated = bool(ep.visited.all()) or (bumped and self.mode == "train" and self.bump == "end")
+        stuck = self._watch.update(ep.pose[:2], visited > 0)
+        if stuck:
+            reward = self.reward_fn.collision
+        terminated = bool(ep.visited.all()) or (bumped and self.mode == "train" and self.bump == "end") or stuck
         truncated = not terminated and ep.steps >= self.max_steps
         out = self._observation()
         out.update(self._flags(terminated, truncated))

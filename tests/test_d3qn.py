@@ -269,6 +269,18 @@ def test_bump_continue_and_random_starts_train(tiny_path, tmp_path):
     assert (state["config"]["bump"], state["config"]["random_starts"]) == ("continue", 0.5)
 
 
+def test_the_stuck_rule_ends_training_episodes(tiny_path, tmp_path):
+    """The untrained greedy network (no exploration) presses or circles: with `bump=continue` its episodes run
+    to the 200-step cap, and `stuck.steps=20` ends each of them early."""
+    common = ("perception=ground_truth", f"world={tiny_path}", "bump=continue", "logger.backend=none",
+              "replay.storage=memory", "episodes=2", "random_episodes=0", "eval.every=0", "max_episode_steps=200",
+              "optim.batch_size=4", "exploration.eps_init=0", "exploration.eps_end=0", "stuck.distance=1.0")
+    free = train_d3qn(config(*common, f"out={tmp_path / 'free'}"))
+    assert [h["length"] for h in free["history"]] == [200, 200]
+    stuck = train_d3qn(config(*common, f"out={tmp_path / 'stuck'}", "stuck.steps=20"))
+    assert all(h["length"] < 200 for h in stuck["history"])
+
+
 def test_a_robot_with_a_bumper_trains_and_resumes(tiny_path, tmp_path):
     base = ("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "bump=continue",
             "model.views=[depth,dirt,bumper]", "logger.backend=none", "random_episodes=1", "eval.every=0",
@@ -380,11 +392,13 @@ def test_a_checkpoint_older_than_a_new_setting_resumes_at_its_old_value(tiny_pat
     train_d3qn(config(*common, "episodes=2"))
     path = tmp_path / "checkpoint.pt"
     state = torch.load(path, weights_only=True)
-    del state["config"]["init_from"]            # written before init_from existed
+    del state["config"]["init_from"], state["config"]["stuck"]  # written before init_from and stuck existed
     save_checkpoint(path, state)
     assert train_d3qn(config(*common, "episodes=3", "resume=true"))["episodes"] == 3
     with pytest.raises(CheckpointError, match=r"config\.init_from is None in the checkpoint but '.*' now"):
         train_d3qn(config(*common, "episodes=4", "resume=true", f"init_from={path}"))
+    with pytest.raises(CheckpointError, match=r"config\.stuck\.steps is 0 in the checkpoint but 50 now"):
+        train_d3qn(config(*common, "episodes=4", "resume=true", "stuck.steps=50"))
 
 
 def test_training_closes_its_envs(tiny_path, tmp_path):

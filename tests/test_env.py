@@ -115,6 +115,20 @@ def test_bump_continue_goes_on_after_a_contact(tiny_path):
     assert [s["reward"].item() for s in steps[22:25]] == [-10.0] * 3 and steps[-1]["bumps"].item() == 1
 
 
+def test_a_training_episode_that_circles_ends_stuck_with_minus_ten(write_world, tiny_raw):
+    """Slow and hard left: a 0.76 m circle; the stuck rule (50 steps within 1 m, no dirt) ends the episode on
+    its 50th step with the collision's -10, terminated; without the rule, or in eval mode, it goes on."""
+    from envs.stuck import StuckRule
+    tiny_raw["obstacles"] = []
+    world = write_world(tiny_raw)
+    circle = [SLOW, LEFT] + [LEFT] * 200
+    steps = drive(make(world, rgb=False, stuck=StuckRule(steps=50, distance=1.0)), circle)
+    assert len(steps) == 50 and steps[-1]["terminated"].item() and steps[-1]["reward"].item() == -10.0
+    assert all(s["reward"].item() > -10 for s in steps[:-1]) and steps[-1]["bumps"].item() == 0
+    assert len(drive(make(world, rgb=False), circle)) == len(circle)
+    assert len(drive(make(world, rgb=False, mode="eval", stuck=StuckRule(50)), circle)) == len(circle)
+
+
 def test_random_starts_are_free_and_reachable(tiny_path):
     from envs.geometry import FreeSpace
     from envs.world import ROBOT_RADIUS

@@ -122,6 +122,15 @@ class LayoutConfig:
 
 
 @dataclass
+class StuckConfig:
+    """`stuck:` the stuck rule in training (`envs.StuckRule`; steps 0: off): an episode in which the robot stays
+    within `distance` m of one point for `steps` steps with no dirt visited ends with the collision penalty."""
+
+    steps: int = ranged(0, integer=True)
+    distance: float = ranged(0)
+
+
+@dataclass
 class OptimConfig:
     lr: float = ranged(**POSITIVE)
     batch_size: int = ranged(**COUNT)
@@ -191,6 +200,7 @@ class TrainD3QNConfig(RunConfig):
     max_episode_steps: int = ranged(**COUNT)
     bump: str = one_of("end", "continue")
     random_starts: float = ranged(0, 1)
+    stuck: StuckConfig = MISSING
     gamma: float = ranged(0, 1, open_low=True)
     optim: OptimConfig = MISSING
     collector: CollectorConfig = MISSING

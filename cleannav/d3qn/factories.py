@@ -21,6 +21,7 @@ from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.perception import FCRNO2Perception, load_perception_model, perception_transforms
 from envs import CleaningEnv, LayoutSchedule, make_reward
+from envs.stuck import StuckRule
 from modules.d3qn import D3QNI2, VIEWS
 
 REPLAY_KEYS = ["action", ("next", "reward"), ("next", "done"), ("next", "terminated"), ("next", "truncated")]
@@ -42,7 +43,8 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
     """
     def cleaning_env(worker: int) -> CleaningEnv:
         ground_truth = cfg.perception.name == "ground_truth"
-        train = {"bump": cfg.bump, "random_starts": cfg.random_starts} if mode == "train" else {}
+        train = {"bump": cfg.bump, "random_starts": cfg.random_starts,
+                 "stuck": StuckRule(**cfg.get("stuck", {"steps": 0}))} if mode == "train" else {}
         return CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
                            depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
                            layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,

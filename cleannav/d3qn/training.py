@@ -243,7 +243,7 @@ REQUIRED = ("config", "loss", "optimizer", "egreedy", "history", "counters.episo
 MAY_CHANGE = ("episodes", "max_frames", "max_minutes", "eval", "checkpoint.every", "logger", "device",
               "device_resolved", "resume", "out", "threads", "ray")
 """Settings a resume may set anew; every other one must be the run's own (shapes, rewards, schedules)."""
-ADDED = {"init_from": None}
+ADDED = {"init_from": None, "stuck": {"steps": 0, "distance": 1.0}}
 """Settings newer than some checkpoints, at the value those runs had (they resume with it)."""
 
 

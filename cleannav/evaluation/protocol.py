@@ -8,7 +8,6 @@ import json
 import multiprocessing
 import tempfile
 import time
-from collections import deque
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -25,6 +24,7 @@ from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
 from envs import World
 from envs.robot import DT
+from envs.stuck import StuckRule, StuckWatch
 
 
 def file_stem(name: str) -> str:
@@ -35,16 +35,6 @@ def file_stem(name: str) -> str:
 def _base(env):
     """The CleaningEnv under any transforms."""
     return env.base_env if hasattr(env, "base_env") else env
-
-
-@dataclass(frozen=True)
-class StuckRule:
-    """A run ends as `stuck` once the robot has stayed within `distance` m of one point (the mean of its last
-    `steps` positions) and visited no dirt for `steps` steps (`steps=0`: never), so a frozen robot, or one
-    circling on the spot (up to 2 x `distance` across), costs seconds, not its whole step cap."""
-
-    steps: int = 300
-    distance: float = 1.0
 
 
 OUTCOMES = ("finished", "stuck", "did not finish")
@@ -85,7 +75,7 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
     poses, bumps, visits = [td["pose"].double().numpy()], [], []
     last_bumps, left = 0, int(td["dirt_left"])
     visits += [0] * (total - left)
-    window, outcome = deque([poses[0][:2]], maxlen=stuck.steps + 1), "did not finish"  # since the last dirt visit
+    watch, outcome = StuckWatch(stuck, poses[0][:2]), "did not finish"
     began = time.perf_counter()
     steps, kept = 0, []
     for steps in range(1, max_steps + 1):
@@ -100,16 +90,13 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
             bumps.append(pose[:2])
         now = int(td["dirt_left"])
         visits += [steps] * (left - now)
-        if now < left:
-            window.clear()
-        window.append(pose[:2])
-        left = now
+        is_stuck, left = watch.update(pose[:2], now < left), now
         if bar is not None and steps % 100 == 0:
             bar.update(100)
         if bool(td["done"]):
             outcome = "finished" if left == 0 else outcome
             break
-        if stuck.steps and len(window) > stuck.steps and _within(window, stuck.distance):
+        if is_stuck:
             outcome = "stuck"
             break
     return {"steps": steps, "bumps": last_bumps, "contact_steps": int(td["contact_steps"]),
@@ -117,12 +104,6 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
             "wall_seconds": time.perf_counter() - began, "dirt_visited": total - left, "dirt_total": total,
             "visit_steps": visits, "route": np.array(poses), "bump_xy": np.array(bumps).reshape(-1, 2),
             **({"recording": torch.stack(kept)} if kept else {})}
-
-
-def _within(points: deque, distance: float) -> bool:
-    """Whether every point lies within `distance` of their mean."""
-    xy = np.asarray(points)
-    return bool(np.hypot(*(xy - xy.mean(0)).T).max() <= distance)
 
 
 def averages(runs: list[dict]) -> dict:

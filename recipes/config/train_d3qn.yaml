@@ -27,6 +27,8 @@ max_episode_steps: 500
 bump: end                       # end: a training episode ends on its first contact (the paper); continue: -10 a
                                 #   contact step and the episode goes on, so the robot learns to leave a wall
 random_starts: 0.0              # share of training episodes that start from a random free pose, not the world's start
+stuck: {steps: 0, distance: 1.0}   # steps > 0: a training episode that stays within distance m of one point for
+                                #   steps steps with no dirt visited ends with the -10 of a bump (0: never, the paper)
 gamma: 0.99
 optim:
   lr: 1.0e-4
