@@ -14,12 +14,10 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import CatFrames, Compose, Crop, RenameTransform, Transform
 
 from cleannav.fcrno2.network import forward_at, load_fcrno2
-from modules.d3qn import FRAMES, IMAGE_SIZE, IMAGE_VIEWS, VIEWS, dirt_rows
+from modules.d3qn import DEPTH_SCALE_M, FRAMES, IMAGE_SIZE, IMAGE_VIEWS, VIEWS, dirt_rows
 
 MIN_DEPTH = 0.4
 """Xie et al. zero depth closer than 0.4 m (the Kinect's blind range)."""
-DEPTH_SCALE_M = 5.0
-"""Xie et al. feed depth as metres / 5."""
 PERCEPTIONS = ("fcrno2", "ground_truth")
 
 

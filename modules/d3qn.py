@@ -22,6 +22,8 @@ from envs.cleaning_env import DIRT_CROP_TOP
 from envs.robot import N_ACTIONS
 
 FRAMES = 4
+DEPTH_SCALE_M = 5.0
+"""Xie et al. feed depth as metres / 5."""
 IMAGE_SIZE = (128, 160)
 """(H, W) of the perception output the paper feeds D3QNI2: FCRNO2's 160 x 128 depth and dirt."""
 

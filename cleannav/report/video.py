@@ -12,11 +12,10 @@ from PIL import Image
 from tensordict import TensorDictBase
 
 from cleannav.files import atomic_write
-from cleannav.perception import DEPTH_SCALE_M
 from cleannav.report.images import colour_depth
 from cleannav.report.route_map import draw_route_map, route_from_rollout
 from envs import World
-from modules.d3qn import VIEWS
+from modules.d3qn import DEPTH_SCALE_M, VIEWS
 
 
 def episode_video(rollout: TensorDictBase) -> np.ndarray:
