@@ -86,8 +86,9 @@ class CleaningEnv(EnvBase):
     reachable free pose instead of the world's start. A reset tensordict may carry `start_pose`
     (x, y, yaw) to start anywhere (dataset collection does); the caller makes sure it is collision-free.
     `stuck` (train mode; `StuckRule(0)`, the default, never) ends a training episode in which the robot
-    stays near one point with no dirt visited, with the collision penalty: circling on the spot, which the
-    paper's reward prices at only -0.01 a step, is then learned to be as bad as a bump.
+    stays near one point with no dirt visited, with the collision penalty: circling, which the paper's
+    reward pays (a slow circle about +0.012 a step: approach earns k_c = 2, retreat only k_a = -1), is then
+    learned to be as bad as a bump.
     `worker` is the env's index among a `ParallelEnv`'s workers: given every worker's `resume_state()` in
     a list, `load_resume_state` picks its own.
     """

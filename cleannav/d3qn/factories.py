@@ -44,7 +44,7 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
     def cleaning_env(worker: int) -> CleaningEnv:
         ground_truth = cfg.perception.name == "ground_truth"
         train = {"bump": cfg.bump, "random_starts": cfg.random_starts,
-                 "stuck": StuckRule(**cfg.get("stuck", {"steps": 0}))} if mode == "train" else {}
+                 "stuck": StuckRule(**cfg.stuck)} if mode == "train" else {}
         return CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
                            depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
                            layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
