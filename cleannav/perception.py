@@ -2,8 +2,9 @@
 truth, then depth prepared as Xie et al., the dirt image cropped to its bottom 60 %, and stacks of 4.
 
 The images leave this chain as uint8 (depth: metres / 5 x 85, i.e. 5.9 cm steps up to 15 m; dirt:
-x 255), so the replay buffer stores bytes; the Q-network divides by the same scales. The `bumper` view (not the
-paper's) is the env's `contact` flag as a 1 x 1 frame, stacked the same way.
+x 255), so the replay buffer stores bytes; the Q-network divides by the same scales. The robot's own sensor views
+(not the paper's) are small uint8 frames stacked the same way: `bumper`, the env's `contact` flag as a 1 x 1
+frame; `motion`, its wheel command as 1 x 7 flags.
 """
 
 from __future__ import annotations
@@ -14,6 +15,7 @@ from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import CatFrames, Compose, Crop, RenameTransform, Transform
 
 from cleannav.fcrno2.network import forward_at, load_fcrno2
+from envs.robot import ACTIONS
 from modules.d3qn import DEPTH_SCALE_M, FRAMES, IMAGE_SIZE, IMAGE_VIEWS, VIEWS, dirt_rows
 
 MIN_DEPTH = 0.4
@@ -90,21 +92,45 @@ class ToBytes(Transform):
         return spec
 
 
-class BumperFrame(Transform):
-    """The env's `contact` flag (..., 1) as the `bumper` view's uint8 frame (..., 1, 1, 1), for CatFrames to
-    stack (a reshape and a cast; written here as one small transform rather than three of TorchRL's)."""
+def bumper_flags(contact: torch.Tensor) -> torch.Tensor:
+    """The `bumper` view's frame (..., 1, 1, 1) from the env's `contact` flag (..., 1)."""
+    return contact[..., None, None].to(torch.uint8)
 
-    def __init__(self) -> None:
-        super().__init__(in_keys=["contact"], out_keys=["bumper"])
+
+_ACTION_VALUES = torch.tensor(ACTIONS, dtype=torch.float32)
+
+
+def motion_flags(velocity: torch.Tensor) -> torch.Tensor:
+    """The `motion` view's frame (..., 1, 1, 7) from the env's command `velocity` (..., 2) = (v, w): flag i is
+    set where the v (actions 0-1) or w (actions 2-6) that action i sets is the one in force."""
+    values = _ACTION_VALUES.to(velocity.device)
+    v, w = velocity[..., :1], velocity[..., 1:]
+    flags = torch.cat([torch.isclose(v, values[:2], atol=1e-4), torch.isclose(w, values[2:], atol=1e-4)], -1)
+    return flags[..., None, None, :].to(torch.uint8)
+
+
+SENSOR_FRAMES = {"bumper": ("contact", bumper_flags), "motion": ("velocity", motion_flags)}
+"""The robot's own sensor views: the env key each is read from and its uint8 frame (`modules.d3qn.VIEWS`)."""
+
+
+class SensorFrame(Transform):
+    """One of the robot's own sensors (`SENSOR_FRAMES`) as its view's uint8 frame, for CatFrames to stack
+    (a reshape and a cast or comparison; written here as one small transform rather than several of TorchRL's)."""
+
+    def __init__(self, view: str) -> None:
+        key, self.encode = SENSOR_FRAMES[view]
+        super().__init__(in_keys=[key], out_keys=[view])
+        self.view = view
 
     def _call(self, td: TensorDictBase) -> TensorDictBase:
-        return td.set("bumper", td.get("contact")[..., None, None].to(torch.uint8))
+        return td.set(self.view, self.encode(td.get(self.in_keys[0])))
 
     def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
         return self._call(td_reset)
 
     def transform_observation_spec(self, spec: Composite) -> Composite:
-        spec["bumper"] = Bounded(0, 1, (*spec.shape, 1, 1, 1), dtype=torch.uint8, device=spec.device)
+        frame = VIEWS[self.view].shape()[1:]
+        spec[self.view] = Bounded(0, 1, (*spec.shape, 1, *frame), dtype=torch.uint8, device=spec.device)
         return spec
 
 
@@ -122,10 +148,11 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
     `fcrno2`: the paper's pipeline on `pixels` (H, W its output size); a single-task FCRN serves a Q-network of its
     one view (a dirt-only FCRN for #8). `ground_truth`: the env's `depth_gt` / `dirt_gt` at the camera's
     `image_size` through the same preparation, crop and stacks (a privileged upper bound; how Xie et al.
-    trained). `bumper` in `views` adds `bumper_stack` (4, 1, 1), the last 4 steps' contact flags. CatFrames keeps
+    trained). `bumper` in `views` adds `bumper_stack` (4, 1, 1), the last 4 steps' contact flags; `motion` adds
+    `motion_stack` (4, 1, 7), the last 4 steps' wheel commands as flags (`motion_flags`). CatFrames keeps
     the newest frame last and fills the stack with the first frame after a reset.
     """
-    bumper = "bumper" in views
+    sensors = tuple(v for v in views if v in SENSOR_FRAMES)
     views = tuple(v for v in IMAGE_VIEWS if v in views)
     if perception not in PERCEPTIONS:
         raise ValueError(f"perception: unknown perception {perception!r} (known: {', '.join(PERCEPTIONS)})")
@@ -145,9 +172,8 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
         # torchrl 0.15's Crop hands (w, h) to torchvision's crop(top, left, height, width): the
         # rows go in `w`. tests/test_d3qn.py::test_crop_keeps_the_bottom_77_rows_and_depth_is_xies checks them.
         chain.append(Crop(dirt_rows(h), w, top=h - dirt_rows(h), left=0, in_keys=["dirt"]))
-    if bumper:
-        chain.append(BumperFrame())
-        views += ("bumper",)
+    chain += [SensorFrame(v) for v in sensors]
+    views += sensors
     chain += [CatFrames(N=FRAMES, dim=-3, in_keys=[v], out_keys=[VIEWS[v].key]) for v in views]
     return Compose(*chain)
 

@@ -36,6 +36,7 @@ class Captions:
 
     table1: str = MISSING
     table2: str = MISSING
+    ablation: str = MISSING
 
 
 @dataclass
@@ -181,7 +182,7 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
     if ablated is not None:
         results, curves = ablated
         text("fcrno2_ablation.json", json.dumps(results, indent=2))
-        text("fcrno2_ablation.md", ablation_table(results))
+        text("fcrno2_ablation.md", f"{captions['ablation']}\n\n{ablation_table(results)}")
         for task, series in curves.items():
             if series:
                 written.append(save_png(out / f"fcrno2_loss_{task}.png", loss_chart(series, task)))

@@ -4,14 +4,18 @@ Each view's CNN has Xie et al.'s layers: 32@10x14/8, 64@4x4/2, 64@3x3/1, TF-styl
 ReLU. At the paper's 160 x 128 perception output, the depth view (4 x 128 x 160) gives 16x20x32 after
 the first conv and the cropped dirt view (4 x 77 x 160) 10x20x32; any other image size gives its own
 (`view_shape`). Views arrive as uint8 stacks; each CNN first divides by its view's scale. Beside the
-paper's two camera views, `bumper` (not the paper's) is the last 4 steps' contact flags, the bumper every
-cleaning robot has, fed to the head as they are (4 numbers, no CNN). A new view is one entry in `VIEWS`;
-a new head is one class in `HEADS`.
+paper's two camera views, two of the robot's own sensors (not the paper's) are fed to the head as they are
+(no CNN): `bumper`, the last 4 steps' contact flags, the bumper every cleaning robot has; and `motion`, the
+last 4 steps' wheel command (v, w) as 7 flags, one per action, set where the value that action sets is in
+force (2 actions set v and 5 set w, each keeping the other, as Xie et al.'s: the command persists, so a
+camera-only network cannot tell whether it is turning). A new view is one entry in `VIEWS`; a new head is
+one class in `HEADS`.
 """
 
 from __future__ import annotations
 
 import dataclasses
+import itertools
 import math
 
 import torch
@@ -56,6 +60,7 @@ VIEWS = {
     "depth": View("depth_stack", 85.0),   # uint8 / 85 = metres / 5 (Xie)
     "dirt": View("dirt_stack", 255.0, cropped=True),
     "bumper": View("bumper_stack", 1.0, size=(1, 1)),   # 0 or 1: the step's motion touched an obstacle
+    "motion": View("motion_stack", 1.0, size=(1, N_ACTIONS)),   # 0 or 1: action i's v or w is in force
 }
 IMAGE_VIEWS = tuple(name for name, view in VIEWS.items() if view.size is None)
 """The views perception draws (depth, dirt); the rest come from the robot's own sensors."""
@@ -96,11 +101,11 @@ class ViewCNN(nn.Module):
         self.features = 64 * math.ceil(math.ceil(h / 8) / 2) * math.ceil(math.ceil(w / 8) / 2)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net(x.to(torch.float32).div_(self.scale))
+        return self.net(x.to(torch.float32, copy=True).div_(self.scale))
 
 
 class ViewFlat(nn.Module):
-    """A small view that is not a picture (the bumper's 4 flags), flattened for the head as it is."""
+    """A small view that is not a picture (a sensor's flags: the bumper's 4, the motion's 28), flattened for the head as it is."""
 
     def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE) -> None:
         super().__init__()
@@ -108,7 +113,7 @@ class ViewFlat(nn.Module):
         self.features = math.prod(view.shape(image_size))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return x.to(torch.float32).div_(self.scale).flatten(1)
+        return x.to(torch.float32, copy=True).div_(self.scale).flatten(1)
 
 
 class DuelingHead(nn.Module):
@@ -146,6 +151,32 @@ class D3QNI2(nn.Module):
                                    for v in views])
         self.head = HEADS[head](sum(cnn.features for cnn in self.cnns))
         self.apply(_truncated_normal_)
+
+    def load_grown(self, state: dict[str, torch.Tensor], views: tuple[str, ...] | list[str]) -> None:
+        """Load the weights `state` of a D3QNI2 of the same head and image size but fewer `views` (each one of
+        this network's): each shared view's CNN as it is, the head as it is with zero weights on the inputs of
+        the views it lacks, so that this network starts with exactly the other's Q-values (a sensor added to
+        a trained robot, as Net2Net widens a trained layer; not in TorchRL, hence here)."""
+        extra = [v for v in views if v not in self.views]
+        if extra or len(set(views)) != len(views):
+            raise ValueError(f"model.views: a network of views {list(views)} cannot grow into one of {list(self.views)}")
+        widths = dict(zip(self.views, (cnn.features for cnn in self.cnns)))
+        starts = dict(zip(self.views, [0, *itertools.accumulate(widths.values())][:-1]))
+        columns = torch.cat([torch.arange(starts[v], starts[v] + widths[v]) for v in views])
+        mine = self.state_dict()
+        grown = {}
+        for key, value in mine.items():
+            if key.startswith("cnns."):
+                index, rest = key.split(".", 2)[1:]
+                source = state[f"cnns.{views.index(self.views[int(index)])}.{rest}"] \
+                    if self.views[int(index)] in views else value
+            elif state[key].shape == value.shape:
+                source = state[key]
+            else:   # a head layer reading the features: the old columns where they now sit, zeros elsewhere
+                source = torch.zeros_like(value)
+                source[:, columns] = state[key]
+            grown[key] = source
+        self.load_state_dict(grown)
 
     @property
     def in_keys(self) -> list[str]:

@@ -16,7 +16,7 @@ from torchrl.envs import StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
-from cleannav.d3qn.factories import make_loss, make_model, make_replay, replay_keys, store
+from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys, store
 from cleannav.d3qn.training import summarize, train_d3qn
 from cleannav.fcrno2.network import load_fcrno2, model_config_dict
 from cleannav.perception import perception_transforms
@@ -139,6 +139,22 @@ def test_the_bumper_view_is_the_last_4_contact_flags_fed_to_the_head(tiny_path):
     assert net(td["depth_stack"][None], td["bumper_stack"][None]).shape == (1, 7)
     with pytest.raises(ValueError, match=r"model.views: needs a camera view \(depth, dirt\)"):
         D3QNI2(["bumper"])
+
+
+def test_the_motion_view_is_the_last_4_wheel_commands_as_action_flags(tiny_path):
+    env = TransformedEnv(CleaningEnv(tiny_path, mode="eval", depth_gt=True, dirt_gt=True),
+                         perception_transforms("ground_truth", views=("depth", "motion")))
+    td = env.reset()
+    assert td["motion_stack"].shape == (4, 1, 7) and td["motion_stack"].dtype == torch.uint8
+    assert td["motion_stack"][-1, 0].tolist() == [1, 0, 0, 0, 1, 0, 0]   # the start: v = 0.4, w = 0
+    frames = []
+    for action in (2, 1, 6):   # LEFT (w = pi/6), SLOW (v = 0.2, w kept), RIGHT (w = -pi/6, v kept)
+        td = env.step(td.set("action", torch.tensor(action)))["next"]
+        frames.append(td["motion_stack"][-1, 0].tolist())
+    assert frames == [[1, 0, 1, 0, 0, 0, 0], [0, 1, 1, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0, 1]]
+    assert td["motion_stack"][:, 0].tolist() == [[1, 0, 0, 0, 1, 0, 0], *frames]
+    net = D3QNI2(["depth", "motion"])
+    assert net.cnns[1].features == 28 and net(td["depth_stack"][None], td["motion_stack"][None]).shape == (1, 7)
 
 
 def test_table1_presets_pick_layout_reward_and_views():
@@ -442,11 +458,47 @@ def test_init_from_starts_from_another_robots_weights_and_refuses_other_shapes(t
     assert not (tmp_path / "c").exists()
 
 
+def test_init_from_grows_a_robot_into_one_with_a_new_sensor(tiny_path, tmp_path):
+    """A [depth, dirt] robot starts a [depth, dirt, motion] run: the same Q-values whatever the motion flags."""
+    common = ["perception=ground_truth", f"world={tiny_path}", "logger.backend=none", "replay.storage=memory",
+              "eval.every=0", "max_episode_steps=20", "optim.batch_size=4"]
+    train_d3qn(config(*common, f"out={tmp_path / 'a'}", "episodes=2", "random_episodes=1"))
+    train_d3qn(config(*common, f"out={tmp_path / 'b'}", "episodes=1", "random_episodes=0", "learn_after_episodes=5",
+                      "model.views=[depth,motion,dirt]", f"init_from={tmp_path / 'a' / 'checkpoint.pt'}"))
+    old, new = D3QNI2(["depth", "dirt"]), D3QNI2(["depth", "motion", "dirt"])
+    prefix = "module.0.module."
+    for net, run in ((old, "a"), (new, "b")):
+        actor = torch.load(tmp_path / run / "checkpoint.pt", weights_only=True)["actor"]
+        net.load_state_dict({k[len(prefix):]: v for k, v in actor.items()})
+    depth = torch.randint(0, 256, (3, 4, 128, 160), dtype=torch.uint8)
+    dirt = torch.randint(0, 256, (3, 4, 77, 160), dtype=torch.uint8)
+    motion = torch.randint(0, 2, (3, 4, 1, 7), dtype=torch.uint8)
+    assert torch.allclose(old(depth, dirt), new(depth, motion, dirt), atol=1e-5) and old(depth, dirt).abs().sum() > 0
+
+
+def test_a_network_grows_new_views_at_zero_weight():
+    torch.manual_seed(0)
+    old = D3QNI2(["depth", "dirt"], image_size=(24, 32))
+    for p in old.parameters():
+        torch.nn.init.normal_(p)
+    new = D3QNI2(["bumper", "dirt", "depth"], image_size=(24, 32))
+    new.load_grown(old.state_dict(), ["depth", "dirt"])
+    depth, dirt = torch.rand(2, 4, 24, 32), torch.rand(2, 4, 14, 32)   # floats: the views must not divide them in place
+    assert torch.allclose(old(depth, dirt), new(torch.ones(2, 4, 1, 1), dirt, depth), rtol=1e-4)
+    with pytest.raises(ValueError, match=r"model.views: a network of views \['depth', 'bumper'\] cannot grow"):
+        D3QNI2(["depth", "dirt"], image_size=(24, 32)).load_grown(new.state_dict(), ["depth", "bumper"])
+
+
 def test_init_from_needs_only_the_q_network(trained_run, tmp_path):
     """A training checkpoint whose FCRNO2 file has gone still starts a run: init_from reads the Q-network alone."""
     from cleannav.d3qn.training import init_weights
     state = torch.load(trained_run / "d3qn" / "checkpoint.pt", weights_only=True)
     state["config"]["perception"]["checkpoint"] = str(tmp_path / "gone.pt")
     moved = save_checkpoint(tmp_path / "moved.pt", state)
-    weights = init_weights(config("perception=ground_truth", f"init_from={moved}"))
+    cfg = config("perception=ground_truth", f"init_from={moved}")
+    env = make_env(cfg, None)
+    actor = make_model(cfg, env)
+    init_weights(cfg, actor)
+    env.close()
+    weights = actor.state_dict()
     assert all(torch.equal(weights[k], state["actor"][k]) for k in state["actor"])

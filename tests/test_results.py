@@ -15,7 +15,7 @@ from cleannav.checkpoints import save_checkpoint
 from cleannav.results import read_evaluations, table1, table1_markdown, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
-CAPTIONS = {"table1": "training caption", "table2": "protocol caption"}
+CAPTIONS = {"table1": "training caption", "table2": "protocol caption", "ablation": "ablation caption"}
 
 
 def _run(source: str, minutes: float, last: float) -> dict:
@@ -52,7 +52,8 @@ def test_table2_rows_merge_in_order_and_a_row_twice_names_both_files(tmp_path):
 
 
 def _ablation(folder: Path) -> Path:
-    metrics = {"L2": {"test": {"depth/delta1": 0.9, "dirt/f1": 0.8}}, "dirt_only": {"test": {"dirt/f1": 0.7}}}
+    metrics = {"L2": {"test": {"depth/delta1": 0.9, "dirt/f1": 0.8}, "epochs": 4, "train_minutes": 6.25},
+               "dirt_only": {"test": {"dirt/f1": 0.7}}}
     (folder).mkdir(parents=True)
     (folder / "results.json").write_text(json.dumps(metrics))
     for name, tasks in (("L2", ("depth", "dirt")), ("dirt_only", ("dirt",))):
@@ -74,6 +75,7 @@ def test_write_results_from_every_kind_of_run(tmp_path, trained_run):
     assert (out / "table2.md").read_text().startswith("protocol caption\n")
     ablation = (out / "fcrno2_ablation.md").read_text()
     assert "| L2 | - | - | 0.900 |" in ablation and "| dirt_only | - | - | - | - | - | - | - | 0.700 |" in ablation
+    assert ablation.startswith("ablation caption\n") and "| - | 4 | 6.2 |" in ablation and ablation.endswith("| - | - |\n")
 
 
 def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, trained_run):

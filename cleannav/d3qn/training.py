@@ -14,6 +14,7 @@ import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
+from tensordict.nn import TensorDictSequential
 from torchrl.envs import ExplorationType, TransformedEnv, set_exploration_type
 from tqdm import tqdm
 
@@ -32,6 +33,7 @@ from cleannav.loggers import log_image, log_video_file, make_logger
 from cleannav.perception import load_perception_model
 from cleannav.report.route_map import draw_route_map, route_from_rollout
 from cleannav.report.video import episode_video, save_video
+from modules.d3qn import D3QNI2
 
 
 EPISODE_KEYS = {"reward": "episode_reward", "length": "step_count", "dirt_visited": "dirt_visited", "bumps": "bumps"}
@@ -87,13 +89,15 @@ def _log_evaluation(logger, out: Path, env: TransformedEnv, actor, episode: int,
     return stats
 
 
-INIT_FIELDS = ("model.views", "model.head", "image.width", "image.height")
-"""What a run started from another robot's weights (`init_from`) must share with it: the Q-network's shapes."""
+INIT_FIELDS = ("model.head", "image.width", "image.height")
+"""What a run started from another robot's weights (`init_from`) must share with it: the Q-network's shapes
+(its views may be fewer: they grow into this run's)."""
 
 
-def init_weights(cfg: DictConfig) -> dict:
-    """The Q-network weights of the robot `init_from` names (a training checkpoint or a policy file), checked
-    against this run's views, head and image size; the run's optimizer, replay and counters start afresh."""
+def init_weights(cfg: DictConfig, actor: TensorDictSequential) -> None:
+    """Start `actor`'s Q-network from the robot `init_from` names (a training checkpoint or a policy file),
+    checked against this run's head and image size; a robot of fewer views grows into this run's (the new
+    views' inputs start at zero weight, `D3QNI2.load_grown`). The optimizer, replay and counters start afresh."""
     robot = load_robot(cfg.init_from, with_fcrno2=False)  # its perception is this run's own business
     theirs_all = OmegaConf.create(robot.config)
     for key in INIT_FIELDS:
@@ -101,7 +105,12 @@ def init_weights(cfg: DictConfig) -> dict:
         if theirs != mine:
             raise CheckpointError(f"{cfg.init_from}: field 'config.{key}' is {theirs!r}, but this run's {key} is "
                                   f"{mine!r}: init_from needs a robot of the same Q-network shapes")
-    return robot.actor
+    views, mine = list(theirs_all.model.views), list(cfg.model.views)
+    if not set(views) <= set(mine):
+        raise CheckpointError(f"{cfg.init_from}: field 'config.model.views' is {views}, but this run's model.views "
+                              f"is {mine}: init_from needs a robot whose views this run's include")
+    name, qnet = next((n, m) for n, m in actor.named_modules() if isinstance(m, D3QNI2))
+    qnet.load_grown({k[len(name) + 1:]: v for k, v in robot.actor.items() if k.startswith(f"{name}.")}, views)
 
 
 def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> float:
@@ -155,7 +164,7 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     actor = make_model(cfg, specs).to(device)
     actor(specs.reset().to(device))
     if cfg.init_from and state is None:
-        actor.load_state_dict(init_weights(cfg))  # before make_loss: the target network starts as a copy
+        init_weights(cfg, actor)  # before make_loss: the target network starts as a copy
     explore, egreedy = make_exploration(cfg, actor, specs)
     loss_module, target = make_loss(cfg, actor, specs)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)

@@ -62,8 +62,11 @@ ABLATION_COLUMNS = ["depth/abs_rel", "depth/rmse", "depth/delta1", "depth/delta2
 
 def ablation_table(results: dict[str, dict]) -> str:
     """Every FCRNO2 variant's test metrics, one row each; "-" where a variant has no such output."""
-    lines = ["| variant | " + " | ".join(ABLATION_COLUMNS) + " |", "|---" * (len(ABLATION_COLUMNS) + 1) + "|"]
+    columns = [*ABLATION_COLUMNS, "epochs", "training minutes"]
+    lines = ["| variant | " + " | ".join(columns) + " |", "|---" * (len(columns) + 1) + "|"]
     for name, result in results.items():
         cells = [f"{result['test'][c]:.3f}" if c in result["test"] else "-" for c in ABLATION_COLUMNS]
+        cells += [f"{result['epochs']}" if "epochs" in result else "-",
+                  f"{result['train_minutes']:.1f}" if "train_minutes" in result else "-"]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

@@ -23,6 +23,12 @@ captions:
     stuck rule (a run ends `stuck` after 300 steps within 1 m and no dirt), greedy and with the scripted `walk`
     reflex (`reflex=walk`, not learned); the blind baselines without it, as the paper's protocol. Avg. steps
     and time are over finished runs.
+  ablation: >-
+    The FCRNO2 ablation (Section IV-C): the `cpu` FCRN (half-width ResNet-18, 160 x 128) with L = 1, 2, 3, 10
+    task-specific blocks, and the two single-task networks, each trained 4 epochs (the paper: 150) at Adam lr
+    5e-4 with bf16 autocast on the same 10,000 frames (half from procedural rooms, `collect_dataset.py
+    procedural_rooms=0.5`); test split metrics, dirt spot recall at the spot false-positive rate. Minutes: wall
+    time on the 2-core CPU (L1's includes a share lost to tests run beside it).
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0)
   table1_2: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", "${root}/t12_rs_tau5_w8_s2"]
