@@ -11,6 +11,7 @@ from pathlib import Path
 import pytest
 import torch
 from hydra import compose, initialize_config_dir
+from omegaconf import OmegaConf
 from tensordict import TensorDict
 from torchrl.envs import StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
@@ -489,13 +490,15 @@ def test_a_network_grows_new_views_at_zero_weight():
         D3QNI2(["depth", "dirt"], image_size=(24, 32)).load_grown(new.state_dict(), ["depth", "bumper"])
 
 
-def test_init_from_needs_only_the_q_network(trained_run, tmp_path):
+def test_init_from_needs_only_the_q_network(trained_run, tiny_path, tmp_path):
     """A training checkpoint whose FCRNO2 file has gone still starts a run: init_from reads the Q-network alone."""
     from cleannav.d3qn.training import init_weights
     state = torch.load(trained_run / "d3qn" / "checkpoint.pt", weights_only=True)
     state["config"]["perception"]["checkpoint"] = str(tmp_path / "gone.pt")
     moved = save_checkpoint(tmp_path / "moved.pt", state)
-    cfg = config("perception=ground_truth", f"init_from={moved}")
+    cfg = config("perception=ground_truth", f"world={tiny_path}", f"init_from={moved}")
+    OmegaConf.set_struct(cfg, False)
+    cfg.device_resolved = "cpu"   # as train_d3qn sets it
     env = make_env(cfg, None)
     actor = make_model(cfg, env)
     init_weights(cfg, actor)

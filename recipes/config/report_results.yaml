@@ -40,7 +40,7 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/table2_recipe
   - ${root}/eval_cont_152ep
   - ${root}/eval_t12_bumper_s0
-ablation: null          # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
+ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
 hydra:
   run:
