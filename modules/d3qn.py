@@ -9,7 +9,7 @@ paper's two camera views, two of the robot's own sensors (not the paper's) are f
 last 4 steps' wheel command (v, w) as 7 flags, one per action, set where the value that action sets is in
 force (2 actions set v and 5 set w, each keeping the other, as Xie et al.'s: the command persists, so a
 camera-only network cannot tell whether it is turning). A new view is one entry in `VIEWS`; a new head is
-one class in `HEADS`.
+one class in `HEADS`, naming the layers that read the features (`reads`).
 """
 
 from __future__ import annotations
@@ -105,7 +105,8 @@ class ViewCNN(nn.Module):
 
 
 class ViewFlat(nn.Module):
-    """A small view that is not a picture (a sensor's flags: the bumper's 4, the motion's 28), flattened for the head as it is."""
+    """A small view that is not a picture (a sensor's flags: the bumper's 4, the motion's 28), flattened for the
+    head as it is."""
 
     def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE) -> None:
         super().__init__()
@@ -118,6 +119,9 @@ class ViewFlat(nn.Module):
 
 class DuelingHead(nn.Module):
     """Value and advantage streams of 512 units; Q = V + A - mean(A) (Eq. 3)."""
+
+    reads = ("value.0", "advantage.0")
+    """The layers that read the views' features (what `D3QNI2.load_grown` rearranges); every head names its own."""
 
     def __init__(self, features: int, actions: int = N_ACTIONS, hidden: int = 512) -> None:
         super().__init__()
@@ -159,22 +163,23 @@ class D3QNI2(nn.Module):
         a trained robot, as Net2Net widens a trained layer; not in TorchRL, hence here)."""
         extra = [v for v in views if v not in self.views]
         if extra or len(set(views)) != len(views):
-            raise ValueError(f"model.views: a network of views {list(views)} cannot grow into one of {list(self.views)}")
+            raise ValueError(f"model.views: a network of views {list(views)} cannot grow into one of "
+                             f"{list(self.views)}")
         widths = dict(zip(self.views, (cnn.features for cnn in self.cnns)))
-        starts = dict(zip(self.views, [0, *itertools.accumulate(widths.values())][:-1]))
+        starts = dict(zip(self.views, itertools.accumulate(widths.values(), initial=0)))
         columns = torch.cat([torch.arange(starts[v], starts[v] + widths[v]) for v in views])
-        mine = self.state_dict()
+        reading = {f"head.{layer}.weight" for layer in self.head.reads}
         grown = {}
-        for key, value in mine.items():
+        for key, value in self.state_dict().items():
             if key.startswith("cnns."):
                 index, rest = key.split(".", 2)[1:]
-                source = state[f"cnns.{views.index(self.views[int(index)])}.{rest}"] \
-                    if self.views[int(index)] in views else value
-            elif state[key].shape == value.shape:
-                source = state[key]
-            else:   # a head layer reading the features: the old columns where they now sit, zeros elsewhere
+                view = self.views[int(index)]
+                source = state[f"cnns.{views.index(view)}.{rest}"] if view in views else value
+            elif key in reading:   # the old columns where their views now sit, zeros for the new views
                 source = torch.zeros_like(value)
                 source[:, columns] = state[key]
+            else:
+                source = state[key]
             grown[key] = source
         self.load_state_dict(grown)
 

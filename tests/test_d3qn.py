@@ -486,6 +486,9 @@ def test_a_network_grows_new_views_at_zero_weight():
     new.load_grown(old.state_dict(), ["depth", "dirt"])
     depth, dirt = torch.rand(2, 4, 24, 32), torch.rand(2, 4, 14, 32)   # floats: the views must not divide them in place
     assert torch.allclose(old(depth, dirt), new(torch.ones(2, 4, 1, 1), dirt, depth), rtol=1e-4)
+    same = D3QNI2(["dirt", "depth"], image_size=(24, 32))   # the same views in another order: columns follow them
+    same.load_grown(old.state_dict(), ["depth", "dirt"])
+    assert torch.allclose(old(depth, dirt), same(dirt, depth), rtol=1e-4)
     with pytest.raises(ValueError, match=r"model.views: a network of views \['depth', 'bumper'\] cannot grow"):
         D3QNI2(["depth", "dirt"], image_size=(24, 32)).load_grown(new.state_dict(), ["depth", "bumper"])
 
