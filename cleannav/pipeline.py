@@ -162,7 +162,7 @@ def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], o
                        stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance),
                        variants=Variants(tuple(cfg.epsilons), tuple(cfg.reflexes)),
                        bars=cfg.progress_bars, names=list(policies), recorder=recorder,
-                       pool=pool)
+                       pool=pool, contact=cfg.contact)
     lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(results).rstrip(), ""]
     lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(results)] if with_paper else [BUMP_DEFINITION, ""]
     lines += ["## Dirt visited over steps", "", "![coverage chart](coverage.png)", "", "## Route maps", ""]

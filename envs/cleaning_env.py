@@ -25,6 +25,7 @@ DIRT_CROP_TOP = 0.4
 """The top 40 % of every dirt image is blank: walls, not floor (Section III-F)."""
 MODES = ("train", "eval")
 BUMP_RULES = ("end", "continue")
+CONTACT_MODELS = ("stop", "slide")
 DEFAULT_MAX_STEPS = {"train": 500, "eval": 100_000}
 FREE_START_MARGIN = 0.05
 """Random starts keep 5 cm beyond the robot's radius from everything (the free-space grid's step)."""
@@ -73,9 +74,11 @@ class CleaningEnv(EnvBase):
     an obstacle), and the episode's counts so far: `bumps` and `dirt_visited` (spots visited by its steps;
     a spot within reach at the reset is not counted).
 
-    A step whose motion would touch an obstacle is a contact step: the robot stays at its last
-    collision-free position, its heading still turns by w * dt (a round base turns in place, so a
-    robot that always drives forward can free itself), and the reward is -10 (Eq. 6). `bumps` counts
+    A step whose motion would touch an obstacle is a contact step, rewarded -10 (Eq. 6); its heading still
+    turns by w * dt (a round base turns in place, so a robot that always drives forward can free itself).
+    Where the robot goes is the `contact` model: `stop` keeps it at its last collision-free position;
+    `slide` drives it up to the contact and along the surface by the step's tangential part
+    (`Scene.slide`), as a Gazebo robot scrapes along a wall it meets obliquely; head-on both stay. `bumps` counts
     bump events, the first step of each contact (a bumper press, as the paper counts them);
     `contact_steps` counts every contact step.
 
@@ -100,11 +103,13 @@ class CleaningEnv(EnvBase):
                  max_steps: int | None = None, reward: DirtReward | DriveReward | None = None,
                  layout: LayoutSchedule | None = None, seed: int | None = None, device: str = "cpu",
                  bump: str = "end", random_starts: float = 0.0, stuck: StuckRule = StuckRule(0),
-                 worker: int = 0) -> None:
+                 worker: int = 0, contact: str = "stop") -> None:
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
         if bump not in BUMP_RULES:
             raise ValueError(f"bump: expected one of {BUMP_RULES}, got {bump!r}")
+        if contact not in CONTACT_MODELS:
+            raise ValueError(f"contact: expected one of {CONTACT_MODELS}, got {contact!r}")
         if not 0.0 <= random_starts <= 1.0:
             raise ValueError(f"random_starts: expected a share in [0, 1], got {random_starts}")
         if width < 8 or height < 8:
@@ -116,6 +121,7 @@ class CleaningEnv(EnvBase):
         self.base_world = world if isinstance(world, World) else load_world(world)
         self.mode, self.max_steps, self.bump, self.random_starts = mode, max_steps, bump, random_starts
         self.stuck = stuck if mode == "train" else StuckRule(0)
+        self.contact = contact
         self.worker = worker
         self._free: dict[str, FreeSpace] = {}
         self.rgb, self.depth_gt, self.dirt_gt = rgb, depth_gt, dirt_gt
@@ -198,7 +204,8 @@ class CleaningEnv(EnvBase):
         if bumped:
             ep.bumps += not ep.contact
             ep.contact_steps += 1
-            ep.pose = np.array([ep.pose[0], ep.pose[1], new_pose[2]])
+            xy = ep.pose[:2] if self.contact == "stop" else self.scene.slide(ep.pose[:2], new_pose[:2])
+            ep.pose = np.array([xy[0], xy[1], new_pose[2]])
         else:
             ep.pose = new_pose
         ep.contact = bumped

@@ -29,6 +29,8 @@ GROUT_SHADE = np.array([140 / 205, 134 / 198, 126 / 184])
 """Grout lines are the floor colour darkened by these factors (140, 134, 126 for the shipped floor's 205, 198, 184)."""
 DIRT_RGBA = (0.36, 0.22, 0.08, 1.0)
 _HIDDEN_Z = -1.0
+SLIDE_TOLERANCE = 0.005
+"""A sliding step stops within 5 mm of where it would first touch (bisection of the step)."""
 
 
 def _floor_texture(world: World, directory: Path) -> Path:
@@ -166,14 +168,54 @@ class Scene:
         between the solid and the robot's collision shape placed at (x, y), which is no body in the scene,
         so nothing the camera renders depends on which poses were tested.
         """
-        r = ROBOT_RADIUS
+        return any(self._closest(x, y, 0.0))
+
+    def _closest(self, x: float, y: float, margin: float):
+        """pybullet's closest points, solid by solid, between the robot at (x, y) and the solids whose
+        bounding boxes come within `margin` of it (those within `margin` metres: distance <= margin)."""
+        r = ROBOT_RADIUS + margin
         boxes = self._aabbs
         near = np.flatnonzero((boxes[:, 0] < x + r) & (boxes[:, 2] > x - r) & (boxes[:, 1] < y + r) & (boxes[:, 3] > y - r))
-        if len(near) == 0:
-            return False
         where = [x, y, 0.01 + ROBOT_HEIGHT / 2]
-        return any(p.getClosestPoints(-1, self._solids[i], 0.0, collisionShapeA=self._probe,
-                                      collisionShapePositionA=where, physicsClientId=self.client) for i in near)
+        return (p.getClosestPoints(-1, self._solids[i], margin, collisionShapeA=self._probe,
+                                   collisionShapePositionA=where, physicsClientId=self.client) for i in near)
+
+    def _last_free(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """The farthest collision-free point of the segment start -> end (start is free): end, or by bisection to 5 mm."""
+        if not self.collides(*end):
+            return end
+        lo, hi = 0.0, 1.0
+        while (hi - lo) * float(np.hypot(*(end - start))) > SLIDE_TOLERANCE:
+            mid = (lo + hi) / 2
+            lo, hi = (lo, mid) if self.collides(*(start + mid * (end - start))) else (mid, hi)
+        return start + lo * (end - start)
+
+    def _normal(self, at: np.ndarray) -> np.ndarray | None:
+        """The unit normal (x, y) of the nearest solid surface within 2 cm of the robot at `at`, pointing from
+        the solid to the robot (pybullet's contactNormalOnB)."""
+        points = [q for found in self._closest(float(at[0]), float(at[1]), 0.02) for q in found]
+        if not points:
+            return None
+        normal = np.asarray(min(points, key=lambda q: q[8])[7][:2], float)  # (contactNormalOnB, distance)
+        length = float(np.hypot(*normal))
+        return normal / length if length > 1e-9 else None
+
+    def slide(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
+        """Where the robot's centre ends when its step start -> end touches a solid: it drives up to the
+        contact, then slides along the surface by what is left of the step (collide and slide, one bounce).
+
+        The motion into the surface is removed and the tangential part kept, as a round base pushed
+        obliquely into a wall scrapes along it in Gazebo; head-on it stays. A second contact (a corner)
+        stops the slide where it touches.
+        """
+        start, end = np.asarray(start, float), np.asarray(end, float)
+        touch = self._last_free(start, end)
+        normal = self._normal(touch)
+        rest = end - touch
+        if normal is None or float(rest @ normal) >= 0.0:
+            return touch
+        tangent = rest - float(rest @ normal) * normal
+        return self._last_free(touch, touch + tangent)
 
     def render(self, pose: np.ndarray, depth: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """The camera's RGB image (H, W, 3) uint8 and, if asked, metric z-depth (H, W) float32 at a pose.

@@ -45,7 +45,8 @@ def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Pa
     summary = evaluate_suite(rooms, [policy, "random", "bump_turn"], cfg.unseen.runs, out / "unseen",
                              cfg.unseen.max_steps, evaluation.seed,
                              StuckRule(evaluation.stuck_steps, evaluation.stuck_distance),
-                             Variants(tuple(evaluation.epsilons), tuple(evaluation.reflexes)), pool=pool)
+                             Variants(tuple(evaluation.epsilons), tuple(evaluation.reflexes)), pool=pool,
+                             contact=evaluation.contact)
     print(summary_table(summary))
     grids = "\n\n".join(f"![{name}: route grid of every room](unseen/route_maps_{file_stem(name)}.png)" for name in summary["policies"])
     return (f"\n## {len(rooms)} room{'s' * (len(rooms) != 1)} it has never seen\n\nProcedural rooms of the unseen suite (seeds "

@@ -35,13 +35,13 @@ def main(cfg: DictConfig) -> None:
         worlds = suite_worlds(cfg.suite, UnseenSuite(**cfg.unseen))
         with run_pool(cfg.workers) as pool:
             summary = evaluate_suite(worlds, policies, cfg.runs, out, cfg.max_steps, cfg.seed, stuck, variants,
-                                     cfg.progress_bars, progress, pool)
+                                     cfg.progress_bars, progress, pool, cfg.contact)
         print(summary_table(summary))
         print(f"written: {out / 'summary.json'}, {out / 'rooms.json'}, {out}/route_maps_*.png, {out / 'rooms'}/")
         return
     with run_pool(cfg.workers) as pool:
         results = evaluate(load_world(cfg.world), policies, cfg.runs, out, cfg.max_steps, cfg.seed, progress, stuck,
-                           variants, cfg.progress_bars, pool=pool)
+                           variants, cfg.progress_bars, pool=pool, contact=cfg.contact)
     log_results(make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode),
                 results, out)
     print(table(results))

@@ -108,6 +108,31 @@ def test_bump_events_of_a_real_route_along_a_wall(tiny_path):
     assert runs >= 2 and steps[-1]["bumps"].item() == runs and steps[-1]["contact_steps"].item() == sum(contact)
 
 
+@pytest.mark.parametrize("contact", ["stop", "slide"])
+def test_the_contact_model_of_an_oblique_press_into_a_wall(write_world, tiny_raw, contact):
+    """Heading 0.5 rad into the tiny world's east wall (the centre stops at x = 1.82): `stop` holds the robot
+    where its last free step left it, `slide` puts it at the wall and moves it 0.08 sin 0.5 = 0.0384 m along it
+    each contact step; either way one bump event and a contact step each step."""
+    tiny_raw["obstacles"], tiny_raw["start"]["yaw"] = [], 0.5
+    steps = drive(make(write_world(tiny_raw), mode="eval", rgb=False, contact=contact), [STRAIGHT] * 40)
+    contact_at = [k for k, s in enumerate(steps) if s["contact"].item()]
+    first = contact_at[0]
+    assert contact_at == list(range(first, 40)) and steps[-1]["bumps"].item() == 1
+    xs = np.array([s["pose"][0].item() for s in steps[first:]])
+    ys = np.array([s["pose"][1].item() for s in steps[first - 1:]])
+    if contact == "stop":
+        np.testing.assert_allclose(ys, ys[0], atol=1e-6)
+        np.testing.assert_allclose(xs, xs[0], atol=1e-6)
+    else:
+        assert np.all((xs >= 1.815 - 1e-6) & (xs <= 1.82 + 1e-6))
+        np.testing.assert_allclose(np.diff(ys[1:]), 0.08 * math.sin(0.5), atol=1e-5)
+
+
+def test_contact_model_is_checked():
+    with pytest.raises(ValueError, match="contact: expected one of"):
+        CleaningEnv("tiny-does-not-matter", contact="bounce")
+
+
 def test_bump_continue_goes_on_after_a_contact(tiny_path):
     env = make(tiny_path, rgb=False, bump="continue")
     steps = drive(env, [STRAIGHT] * 30)

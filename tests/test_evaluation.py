@@ -101,6 +101,16 @@ def test_results_schema_and_files(tiny_path, tmp_path):
     assert results["oracle"]["averages"]["finished"] == 2
 
 
+def test_the_contact_model_reaches_every_run(tiny_path, tmp_path):
+    """`contact=slide` changes where bump_turn's presses leave it, so its runs; results.json names the model."""
+    world = load_world(tiny_path)
+    stop = evaluate(world, ["bump_turn"], 2, tmp_path / "stop", max_steps=3000)["bump_turn"]
+    slide = evaluate(world, ["bump_turn"], 2, tmp_path / "slide", max_steps=3000, contact="slide")["bump_turn"]
+    assert (stop["contact"], slide["contact"]) == ("stop", "slide")
+    assert [(r["steps"], r["contact_steps"]) for r in stop["runs"]] != [(r["steps"], r["contact_steps"])
+                                                                         for r in slide["runs"]]
+
+
 def test_oracle_tour_against_a_hand_computed_shortest_tour():
     world = parse_world({"size": 6.0, "start": {"x": 0.0, "y": 0.0, "yaw": 0.0}, "obstacles": [],
                          "dirt": [[0.75, 0.25], [-1.25, 0.25], [1.75, 0.25]]})

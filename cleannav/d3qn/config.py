@@ -16,6 +16,7 @@ from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, registe
 from cleannav.d3qn.factories import BACKENDS
 from cleannav.fcrno2.network import PRECISIONS
 from cleannav.policy_format import ENCODINGS
+from envs.cleaning_env import CONTACT_MODELS
 from modules.d3qn import HEADS, VIEWS
 
 SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
@@ -200,6 +201,7 @@ class TrainD3QNConfig(RunConfig):
     max_episode_steps: int = ranged(**COUNT)
     bump: str = one_of("end", "continue")
     random_starts: float = ranged(0, 1)
+    contact: str = one_of(*CONTACT_MODELS)
     stuck: StuckConfig = MISSING
     gamma: float = ranged(0, 1, open_low=True)
     optim: OptimConfig = MISSING

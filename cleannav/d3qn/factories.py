@@ -33,13 +33,14 @@ WORKER_SEED_STRIDE = 1_000_003
 
 def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train",
              world: str | None = None, max_steps: int | None = None, workers: int = 1,
-             worker: int = 0) -> TransformedEnv:
+             worker: int = 0, contact: str | None = None) -> TransformedEnv:
     """The CleaningEnv of the config with the perception chain on top, then TorchRL's `RewardSum` and
     `StepCounter` for the per-episode reward and length.
 
     `workers` > 1: TorchRL's `ParallelEnv` of that many CleaningEnvs, one process each (their renders run side
     by side, each with its own layout schedule and seed); the chain runs here on the batch of all workers, so
     FCRNO2 and the Q-network see one batch a step. One env is worker `worker` (a remote collector's).
+    `contact` (stop or slide, `CleaningEnv`'s contact model) defaults to the config's: an evaluation names its own.
     """
     def cleaning_env(worker: int) -> CleaningEnv:
         ground_truth = cfg.perception.name == "ground_truth"
@@ -49,7 +50,8 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
                            depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
                            layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
                            max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None),
-                           seed=cfg.seed + worker * WORKER_SEED_STRIDE, worker=worker, **train)
+                           seed=cfg.seed + worker * WORKER_SEED_STRIDE, worker=worker,
+                           contact=contact or cfg.contact, **train)
 
     # ParallelEnv would drop this process to max(1, threads - workers) torch threads; FCRNO2 and the gradient
     # step run here, so it keeps its own (8 workers on 2 cores: 36.4 env steps/s against 27.0 at 1 thread)

@@ -63,17 +63,18 @@ def configurations(jobs: list[Job]) -> dict[str, list[Job]]:
             for key, members in groups.items()}
 
 
-def evaluate_job(job: Job, world: World, runs: int, max_steps: int, stuck: StuckRule, seed: int = 0) -> list[dict]:
+def evaluate_job(job: Job, world: World, runs: int, max_steps: int, stuck: StuckRule, seed: int = 0,
+                 contact: str = "stop") -> list[dict]:
     """The job's protocol runs in `world`: read from `<job>/eval/results.json` when it holds these settings,
     else run and written there."""
     out = job.folder / "eval"
     protocol = {"world": world.name, "runs": runs, "max_steps": max_steps, "seed": seed,
-                "stuck_steps": stuck.steps, "stuck_distance": stuck.distance}
+                "stuck_steps": stuck.steps, "stuck_distance": stuck.distance, "contact": contact}
     saved = out / "protocol.json"
     if saved.is_file() and (out / "results.json").is_file() and json.loads(saved.read_text()) == protocol:
         return next(iter(json.loads((out / "results.json").read_text()).values()))["runs"]
     results = evaluate(world, [str(job.folder / "checkpoint.pt")], runs, out, max_steps, seed, stuck=stuck,
-                       names=[f"seed{job.seed}"])
+                       names=[f"seed{job.seed}"], contact=contact)
     atomic_write_bytes(saved, json.dumps(protocol, indent=2).encode())
     return next(iter(results.values()))["runs"]
 
@@ -120,12 +121,12 @@ def aggregate_table(stats: dict[str, dict]) -> str:
 
 
 def aggregate_sweep(sweep: Path, world: World, runs: int, max_steps: int, stuck: StuckRule, out: Path,
-                    seed: int = 0, window: int = 50) -> dict:
+                    seed: int = 0, window: int = 50, contact: str = "stop") -> dict:
     """Evaluate every job of `sweep` (or reuse its evaluation) and write aggregate.json, aggregate.md and
     rewards.png under `out`; returns the per-configuration statistics."""
     groups = configurations(sweep_jobs(sweep))
     out.mkdir(parents=True, exist_ok=True)
-    runs_of = {str(job.folder): evaluate_job(job, world, runs, max_steps, stuck, seed)
+    runs_of = {str(job.folder): evaluate_job(job, world, runs, max_steps, stuck, seed, contact)
                for jobs in groups.values() for job in jobs}
     stats = {name: configuration_stats(jobs, runs_of) for name, jobs in groups.items()}
     summary = {"sweep": str(sweep), "world": world.name, "runs_per_job": runs, "max_steps": max_steps,

@@ -9,6 +9,7 @@ from omegaconf import MISSING
 
 from cleannav.configs import COUNT, LoggerConfig, one_of, ranged, register
 from cleannav.evaluation.policies import REFLEXES
+from envs.cleaning_env import CONTACT_MODELS
 
 SOURCE = "recipes/config/evaluate.yaml (with its overrides)"
 RANDOM_EPISODE_SOURCE = "recipes/config/random_episode.yaml (with its overrides)"
@@ -28,7 +29,7 @@ class UnseenConfig:
 @dataclass
 class ProtocolConfig:
     """The test protocol's settings, shared by `evaluate.yaml` and `aggregate.yaml`: the world, runs, step cap,
-    first seed and the stuck rule."""
+    first seed, the stuck rule and the contact model."""
 
     world: str = MISSING
     runs: int = ranged(**COUNT)
@@ -36,6 +37,7 @@ class ProtocolConfig:
     seed: int = ranged(0, integer=True)
     stuck_steps: int = ranged(0, integer=True)
     stuck_distance: float = ranged(0)
+    contact: str = one_of(*CONTACT_MODELS)
 
 
 @dataclass

@@ -33,8 +33,8 @@ class BlindPolicy:
 
     looks = False
 
-    def make_env(self, world: World, max_steps: int) -> EnvBase:
-        return CleaningEnv(world, mode="eval", rgb=False, max_steps=max_steps)
+    def make_env(self, world: World, max_steps: int, contact: str = "stop") -> EnvBase:
+        return CleaningEnv(world, mode="eval", rgb=False, max_steps=max_steps, contact=contact)
 
     def describe(self) -> dict:
         """Table II's layout and k_a columns: a scripted policy was trained with neither."""
@@ -230,8 +230,8 @@ class CheckpointPolicy:
         self.fcrno2, self.training = robot.fcrno2, robot.training
         self.path, self.actor, self.reflexes = Path(path), None, []  # `reset` builds the reflexes of a run
 
-    def make_env(self, world: World, max_steps: int) -> EnvBase:
-        env = make_env(self.cfg, self.fcrno2, mode="eval", world=world, max_steps=max_steps)
+    def make_env(self, world: World, max_steps: int, contact: str = "stop") -> EnvBase:
+        env = make_env(self.cfg, self.fcrno2, mode="eval", world=world, max_steps=max_steps, contact=contact)
         if self.actor is None:
             self.actor = make_model(self.cfg, env)
             self.actor(env.reset())

@@ -156,6 +156,7 @@ class Job:
     epsilon: float = 0.0
     reflex: str = "none"
     record: int = 0
+    contact: str = "stop"
 
 
 class Runner:
@@ -169,11 +170,11 @@ class Runner:
         if policy is None:
             policy = self.policies[job.spec] = make_policy(job.spec)
         key, env = self.envs.get(job.spec, (None, None))
-        if key != (job.world, job.max_steps):
+        if key != (job.world, job.max_steps, job.contact):
             if env is not None:
                 env.close()
-            env = policy.make_env(job.world, job.max_steps)
-            self.envs[job.spec] = ((job.world, job.max_steps), env)
+            env = policy.make_env(job.world, job.max_steps, job.contact)
+            self.envs[job.spec] = ((job.world, job.max_steps, job.contact), env)
         if policy.looks:
             policy.epsilon, policy.reflex = job.epsilon, job.reflex
         env.set_seed(job.seed)
@@ -216,14 +217,14 @@ def run_pool(workers: int) -> ProcessPoolExecutor | contextlib.nullcontext:
 def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: int = 100_000, seed: int = 0,
              progress=None, stuck: StuckRule = StuckRule(0), variants: Variants = Variants(),
              bars: bool = False, names: list[str] | None = None, recorder=None,
-             pool: ProcessPoolExecutor | None = None) -> dict:
+             pool: ProcessPoolExecutor | None = None, contact: str = "stop") -> dict:
     """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure.
 
     A trained checkpoint is run once per combination of `variants` (rows `x`, `x eps=0.05`,
     `x reflex=turn`, ...); `stuck` ends frozen runs; `bars` shows a progress bar over each run's steps; `names` names
     the rows (default: `row_names`); `recorder` (with `steps`), when given, is called with the name and the
     recorded rollout of the first run of each row of a trained robot; `pool` (`run_pool`) runs the runs side
-    by side, each the same as run here.
+    by side, each the same as run here; `contact`: the env's contact model (`CleaningEnv`: stop or slide).
     """
     if isinstance(specs, str) or not specs:
         raise ValueError(f"policies: expected a non-empty list of policies, got {specs!r}")
@@ -233,7 +234,7 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
     prepare_out(out)
     rows = list(_variants(names or row_names(specs), specs, policies, variants))
     jobs = [(name, k, Job(spec, world, max_steps, seed + k, stuck, epsilon, reflex,
-                          recorder.steps if recorder is not None and looks and k == 0 else 0))
+                          recorder.steps if recorder is not None and looks and k == 0 else 0, contact))
             for name, spec, looks, epsilon, reflex in rows for k in range(runs)]
     done: dict[str, list[dict]] = {name: [] for name, *_ in rows}
     ran = _run_jobs([job for *_, job in jobs], dict(zip(specs, policies)), pool, bars,
@@ -247,7 +248,7 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
         done[name].append({**row, "route_map": str(picture)})
         if progress:
             progress(name, k, row)
-    results = {name: {"policy": spec, "epsilon": epsilon, "reflex": reflex if looks else "-",
+    results = {name: {"policy": spec, "epsilon": epsilon, "reflex": reflex if looks else "-", "contact": contact,
                       **policies[specs.index(spec)].describe(), "runs": done[name], "averages": averages(done[name])}
                for name, spec, looks, epsilon, reflex in rows}
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())

@@ -58,19 +58,19 @@ def suite_worlds(suite: str, unseen: UnseenSuite) -> list[World]:
 
 def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, max_steps: int, seed: int = 0,
                    stuck: StuckRule = StuckRule(), variants: Variants = Variants(), bars: bool = False,
-                   progress=None, pool=None) -> dict:
+                   progress=None, pool=None, contact: str = "stop") -> dict:
     """Every policy (and the oracle) `runs` times in every room; returns and writes the summary. On `pool`
     (`run_pool`) every room's runs go to the workers at once (a thread here per room collects them)."""
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
 
     def room(world: World) -> dict:
-        folder, stamp = out / "rooms" / world.name, settings(world, specs, runs, max_steps, seed, stuck, variants)
+        folder, stamp = out / "rooms" / world.name, settings(world, specs, runs, max_steps, seed, stuck, variants, contact)
         done = read_room(folder, stamp)
         if done is not None:
             return done
         report = (lambda name, k, row: progress(f"{world.name}: {name}", k, row)) if progress else None
         result = evaluate(world, specs, runs, folder, max_steps, seed, report, stuck, variants, bars and pool is None,
-                          pool=pool)
+                          pool=pool, contact=contact)
         atomic_write_bytes(folder / SETTINGS, json.dumps(stamp, indent=2).encode())
         return result
     if pool is None:
@@ -102,11 +102,11 @@ SETTINGS = "suite_settings.json"
 
 
 def settings(world: World, specs: list[str], runs: int, max_steps: int, seed: int, stuck: StuckRule,
-             variants: Variants) -> dict:
+             variants: Variants, contact: str = "stop") -> dict:
     """What a room's results depend on: the policies, the protocol and the room itself (a digest of its file)."""
     room = hashlib.sha256(json.dumps(world_to_dict(world), sort_keys=True).encode()).hexdigest()
     return {"policies": list(specs), "runs": runs, "max_steps": max_steps, "seed": seed, "stuck": asdict(stuck),
-            "variants": {k: list(v) for k, v in asdict(variants).items()}, "room": room}
+            "variants": {k: list(v) for k, v in asdict(variants).items()}, "contact": contact, "room": room}
 
 
 def read_room(folder: Path, stamp: dict) -> dict | None:

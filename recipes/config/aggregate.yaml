@@ -15,6 +15,7 @@ max_steps: 10000
 seed: 0
 stuck_steps: 300       # the evaluation's stuck rule (recipes/config/evaluate.yaml)
 stuck_distance: 1.0
+contact: stop          # the env's contact model (recipes/config/evaluate.yaml)
 window: 50             # episodes in the reward curves' moving mean
 
 hydra:

@@ -13,6 +13,8 @@ seed: 0
 stuck_steps: 300                      # a run ends as "stuck" after this many steps within stuck_distance m of one
 stuck_distance: 1.0                   #   point (their mean) with no dirt visited (0: never); 1 m also catches a
                                       #   robot circling on the spot (up to 2 m across; its fastest, hardest turn: 1.5 m)
+contact: stop                         # where a step that touches a wall or an obstacle leaves the robot: stop (its
+                                      #   last free position) or slide (up to the contact, then along the surface)
 epsilons: [0.0]                       # trained robots run once per rate: 0 greedy, e.g. [0.0, 0.05] side by side
 reflexes: [none]                      # and once per scripted reflex: none; turn (on a bumper press, turn a random
                                       #   45-180 degrees as bump_turn does); walk (turn, and after 150 steps without
