@@ -4,8 +4,10 @@ a world by path, trained checkpoints, and clear errors."""
 from __future__ import annotations
 
 import json
+import os
 import subprocess
 import sys
+import time
 from pathlib import Path
 
 import numpy as np
@@ -259,6 +261,43 @@ def test_the_wander_reflex_walks_straight_after_its_patience_and_stops_on_dirt()
     assert [wander(step(5)) for _ in range(2)] == [None, None] and wander(step(5)) == STRAIGHT  # patience again
     assert wander(step(4)) is None  # a spot cleaned: the walk stops, patience starts over
     assert [wander(step(4)) for _ in range(2)] == [None, None] and wander(step(4)) == STRAIGHT
+
+
+POOL_SCRIPT = """
+import sys, time
+from cleannav.evaluation.protocol import run_pool
+with run_pool(2) as pool:
+    busy = [pool.submit(time.sleep, 120) for _ in range(2)]
+    time.sleep(0.5)
+    while len(pool._processes) < 2:
+        time.sleep(0.1)
+    print(*pool._processes, flush=True)
+    time.sleep(120)
+"""
+
+
+def test_pool_workers_busy_with_a_run_exit_when_their_parent_is_killed(tmp_path):
+    """A parent killed by SIGKILL (no clean-up) leaves its busy workers; they notice within seconds and exit."""
+    import signal
+    parent = subprocess.Popen([sys.executable, "-c", POOL_SCRIPT], cwd=ROOT, stdout=subprocess.PIPE, text=True)
+    try:
+        workers = [int(pid) for pid in parent.stdout.readline().split()]
+    finally:
+        parent.send_signal(signal.SIGKILL)
+        parent.wait()
+    assert len(workers) == 2
+
+    def alive(pid: int) -> bool:
+        try:
+            os.kill(pid, 0)
+        except ProcessLookupError:
+            return False
+        return Path(f"/proc/{pid}/stat").read_text().split()[2] != "Z"
+
+    deadline = time.monotonic() + 60  # a spawned worker first imports torch, then starts watching
+    while any(alive(pid) for pid in workers) and time.monotonic() < deadline:
+        time.sleep(0.2)
+    assert not any(alive(pid) for pid in workers)
 
 
 def test_runs_on_a_pool_are_the_runs_of_one_process(tiny_path, tmp_path, trained_run):

@@ -6,7 +6,9 @@ from __future__ import annotations
 import contextlib
 import json
 import multiprocessing
+import os
 import tempfile
+import threading
 import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
@@ -187,14 +189,24 @@ class Runner:
         self.envs = {}
 
 
+PARENT_POLL_SECONDS = 1.0
 _WORKER: Runner | None = None
 """A pool worker's own runner (its policies and envs)."""
 
 
-def _start_worker(threads: int) -> None:
+def _start_worker(threads: int, parent: int) -> None:
     global _WORKER
     torch.set_num_threads(threads)
     _WORKER = Runner()
+    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+
+
+def _exit_with_parent(parent: int) -> None:
+    """A pool worker busy with a long run outlives a parent killed by a signal (the pool only stops idle
+    workers): it watches its parent (`parent`, the pool's process) and exits once it is another's child."""
+    while os.getppid() == parent:
+        time.sleep(PARENT_POLL_SECONDS)
+    os._exit(1)
 
 
 def _run_in_worker(job: Job) -> dict:
@@ -211,7 +223,7 @@ def run_pool(workers: int) -> ProcessPoolExecutor | contextlib.nullcontext:
         return contextlib.nullcontext()
     threads = max(1, torch.get_num_threads() // workers)
     return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_start_worker,
-                               initargs=(threads,))
+                               initargs=(threads, os.getpid()))
 
 
 def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: int = 100_000, seed: int = 0,
