@@ -181,9 +181,8 @@ class Scene:
                                    collisionShapePositionA=where, physicsClientId=self.client) for i in near)
 
     def _last_free(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
-        """The farthest collision-free point of the segment start -> end (start is free): end, or by bisection to 5 mm."""
-        if not self.collides(*end):
-            return end
+        """The farthest collision-free point of the segment start -> end (start free, end blocked), by bisection
+        to 5 mm."""
         lo, hi = 0.0, 1.0
         while (hi - lo) * float(np.hypot(*(end - start))) > SLIDE_TOLERANCE:
             mid = (lo + hi) / 2
@@ -214,8 +213,8 @@ class Scene:
         rest = end - touch
         if normal is None or float(rest @ normal) >= 0.0:
             return touch
-        tangent = rest - float(rest @ normal) * normal
-        return self._last_free(touch, touch + tangent)
+        slid = touch + rest - float(rest @ normal) * normal
+        return self._last_free(touch, slid) if self.collides(*slid) else slid
 
     def render(self, pose: np.ndarray, depth: bool = True) -> tuple[np.ndarray, np.ndarray | None]:
         """The camera's RGB image (H, W, 3) uint8 and, if asked, metric z-depth (H, W) float32 at a pose.
