@@ -86,3 +86,20 @@ def test_reward_drive_carries_no_paper_parameters():
     assert dict(cfg.reward) == {"name": "drive", "collision": -10.0}
     with pytest.raises(Exception, match=re.escape("reward.k_a")):
         compose_config("train_d3qn", "reward=drive", "reward.k_a=-1")
+
+
+RECIPE_COMMANDS = {  # the command lines the README measured, which the presets name
+    "cleannav_2_base": "experiment=table1_2 collector.frames_per_batch=16 collector.workers=8 optim.batch_size=32 "
+                       "target.tau=0.005 eval.every=100 checkpoint.every=25 random_starts=0.5 episodes=400",
+    "cleannav_2": "experiment=table1_2 init_from=runs/cleannav_2_base/checkpoint.pt stuck.steps=100 contact=slide "
+                  "random_episodes=0 collector.frames_per_batch=16 collector.workers=8 optim.batch_size=32 "
+                  "target.tau=0.005 eval.every=100 checkpoint.every=25 random_starts=0.5 episodes=400 max_frames=92080",
+}
+
+
+@pytest.mark.parametrize("preset", sorted(RECIPE_COMMANDS))
+def test_each_recipe_preset_is_the_measured_command(preset):
+    named = OmegaConf.to_container(compose_config("train_d3qn", f"experiment={preset}", "out=o", "logger.name=n"))
+    spelled = OmegaConf.to_container(compose_config("train_d3qn", *RECIPE_COMMANDS[preset].split(), "out=o",
+                                                    "logger.name=n"))
+    assert named == spelled
