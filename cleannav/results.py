@@ -113,7 +113,9 @@ def fig10(runs: dict[str, list[dict]], window: int) -> np.ndarray:
 
 
 def read_evaluations(folders: list[str]) -> dict[str, dict]:
-    """The rows of every evaluation's results.json, in order; a row name twice is an error naming both files."""
+    """The rows of every evaluation's results.json, in order, a row run with another contact model than `stop`
+    named with it (`x contact=slide`: the same robot under both models is two rows); a row name twice is an error
+    naming both files."""
     rows, origin = {}, {}
     for k, folder in enumerate(folders):
         path = _path(folder) / "results.json"
@@ -122,6 +124,8 @@ def read_evaluations(folders: list[str]) -> dict[str, dict]:
         except (OSError, ValueError) as err:
             raise ValueError(f"evaluations[{k}]: {path}: not a readable results.json ({err})") from err
         for name, row in results.items():
+            contact = row.get("contact", "stop")
+            name = name if contact == "stop" or name.endswith(f"contact={contact}") else f"{name} contact={contact}"
             if name in rows:
                 raise ValueError(f"evaluations[{k}]: {path}: row {name!r} is already in {origin[name]}")
             rows[name], origin[name] = row, path

@@ -12,6 +12,7 @@ from pathlib import Path
 import pytest
 
 from cleannav.checkpoints import save_checkpoint
+from cleannav.report.tables import table
 from cleannav.results import read_evaluations, table1, table1_markdown, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -33,12 +34,14 @@ def test_table1_mean_and_spread_over_seeds_by_hand():
     assert "| #8 | 1 | 400 | 1,000 | 60 | 12.5 | -5.00 | -1.00 |" in text and text.startswith("caption\n")
 
 
-def _evaluation(folder: Path, rows: list[str]) -> Path:
+def _evaluation(folder: Path, rows: list[str], contact: str | None = None) -> Path:
     folder.mkdir(parents=True)
     run = {"steps": 500, "finished": True, "outcome": "finished", "dirt_total": 11}
     averages = {"finished": 1, "runs": 1, "stuck": 0, "steps": 500.0, "bumps": 2.0, "contact_steps": 3.0,
                 "sim_seconds": 100.0, "dirt_visited": 11.0, "wall_seconds": 1.0}
-    (folder / "results.json").write_text(json.dumps({r: {"runs": [run], "averages": averages} for r in rows}))
+    model = {"contact": contact} if contact else {}
+    (folder / "results.json").write_text(json.dumps({r: {"runs": [run], "averages": averages, **model}
+                                                     for r in rows}))
     return folder
 
 
@@ -49,6 +52,15 @@ def test_table2_rows_merge_in_order_and_a_row_twice_names_both_files(tmp_path):
         read_evaluations([str(a), str(a)])
     with pytest.raises(ValueError, match=r"evaluations\[0\]: .*missing/results.json: not a readable results.json"):
         read_evaluations([str(tmp_path / "missing")])
+
+
+def test_table2_names_a_row_by_its_contact_model_so_one_robot_under_both_is_two_rows(tmp_path):
+    stop, slide = _evaluation(tmp_path / "stop", ["table1_2"]), _evaluation(tmp_path / "slide", ["table1_2"], "slide")
+    rows = read_evaluations([str(stop), str(slide)])
+    assert list(rows) == ["table1_2", "table1_2 contact=slide"]
+    lines = table(rows).splitlines()
+    assert lines[2].startswith("| 1 | table1_2 | - | - | stop | 1/1 |")
+    assert lines[3].startswith("| 2 | table1_2 contact=slide | - | - | slide | 1/1 |")
 
 
 def _ablation(folder: Path) -> Path:
@@ -71,7 +83,7 @@ def test_write_results_from_every_kind_of_run(tmp_path, trained_run):
                                          "fcrno2_ablation.json", "fcrno2_ablation.md", "fcrno2_loss_depth.png",
                                          "fcrno2_loss_dirt.png"}
     assert json.loads((out / "table1.json").read_text())["#2"]["episodes"]["mean"] == 2   # the tiny run's 2 episodes
-    assert "| 1 | random | - | - | 1/1 | 0 | 500 | 2 |" in (out / "table2.md").read_text()
+    assert "| 1 | random | - | - | stop | 1/1 | 0 | 500 | 2 |" in (out / "table2.md").read_text()
     assert (out / "table2.md").read_text().startswith("protocol caption\n")
     ablation = (out / "fcrno2_ablation.md").read_text()
     assert "| L2 | - | - | 0.900 |" in ablation and "| dirt_only | - | - | - | - | - | - | - | 0.700 |" in ablation

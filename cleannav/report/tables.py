@@ -31,12 +31,14 @@ def format_time(seconds: float | None) -> str:
 
 def table(results: dict[str, dict]) -> str:
     """Table II's columns (layout and k_a as the paper's, steps to visit all dirt, bump events, simulated
-    testing time), with how many runs finished or got stuck, contact steps and dirt visited (averages)."""
-    lines = ["| # | policy | layout | k_a | finished | stuck | Avg. steps | Avg. bumps | Avg. contact steps "
-             "| Avg. testing time (simulated) | Avg. dirt visited | Avg. wall time |", "|---" * 12 + "|"]
+    testing time), with the contact model, how many runs finished or got stuck, contact steps and dirt visited
+    (averages); a row from before the contact model was a setting ran with `stop`."""
+    lines = ["| # | policy | layout | k_a | contact | finished | stuck | Avg. steps | Avg. bumps | Avg. contact steps "
+             "| Avg. testing time (simulated) | Avg. dirt visited | Avg. wall time |", "|---" * 13 + "|"]
     for i, (name, result) in enumerate(results.items(), 1):
         a = result["averages"]
         lines.append(f"| {i} | {name} | {result.get('layout', '-')} | {result.get('k_a', '-')} | "
+                     f"{result.get('contact', 'stop')} | "
                      f"{a['finished']}/{a['runs']} | {a.get('stuck', 0)} | {format_steps(a['steps'])} | "
                      f"{a['bumps']:,.0f} | {a.get('contact_steps', 0):,.0f} | {format_time(a['sim_seconds'])} | "
                      f"{a['dirt_visited']:.1f} / {result['runs'][0]['dirt_total']} | {a['wall_seconds']:.1f} s |")
