@@ -11,18 +11,22 @@ out: results
 window: 50              # episodes in Fig. 10's moving mean
 captions:
   table1: >-
-    Table I's training runs. Configuration #2 trained by the protocol issue's recipe (half the episodes from a
-    random free start, soft target tau 0.005 for one update of 32 per 16 frames, 8 env workers, prioritized
-    replay, FCRNO2 `cpu` L = 2): 400 episodes, not the paper's 800; the paper's replay is uniform and its FCRNO2
-    ResNet-50. `_continue`: training episodes go on after a contact, -10 on every contact step (`bump=continue`),
-    on a frame budget (76,240 frames, 152 episodes of 500 steps); `_bumper_continue` also feeds D3QNI2 the
-    bumper (`model.views=[depth,dirt,bumper]`), on the frames of a full 800-episode #2 run (149,824). Minutes:
-    training wall time on the 2-core CPU.
+    Table I's training runs. Configuration #2 by CleanNav's two-stage recipe: `cleannav_2_base`
+    (`experiment=cleannav_2_base`: half the episodes from a random free start, soft target tau 0.005 for one
+    update of 32 per 16 frames, 8 env workers, prioritized replay, FCRNO2 `cpu` L = 2, the paper's `bump=end`):
+    400 episodes, not the paper's 800; the paper's replay is uniform and its FCRNO2 ResNet-50. `cleannav_2`
+    (`experiment=cleannav_2`): each seed's stage-1 robot fine-tuned for 92,080 frames with the stuck rule in
+    training (100 steps within 1 m without dirt end an episode with -10) under the sliding contact model; its
+    curve starts where the stage-1 robot's ended. `_ground_truth`: the simulator's depth and dirt instead of
+    FCRNO2. Frames: at the end of each run's last finished episode. Minutes: training wall time on the 2-core CPU.
   table2: >-
-    Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run with the
-    stuck rule (a run ends `stuck` after 300 steps within 1 m and no dirt), greedy and with the scripted `walk`
-    reflex (`reflex=walk`, not learned); the blind baselines without it, as the paper's protocol. Avg. steps
-    and time are over finished runs.
+    Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
+    with the stuck rule (a run ends `stuck` after 300 steps within 1 m and no dirt); the blind baselines without
+    it, as the paper's protocol. `contact`: where a step that touches an obstacle leaves the robot, `stop` (at
+    its last free position) or `slide` (along the surface, as the paper's Gazebo robot scrapes along a wall).
+    Rows are named by their files: `table1_2` and `cleannav` are the shipped policy files of cleannav_2_base's
+    seeds 0 and 2, `ft_s<seed>_end_stuck` cleannav_2's seeds, `cn2_gt_s0` cleannav_2 with ground truth.
+    Avg. steps and time are over finished runs.
   ablation: >-
     The FCRNO2 ablation (Section IV-C): the `cpu` FCRN (half-width ResNet-18, 160 x 128) with L = 1, 2, 3, 10
     task-specific blocks, and the two single-task networks, each trained 4 epochs (the paper: 150) at Adam lr
@@ -30,16 +34,18 @@ captions:
     procedural_rooms=0.5`); test split metrics, dirt spot recall at the spot false-positive rate. Minutes: wall
     time on the 2-core CPU (L1's includes a share lost to tests run beside it).
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
-                        #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0)
-  table1_2: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", "${root}/t12_rs_tau5_w8_s2"]
-  table1_2_ground_truth: ["${root}/t12_rs_tau5_w8_gt_s0"]
-  table1_2_continue: ["${root}/t12_cont_rs_tau5_w8_s0"]
-  table1_2_bumper_continue: ["${root}/t12_bumper_s0"]
+                        #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
+  cleannav_2_base: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", pretrained/cleannav.pt]
+  cleannav_2: ["${root}/ft_s0_end_stuck", "${root}/ft_s1_end_stuck", "${root}/ft_s2_end_stuck"]
+  cleannav_2_base_ground_truth: ["${root}/cn2_base_gt_s0"]
+  cleannav_2_ground_truth: ["${root}/cn2_gt_s0"]
 evaluations:            # Table II: evaluation folders (each its results.json), rows in order
   - ${root}/table2_baselines
-  - ${root}/table2_recipe
-  - ${root}/eval_cont_152ep
-  - ${root}/eval_t12_bumper_s0
+  - ${root}/eval_slide_baselines_nostuck
+  - ${root}/eval_t12_s0
+  - ${root}/eval_slide_t12
+  - ${root}/eval_slide_ft_s1
+  - ${root}/eval_slide_cn2_gt_s0
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
 hydra:
