@@ -45,6 +45,7 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_t12_s0
   - ${root}/eval_slide_t12
   - ${root}/eval_slide_ft_s1
+  - ${root}/eval_slide_ft_s2
   - ${root}/eval_slide_cn2_gt_s0
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
