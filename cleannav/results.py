@@ -125,7 +125,7 @@ def read_evaluations(folders: list[str]) -> dict[str, dict]:
             raise ValueError(f"evaluations[{k}]: {path}: not a readable results.json ({err})") from err
         for name, row in results.items():
             contact = row.get("contact", "stop")
-            name = name if contact == "stop" or name.endswith(f"contact={contact}") else f"{name} contact={contact}"
+            name = name if contact == "stop" else f"{name} contact={contact}"
             if name in rows:
                 raise ValueError(f"evaluations[{k}]: {path}: row {name!r} is already in {origin[name]}")
             rows[name], origin[name] = row, path

@@ -264,7 +264,7 @@ def test_the_wander_reflex_walks_straight_after_its_patience_and_stops_on_dirt()
 
 
 POOL_SCRIPT = """
-import sys, time
+import time
 from cleannav.evaluation.protocol import run_pool
 with run_pool(2) as pool:
     busy = [pool.submit(time.sleep, 120) for _ in range(2)]
