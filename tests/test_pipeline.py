@@ -38,11 +38,12 @@ def test_demo_shows_a_shipped_robot(trained_run, tmp_path):
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     out = tmp_path / "demo"
-    for name in ("cleannav reflex=walk", "random", "bump_turn", "oracle"):  # the robot with its reflexes (demo.yaml)
+    for name in ("cleannav", "random", "bump_turn", "oracle"):  # the robot greedy, as demo.yaml runs it
         assert f"| {name} |" in done.stdout
+    assert "| slide |" in done.stdout  # the contact model the shipped robot trained under
     page = (out / "report.html").read_text()
-    for picture in ("video.gif", "reward.png", "coverage.png", "routes/cleannav_reflex=walk_run1.png",
-                    "unseen/route_maps_robot_reflex=walk.png", "unseen/route_maps_oracle.png"):
+    for picture in ("video.gif", "reward.png", "coverage.png", "routes/cleannav_run1.png",
+                    "unseen/route_maps_robot.png", "unseen/route_maps_oracle.png"):
         assert (out / picture).is_file() and f'src="{picture}"' in page
     assert "<table>" in page and "2 training episodes" in (out / "report.md").read_text()
     assert "1 room it has never seen" in page and "(seeds 1000000)" in page  # the unseen suite's first room
