@@ -55,6 +55,17 @@ def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Pa
             f"{grids}\n")
 
 
+def how_it_runs(evaluation: DictConfig) -> str:
+    """The robot's variants and contact model in words, for the page's opening sentence."""
+    rates = [f"with an evaluation epsilon of {e:g}" for e in evaluation.epsilons if e > 0]
+    words = " and ".join((["greedy"] if 0 in evaluation.epsilons else []) + rates)
+    reflexes = [r for r in evaluation.reflexes if r != "none"]
+    if reflexes:
+        words += (f", with the scripted reflex{'es' * (len(reflexes) > 1)} {', '.join(reflexes)} (turn: on a bumper "
+                  f"press, turn away; walk: turn, and walk straight after 150 steps without dirt)")
+    return f"its network {words}, every robot under the `{evaluation.contact}` contact model"
+
+
 @hydra.main(config_path="config", config_name="demo", version_base=None)
 def main(cfg: DictConfig) -> None:
     check_stages(cfg, SOURCE)
@@ -67,11 +78,7 @@ def main(cfg: DictConfig) -> None:
     notes = (f"The shipped robot `{cfg.policy}` ({s['experiment']}, seed {s['seed']}: {s['episodes']} training "
              f"episodes, {s['frames']:,} frames, {s['minutes']:.0f} min; mean reward of the last 50 episodes "
              f"{s['reward_last_50']:+.2f}) in the `{evaluation.world}` world, {evaluation.runs} run{'s' * (evaluation.runs != 1)} capped at "
-             f"{evaluation.max_steps:,} steps, its network greedy"
-             + (f", with the scripted reflex{'es' * (len(evaluation.reflexes) > 1)} "
-                f"{', '.join(evaluation.reflexes)} (turn: on a bumper press, turn away; walk: turn, and walk straight "
-                f"after 150 steps without dirt)" if list(evaluation.reflexes) != ["none"] else "")
-             + "; `pretrained/README.md` is its model card.")
+             f"{evaluation.max_steps:,} steps, {how_it_runs(evaluation)}; `pretrained/README.md` is its model card.")
     sections = ("## The robot's first test run\n\nRGB | FCRNO2 depth | FCRNO2 dirt (bottom 60 %) | route from above, "
                 f"one frame in {cfg.video.every} of its first {cfg.video.steps} steps.\n\n![video of the first run](video.gif)\n\n"
                 "## Its training\n\n![reward chart](reward.png)\n")

@@ -1,5 +1,5 @@
-# `make demo`: the shipped robot (pretrained/cleannav_2.pt, greedy, no scripted reflex) in the test world by the
-# paper's protocol, beside random, bump_turn and the map-knowing oracle, then in 3 rooms of the unseen suite; writes
+# `make demo`: the shipped robot (pretrained/cleannav_2.pt, greedy and with eps 0.05, no scripted reflex) in the
+# test world by the paper's protocol, beside random, bump_turn and the map-knowing oracle, then in 3 rooms of the unseen suite; writes
 # outputs/demo/report.html and report.md (Table II, route maps, dirt visited over steps, the robot's training reward
 # curve, a video). Show another robot:
 #   python recipes/demo.py policy=pretrained/cleannav.pt 'evaluate.reflexes=[walk]' out=outputs/demo_cleannav

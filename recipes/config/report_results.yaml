@@ -20,8 +20,9 @@ captions:
     curve starts where the stage-1 robot's ended. `_ground_truth`: the simulator's depth and dirt instead of
     FCRNO2. Frames: at the end of each run's last finished episode. Minutes: training wall time on the 2-core CPU.
   table2: >-
-    Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy (a row
-    named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with the stuck rule (a run ends `stuck` after 300 steps within 1 m and no dirt); the blind baselines without
+    Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
+    (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
+    the stuck rule (a run ends `stuck` after 300 steps within 1 m and no dirt); the blind baselines without
     it, as the paper's protocol. `contact`: where a step that touches an obstacle leaves the robot, `stop` (at
     its last free position) or `slide` (along the surface, as the paper's Gazebo robot scrapes along a wall).
     Rows are named by their files: `table1_2` and `cleannav` are the shipped policy files of cleannav_2_base's
