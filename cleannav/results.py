@@ -4,7 +4,8 @@ typed by hand, so that `python recipes/report_results.py` regenerates every file
 
 - Table I: each configuration's training runs (one a seed): episodes, frames, updates, minutes and the mean
   reward of the first and last 50 episodes, with the mean and the spread (min to max) over seeds;
-- Fig. 10: every configuration's reward curve (moving mean of 50 episodes; the mean over seeds, a +- std band);
+- Fig. 10: the configurations' reward curves (moving mean of 50 episodes; the mean over seeds, a +- std band), in
+  the pictures the config names;
 - Table II: the evaluations' rows side by side, and the paper's numbers beside ours;
 - the FCRNO2 ablation (Section IV-C): the test metrics of every variant and its validation loss curves (Figs. 8-9).
 """
@@ -12,9 +13,9 @@ typed by hand, so that `python recipes/report_results.py` regenerates every file
 from __future__ import annotations
 
 import json
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 from omegaconf import MISSING
@@ -43,14 +44,17 @@ class Captions:
 class ReportResultsConfig:
     """`recipes/config/report_results.yaml`: where the runs are (`root`, for the paths below) and where to
     write; Table I's configurations, each a list of training runs (run folders, checkpoints or policy files; one
-    a seed); Table II's evaluation folders; the FCRNO2 ablation's folder; the reward curves' window; the
-    tables' captions."""
+    a seed); Table II's evaluation folders, and the paper's row beside a row of another name (`paper_rows`); the
+    FCRNO2 ablation's folder; the reward curves' pictures (`figures`, by file stem; none named: one Fig. 10 of
+    every configuration) and window; the tables' captions."""
 
     root: str = MISSING
     out: str = MISSING
     training: dict[str, list[str]] = MISSING
     evaluations: list[str] = MISSING
     ablation: Optional[str] = None
+    paper_rows: dict[str, str] = field(default_factory=dict)
+    figures: dict[str, Any] = field(default_factory=dict)   # {title, configurations}, checked by pick_figures
     window: int = ranged(**COUNT)
     captions: Captions = MISSING
 
@@ -73,11 +77,18 @@ def read_training(groups: dict[str, list[str]]) -> dict[str, list[dict]]:
         for run in runs:
             source = _path(run) / "checkpoint.pt" if _path(run).is_dir() else _path(run)
             try:
-                training = load_robot(source, with_fcrno2=False).training
+                robot = load_robot(source, with_fcrno2=False)
             except CheckpointError as err:
                 raise ValueError(f"training.{name}: {err}") from err
-            out[name].append({"source": str(run), **training})
+            out[name].append({"source": str(run), "setting": setting(robot.config), **robot.training})
     return out
+
+
+def setting(config: dict) -> dict:
+    """Table I's columns of what a run learned in (the paper's layout and k_a, the Q-network's views) and from
+    what perception."""
+    return {"layout": config["layout"]["kind"], "k_a": config["reward"].get("k_a", "-"),
+            "views": "+".join(config["model"]["views"]), "perception": config["perception"]["name"]}
 
 
 def _spread(values: list[float]) -> dict:
@@ -85,9 +96,10 @@ def _spread(values: list[float]) -> dict:
 
 
 def table1(runs: dict[str, list[dict]]) -> dict[str, dict]:
-    """Per configuration: every run's summary, and the mean and spread of its figures over the runs."""
+    """Per configuration: its first run's setting, every run's summary, and the mean and spread of its figures
+    over the runs."""
     keys = ("episodes", "frames", "updates", "minutes", "reward_first_50", "reward_last_50")
-    return {name: {"runs": [{"source": r["source"], **r["summary"]} for r in group],
+    return {name: {"runs": [{"source": r["source"], **r["summary"]} for r in group], **group[0].get("setting", {}),
                    **{k: _spread([r["summary"][k] for r in group]) for k in keys}}
             for name, group in runs.items()}
 
@@ -97,19 +109,35 @@ def table1_markdown(rows: dict[str, dict], caption: str) -> str:
     def cell(s: dict, fmt: str) -> str:
         mean = format(s["mean"], fmt)
         return mean if s["min"] == s["max"] else f"{mean} ({format(s['min'], fmt)} to {format(s['max'], fmt)})"
-    lines = [caption, "", "| configuration | seeds | episodes | frames | updates | training minutes | mean reward, "
-             "episodes 1-50 | mean reward, last 50 episodes |", "|---" * 8 + "|"]
+    lines = [caption, "", "| configuration | layout | k_a | views | perception | seeds | episodes | frames | updates | "
+             "training minutes | mean reward, episodes 1-50 | mean reward, last 50 episodes |", "|---" * 12 + "|"]
     for name, r in rows.items():
-        lines.append(f"| {name} | {len(r['runs'])} | {cell(r['episodes'], ',.0f')} | {cell(r['frames'], ',.0f')} | "
-                     f"{cell(r['updates'], ',.0f')} | {cell(r['minutes'], '.1f')} | "
+        lines.append(f"| {name} | {r.get('layout', '-')} | {r.get('k_a', '-')} | {r.get('views', '-')} | "
+                     f"{r.get('perception', '-')} | {len(r['runs'])} | {cell(r['episodes'], ',.0f')} | "
+                     f"{cell(r['frames'], ',.0f')} | {cell(r['updates'], ',.0f')} | {cell(r['minutes'], '.1f')} | "
                      f"{cell(r['reward_first_50'], '+.2f')} | {cell(r['reward_last_50'], '+.2f')} |")
     return "\n".join(lines) + "\n"
 
 
-def fig10(runs: dict[str, list[dict]], window: int) -> np.ndarray:
-    """Every configuration's reward curve (`seeds_chart`: the mean over seeds, a +- std band)."""
+def reward_figure(runs: dict[str, list[dict]], window: int, title: str) -> np.ndarray:
+    """The reward curves of these configurations (`seeds_chart`: the mean over seeds, a +- std band)."""
     return seeds_chart({name: [r["rewards"] for r in group] for name, group in runs.items()}, window,
-                       f"training reward, mean of {window} episodes over seeds (paper Fig. 10; band: +- std)")
+                       f"training reward, {title}: mean of {window} episodes over seeds (band: +- std)")
+
+
+def pick_figures(figures: dict[str, dict] | None, configurations: list[str]) -> dict[str, dict]:
+    """Each picture's title and configurations (one `fig10_rewards` of all when none are named); a configuration
+    that Table I does not have is an error naming the picture."""
+    if not figures:
+        return {"fig10_rewards": {"title": "paper Fig. 10", "configurations": configurations}}
+    for stem, figure in figures.items():
+        if not isinstance(figure, dict) or set(figure) != {"title", "configurations"}:
+            raise ValueError(f"figures.{stem}: expected {{title, configurations}}, got {figure!r}")
+        unknown = [c for c in figure["configurations"] if c not in configurations]
+        if unknown or not figure["configurations"]:
+            raise ValueError(f"figures.{stem}.configurations: {unknown or 'empty'} not among training's "
+                             f"{', '.join(configurations)}")
+    return figures
 
 
 def read_evaluations(folders: list[str]) -> dict[str, dict]:
@@ -164,8 +192,10 @@ def loss_chart(series: dict, task: str) -> np.ndarray:
 
 
 def write_results(out: Path, training: dict[str, list[str]], evaluations: list[str], ablation: str | None,
-                  window: int, captions: dict[str, str]) -> list[Path]:
+                  window: int, captions: dict[str, str], paper_rows: dict[str, str] | None = None,
+                  figures: dict[str, dict] | None = None) -> list[Path]:
     """Read every input first (a bad one fails before anything is written), then write the files; returns them."""
+    figures = pick_figures(figures, list(training)) if training else {}
     runs = read_training(training) if training else None
     evaluated = read_evaluations(evaluations) if evaluations else None
     ablated = read_ablation(ablation) if ablation else None
@@ -179,10 +209,12 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
         rows = table1(runs)
         text("table1.json", json.dumps(rows, indent=2))
         text("table1.md", table1_markdown(rows, captions["table1"]))
-        written.append(save_png(out / "fig10_rewards.png", fig10(runs, window)))
+        for stem, figure in figures.items():
+            picked = {name: runs[name] for name in figure["configurations"]}
+            written.append(save_png(out / f"{stem}.png", reward_figure(picked, window, figure["title"])))
     if evaluated is not None:
         text("table2.json", json.dumps(evaluated, indent=2))
-        text("table2.md", f"{captions['table2']}\n\n{table(evaluated)}\n{paper_table(evaluated)}")
+        text("table2.md", f"{captions['table2']}\n\n{table(evaluated)}\n{paper_table(evaluated, paper_rows)}")
     if ablated is not None:
         results, curves = ablated
         text("fcrno2_ablation.json", json.dumps(results, indent=2))

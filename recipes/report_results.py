@@ -17,7 +17,8 @@ def main(cfg: DictConfig) -> None:
     check_config(cfg, SOURCE)
     training = OmegaConf.to_container(cfg.training, resolve=True)
     written = write_results(Path(cfg.out), training, list(cfg.evaluations), cfg.ablation, cfg.window,
-                            dict(cfg.captions))
+                            dict(cfg.captions), dict(cfg.paper_rows),
+                            OmegaConf.to_container(cfg.figures))
     print("written: " + ", ".join(str(p) for p in written))
 
 

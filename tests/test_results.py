@@ -12,8 +12,8 @@ from pathlib import Path
 import pytest
 
 from cleannav.checkpoints import save_checkpoint
-from cleannav.report.tables import table
-from cleannav.results import read_evaluations, table1, table1_markdown, write_results
+from cleannav.report.tables import paper_table, table
+from cleannav.results import pick_figures, read_evaluations, table1, table1_markdown, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
 CAPTIONS = {"table1": "training caption", "table2": "protocol caption", "ablation": "ablation caption"}
@@ -22,7 +22,8 @@ CAPTIONS = {"table1": "training caption", "table2": "protocol caption", "ablatio
 def _run(source: str, minutes: float, last: float) -> dict:
     summary = {"episodes": 400, "frames": 1000, "updates": 60, "minutes": minutes, "reward_first_50": -5.0,
                "reward_last_50": last}
-    return {"source": source, "summary": summary, "rewards": [0.0] * 400}
+    setting = {"layout": "static", "k_a": -1, "views": "depth+dirt", "perception": "fcrno2"}
+    return {"source": source, "setting": setting, "summary": summary, "rewards": [0.0] * 400}
 
 
 def test_table1_mean_and_spread_over_seeds_by_hand():
@@ -30,8 +31,19 @@ def test_table1_mean_and_spread_over_seeds_by_hand():
     assert rows["#2"]["minutes"] == {"mean": 25.0, "min": 20.0, "max": 30.0}
     assert rows["#2"]["reward_last_50"]["mean"] == 13.0 and [r["source"] for r in rows["#2"]["runs"]] == ["a", "b"]
     text = table1_markdown(rows, "caption")
-    assert "| #2 | 2 | 400 | 1,000 | 60 | 25.0 (20.0 to 30.0) | -5.00 | +13.00 (+10.00 to +16.00) |" in text
-    assert "| #8 | 1 | 400 | 1,000 | 60 | 12.5 | -5.00 | -1.00 |" in text and text.startswith("caption\n")
+    assert ("| #2 | static | -1 | depth+dirt | fcrno2 | 2 | 400 | 1,000 | 60 | 25.0 (20.0 to 30.0) | -5.00 | "
+            "+13.00 (+10.00 to +16.00) |") in text
+    assert "| #8 | static | -1 | depth+dirt | fcrno2 | 1 | 400 | 1,000 | 60 | 12.5 | -5.00 | -1.00 |" in text
+    assert text.startswith("caption\n")
+
+
+def test_reward_figures_one_of_all_unless_named_and_an_unknown_configuration_names_the_picture():
+    assert pick_figures(None, ["#2", "#8"]) == {"fig10_rewards": {"title": "paper Fig. 10",
+                                                                  "configurations": ["#2", "#8"]}}
+    named = {"fig10_rewards": {"title": "t", "configurations": ["#8"]}}
+    assert pick_figures(named, ["#2", "#8"]) == named
+    with pytest.raises(ValueError, match=r"figures.recipe.configurations: \['#3'\] not among training's #2, #8"):
+        pick_figures({"recipe": {"title": "t", "configurations": ["#3"]}}, ["#2", "#8"])
 
 
 def _evaluation(folder: Path, rows: list[str], contact: str | None = None) -> Path:
@@ -61,6 +73,14 @@ def test_table2_names_a_row_by_its_contact_model_so_one_robot_under_both_is_two_
     lines = table(rows).splitlines()
     assert lines[2].startswith("| 1 | table1_2 | - | - | stop | 1/1 |")
     assert lines[3].startswith("| 2 | table1_2 contact=slide | - | - | slide | 1/1 |")
+
+
+def test_the_paper_row_beside_ours_by_name_or_by_paper_rows(tmp_path):
+    rows = read_evaluations([str(_evaluation(tmp_path / "e", ["table1_8", "t1_3_s0", "t1_4_s0"]))])
+    lines = paper_table(rows, {"t1_3_s0": "table1_3"}).splitlines()
+    assert "| table1_8 | 12085 | 160 | 29m 31s | 1/1 | 500 | 2 |" in lines
+    assert "| t1_3_s0 | 15245 | 293 | 49m 26s | 1/1 | 500 | 2 |" in lines
+    assert "| t1_4_s0 | - | - | - | 1/1 | 500 | 2 |" in lines
 
 
 def _ablation(folder: Path) -> Path:
@@ -93,6 +113,7 @@ def test_write_results_from_every_kind_of_run(tmp_path, trained_run):
 def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, trained_run):
     out = tmp_path / "results"
     done = subprocess.run([sys.executable, "recipes/report_results.py", f"out={out}", "~training",
+                           "figures.fig10_rewards.configurations=[table1_2]",
                            f"+training={{table1_2: ['{trained_run / 'd3qn'}', '{tmp_path / 'gone'}']}}"],
                           cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode != 0 and "training.table1_2: " in done.stderr and "gone" in done.stderr

@@ -45,12 +45,13 @@ def table(results: dict[str, dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def paper_table(results: dict[str, dict]) -> str:
-    """Our averages beside the paper's Table II, row by row, with the bump definition stated."""
+def paper_table(results: dict[str, dict], paper_rows: dict[str, str] | None = None) -> str:
+    """Our averages beside the paper's Table II, row by row, with the bump definition stated: the paper's row of
+    the same name, or the one `paper_rows` names for it (e.g. a run folder `t1_3_s0` -> `table1_3`)."""
     lines = [BUMP_DEFINITION, "", "| policy | paper avg. steps | paper avg. bumps | paper test time | ours finished "
              "| ours avg. steps (finished runs) | ours avg. bumps |", "|---|---|---|---|---|---|---|"]
     for name, result in results.items():
-        steps, bumps, time_ = PAPER_TABLE_II.get(name, (None, None, None))
+        steps, bumps, time_ = PAPER_TABLE_II.get((paper_rows or {}).get(name, name), (None, None, None))
         a = result["averages"]
         lines.append(f"| {name} | {steps if steps else '-'} | {bumps if bumps else '-'} | {time_ or '-'} | "
                      f"{a['finished']}/{a['runs']} | {format_steps(a['steps'])} | {a['bumps']:,.0f} |")

@@ -11,14 +11,19 @@ out: results
 window: 50              # episodes in Fig. 10's moving mean
 captions:
   table1: >-
-    Table I's training runs. Configuration #2 by CleanNav's two-stage recipe: `cleannav_2_base`
-    (`experiment=cleannav_2_base`: half the episodes from a random free start, soft target tau 0.005 for one
-    update of 32 per 16 frames, 8 env workers, prioritized replay, FCRNO2 `cpu` L = 2, the paper's `bump=end`):
-    400 episodes, not the paper's 800; the paper's replay is uniform and its FCRNO2 ResNet-50. `cleannav_2`
+    Table I's training runs. `table1_<N>`: the paper's configuration #N (its layout, k_a and views; k_c 2, k_f +1;
+    the random layout changes the dirt every 5 episodes after the first 100) for the paper's 800 episodes, seed 0,
+    by CleanNav's training recipe: half the episodes from a random free start, soft target tau 0.005 for one
+    update of 32 per 16 frames, 8 env workers, prioritized replay, the paper's `bump=end`, FCRNO2 `cpu` L = 2 of
+    seed 0 (`python recipes/train_d3qn.py experiment=table1_<N> perception.checkpoint=pretrained/table1_2.pt
+    collector.frames_per_batch=16 collector.workers=8 optim.batch_size=32 target.tau=0.005 random_starts=0.5
+    seed=0`); the paper's replay is uniform and its FCRNO2 ResNet-50. `cleannav_2_base`
+    (`experiment=cleannav_2_base`): the same recipe for #2 at 400 episodes, 3 seeds. `cleannav_2`
     (`experiment=cleannav_2`): each seed's stage-1 robot fine-tuned for 92,080 frames with the stuck rule in
     training (100 steps within 1 m without dirt end an episode with -10) under the sliding contact model; its
     curve starts where the stage-1 robot's ended. `_ground_truth`: the simulator's depth and dirt instead of
-    FCRNO2. Frames: at the end of each run's last finished episode. Minutes: training wall time on the 2-core CPU.
+    FCRNO2. Frames: at the end of each run's last finished episode. Minutes: training wall time on the 2-core CPU
+    (table1_3's includes about 7 minutes when tests shared the cores).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
@@ -26,8 +31,9 @@ captions:
     it, as the paper's protocol. `contact`: where a step that touches an obstacle leaves the robot, `stop` (at
     its last free position) or `slide` (along the surface, as the paper's Gazebo robot scrapes along a wall).
     Rows are named by their files: `table1_2` and `cleannav` are the shipped policy files of cleannav_2_base's
-    seeds 0 and 2, `ft_s<seed>_end_stuck` cleannav_2's seeds, `cn2_gt_s0` cleannav_2 with ground truth.
-    Avg. steps and time are over finished runs.
+    seeds 0 and 2, `ft_s<seed>_end_stuck` cleannav_2's seeds, `cn2_gt_s0` cleannav_2 with ground truth,
+    `t1_<N>_s0` Table I's `table1_<N>` (the paper's #N beside it below). Avg. steps and time are over finished
+    runs.
   ablation: >-
     The FCRNO2 ablation (Section IV-C): the `cpu` FCRN (half-width ResNet-18, 160 x 128) with L = 1, 2, 3, 10
     task-specific blocks, and the two single-task networks, each trained 4 epochs (the paper: 150) at Adam lr
@@ -36,6 +42,8 @@ captions:
     time on the 2-core CPU (L1's includes a share lost to tests run beside it).
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
+  table1_3: ["${root}/t1_3_s0"]
+  table1_8: ["${root}/t1_8_s0"]
   cleannav_2_base: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", pretrained/cleannav.pt]
   cleannav_2: ["${root}/ft_s0_end_stuck", "${root}/ft_s1_end_stuck", "${root}/ft_s2_end_stuck"]
   cleannav_2_base_ground_truth: ["${root}/cn2_base_gt_s0"]
@@ -49,6 +57,13 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_slide_ft_s2
   - ${root}/eval_slide_cn2_gt_s0
   - ${root}/eval_slide_eps5
+  - ${root}/eval_t1_s0
+paper_rows: {t1_3_s0: table1_3, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
+figures:                # reward-curve pictures (file stem: title, Table I's configurations in it)
+  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_3, table1_8]}
+  cleannav_2_rewards:
+    title: "CleanNav's two-stage #2"
+    configurations: [cleannav_2_base, cleannav_2, cleannav_2_base_ground_truth, cleannav_2_ground_truth]
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
 hydra:
