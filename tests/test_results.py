@@ -112,8 +112,8 @@ def test_write_results_from_every_kind_of_run(tmp_path, trained_run):
 
 def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, trained_run):
     out = tmp_path / "results"
-    done = subprocess.run([sys.executable, "recipes/report_results.py", f"out={out}", "~training",
-                           "figures.fig10_rewards.configurations=[table1_2]",
+    done = subprocess.run([sys.executable, "recipes/report_results.py", f"out={out}", "~training", "~figures",
+                           "+figures={f: {title: t, configurations: [table1_2]}}",
                            f"+training={{table1_2: ['{trained_run / 'd3qn'}', '{tmp_path / 'gone'}']}}"],
                           cwd=ROOT, capture_output=True, text=True, timeout=300)
     assert done.returncode != 0 and "training.table1_2: " in done.stderr and "gone" in done.stderr
