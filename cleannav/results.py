@@ -2,8 +2,9 @@
 outputs (training checkpoints or policy files, evaluations' results.json, the FCRNO2 ablation's folder), never
 typed by hand, so that `python recipes/report_results.py` regenerates every file.
 
-- Table I: each configuration's training runs (one a seed): episodes, frames, updates, minutes and the mean
-  reward of the first and last 50 episodes, with the mean and the spread (min to max) over seeds;
+- Table I: each configuration's setting (layout, k_a, views, perception) and training runs (one a seed):
+  episodes, frames, updates, minutes and the mean reward of the first and last 50 episodes, with the mean and the
+  spread (min to max) over seeds;
 - Fig. 10: the configurations' reward curves (moving mean of 50 episodes; the mean over seeds, a +- std band), in
   the pictures the config names;
 - Table II: the evaluations' rows side by side, and the paper's numbers beside ours;
