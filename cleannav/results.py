@@ -27,7 +27,7 @@ from cleannav.d3qn.policy_file import load_robot
 from cleannav.fcrno2.network import CHECKPOINT_KIND as FCRNO2_KIND
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.report.charts import line_chart, seeds_chart
-from cleannav.report.tables import ablation_table, paper_table, table
+from cleannav.report.tables import PAPER_TABLE_II, ablation_table, paper_table, table
 
 SOURCE = "recipes/config/report_results.yaml (with its overrides)"
 
@@ -200,6 +200,10 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
     runs = read_training(training) if training else None
     evaluated = read_evaluations(evaluations) if evaluations else None
     ablated = read_ablation(ablation) if ablation else None
+    for ours, paper in (paper_rows or {}).items():
+        if ours not in (evaluated or {}) or paper not in PAPER_TABLE_II:
+            raise ValueError(f"paper_rows.{ours}: {ours!r} must be a Table II row and {paper!r} one of the paper's "
+                             f"({', '.join(PAPER_TABLE_II)})")
     if runs is None and evaluated is None and ablated is None:
         raise ValueError("training, evaluations, ablation: nothing to report (all empty)")
     written = []

@@ -120,6 +120,9 @@ def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, traine
     assert not out.exists()
     with pytest.raises(ValueError, match="ablation: .*results.json: not a readable ablation result"):
         write_results(out, {}, [], str(tmp_path), 50, CAPTIONS)
+    with pytest.raises(ValueError, match=r"paper_rows.t1_3_s0: 't1_3_s0' must be a Table II row and 'table1_33'"):
+        write_results(out, {}, [str(_evaluation(tmp_path / "e", ["t1_3_s0"]))], None, 50, CAPTIONS,
+                      {"t1_3_s0": "table1_33"})
     with pytest.raises(ValueError, match="nothing to report"):
         write_results(out, {}, [], None, 50, CAPTIONS)
     assert not out.exists()
