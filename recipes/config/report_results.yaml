@@ -43,6 +43,8 @@ captions:
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
   table1_3: ["${root}/t1_3_s0"]
+  table1_4: ["${root}/t1_4_s0"]
+  table1_5: ["${root}/t1_5_s0"]
   table1_8: ["${root}/t1_8_s0"]
   cleannav_2_base: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", pretrained/cleannav.pt]
   cleannav_2: ["${root}/ft_s0_end_stuck", "${root}/ft_s1_end_stuck", "${root}/ft_s2_end_stuck"]
@@ -58,9 +60,11 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_slide_cn2_gt_s0
   - ${root}/eval_slide_eps5
   - ${root}/eval_t1_s0
-paper_rows: {t1_3_s0: table1_3, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
+  - ${root}/eval_t1_4_s0
+  - ${root}/eval_t1_5_s0
+paper_rows: {t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: table1_5, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
 figures:                # reward-curve pictures (file stem: title, Table I's configurations in it)
-  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_3, table1_8]}
+  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_3, table1_4, table1_5, table1_8]}
   cleannav_2_rewards:
     title: "CleanNav's two-stage #2"
     configurations: [cleannav_2_base, cleannav_2, cleannav_2_base_ground_truth, cleannav_2_ground_truth]
