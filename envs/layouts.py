@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import math
 
 import numpy as np
 
@@ -64,6 +65,16 @@ class LayoutSchedule:
         self._tiles: dict[str, list[tuple[int, int]]] = {}
         self._current: World | None = None
         self._room: int | None = None
+
+    def shared_by(self, workers: int) -> LayoutSchedule:
+        """The schedule of each of `workers` envs that train side by side. Each counts only its own episodes, so
+        each keeps the world's layout for ceil(warmup / workers) of them: together they run about `warmup`
+        episodes in it first, as one env does (the paper: the run's first 100), and then each layout lasts `every`
+        episodes of one worker. A count shared across processes would be exact but order-dependent; this one
+        keeps a seed's run reproducible."""
+        if workers < 1:
+            raise ValueError(f"layout: need workers >= 1 to share the schedule, got {workers}")
+        return dataclasses.replace(self, warmup=math.ceil(self.warmup / workers))
 
     def layout(self, base: World, episode: int, rng: np.random.Generator) -> World:
         """The world for episode number `episode` (0-based)."""

@@ -47,6 +47,14 @@ def test_random_schedule_warmup_then_new_layout_every_n():
     assert layouts[3] is not world and layouts[5].dirt != layouts[3].dirt
 
 
+def test_a_schedule_shared_by_workers_splits_the_warmup():
+    schedule = LayoutSchedule("random", warmup=100, every=5)
+    assert schedule.shared_by(1) == schedule
+    assert schedule.shared_by(8) == LayoutSchedule("random", warmup=13, every=5)  # ceil(100 / 8): 104 in all
+    with pytest.raises(ValueError, match="workers >= 1"):
+        schedule.shared_by(0)
+
+
 def test_bad_schedule_values():
     with pytest.raises(ValueError, match="layout.kind"):
         LayoutSchedule("shuffled")

@@ -45,6 +45,20 @@ def test_two_workers_have_batched_specs_and_their_own_seeds(random_yaw_world):
         env.close()
 
 
+def test_workers_share_the_layout_warmup(tiny_path):
+    """A warm-up of 4 episodes over 2 workers is 2 of each worker's own: their third resets draw new layouts
+    (4-6 spots; the tiny world has 2), where each counting 4 of its own would still use the world's."""
+    cfg = config(*WORKERS, f"world={tiny_path}", "layout.kind=random", "layout.warmup=4", "layout.every=1",
+                 "layout.n_min=4", "layout.n_max=6")
+    env = make_env(cfg, None, workers=2)
+    try:
+        counts = [env.reset()["dirt_left"].reshape(-1).tolist() for _ in range(3)]
+    finally:
+        env.close()
+    assert counts[0] == counts[1] == [2, 2]
+    assert all(4 <= n <= 6 for n in counts[2])
+
+
 def test_a_resume_gives_each_worker_its_own_state(random_yaw_world):
     """Each worker's state replays its own last reset; handing the states over swapped swaps the starts."""
     cfg = config(*WORKERS, f"world={random_yaw_world}")

@@ -33,7 +33,7 @@ WORKER_SEED_STRIDE = 1_000_003
 
 def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train",
              world: str | None = None, max_steps: int | None = None, workers: int = 1,
-             worker: int = 0, contact: str | None = None) -> TransformedEnv:
+             worker: int = 0, contact: str | None = None, layout_workers: int | None = None) -> TransformedEnv:
     """The CleaningEnv of the config with the perception chain on top, then TorchRL's `RewardSum` and
     `StepCounter` for the per-episode reward and length.
 
@@ -41,14 +41,15 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
     by side, each with its own layout schedule and seed); the chain runs here on the batch of all workers, so
     FCRNO2 and the Q-network see one batch a step. One env is worker `worker` (a remote collector's).
     `contact` (stop or slide, `CleaningEnv`'s contact model) defaults to the config's: an evaluation names its own.
+    `layout_workers` (default `workers`): how many training envs share the layout schedule's warm-up
+    (`LayoutSchedule.shared_by`; remote collectors' envs are one each of `collector.workers`).
     """
     def cleaning_env(worker: int) -> CleaningEnv:
         ground_truth = cfg.perception.name == "ground_truth"
-        train = {"bump": cfg.bump, "random_starts": cfg.random_starts,
-                 "stuck": StuckRule(**cfg.stuck)} if mode == "train" else {}
+        train = {"bump": cfg.bump, "random_starts": cfg.random_starts, "stuck": StuckRule(**cfg.stuck),
+                 "layout": LayoutSchedule(**cfg.layout).shared_by(layout_workers or workers)} if mode == "train" else {}
         return CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
                            depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
-                           layout=LayoutSchedule(**cfg.layout) if mode == "train" else None,
                            max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None),
                            seed=cfg.seed + worker * WORKER_SEED_STRIDE, worker=worker,
                            contact=contact or cfg.contact, **train)
@@ -164,7 +165,8 @@ def update_weights(cfg: DictConfig, collector, policy: TensorDictModuleBase, bat
 def remote_env(plain: dict, worker: int) -> TransformedEnv:
     """A remote collector's env: worker `worker` of the config (plain data), its FCRNO2 loaded where it runs."""
     cfg = OmegaConf.create(plain)
-    return make_env(cfg, load_perception_model(cfg.perception, cfg.device_resolved), worker=worker)
+    return make_env(cfg, load_perception_model(cfg.perception, cfg.device_resolved), worker=worker,
+                    layout_workers=cfg.collector.workers)
 
 
 def _portable(plain: dict) -> dict:

@@ -12,7 +12,8 @@ window: 50              # episodes in Fig. 10's moving mean
 captions:
   table1: >-
     Table I's training runs. `table1_<N>`: the paper's configuration #N (its layout, k_a and views; k_c 2, k_f +1;
-    the random layout changes the dirt every 5 episodes after the first 100) for the paper's 800 episodes, seed 0,
+    the random layout: the training world's own dirt for the run's first 104 episodes, 13 a worker, then a new
+    layout every 5 episodes of a worker) for the paper's 800 episodes, seed 0,
     by CleanNav's training recipe: half the episodes from a random free start, soft target tau 0.005 for one
     update of 32 per 16 frames, 8 env workers, prioritized replay, the paper's `bump=end`, FCRNO2 `cpu` L = 2 of
     seed 0 (`python recipes/train_d3qn.py experiment=table1_<N> perception.checkpoint=pretrained/table1_2.pt
@@ -44,7 +45,6 @@ training:               # Table I and Fig. 10: configuration -> its training run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
   table1_3: ["${root}/t1_3_s0"]
   table1_4: ["${root}/t1_4_s0"]
-  table1_5: ["${root}/t1_5_s0"]
   table1_8: ["${root}/t1_8_s0"]
   cleannav_2_base: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", pretrained/cleannav.pt]
   cleannav_2: ["${root}/ft_s0_end_stuck", "${root}/ft_s1_end_stuck", "${root}/ft_s2_end_stuck"]
@@ -61,10 +61,9 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_slide_eps5
   - ${root}/eval_t1_s0
   - ${root}/eval_t1_4_s0
-  - ${root}/eval_t1_5_s0
-paper_rows: {t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: table1_5, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
+paper_rows: {t1_3_s0: table1_3, t1_4_s0: table1_4, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
 figures:                # reward-curve pictures (file stem: title, Table I's configurations in it)
-  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_3, table1_4, table1_5, table1_8]}
+  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_3, table1_4, table1_8]}
   cleannav_2_rewards:
     title: "CleanNav's two-stage #2"
     configurations: [cleannav_2_base, cleannav_2, cleannav_2_base_ground_truth, cleannav_2_ground_truth]
