@@ -12,7 +12,7 @@ window: 50              # episodes in Fig. 10's moving mean
 captions:
   table1: >-
     Table I's training runs. `table1_<N>`: the paper's configuration #N (its layout, k_a and views; k_c 2, k_f +1;
-    the random layout: the training world's own dirt for the run's first 104 episodes, 13 a worker, then a new
+    the random layout: the training world's own dirt for about the run's first 104 episodes, 13 a worker, then a new
     layout every 5 episodes of a worker) for the paper's 800 episodes, seed 0,
     by CleanNav's training recipe: half the episodes from a random free start, soft target tau 0.005 for one
     update of 32 per 16 frames, 8 env workers, prioritized replay, the paper's `bump=end`, FCRNO2 `cpu` L = 2 of
