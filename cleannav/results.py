@@ -9,14 +9,22 @@ typed by hand, so that `python recipes/report_results.py` regenerates every file
   the pictures the config names;
 - Table II: the evaluations' rows side by side, and the paper's numbers beside ours;
 - the FCRNO2 ablation (Section IV-C): the test metrics of every variant and its validation loss curves (Figs. 8-9).
+
+Each input's figures are also kept as a small digest under `results/digests/<kind>/<name>.json` (a training run's
+setting, summary and per-episode rewards; an evaluation's results.json; the ablation's metrics and loss curves),
+refreshed whenever the input is read. An input whose run folder is gone (run folders live outside the work tree,
+and a machine can lose them) is read from its digest instead, so the committed tables regenerate without it. A
+digest recovered from an earlier table may lack the curves (`rewards`, `curves`: null): its rows are reported, and
+a picture that needs them is an error naming the run.
 """
 
 from __future__ import annotations
 
+import functools
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 import numpy as np
 from omegaconf import MISSING
@@ -46,7 +54,7 @@ class ReportResultsConfig:
     """`recipes/config/report_results.yaml`: where the runs are (`root`, for the paths below) and where to
     write; Table I's configurations, each a list of training runs (run folders, checkpoints or policy files; one
     a seed); Table II's evaluation folders, and the paper's row beside a row of another name (`paper_rows`); the
-    FCRNO2 ablation's folder; the reward curves' pictures (`figures`, by file stem; none named: one Fig. 10 of
+    FCRNO2 ablation's folder; the reward curves' pictures (`figures`, by file stem; null: one Fig. 10 of
     every configuration) and window; the tables' captions."""
 
     root: str = MISSING
@@ -55,7 +63,7 @@ class ReportResultsConfig:
     evaluations: list[str] = MISSING
     ablation: Optional[str] = None
     paper_rows: dict[str, str] = field(default_factory=dict)
-    figures: dict[str, Any] = field(default_factory=dict)   # {title, configurations}, checked by pick_figures
+    figures: Optional[dict[str, Any]] = None   # {title, configurations}, checked by pick_figures
     window: int = ranged(**COUNT)
     captions: Captions = MISSING
 
@@ -67,22 +75,60 @@ def _path(value: str) -> Path:
     return Path(value).expanduser()
 
 
-def read_training(groups: dict[str, list[str]]) -> dict[str, list[dict]]:
-    """Each configuration's runs as (source, training summary, per-episode rewards); a run that does not load
-    is a clear error naming the configuration and the file."""
-    out = {}
+DIGESTS = "digests"   # results/digests/: every input's digest
+TRAINING_KEYS = ("source", "setting", "summary", "rewards")
+
+
+def digest_name(source: str) -> str:
+    """A run's digest name: its folder's (a run folder, or the folder of its checkpoint.pt) or its file's stem."""
+    path = _path(source)
+    return path.parent.name if path.name == "checkpoint.pt" else path.stem if path.suffix == ".pt" else path.name
+
+
+def read_or_digest(label: str, source: Path, digest: Path, read: Callable[[], Any], keys: tuple = ()) -> Any:
+    """An input's figures from its own output when it exists, else from its digest (which must hold `keys`); a
+    clear error naming `label` and both files when neither reads."""
+    if source.exists():
+        return read()
+    try:
+        kept = json.loads(digest.read_text())
+    except FileNotFoundError:
+        raise ValueError(f"{label}: {source} does not exist and there is no digest {digest}") from None
+    except (OSError, ValueError) as err:
+        raise ValueError(f"{label}: {digest}: not a readable digest ({err})") from err
+    missing = [k for k in keys if k not in kept]
+    if missing:
+        raise ValueError(f"{label}: {digest}: the digest lacks {', '.join(missing)}")
+    return kept
+
+
+def read_training(groups: dict[str, list[str]], digests: Path) -> dict[str, list[dict]]:
+    """Each configuration's runs as (source, setting, training summary, per-episode rewards), from the run or
+    its digest `digests/training/<name>.json`; a run that does not load, or two runs of one name, is a clear
+    error naming the configuration and the file."""
+    out, origin = {}, {}
     for name, runs in groups.items():
         if not runs:
             raise ValueError(f"training.{name}: expected at least one run")
         out[name] = []
         for run in runs:
-            source = _path(run) / "checkpoint.pt" if _path(run).is_dir() else _path(run)
-            try:
-                robot = load_robot(source, with_fcrno2=False)
-            except CheckpointError as err:
-                raise ValueError(f"training.{name}: {err}") from err
-            out[name].append({"source": str(run), "setting": setting(robot.config), **robot.training})
+            stem = digest_name(run)
+            if origin.setdefault(stem, run) != run:
+                raise ValueError(f"training.{name}: {run} and {origin[stem]} share the digest name {stem!r}")
+            out[name].append(read_or_digest(f"training.{name}", _path(run), digests / "training" / f"{stem}.json",
+                                            functools.partial(_training_run, run, f"training.{name}"), TRAINING_KEYS))
     return out
+
+
+def _training_run(run: str, label: str) -> dict:
+    """A training run's record from its folder's checkpoint, a checkpoint or a policy file."""
+    source = _path(run) / "checkpoint.pt" if _path(run).is_dir() else _path(run)
+    try:
+        robot = load_robot(source, with_fcrno2=False)
+    except CheckpointError as err:
+        raise ValueError(f"{label}: {err}") from err
+    return {"source": run, "setting": setting(robot.config), "summary": robot.training["summary"],
+            "rewards": [round(float(r), 4) for r in robot.training["rewards"]]}
 
 
 def setting(config: dict) -> dict:
@@ -100,7 +146,7 @@ def table1(runs: dict[str, list[dict]]) -> dict[str, dict]:
     """Per configuration: its first run's setting, every run's summary, and the mean and spread of its figures
     over the runs."""
     keys = ("episodes", "frames", "updates", "minutes", "reward_first_50", "reward_last_50")
-    return {name: {"runs": [{"source": r["source"], **r["summary"]} for r in group], **group[0].get("setting", {}),
+    return {name: {"runs": [{"source": r["source"], **r["summary"]} for r in group], **group[0]["setting"],
                    **{k: _spread([r["summary"][k] for r in group]) for k in keys}}
             for name, group in runs.items()}
 
@@ -127,9 +173,9 @@ def reward_figure(runs: dict[str, list[dict]], window: int, title: str) -> np.nd
 
 
 def pick_figures(figures: dict[str, dict] | None, configurations: list[str]) -> dict[str, dict]:
-    """Each picture's title and configurations (one `fig10_rewards` of all when none are named); a configuration
-    that Table I does not have is an error naming the picture."""
-    if not figures:
+    """Each picture's title and configurations (None: one `fig10_rewards` of all; {}: no picture); a
+    configuration that Table I does not have is an error naming the picture."""
+    if figures is None:
         return {"fig10_rewards": {"title": "paper Fig. 10", "configurations": configurations}}
     for stem, figure in figures.items():
         if not isinstance(figure, dict) or set(figure) != {"title", "configurations"}:
@@ -141,37 +187,58 @@ def pick_figures(figures: dict[str, dict] | None, configurations: list[str]) -> 
     return figures
 
 
-def read_evaluations(folders: list[str]) -> dict[str, dict]:
-    """The rows of every evaluation's results.json, in order, a row run with another contact model than `stop`
-    named with it (`x contact=slide`: the same robot under both models is two rows); a row name twice is an error
-    naming both files."""
-    rows, origin = {}, {}
+def check_curves(figures: dict[str, dict], runs: dict[str, list[dict]]) -> None:
+    """Every run a picture draws has its per-episode rewards (a digest recovered from a table may not)."""
+    for stem, figure in figures.items():
+        lost = [r["source"] for c in figure["configurations"] for r in runs[c] if r["rewards"] is None]
+        if lost:
+            raise ValueError(f"figures.{stem}: no per-episode rewards for {', '.join(lost)} (their digests hold "
+                             f"the summary only); draw the picture without them")
+
+
+def read_evaluations(folders: list[str], digests: Path) -> tuple[dict[str, dict], dict[str, dict]]:
+    """The rows of every evaluation's results.json (or its digest `digests/evaluations/<folder name>.json`), in
+    order, a row run with another contact model than `stop` named with it (`x contact=slide`: the same robot
+    under both models is two rows); a row name twice is an error naming both files. Also each folder's results,
+    by digest name."""
+    rows, origin, kept = {}, {}, {}
     for k, folder in enumerate(folders):
         path = _path(folder) / "results.json"
-        try:
-            results = json.loads(path.read_text())
-        except (OSError, ValueError) as err:
-            raise ValueError(f"evaluations[{k}]: {path}: not a readable results.json ({err})") from err
+        results = kept[digest_name(folder)] = read_or_digest(
+            f"evaluations[{k}]", _path(folder), digests / "evaluations" / f"{digest_name(folder)}.json",
+            functools.partial(_results_json, path, f"evaluations[{k}]"))
         for name, row in results.items():
             contact = row.get("contact", "stop")
             name = name if contact == "stop" else f"{name} contact={contact}"
             if name in rows:
                 raise ValueError(f"evaluations[{k}]: {path}: row {name!r} is already in {origin[name]}")
             rows[name], origin[name] = row, path
-    return rows
+    return rows, kept
 
 
-def read_ablation(folder: str) -> tuple[dict, dict[str, dict]]:
-    """The ablation's test metrics (its results.json) and each variant's validation loss curves (`loss_curves`)."""
-    path = _path(folder)
+def _results_json(path: Path, label: str) -> dict:
     try:
-        results = json.loads((path / "results.json").read_text())
+        return json.loads(path.read_text())
     except (OSError, ValueError) as err:
-        raise ValueError(f"ablation: {path / 'results.json'}: not a readable ablation result ({err})") from err
-    try:
-        return results, loss_curves(path, list(results))
-    except CheckpointError as err:
-        raise ValueError(f"ablation: {err}") from err
+        raise ValueError(f"{label}: {path}: not a readable results.json ({err})") from err
+
+
+def read_ablation(folder: str, digests: Path) -> dict:
+    """The ablation's test metrics (its results.json) and each variant's validation loss curves (`loss_curves`),
+    or its digest `digests/ablation/<folder name>.json`, as {results, curves}."""
+    path = _path(folder)
+
+    def read() -> dict:
+        try:
+            results = json.loads((path / "results.json").read_text())
+        except (OSError, ValueError) as err:
+            raise ValueError(f"ablation: {path / 'results.json'}: not a readable ablation result ({err})") from err
+        try:
+            return {"results": results, "curves": loss_curves(path, list(results))}
+        except CheckpointError as err:
+            raise ValueError(f"ablation: {err}") from err
+    return read_or_digest("ablation", path, digests / "ablation" / f"{digest_name(folder)}.json", read,
+                          ("results", "curves"))
 
 
 def loss_curves(folder: Path, variants: list[str]) -> dict[str, dict]:
@@ -195,11 +262,14 @@ def loss_chart(series: dict, task: str) -> np.ndarray:
 def write_results(out: Path, training: dict[str, list[str]], evaluations: list[str], ablation: str | None,
                   window: int, captions: dict[str, str], paper_rows: dict[str, str] | None = None,
                   figures: dict[str, dict] | None = None) -> list[Path]:
-    """Read every input first (a bad one fails before anything is written), then write the files; returns them."""
+    """Read every input first (a bad one fails before anything is written), then write the files and every
+    input's digest under `out/digests/`; returns them."""
+    digests = out / DIGESTS
     figures = pick_figures(figures, list(training)) if training else {}
-    runs = read_training(training) if training else None
-    evaluated = read_evaluations(evaluations) if evaluations else None
-    ablated = read_ablation(ablation) if ablation else None
+    runs = read_training(training, digests) if training else None
+    evaluated, kept = read_evaluations(evaluations, digests) if evaluations else (None, {})
+    ablated = read_ablation(ablation, digests) if ablation else None
+    check_curves(figures, runs or {})
     for ours, paper in (paper_rows or {}).items():
         if ours not in (evaluated or {}) or paper not in PAPER_TABLE_II:
             raise ValueError(f"paper_rows.{ours}: {ours!r} must be a Table II row and {paper!r} one of the paper's "
@@ -208,23 +278,29 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
         raise ValueError("training, evaluations, ablation: nothing to report (all empty)")
     written = []
 
-    def text(name: str, content: str) -> None:
+    def text(name: str, content: Any) -> None:   # a table's JSON indented; a digest on one line (it holds curves)
+        content = content if isinstance(content, str) else json.dumps(content, indent=None if "/" in name else 2)
         written.append(atomic_write_bytes(out / name, content.encode()))
     if runs is not None:
         rows = table1(runs)
-        text("table1.json", json.dumps(rows, indent=2))
+        text("table1.json", rows)
         text("table1.md", table1_markdown(rows, captions["table1"]))
         for stem, figure in figures.items():
             picked = {name: runs[name] for name in figure["configurations"]}
             written.append(save_png(out / f"{stem}.png", reward_figure(picked, window, figure["title"])))
+        for group in runs.values():
+            for run in group:
+                text(f"{DIGESTS}/training/{digest_name(run['source'])}.json", run)
     if evaluated is not None:
-        text("table2.json", json.dumps(evaluated, indent=2))
+        text("table2.json", evaluated)
         text("table2.md", f"{captions['table2']}\n\n{table(evaluated)}\n{paper_table(evaluated, paper_rows)}")
+        for name, results in kept.items():
+            text(f"{DIGESTS}/evaluations/{name}.json", results)
     if ablated is not None:
-        results, curves = ablated
-        text("fcrno2_ablation.json", json.dumps(results, indent=2))
-        text("fcrno2_ablation.md", f"{captions['ablation']}\n\n{ablation_table(results)}")
-        for task, series in curves.items():
+        text("fcrno2_ablation.json", ablated["results"])
+        text("fcrno2_ablation.md", f"{captions['ablation']}\n\n{ablation_table(ablated['results'])}")
+        for task, series in (ablated["curves"] or {}).items():
             if series:
                 written.append(save_png(out / f"fcrno2_loss_{task}.png", loss_chart(series, task)))
+        text(f"{DIGESTS}/ablation/{digest_name(ablation)}.json", ablated)
     return written

@@ -18,7 +18,7 @@ def main(cfg: DictConfig) -> None:
     training = OmegaConf.to_container(cfg.training, resolve=True)
     written = write_results(Path(cfg.out), training, list(cfg.evaluations), cfg.ablation, cfg.window,
                             dict(cfg.captions), dict(cfg.paper_rows),
-                            OmegaConf.to_container(cfg.figures))
+                            None if cfg.figures is None else OmegaConf.to_container(cfg.figures))
     print("written: " + ", ".join(str(p) for p in written))
 
 

@@ -5,6 +5,7 @@ before anything is written."""
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 from pathlib import Path
@@ -59,16 +60,18 @@ def _evaluation(folder: Path, rows: list[str], contact: str | None = None) -> Pa
 
 def test_table2_rows_merge_in_order_and_a_row_twice_names_both_files(tmp_path):
     a, b = _evaluation(tmp_path / "a", ["random", "oracle"]), _evaluation(tmp_path / "b", ["table1_2"])
-    assert list(read_evaluations([str(a), str(b)])) == ["random", "oracle", "table1_2"]
+    rows, kept = read_evaluations([str(a), str(b)], tmp_path / "digests")
+    assert list(rows) == ["random", "oracle", "table1_2"] and list(kept) == ["a", "b"]
     with pytest.raises(ValueError, match=r"evaluations\[1\]: .*a/results.json: row 'random' is already in .*a/results"):
-        read_evaluations([str(a), str(a)])
-    with pytest.raises(ValueError, match=r"evaluations\[0\]: .*missing/results.json: not a readable results.json"):
-        read_evaluations([str(tmp_path / "missing")])
+        read_evaluations([str(a), str(a)], tmp_path / "digests")
+    (tmp_path / "broken").mkdir()
+    with pytest.raises(ValueError, match=r"evaluations\[0\]: .*broken/results.json: not a readable results.json"):
+        read_evaluations([str(tmp_path / "broken")], tmp_path / "digests")
 
 
 def test_table2_names_a_row_by_its_contact_model_so_one_robot_under_both_is_two_rows(tmp_path):
     stop, slide = _evaluation(tmp_path / "stop", ["table1_2"]), _evaluation(tmp_path / "slide", ["table1_2"], "slide")
-    rows = read_evaluations([str(stop), str(slide)])
+    rows, _ = read_evaluations([str(stop), str(slide)], tmp_path / "digests")
     assert list(rows) == ["table1_2", "table1_2 contact=slide"]
     lines = table(rows).splitlines()
     assert lines[2].startswith("| 1 | table1_2 | - | - | stop | 1/1 |")
@@ -76,7 +79,7 @@ def test_table2_names_a_row_by_its_contact_model_so_one_robot_under_both_is_two_
 
 
 def test_the_paper_row_beside_ours_by_name_or_by_paper_rows(tmp_path):
-    rows = read_evaluations([str(_evaluation(tmp_path / "e", ["table1_8", "t1_3_s0", "t1_4_s0"]))])
+    rows, _ = read_evaluations([str(_evaluation(tmp_path / "e", ["table1_8", "t1_3_s0", "t1_4_s0"]))], tmp_path)
     lines = paper_table(rows, {"t1_3_s0": "table1_3"}).splitlines()
     assert "| table1_8 | 12085 | 160 | 29m 31s | 1/1 | 500 | 2 |" in lines
     assert "| t1_3_s0 | 15245 | 293 | 49m 26s | 1/1 | 500 | 2 |" in lines
@@ -99,9 +102,10 @@ def test_write_results_from_every_kind_of_run(tmp_path, trained_run):
     out = tmp_path / "results"
     written = write_results(out, {"#2": [str(trained_run / "d3qn")]}, [str(_evaluation(tmp_path / "e", ["random"]))],
                             str(_ablation(tmp_path / "ablation")), 50, CAPTIONS)
-    assert {p.name for p in written} == {"table1.json", "table1.md", "fig10_rewards.png", "table2.json", "table2.md",
-                                         "fcrno2_ablation.json", "fcrno2_ablation.md", "fcrno2_loss_depth.png",
-                                         "fcrno2_loss_dirt.png"}
+    assert {str(p.relative_to(out)) for p in written} == {
+        "table1.json", "table1.md", "fig10_rewards.png", "table2.json", "table2.md", "fcrno2_ablation.json",
+        "fcrno2_ablation.md", "fcrno2_loss_depth.png", "fcrno2_loss_dirt.png", "digests/training/d3qn.json",
+        "digests/evaluations/e.json", "digests/ablation/ablation.json"}
     assert json.loads((out / "table1.json").read_text())["#2"]["episodes"]["mean"] == 2   # the tiny run's 2 episodes
     assert "| 1 | random | - | - | stop | 1/1 | 0 | 500 | 2 |" in (out / "table2.md").read_text()
     assert (out / "table2.md").read_text().startswith("protocol caption\n")
@@ -126,3 +130,37 @@ def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, traine
     with pytest.raises(ValueError, match="nothing to report"):
         write_results(out, {}, [], None, 50, CAPTIONS)
     assert not out.exists()
+
+
+def test_a_run_folder_gone_is_read_from_its_digest_and_every_table_comes_out_the_same(tmp_path, trained_run):
+    run, out = tmp_path / "t1_2_s0", tmp_path / "results"
+    shutil.copytree(trained_run / "d3qn", run)
+    inputs = ({"#2": [str(run)]}, [str(_evaluation(tmp_path / "e", ["random"]))], str(_ablation(tmp_path / "abl")),
+              50, CAPTIONS)
+    write_results(out, *inputs)
+    before = {p: (out / p).read_bytes() for p in ("table1.json", "table2.md", "fcrno2_ablation.md",
+                                                   "fcrno2_loss_dirt.png", "fig10_rewards.png")}
+    for gone in (run, tmp_path / "e", tmp_path / "abl"):
+        shutil.rmtree(gone)
+    write_results(out, *inputs)
+    assert {p: (out / p).read_bytes() for p in before} == before
+    digest = json.loads((out / "digests/training/t1_2_s0.json").read_text())
+    assert digest["source"] == str(run) and len(digest["rewards"]) == digest["summary"]["episodes"] == 2
+
+
+def test_a_digest_without_curves_reports_its_row_but_draws_no_picture(tmp_path):
+    out = tmp_path / "results"
+    (out / "digests/training").mkdir(parents=True)
+    kept = {**_run(str(tmp_path / "t1_3_s0"), 61.5, 22.2), "rewards": None}
+    (out / "digests/training/t1_3_s0.json").write_text(json.dumps(kept))
+    write_results(out, {"#3": [kept["source"]]}, [], None, 50, CAPTIONS, figures={})
+    assert json.loads((out / "table1.json").read_text())["#3"]["minutes"]["mean"] == 61.5
+    with pytest.raises(ValueError, match=r"figures.fig10_rewards: no per-episode rewards for .*t1_3_s0"):
+        write_results(out, {"#3": [kept["source"]]}, [], None, 50, CAPTIONS, figures=None)
+    with pytest.raises(ValueError, match=r"training.#4: .*t1_4_s0 does not exist and there is no digest .*t1_4_s0.json"):
+        write_results(out, {"#4": [str(tmp_path / "t1_4_s0")]}, [], None, 50, CAPTIONS)
+    with pytest.raises(ValueError, match=r"training.#3: .*b/t1_3_s0 and .*t1_3_s0 share the digest name 't1_3_s0'"):
+        write_results(out, {"#3": [kept["source"], str(tmp_path / "b/t1_3_s0")]}, [], None, 50, CAPTIONS)
+    (out / "digests/training/t1_3_s0.json").write_text(json.dumps({"source": kept["source"]}))
+    with pytest.raises(ValueError, match=r"training.#3: .*t1_3_s0.json: the digest lacks setting, summary, rewards"):
+        write_results(out, {"#3": [kept["source"]]}, [], None, 50, CAPTIONS)

@@ -1,5 +1,7 @@
 # results/ from the runs' own outputs (cleannav.results). Regenerate every file with
 #   python recipes/report_results.py            (root: where the runs are; they live outside the work tree)
+# Each input's digest is kept in results/digests/ and read when the input is gone (the runs of before 2026-12-17
+# are digests recovered from the tables of 2f49583, without their reward or loss curves).
 defaults:
   - report_results_schema
   - _self_
@@ -62,11 +64,8 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_t1_s0
   - ${root}/eval_t1_4_s0
 paper_rows: {t1_3_s0: table1_3, t1_4_s0: table1_4, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
-figures:                # reward-curve pictures (file stem: title, Table I's configurations in it)
-  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_3, table1_4, table1_8]}
-  cleannav_2_rewards:
-    title: "CleanNav's two-stage #2"
-    configurations: [cleannav_2_base, cleannav_2, cleannav_2_base_ground_truth, cleannav_2_ground_truth]
+figures: {}             # reward-curve pictures (file stem: {title, configurations}: Table I's configurations with
+                        #   reward curves; null: one fig10_rewards of all)
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
 hydra:
