@@ -1,8 +1,9 @@
 """FCRNO2 speed on this machine: inference ms per image at batch 1 and 8, and training images/s.
 
 Both presets run in this process (channels-last fp32 on the CPU, as the training recipe uses), so
-the `cpu` preset is also given as a speed-up over the `paper` preset; the `cpu` preset's training is
-also timed in bf16 autocast (`optim.precision=bf16`). Target: `cpu` at <= 15 ms per image at batch 1.
+the `cpu` preset is also given as a speed-up over the `paper` preset; the `cpu` preset's inference at batch 8
+and training are also timed in bf16 autocast (`precision=bf16`), beside what `precision=auto` picks on this
+machine (bf16 only where it is native). Target: `cpu` at <= 15 ms per image at batch 1.
 
     python bench/fcrn_speed.py [--presets cpu paper] [--repeats 20] [--train-steps 5]
 """
@@ -14,7 +15,7 @@ import time
 
 import torch
 
-from cleannav.fcrno2.network import forward_at
+from cleannav.fcrno2.network import forward_at, native_bf16, resolve_precision
 from modules.fcrn import PRESETS, make_fcrn
 
 
@@ -29,13 +30,13 @@ def _model(preset: str, device: torch.device) -> torch.nn.Module:
 
 
 @torch.no_grad()
-def inference_ms(preset: str, batch: int, repeats: int, device: torch.device) -> float:
+def inference_ms(preset: str, batch: int, repeats: int, device: torch.device, precision: str = "fp32") -> float:
     model, x = _model(preset, device).eval(), _inputs(preset, batch, device)
     for _ in range(2):
-        model(x)
+        forward_at(model, x, precision)
     began = time.perf_counter()
     for _ in range(repeats):
-        model(x)
+        forward_at(model, x, precision)
     if device.type == "cuda":
         torch.cuda.synchronize()
     return (time.perf_counter() - began) / repeats / batch * 1e3
@@ -85,6 +86,10 @@ def main() -> None:
         print(f"target: cpu preset <= 15 ms/image at batch 1: {'met' if rows['cpu'][0] <= 15 else 'NOT met'}")
         bf16 = train_images_per_s("cpu", args.train_steps, device, "bf16")
         print(f"cpu preset training in bf16 autocast: {bf16:.1f} images/s (x{bf16 / rows['cpu'][2]:.2f} over fp32)")
+        b8 = inference_ms("cpu", 8, args.repeats, device, "bf16")
+        print(f"cpu preset inference in bf16 autocast: {b8:.1f} ms/image at batch 8 (x{rows['cpu'][1] / b8:.2f} over "
+              f"fp32); native bf16 here: {native_bf16(device.type)}, so precision=auto runs "
+              f"{resolve_precision('auto', device.type)}")
 
 
 if __name__ == "__main__":

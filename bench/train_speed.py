@@ -7,9 +7,10 @@ FCRNO2 once a step for all of them in bf16, single-frame replay (what train_d3qn
 this process on the same inputs (the render of one env; FCRNO2 and the Q-network per frame at the batch
 of the workers; the gradient step spread over its 16 frames) and given as shares.
 
-    python bench/train_speed.py [--frames 1200] [--workers 8] [--ray] [--json] [overrides for both runs ...]
+    python bench/train_speed.py [--frames 1200] [--workers 8] [--async] [--ray] [--json] [overrides for both runs ...]
 
-`--ray` also runs the fast loop with its workers as Ray remote collectors (`collector.backend=ray`, a local Ray
+`--async` also runs the fast loop with its collector in a process of its own (`collector.backend=async`: it
+collects the next batch while this process learns). `--ray` also runs the fast loop with its workers as Ray remote collectors (`collector.backend=ray`, a local Ray
 of this machine's cores; the distributed extra), each with its own perception chain, beside the local workers.
 """
 
@@ -30,7 +31,7 @@ import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
 from cleannav.checkpoints import save_checkpoint
 from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys, store
 from cleannav.d3qn.training import gradient_step, train_d3qn
-from cleannav.fcrno2.network import model_config_dict
+from cleannav.fcrno2.network import model_config_dict, resolve_precision
 from cleannav.perception import load_perception_model
 from modules.fcrn import make_fcrn
 
@@ -90,6 +91,8 @@ def main() -> None:
     parser.add_argument("--frames", type=int, default=1200)
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--workers", type=int, default=None, help="collector.workers of the fast run (default: the recipe's)")
+    parser.add_argument("--async", dest="async_", action="store_true",
+                        help="also time the fast loop with its collector in its own process")
     parser.add_argument("--ray", action="store_true", help="also time the fast loop on Ray remote collectors")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("overrides", nargs="*", help="train_d3qn overrides for both runs")
@@ -109,20 +112,22 @@ def main() -> None:
             OmegaConf.set_struct(cfg, False)
             cfg.device_resolved = "cpu"
             return cfg
-        fast = config("fast", *([f"collector.workers={args.workers}"] if args.workers else []))
+        workers = [f"collector.workers={args.workers}"] if args.workers else []
+        fast = config("fast", *workers)
         baseline = config("baseline", *BASELINE)
         rates = {"baseline": steps_per_second(baseline, args.frames), "fast": steps_per_second(fast, args.frames)}
-        if args.ray:
-            rates["ray"] = steps_per_second(config("ray", *([f"collector.workers={args.workers}"] if args.workers else []),
-                                                   "collector.backend=ray"), args.frames)
+        for name, asked in (("async", args.async_), ("ray", args.ray)):
+            if asked:
+                rates[name] = steps_per_second(config(name, *workers, f"collector.backend={name}"), args.frames)
         parts = {"baseline": parts_ms(config("parts_baseline", *BASELINE), args.repeats),
-                 "fast": parts_ms(config("parts_fast", *([f"collector.workers={args.workers}"] if args.workers else [])),
-                                  args.repeats)}
+                 "fast": parts_ms(config("parts_fast", *workers), args.repeats)}
     result = {"steps_per_second": rates["fast"], "baseline_steps_per_second": rates["baseline"],
               "ratio": rates["fast"] / rates["baseline"], "projected_minutes_800": FRAMES_800 / rates["fast"] / 60,
               "baseline_projected_minutes_800": FRAMES_800 / rates["baseline"] / 60, "frames": args.frames,
               "workers": fast.collector.workers, "threads": torch.get_num_threads(),
-              **({"ray_steps_per_second": rates["ray"], "ray_vs_local": rates["ray"] / rates["fast"]} if args.ray else {}),
+              "precision": resolve_precision(fast.perception.precision, "cpu"),
+              **{f"{name}_steps_per_second": rates[name] for name in ("async", "ray") if name in rates},
+              **{f"{name}_ratio": rates[name] / rates["baseline"] for name in ("async", "ray") if name in rates},
               "parts_ms": parts, "shares": {run: {k: v / sum(p.values()) for k, v in p.items()} for run, p in parts.items()}}
     if args.json:
         print(json.dumps(result))
@@ -134,9 +139,10 @@ def main() -> None:
           f"against {rates['baseline']:.1f} for the one-env eager loop (ratio {result['ratio']:.2f}, target >= 2.5); "
           f"800 episodes ({FRAMES_800:,} frames) projected {result['projected_minutes_800']:.0f} min "
           f"(baseline {result['baseline_projected_minutes_800']:.0f} min)")
-    if args.ray:
-        print(f"the same loop with {result['workers']} Ray remote collectors: {rates['ray']:.1f} env steps/s "
-              f"({result['ray_vs_local']:.2f} of the local workers' rate)")
+    for name, where in (("async", "its collector in a process of its own"), ("ray", "Ray remote collectors")):
+        if name in rates:
+            print(f"the same loop with {where}: {rates[name]:.1f} env steps/s (ratio {result[name + '_ratio']:.2f}, "
+                  f"{rates[name] / rates['fast']:.2f} of the local loop's rate)")
 
 
 if __name__ == "__main__":

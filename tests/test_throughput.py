@@ -10,9 +10,9 @@ from omegaconf import OmegaConf
 from torchrl.envs.utils import check_env_specs
 
 import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
-from cleannav.d3qn.factories import make_env
+from cleannav.d3qn.factories import make_collector, make_env, make_exploration, make_model
 from cleannav.d3qn.training import env_states, train_d3qn
-from modules.d3qn import SameConv
+from modules.d3qn import D3QNI2, SameConv
 from tests.test_d3qn import CONFIG_DIR
 
 WORKERS = ["perception=ground_truth", "collector.workers=2", "collector.frames_per_batch=4", "image.width=32",
@@ -91,6 +91,54 @@ def test_two_workers_train_and_resume(tiny_path, tmp_path):
     second = train_d3qn(config(*common, "episodes=6", "resume=true"))
     assert [h["episode"] for h in second["history"]] == [1, 2, 3, 4, 5, 6]
     assert second["frames"] > first["frames"]
+
+
+def test_the_async_collector_trains_two_workers_in_its_own_process_and_resumes(tiny_path, tmp_path):
+    """`collector.backend=async`: the same episodes' records (both workers), and a resume restores the learner
+    (the collector's envs live in its process and start again from their seeds)."""
+    common = [*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "checkpoint.every=2", "collector.backend=async"]
+    first = train_d3qn(config(*common, "episodes=4"))
+    assert [h["episode"] for h in first["history"]] == [1, 2, 3, 4]
+    assert {h["worker"] for h in first["history"]} == {0, 1} and first["history"][-1]["updates"] > 0
+    assert torch.load(tmp_path / "checkpoint.pt", weights_only=True)["rng"]["env"] is None
+    second = train_d3qn(config(*common, "episodes=6", "resume=true", "collector.sub_threads=2"))
+    assert [h["episode"] for h in second["history"]] == [1, 2, 3, 4, 5, 6]
+    assert second["frames"] > first["frames"]
+
+
+def _prefer(actor, action: int) -> None:
+    """Make the Q-network's advantage pick `action` whatever it sees."""
+    last = next(m for m in actor.modules() if isinstance(m, D3QNI2)).head.advantage[-1]
+    with torch.no_grad():
+        last.weight.zero_()
+        last.bias.copy_(torch.nn.functional.one_hot(torch.tensor(action), last.out_features) * 10.0)
+
+
+def test_the_async_collector_acts_with_the_learners_weights_and_warmup_flag_a_batch_later(tiny_path, tmp_path):
+    cfg = config(*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "collector.backend=async",
+                 "exploration.eps_init=0", "exploration.eps_end=0")
+    specs = make_env(cfg, None)
+    actor = make_model(cfg, specs)
+    actor(specs.reset())
+    explore, _ = make_exploration(cfg, actor, specs)
+    explore.set_active(False)
+    _prefer(actor, 3)
+    collector = make_collector(cfg, None, explore, torch.device("cpu"))
+    try:
+        actions = []
+        for i, batch in enumerate(collector):
+            action = batch["action"]
+            actions.append(set((action.argmax(-1) if action.ndim > batch.ndim else action).reshape(-1).tolist()))
+            if i == 1:
+                _prefer(actor, 5)     # seen from the batch after next (the next one is under way)
+            if i == 4:
+                explore.set_active(True)   # the random warm-up: any action
+            if i == 7:
+                break
+    finally:
+        collector.shutdown()
+        specs.close()
+    assert actions[:3] == [{3}] * 3 and actions[3:6] == [{5}] * 3 and len(set().union(*actions[6:])) > 1
 
 
 def test_frames_per_batch_must_split_over_the_workers(tiny_path, tmp_path):

@@ -141,13 +141,15 @@ class OptimConfig:
 @dataclass
 class CollectorConfig:
     """Env steps per collected batch (over all workers) and env workers: local processes (`ParallelEnv` when
-    > 1) or, with `backend=ray`, remote collectors whose policy weights are refreshed every
+    > 1; `backend=async`: in a process of their own, collecting while the learner learns, with `sub_threads`
+    torch threads there) or, with `backend=ray`, remote collectors whose policy weights are refreshed every
     `weight_update_interval` batches (`cleannav.d3qn.factories.make_collector`)."""
 
     frames_per_batch: int = ranged(**COUNT)
     workers: int = ranged(**COUNT)
     backend: str = one_of(*BACKENDS)
     weight_update_interval: int = ranged(**COUNT)
+    sub_threads: int = ranged(**COUNT)
 
 
 @dataclass

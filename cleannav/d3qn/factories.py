@@ -13,10 +13,11 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
 from torchrl.data import (LazyMemmapStorage, LazyTensorStorage, RandomSampler, TensorDictPrioritizedReplayBuffer,
                           TensorDictReplayBuffer)
-from torchrl.collectors import Collector
+from torchrl.collectors import AsyncCollector, Collector
 from torchrl.envs import ExplorationType, ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
+from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.perception import FCRNO2Perception, load_perception_model, perception_transforms
@@ -119,7 +120,7 @@ def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv)
     return loss, updater
 
 
-BACKENDS = ("local", "ray")
+BACKENDS = ("local", "async", "ray")
 RAY_EXTRA = "pip install -e '.[distributed]'"
 
 
@@ -131,10 +132,21 @@ def make_collector(cfg: DictConfig, env: TransformedEnv | None, policy: TensorDi
     `policy` whose weights the learner sends with `update_weights`. Synchronous: a batch stacks one rollout per
     remote collector, (workers, steps) as a `ParallelEnv` gives it. Both collect until the caller stops (a
     collector that reaches its own frame total closes its envs before the last batch is checkpointed).
+
+    `collector.backend=async`: TorchRL's `AsyncCollector`, the local collector in a process of its own (its env,
+    `ParallelEnv` and perception chain built there), so it collects the next batch while this process learns on
+    the last one: each batch is collected by the weights of one batch before (`update_at_each_batch`).
     """
     if cfg.collector.backend == "local":
         return Collector(env, policy, frames_per_batch=cfg.collector.frames_per_batch, total_frames=-1,
                          device=device, exploration_type=ExplorationType.RANDOM, auto_register_policy_transforms=True)
+    if cfg.collector.backend == "async":
+        plain = _portable(OmegaConf.to_container(cfg, resolve=True))
+        return AsyncCollector(functools.partial(async_env, plain), policy, frames_per_batch=cfg.collector.frames_per_batch,
+                              total_frames=-1, device=device, exploration_type=ExplorationType.RANDOM,
+                              update_at_each_batch=True, num_threads=torch.get_num_threads(),
+                              num_sub_threads=cfg.collector.sub_threads,  # atomic: whole weights, once a batch
+                              weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)})
     if cfg.collector.backend != "ray":
         raise ValueError(f"collector.backend: expected one of {', '.join(BACKENDS)}, got {cfg.collector.backend!r}")
     try:
@@ -167,6 +179,12 @@ def remote_env(plain: dict, worker: int) -> TransformedEnv:
     cfg = OmegaConf.create(plain)
     return make_env(cfg, load_perception_model(cfg.perception, cfg.device_resolved), worker=worker,
                     layout_workers=cfg.collector.workers)
+
+
+def async_env(plain: dict) -> TransformedEnv:
+    """The async collector's env: the config's training env of `collector.workers`, FCRNO2 loaded where it runs."""
+    cfg = OmegaConf.create(plain)
+    return make_env(cfg, load_perception_model(cfg.perception, cfg.device_resolved), workers=cfg.collector.workers)
 
 
 def _portable(plain: dict) -> dict:

@@ -133,8 +133,8 @@ def train_d3qn(cfg: DictConfig) -> dict:
     optimizer, counters, epsilon, every RNG state and the logger run (and, when `checkpoint.replay`,
     names the replay buffer saved beside it); `resume=true` continues from it, and with the replay
     saved and one collector frame per batch a killed and resumed run repeats an uninterrupted one. With
-    `collector.backend=ray` the envs live in the remote collectors: a resume restores the learner (networks,
-    optimizer, counters, RNGs) and the remote envs start again from their seeds.
+    `collector.backend=ray` or `async` the envs live in the collectors' processes: a resume restores the learner
+    (networks, optimizer, counters, RNGs) and those envs start again from their seeds.
     """
     check_config(cfg, SOURCE)
     check_workers(cfg)
@@ -250,9 +250,9 @@ def summarize(result: dict) -> dict:
 REQUIRED = ("config", "loss", "optimizer", "egreedy", "history", "counters.episodes", "counters.frames",
             "counters.updates", "rng.torch", "rng.numpy", "rng.python", "rng.env", "rng.eval_env")
 MAY_CHANGE = ("episodes", "max_frames", "max_minutes", "eval", "checkpoint.every", "logger", "device",
-              "device_resolved", "resume", "out", "threads", "ray")
+              "device_resolved", "resume", "out", "threads", "collector.sub_threads", "ray")
 """Settings a resume may set anew; every other one must be the run's own (shapes, rewards, schedules)."""
-ADDED = {"init_from": None, "stuck": {"steps": 0, "distance": 1.0}}
+ADDED = {"init_from": None, "stuck": {"steps": 0, "distance": 1.0}, "collector": {"sub_threads": 1}}
 """Settings newer than some checkpoints, at the value those runs had (they resume with it)."""
 
 

@@ -216,7 +216,9 @@ class CheckpointPolicy:
     was trained with: greedily, or with a uniformly random action at a rate `epsilon` (the DQN evaluation
     convention, e.g. 0.05); with `reflex="turn"` a bumper press hands the wheels to `BumperTurn` until its turn
     is done, with `reflex="walk"` also to `Wander` after a while without dirt (scripted aids beside the
-    network, not learned)."""
+    network, not learned). A robot trained with bf16 perception runs it at `auto` precision (bf16 only where the
+    hardware has it): the two agree within 0.001 on the test metrics, so bf16 was a speed choice, and emulated it
+    is slower than fp32."""
 
     looks = True
     epsilon = 0.0
@@ -227,6 +229,8 @@ class CheckpointPolicy:
         self.weights = robot.actor
         self.cfg = OmegaConf.create(robot.config)
         self.cfg.device_resolved = device
+        if self.cfg.perception.get("precision") == "bf16":
+            self.cfg.perception.precision = "auto"
         self.fcrno2, self.training = robot.fcrno2, robot.training
         self.path, self.actor, self.reflexes = Path(path), None, []  # `reset` builds the reflexes of a run
 

@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 import dataclasses
+import functools
 from pathlib import Path
 
 import torch
@@ -13,15 +14,32 @@ from cleannav.policy_format import POLICY_KIND, check_format, decode
 from modules.fcrn import FCRNO2, FCRNConfig
 
 CHECKPOINT_KIND = "fcrno2"
-PRECISIONS = ("fp32", "bf16")
-"""FCRNO2's forward arithmetic: fp32, or bf16 autocast (oneDNN's bf16 kernels on the CPU, AMX where present);
-`bench/perception_speed.py` and `bench/fcrn_speed.py` measure both."""
+PRECISIONS = ("auto", "fp32", "bf16")
+"""FCRNO2's forward arithmetic: fp32, bf16 autocast (oneDNN's bf16 kernels on the CPU, AMX where present), or
+auto: bf16 where the device runs it natively (`native_bf16`), else fp32; `bench/fcrn_speed.py` and
+`bench/perception_speed.py` measure both."""
+
+
+@functools.cache
+def native_bf16(device_type: str) -> bool:
+    """Whether the device runs bf16 in hardware: a CUDA GPU that supports it, or a CPU with AVX512-BF16 or AMX.
+    Without them oneDNN emulates bf16, slower than fp32 (an AVX2-only EPYC: 5.5x slower at batch 8,
+    `bench/fcrn_speed.py`); torch has no public query for these CPU features, hence `torch.cpu._is_*`."""
+    if device_type == "cuda":
+        return torch.cuda.is_available() and torch.cuda.is_bf16_supported()
+    return device_type == "cpu" and (torch.cpu._is_avx512_bf16_supported() or torch.cpu._is_amx_tile_supported())
+
+
+def resolve_precision(precision: str, device_type: str) -> str:
+    """`auto` as this device resolves it (bf16 where native, else fp32); fp32 and bf16 as they are."""
+    if precision not in PRECISIONS:
+        raise ValueError(f"precision: expected one of {', '.join(PRECISIONS)}, got {precision!r}")
+    return ("bf16" if native_bf16(device_type) else "fp32") if precision == "auto" else precision
 
 
 def forward_at(model: FCRNO2, rgb: torch.Tensor, precision: str = "fp32") -> dict[str, torch.Tensor]:
     """FCRNO2's raw outputs as fp32, its forward run at `precision` (training, evaluation and perception alike)."""
-    if precision not in PRECISIONS:
-        raise ValueError(f"precision: expected one of {', '.join(PRECISIONS)}, got {precision!r}")
+    precision = resolve_precision(precision, rgb.device.type)
     with torch.autocast(rgb.device.type, dtype=torch.bfloat16, enabled=precision == "bf16"):
         return {key: value.float() for key, value in model(rgb).items()}
 

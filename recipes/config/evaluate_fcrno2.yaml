@@ -8,7 +8,7 @@ defaults:
 checkpoint: runs/fcrno2/checkpoint.pt   # an FCRNO2 checkpoint or a policy file (its FCRNO2)
 data: data/fcrn                         # a dataset made by recipes/collect_dataset.py
 splits: [test]
-precision: bf16                         # as perception runs it; fp32 for the exact arithmetic
+precision: auto                         # as perception runs it (bf16 where native); fp32 for the exact arithmetic
 dirt_threshold: 0.1                     # as train_fcrno2.yaml's loss.dirt_threshold
 out: null                               # a JSON file for the metrics (null: print only)
 

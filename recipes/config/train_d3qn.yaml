@@ -40,8 +40,10 @@ optim:
 collector:
   frames_per_batch: 1           # Xie: one gradient step per env step
   workers: 1                    # env workers (ParallelEnv processes, or remote collectors); frames_per_batch a multiple
-  backend: local                # local, or ray (TorchRL's RayCollector; pip install -e '.[distributed]')
+  backend: local                # local; async (the collector in its own process, collecting while the learner
+                                #   learns); or ray (TorchRL's RayCollector; pip install -e '.[distributed]')
   weight_update_interval: 1     # ray: batches between sending the policy's weights to the remote collectors
+  sub_threads: 1                # async: torch threads of the collector's process (its FCRNO2)
 ray:
   address: null                 # null: start a local Ray; auto or host:port: join a running cluster
   num_cpus: null                # a local Ray's CPUs (null: every core)
