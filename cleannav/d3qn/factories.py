@@ -145,7 +145,8 @@ def make_collector(cfg: DictConfig, env: TransformedEnv | None, policy: TensorDi
         return AsyncCollector(functools.partial(async_env, plain), policy, frames_per_batch=cfg.collector.frames_per_batch,
                               total_frames=-1, device=device, exploration_type=ExplorationType.RANDOM,
                               update_at_each_batch=True, num_threads=torch.get_num_threads(),
-                              num_sub_threads=cfg.collector.sub_threads,  # atomic: whole weights, once a batch
+                              num_sub_threads=cfg.collector.sub_threads,
+                              # atomic: the collector copies whole weights once a batch, never a half-updated mix
                               weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)})
     if cfg.collector.backend != "ray":
         raise ValueError(f"collector.backend: expected one of {', '.join(BACKENDS)}, got {cfg.collector.backend!r}")
