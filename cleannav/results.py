@@ -201,12 +201,14 @@ def read_evaluations(folders: list[str], digests: Path) -> tuple[dict[str, dict]
     order, a row run with another contact model than `stop` named with it (`x contact=slide`: the same robot
     under both models is two rows); a row name twice is an error naming both files. Also each folder's results,
     by digest name."""
-    rows, origin, kept = {}, {}, {}
+    rows, origin, kept, names = {}, {}, {}, {}
     for k, folder in enumerate(folders):
-        path = _path(folder) / "results.json"
-        results = kept[digest_name(folder)] = read_or_digest(
-            f"evaluations[{k}]", _path(folder), digests / "evaluations" / f"{digest_name(folder)}.json",
-            functools.partial(_results_json, path, f"evaluations[{k}]"))
+        path, stem = _path(folder) / "results.json", digest_name(folder)
+        if names.setdefault(stem, folder) != folder:
+            raise ValueError(f"evaluations[{k}]: {folder} and {names[stem]} share the digest name {stem!r}")
+        results = kept[stem] = read_or_digest(f"evaluations[{k}]", _path(folder),
+                                              digests / "evaluations" / f"{stem}.json",
+                                              functools.partial(_results_json, path, f"evaluations[{k}]"))
         for name, row in results.items():
             contact = row.get("contact", "stop")
             name = name if contact == "stop" else f"{name} contact={contact}"

@@ -64,6 +64,9 @@ def test_table2_rows_merge_in_order_and_a_row_twice_names_both_files(tmp_path):
     assert list(rows) == ["random", "oracle", "table1_2"] and list(kept) == ["a", "b"]
     with pytest.raises(ValueError, match=r"evaluations\[1\]: .*a/results.json: row 'random' is already in .*a/results"):
         read_evaluations([str(a), str(a)], tmp_path / "digests")
+    (tmp_path / "other" / "a").mkdir(parents=True)
+    with pytest.raises(ValueError, match=r"evaluations\[1\]: .*other/a and .*/a share the digest name 'a'"):
+        read_evaluations([str(a), str(tmp_path / "other" / "a")], tmp_path / "digests")
     (tmp_path / "broken").mkdir()
     with pytest.raises(ValueError, match=r"evaluations\[0\]: .*broken/results.json: not a readable results.json"):
         read_evaluations([str(tmp_path / "broken")], tmp_path / "digests")
