@@ -2,6 +2,10 @@
 
 from __future__ import annotations
 
+import os
+import platform
+from pathlib import Path
+
 import torch
 
 
@@ -16,3 +20,21 @@ def set_threads(threads: int | None) -> None:
     """torch's intra-op CPU threads for this process (`threads=`); None keeps torch's default."""
     if threads is not None:
         torch.set_num_threads(threads)
+
+
+def describe_machine(device: torch.device) -> str:
+    """The machine a run's minutes were measured on, in one line: the CPU model (from /proc/cpuinfo where there
+    is one) and the vector instructions torch uses on it, its cores, torch's threads, and the GPU when the run
+    uses one."""
+    cpu = platform.processor() or platform.machine()
+    try:
+        names = [line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
+                 if line.startswith("model name")]
+        cpu = names[0] if names else cpu
+    except OSError:
+        pass
+    capability, threads = torch.backends.cpu.get_cpu_capability(), torch.get_num_threads()
+    text = f"{cpu} ({capability}), {os.cpu_count()} cores, torch {threads} threads"
+    if device.type == "cuda":
+        text = f"{torch.cuda.get_device_name(device)}, {text}"
+    return text

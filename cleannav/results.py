@@ -147,8 +147,15 @@ def table1(runs: dict[str, list[dict]]) -> dict[str, dict]:
     over the runs."""
     keys = ("episodes", "frames", "updates", "minutes", "reward_first_50", "reward_last_50")
     return {name: {"runs": [{"source": r["source"], **r["summary"]} for r in group], **group[0]["setting"],
-                   **{k: _spread([r["summary"][k] for r in group]) for k in keys}}
+                   "machine": machines(group), **{k: _spread([r["summary"][k] for r in group]) for k in keys}}
             for name, group in runs.items()}
+
+
+def machines(group: list[dict]) -> str:
+    """The machines a configuration's runs trained on, each once, in run order ("not recorded" for a run older
+    than the record)."""
+    names = [r["summary"].get("machine") or "not recorded" for r in group]
+    return "; ".join(dict.fromkeys(names))
 
 
 def table1_markdown(rows: dict[str, dict], caption: str) -> str:
@@ -157,11 +164,13 @@ def table1_markdown(rows: dict[str, dict], caption: str) -> str:
         mean = format(s["mean"], fmt)
         return mean if s["min"] == s["max"] else f"{mean} ({format(s['min'], fmt)} to {format(s['max'], fmt)})"
     lines = [caption, "", "| configuration | layout | k_a | views | perception | seeds | episodes | frames | updates | "
-             "training minutes | mean reward, episodes 1-50 | mean reward, last 50 episodes |", "|---" * 12 + "|"]
+             "training minutes | machine | mean reward, episodes 1-50 | mean reward, last 50 episodes |",
+             "|---" * 13 + "|"]
     for name, r in rows.items():
         lines.append(f"| {name} | {r.get('layout', '-')} | {r.get('k_a', '-')} | {r.get('views', '-')} | "
                      f"{r.get('perception', '-')} | {len(r['runs'])} | {cell(r['episodes'], ',.0f')} | "
                      f"{cell(r['frames'], ',.0f')} | {cell(r['updates'], ',.0f')} | {cell(r['minutes'], '.1f')} | "
+                     f"{r['machine']} | "
                      f"{cell(r['reward_first_50'], '+.2f')} | {cell(r['reward_last_50'], '+.2f')} |")
     return "\n".join(lines) + "\n"
 

@@ -18,7 +18,9 @@ from torchrl.envs.utils import check_env_specs
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
 from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys, store
-from cleannav.d3qn.training import summarize, train_d3qn
+from cleannav.d3qn.policy_file import load_robot, training_record
+from cleannav.d3qn.training import summarize, train_d3qn, with_machine
+from cleannav.device import describe_machine
 from cleannav.fcrno2.network import load_fcrno2, model_config_dict
 from cleannav.perception import perception_transforms
 from envs import CleaningEnv
@@ -234,6 +236,18 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
     assert second["total_seconds"] > first["total_seconds"] > 0
     assert second["history"][3]["minutes"] * 60 > saved_seconds > 0  # the clock goes on from the checkpoint's
     assert summarize(second)["training_minutes_total"] == pytest.approx(second["total_seconds"] / 60)
+    machine = describe_machine(torch.device("cpu"))   # the same machine twice: named once, from episode 0
+    assert load_robot(tmp_path / "checkpoint.pt", with_fcrno2=False).training["summary"]["machine"] == machine
+
+
+def test_a_resume_on_another_machine_names_both():
+    one = with_machine([], "CPU A", 0)
+    assert with_machine(one, "CPU A", 25) == one == [{"machine": "CPU A", "from_episode": 0}]
+    assert with_machine(one, "GPU B", 25) == [*one, {"machine": "GPU B", "from_episode": 25}]
+    record = training_record([{"reward": 1.0, "frames": 9, "updates": 1, "minutes": 2.0}], {"seed": 0},
+                             with_machine(one, "GPU B", 25))
+    assert record["summary"]["machine"] == "CPU A + GPU B"
+    assert training_record([], {}, None)["summary"]["machine"] is None   # a run older than the record
 
 
 @pytest.mark.parametrize("override, field", [

@@ -44,12 +44,14 @@ def reward_ends(history: list[dict]) -> dict:
             "reward_last_50": float(np.mean(rewards[-50:])) if rewards else float("nan")}
 
 
-def training_record(history: list[dict], config: dict) -> dict:
-    """What a policy file keeps of its training: a summary (episodes, frames, updates, minutes, seed, preset and
-    the reward's start and end) and every episode's reward (the curve)."""
+def training_record(history: list[dict], config: dict, machines: list[dict] | None = None) -> dict:
+    """What a policy file keeps of its training: a summary (episodes, frames, updates, minutes, the machines the
+    minutes were measured on, seed, preset and the reward's start and end) and every episode's reward (the
+    curve). `machine`: None for a run older than the record (before 2026-12-17)."""
     last = history[-1] if history else {}
     summary = {"episodes": len(history), "frames": int(last.get("frames", 0)), "updates": int(last.get("updates", 0)),
-               "minutes": float(last.get("minutes", float("nan"))), "seed": config.get("seed"),
+               "minutes": float(last.get("minutes", float("nan"))),
+               "machine": " + ".join(m["machine"] for m in machines) if machines else None, "seed": config.get("seed"),
                "experiment": config.get("logger", {}).get("name"), **reward_ends(history)}
     return {"summary": summary, "rewards": [float(h["reward"]) for h in history]}
 
@@ -94,7 +96,8 @@ def load_robot(path: str | Path, device: str | torch.device = "cpu", with_fcrno2
     if state["kind"] == CHECKPOINT_KIND:
         require(path, state, ("actor", *acting, "history"))
         fcrno2 = load_fcrno2(state["config"]["perception"]["checkpoint"], device) if perceives else None
-        return Robot(state["config"], state["actor"], fcrno2, training_record(state["history"], state["config"]))
+        record = training_record(state["history"], state["config"], state.get("counters", {}).get("machines"))
+        return Robot(state["config"], state["actor"], fcrno2, record)
     check_policy_file(path, state)
     fcrno2 = policy_fcrno2(path, state).to(device) if perceives else None
     return Robot(state["config"], decode(state["actor"]), fcrno2, state["training"], state.get("provenance"))

@@ -26,7 +26,7 @@ from cleannav.d3qn.policy_file import load_robot, reward_ends
 from cleannav.d3qn.replay import by_worker, time_major
 from cleannav.d3qn.factories import (make_collector, make_env, make_exploration, make_loss, make_model, make_replay,
                                      replay_keys, store, update_weights)
-from cleannav.device import pick_device, set_threads
+from cleannav.device import describe_machine, pick_device, set_threads
 from cleannav.seeding import rng_states, seed_everything, set_rng_states
 from cleannav.files import atomic_write_dir
 from cleannav.loggers import log_image, log_video_file, make_logger
@@ -170,13 +170,14 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)
     replay = make_replay(cfg, out)
     keys = replay_keys(cfg)
-    episodes, frames, updates, seconds, history, logger_state = 0, 0, 0, 0.0, [], None
+    episodes, frames, updates, seconds, history, logger_state, machines = 0, 0, 0, 0.0, [], None, []
     if state is not None:
         loss_module.load_state_dict(state["loss"])
         optimizer.load_state_dict(state["optimizer"])
         egreedy.load_state_dict(state["egreedy"])
         episodes, frames, updates = (state["counters"][k] for k in ("episodes", "frames", "updates"))
         seconds = state["counters"].get("seconds", 0.0)
+        machines = list(state["counters"].get("machines", []))
         history, logger_state = list(state["history"]), state.get("logger")
         if env is not None:
             env.base_env.load_resume_state(state["rng"]["env"])  # a list: each worker takes its own
@@ -188,6 +189,7 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     collector = make_collector(cfg, env, explore, device)  # endless: the loop stops it (episodes, max_frames, minutes)
     if state is not None:  # after the collector's start-up reset, which replays the saved episode start
         set_rng_states(state["rng"])
+    machines = with_machine(machines, describe_machine(device), episodes)
     bar = tqdm(total=cfg.episodes, initial=episodes, desc="episodes", unit="ep")
     began, start_frames, losses = time.perf_counter(), frames, []
 
@@ -196,7 +198,8 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
 
     def save() -> None:
         _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, (env, eval_env), replay, logger, history,
-                    {"episodes": episodes, "frames": frames, "updates": updates, "seconds": trained_seconds()})
+                    {"episodes": episodes, "frames": frames, "updates": updates, "seconds": trained_seconds(),
+                     "machines": machines})
 
     explore.set_active(episodes < cfg.random_episodes)
     for batches, batch in enumerate(collector, start=1):
@@ -238,6 +241,14 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
         logger.close()
     return {"history": history, "wall_seconds": wall, "total_seconds": seconds + wall, "episodes": episodes,
             "frames": frames}
+
+
+def with_machine(machines: list[dict], machine: str, episodes: int) -> list[dict]:
+    """The machines a run trained on, each with the episode count it started from: this start's appended
+    unless the run was last on the same machine (a resume elsewhere adds one, so mixed minutes are named)."""
+    if machines and machines[-1]["machine"] == machine:
+        return machines
+    return [*machines, {"machine": machine, "from_episode": episodes}]
 
 
 def summarize(result: dict) -> dict:

@@ -25,8 +25,9 @@ captions:
     (`experiment=cleannav_2`): each seed's stage-1 robot fine-tuned for 92,080 frames with the stuck rule in
     training (100 steps within 1 m without dirt end an episode with -10) under the sliding contact model; its
     curve starts where the stage-1 robot's ended. `_ground_truth`: the simulator's depth and dirt instead of
-    FCRNO2. Frames: at the end of each run's last finished episode. Minutes: training wall time on the 2-core CPU
-    (table1_3's includes about 7 minutes when tests shared the cores).
+    FCRNO2. Frames: at the end of each run's last finished episode. Minutes: training wall time on the machine
+    named, as the run recorded it (`not recorded`: a run of before 2026-12-17, on the earlier 2-core CPU, whose
+    model was not kept; table1_3's includes about 7 minutes when tests shared the cores).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
