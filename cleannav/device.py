@@ -22,10 +22,9 @@ def set_threads(threads: int | None) -> None:
         torch.set_num_threads(threads)
 
 
-def describe_machine(device: torch.device) -> str:
-    """The machine a run's minutes were measured on, in one line: the CPU model (from /proc/cpuinfo where there
-    is one) and the vector instructions torch uses on it, its cores, torch's threads, and the GPU when the run
-    uses one."""
+def describe_cpu() -> str:
+    """This machine's CPU in one line: its model (from /proc/cpuinfo where there is one), the vector
+    instructions torch uses on it, and its cores."""
     cpu = platform.processor() or platform.machine()
     try:
         names = [line.split(":", 1)[1].strip() for line in Path("/proc/cpuinfo").read_text().splitlines()
@@ -33,8 +32,11 @@ def describe_machine(device: torch.device) -> str:
         cpu = names[0] if names else cpu
     except OSError:
         pass
-    capability, threads = torch.backends.cpu.get_cpu_capability(), torch.get_num_threads()
-    text = f"{cpu} ({capability}), {os.cpu_count()} cores, torch {threads} threads"
-    if device.type == "cuda":
-        text = f"{torch.cuda.get_device_name(device)}, {text}"
-    return text
+    return f"{cpu} ({torch.backends.cpu.get_cpu_capability()}), {os.cpu_count()} cores"
+
+
+def describe_machine(device: torch.device) -> str:
+    """The machine a run's minutes were measured on, in one line: the CPU (`describe_cpu`), torch's threads,
+    and the GPU when the run uses one."""
+    text = f"{describe_cpu()}, torch {torch.get_num_threads()} threads"
+    return f"{torch.cuda.get_device_name(device)}, {text}" if device.type == "cuda" else text

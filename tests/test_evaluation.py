@@ -15,6 +15,7 @@ import pytest
 import torch
 
 from cleannav.checkpoints import CheckpointError
+from cleannav.device import describe_cpu
 from cleannav.evaluation.protocol import averages, evaluate, run_episode
 from cleannav.evaluation.oracle import Planner, plan_tour, tour_length
 from cleannav.evaluation.policies import BlindPolicy, make_policy
@@ -98,6 +99,7 @@ def test_results_schema_and_files(tiny_path, tmp_path):
         assert len(result["runs"]) == 2 and all(RUN_KEYS <= set(run) for run in result["runs"])
         assert {"steps", "bumps", "finished", "sim_seconds"} <= set(result["averages"])
         assert all(Path(run["route_map"]).exists() for run in result["runs"])
+        assert result["machine"] == describe_cpu()   # the machine of the wall times
     assert "| oracle |" in (tmp_path / "table.md").read_text()
     assert (tmp_path / "coverage.png").stat().st_size > 0
     assert results["oracle"]["averages"]["finished"] == 2

@@ -18,6 +18,7 @@ import numpy as np
 import torch
 from tqdm import tqdm
 
+from cleannav.device import describe_cpu
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
 from cleannav.report.charts import line_chart
@@ -260,8 +261,10 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
         done[name].append({**row, "route_map": str(picture)})
         if progress:
             progress(name, k, row)
+    machine = describe_cpu()   # the wall times' machine (evaluation runs on the CPU)
     results = {name: {"policy": spec, "epsilon": epsilon, "reflex": reflex if looks else "-", "contact": contact,
-                      **policies[specs.index(spec)].describe(), "runs": done[name], "averages": averages(done[name])}
+                      **policies[specs.index(spec)].describe(), "machine": machine, "runs": done[name],
+                      "averages": averages(done[name])}
                for name, spec, looks, epsilon, reflex in rows}
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
     atomic_write_bytes(out / "table.md", table(results).encode())

@@ -37,15 +37,17 @@ captions:
     Rows are named by their files: `table1_2` and `cleannav` are the shipped policy files of cleannav_2_base's
     seeds 0 and 2, `ft_s<seed>_end_stuck` cleannav_2's seeds, `cn2_gt_s0` cleannav_2 with ground truth,
     `t1_<N>_s0` Table I's `table1_<N>` (the paper's #N beside it below). Avg. steps and time are over finished
-    runs.
+    runs; the wall time is on the machine each evaluation records (`machine` in table2.json; rows without it:
+    the earlier 2-core CPU, before 2026-12-17).
   ablation: >-
     The FCRNO2 ablation (Section IV-C): the `cpu` FCRN (half-width ResNet-18, 160 x 128) with L = 1, 2, 3, 10
     task-specific blocks, and the two single-task networks, each trained 4 epochs (the paper: 150) at Adam lr
     5e-4 with bf16 autocast on the same 10,000 frames (half from procedural rooms, `collect_dataset.py
     procedural_rooms=0.5`); test split metrics, dirt spot recall at the spot false-positive rate. Minutes: wall
-    time on the 2-core CPU (L1's includes a share lost to tests run beside it).
+    time on the earlier 2-core CPU, before 2026-12-17 (L1's includes a share lost to tests run beside it).
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
+  table1_2: ["${root}/t1_2_s0"]
   table1_3: ["${root}/t1_3_s0"]
   table1_4: ["${root}/t1_4_s0"]
   table1_8: ["${root}/t1_8_s0"]
@@ -64,9 +66,11 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_slide_eps5
   - ${root}/eval_t1_s0
   - ${root}/eval_t1_4_s0
-paper_rows: {t1_3_s0: table1_3, t1_4_s0: table1_4, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
-figures: {}             # reward-curve pictures (file stem: {title, configurations}: Table I's configurations with
+  - ${root}/eval_t1_2_s0
+paper_rows: {t1_2_s0: table1_2, t1_3_s0: table1_3, t1_4_s0: table1_4, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
+figures:                # reward-curve pictures (file stem: {title, configurations}: Table I's configurations with
                         #   reward curves; null: one fig10_rewards of all)
+  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_2]}
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
 hydra:
