@@ -27,7 +27,9 @@ captions:
     curve starts where the stage-1 robot's ended. `_ground_truth`: the simulator's depth and dirt instead of
     FCRNO2. Frames: at the end of each run's last finished episode. Minutes: training wall time on the machine
     named, as the run recorded it (`not recorded`: a run of before 2026-12-17, on the earlier 2-core CPU, whose
-    model was not kept; table1_3's includes about 7 minutes when tests shared the cores).
+    model was not kept; table1_3's includes about 7 minutes when tests shared the cores; table1_2's, run on the
+    AVX2-only EPYC with fp32 perception, was stopped at its episode-200 checkpoint and resumed, and shared the
+    cores with niced unit tests for about 12 of its minutes).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
