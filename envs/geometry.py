@@ -7,9 +7,9 @@ library covers exactly this without a heavy dependency); pybullet still decides 
 from __future__ import annotations
 
 import math
-from collections import deque
 from typing import TYPE_CHECKING, Sequence
 
+import cv2
 import numpy as np
 
 if TYPE_CHECKING:
@@ -49,6 +49,15 @@ def signed_distance(points: np.ndarray, obstacle: "Obstacle") -> np.ndarray:
     return np.where(inside > 0, outside, inside)
 
 
+def _bounds(obstacle: "Obstacle") -> tuple[tuple[float, float], tuple[float, float]]:
+    """((x_min, x_max), (y_min, y_max)) of the footprint."""
+    if hasattr(obstacle, "radius"):
+        return ((obstacle.x - obstacle.radius, obstacle.x + obstacle.radius),
+                (obstacle.y - obstacle.radius, obstacle.y + obstacle.radius))
+    corners = polygon(obstacle)
+    return tuple((float(corners[:, i].min()), float(corners[:, i].max())) for i in range(2))
+
+
 def extent(obstacle: "Obstacle") -> float:
     """The largest |x| or |y| the footprint reaches (for the inside-the-room check)."""
     if hasattr(obstacle, "radius"):
@@ -72,11 +81,34 @@ class FreeSpace:
         self.world = world
         self.resolution = resolution
         self.n = int(math.ceil(world.size / resolution))
-        centers = (np.arange(self.n) + 0.5) * resolution - world.size / 2
-        xs, ys = np.meshgrid(centers, centers, indexing="xy")
+        self.axis = (np.arange(self.n) + 0.5) * resolution - world.size / 2
+        xs, ys = np.meshgrid(self.axis, self.axis, indexing="xy")
         self.centers = np.stack([xs.ravel(), ys.ravel()], axis=1)
-        self.free = (clearance(self.centers, world.obstacles, world.size) >= radius).reshape(self.n, self.n)
+        self.free = self._free(radius)
         self.reachable = self._flood(self.cell(world.start.x, world.start.y))
+
+    def _free(self, radius: float) -> np.ndarray:
+        """`clearance >= radius` on the grid, each obstacle measured only within `radius` of its bounding box.
+
+        A cell farther than `radius` from the box along an axis is farther from the footprint too, so the mask is
+        the same as measuring every cell against every obstacle, several times faster in a cluttered room.
+        """
+        inner = np.abs(self.axis) <= self.world.size / 2 - radius
+        free = inner[:, None] & inner[None, :]
+        for obstacle in self.world.obstacles:
+            (x_low, x_high), (y_low, y_high) = _bounds(obstacle)
+            rows, cols = self._span(y_low - radius, y_high + radius), self._span(x_low - radius, x_high + radius)
+            if rows.start >= rows.stop or cols.start >= cols.stop:
+                continue
+            xs, ys = np.meshgrid(self.axis[cols], self.axis[rows], indexing="xy")
+            points = np.stack([xs.ravel(), ys.ravel()], axis=1)
+            near = (signed_distance(points, obstacle) >= radius).reshape(xs.shape)
+            free[rows, cols] &= near
+        return free
+
+    def _span(self, low: float, high: float) -> slice:
+        """The grid indices whose centres lie in [low, high]."""
+        return slice(int(np.searchsorted(self.axis, low, "left")), int(np.searchsorted(self.axis, high, "right")))
 
     def cell(self, x: float, y: float) -> tuple[int, int]:
         """(row, column) of the grid cell holding a point; rows run along y."""
@@ -85,18 +117,11 @@ class FreeSpace:
         return row, col
 
     def _flood(self, seed: tuple[int, int]) -> np.ndarray:
-        reached = np.zeros_like(self.free)
+        """The free cells 4-connected to `seed` (OpenCV's connected components)."""
         if not self.free[seed]:
-            return reached
-        reached[seed] = True
-        queue = deque([seed])
-        while queue:
-            r, c = queue.popleft()
-            for nr, nc in ((r + 1, c), (r - 1, c), (r, c + 1), (r, c - 1)):
-                if 0 <= nr < self.n and 0 <= nc < self.n and self.free[nr, nc] and not reached[nr, nc]:
-                    reached[nr, nc] = True
-                    queue.append((nr, nc))
-        return reached
+            return np.zeros_like(self.free)
+        _, labels = cv2.connectedComponents(self.free.astype(np.uint8), connectivity=4)
+        return labels == labels[seed]
 
     def can_reach(self, x: float, y: float) -> bool:
         """Whether the robot's centre can be brought to this point from the start."""
@@ -109,5 +134,6 @@ class FreeSpace:
 
     def can_visit(self, x: float, y: float, radius: float) -> bool:
         """Whether some reachable centre lies within `radius` of the point (a dirt visit)."""
-        near = np.hypot(self.centers[:, 0] - x, self.centers[:, 1] - y) < radius
-        return bool(self.reachable.ravel()[near].any())
+        rows, cols = self._span(y - radius, y + radius), self._span(x - radius, x + radius)
+        xs, ys = np.meshgrid(self.axis[cols], self.axis[rows], indexing="xy")
+        return bool(self.reachable[rows, cols][np.hypot(xs - x, ys - y) < radius].any())

@@ -229,12 +229,15 @@ def _check_placement(world: World, check: "_Checker") -> None:
         check.fail("start", f"the robot (radius {ROBOT_RADIUS} m) at ({x0}, {y0}) would be inside an obstacle "
                             f"or touch it")
     seen: dict[tuple[int, int], int] = {}
+    spots = np.asarray(world.dirt, dtype=np.float64).reshape(-1, 2)
+    inside = np.zeros((len(world.obstacles), len(spots)), dtype=bool)
+    for j, o in enumerate(world.obstacles):
+        inside[j] = geometry.signed_distance(spots, o) <= 0
     for i, (x, y) in enumerate(world.dirt):
         if abs(x) >= half or abs(y) >= half:
             check.fail(f"dirt[{i}]", f"({x}, {y}) is outside the room (half size {half})")
-        inside = [j for j, o in enumerate(world.obstacles) if geometry.signed_distance(np.array([[x, y]]), o)[0] <= 0]
-        if inside:
-            check.fail(f"dirt[{i}]", f"({x}, {y}) is inside obstacles[{inside[0]}]")
+        if inside[:, i].any():
+            check.fail(f"dirt[{i}]", f"({x}, {y}) is inside obstacles[{int(np.argmax(inside[:, i]))}]")
         tile = world.tile_index(x, y)
         if tile in seen:
             check.fail(f"dirt[{i}]", f"({x}, {y}) is on the same tile as dirt[{seen[tile]}]")

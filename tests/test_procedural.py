@@ -15,7 +15,7 @@ import pytest
 from cleannav.evaluation.protocol import StuckRule, evaluate
 from cleannav.evaluation.suite import UnseenSuite, suite_worlds, summarize
 from envs import CleaningEnv, LayoutSchedule, load_world
-from envs.geometry import FreeSpace
+from envs.geometry import FreeSpace, clearance
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import PASSAGE, RoomSpec, generate_room
 from envs.world import FLOOR_COLOR, ROBOT_RADIUS, VISIT_RADIUS, Box, Cylinder, Prism, parse_world, save_world, \
@@ -38,6 +38,26 @@ def test_every_room_of_200_seeds_is_valid_by_search():
         assert all(robot.can_visit(x, y, VISIT_RADIUS) for x, y in room.dirt_centers), seed
         parse_world(world_to_dict(room), source=f"room {seed}")   # the world file's own checks
     assert shapes == {Box, Cylinder, Prism}
+
+
+@pytest.mark.parametrize("seed", [3, 11])
+def test_free_space_is_the_clearance_of_every_cell_and_its_flood_is_closed(seed):
+    """The free mask, measured near each obstacle's box only, is the clearance test of every cell against every
+    obstacle; the reachable cells hold the start, are free, and every free 4-neighbour of one is reachable too;
+    `can_visit` is the brute-force test over every cell."""
+    room = generate_room(seed)
+    for radius in (PASSAGE / 2, ROBOT_RADIUS):
+        space = FreeSpace(room, radius)
+        assert (space.free.ravel() == (clearance(space.centers, room.obstacles, room.size) >= radius)).all()
+        reached = space.reachable
+        assert reached[space.cell(room.start.x, room.start.y)] and not (reached & ~space.free).any()
+        for axis in (0, 1):
+            for shift in (1, -1):
+                neighbour = np.roll(reached, shift, axis)   # the wrapped-around edge row is outside the walls: never free
+                assert not (neighbour & space.free & ~reached).any()
+        for x, y in room.dirt_centers:
+            near = np.hypot(space.centers[:, 0] - x, space.centers[:, 1] - y) < VISIT_RADIUS
+            assert space.can_visit(x, y, VISIT_RADIUS) == bool(reached.ravel()[near].any())
 
 
 def test_one_room_per_seed_and_rooms_differ():
