@@ -302,14 +302,14 @@ def test_bump_continue_and_random_starts_train(tiny_path, tmp_path):
 
 def test_the_stuck_rule_ends_training_episodes(tiny_path, tmp_path):
     """The untrained greedy network (no exploration) presses or circles: with `bump=continue` its episodes run
-    to the 200-step cap, and `stuck.steps=20` ends each of them early."""
+    to the 100-step cap, and `stuck.steps=20` ends each of them early."""
     common = ("perception=ground_truth", f"world={tiny_path}", "bump=continue", "logger.backend=none",
-              "replay.storage=memory", "episodes=2", "random_episodes=0", "eval.every=0", "max_episode_steps=200",
+              "replay.storage=memory", "episodes=2", "random_episodes=0", "eval.every=0", "max_episode_steps=100",
               "optim.batch_size=4", "exploration.eps_init=0", "exploration.eps_end=0", "stuck.distance=1.0")
     free = train_d3qn(config(*common, f"out={tmp_path / 'free'}"))
-    assert [h["length"] for h in free["history"]] == [200, 200]
+    assert [h["length"] for h in free["history"]] == [100, 100]
     stuck = train_d3qn(config(*common, f"out={tmp_path / 'stuck'}", "stuck.steps=20"))
-    assert all(h["length"] < 200 for h in stuck["history"])
+    assert all(h["length"] < 100 for h in stuck["history"])
 
 
 def test_a_robot_with_a_bumper_trains_and_resumes(tiny_path, tmp_path):
