@@ -30,6 +30,12 @@ from envs.robot import DT
 from envs.stuck import StuckRule, StuckWatch
 
 
+def run_caption(run: dict) -> str:
+    """How a run went, for its route map: "stuck, 1,377 steps, 1 bump"."""
+    bumps = run["bumps"]
+    return f"{run['outcome']}, {run['steps']:,} steps, {bumps} bump{'s' * (bumps != 1)}"
+
+
 def file_stem(name: str) -> str:
     """A row's name as part of a file name: no spaces (`x reflex=walk` -> `x_reflex=walk`), so a link to it works."""
     return name.replace(" ", "_")
@@ -257,7 +263,7 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
             recorder(name, row.pop("recording"))
         picture = out / "routes" / f"{file_stem(name)}_run{k + 1}.png"
         save_route_map(picture, world, row.pop("route"), row.pop("bump_xy"),
-                       title=f"{name} run {k + 1}: {row['outcome']}, {row['steps']} steps, {row['bumps']} bumps")
+                       title=f"{name} run {k + 1}: {run_caption(row)}")
         done[name].append({**row, "route_map": str(picture)})
         if progress:
             progress(name, k, row)

@@ -19,7 +19,7 @@ from pathlib import Path
 import cv2
 import numpy as np
 
-from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, file_stem
+from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, file_stem, run_caption
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from envs import World, load_world
 from envs.layouts import TRAINING_ROOM_SEEDS
@@ -93,8 +93,7 @@ def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, 
 
 def _run_label(run: dict) -> str:
     """How a room's first run went, under its tile: "run 1: stuck, 377 steps, 1 bump"."""
-    bumps = run["bumps"]
-    return f"run 1: {run['outcome']}, {run['steps']:,} steps, {bumps} bump{'s' * (bumps != 1)}"
+    return f"run 1: {run_caption(run)}"
 
 
 SETTINGS = "suite_settings.json"
