@@ -177,8 +177,9 @@ def table1_markdown(rows: dict[str, dict], caption: str) -> str:
 
 def reward_figure(runs: dict[str, list[dict]], window: int, title: str) -> np.ndarray:
     """The reward curves of these configurations (`seeds_chart`: the mean over seeds, a +- std band)."""
+    seeds = " over seeds (band: +- std)" if any(len(group) > 1 for group in runs.values()) else ", one seed each"
     return seeds_chart({name: [r["rewards"] for r in group] for name, group in runs.items()}, window,
-                       f"training reward, {title}: mean of {window} episodes over seeds (band: +- std)")
+                       f"training reward, {title}: mean of {window} episodes{seeds}")
 
 
 def pick_figures(figures: dict[str, dict] | None, configurations: list[str]) -> dict[str, dict]:
