@@ -22,8 +22,10 @@ reproduce: $(STAMP)
 results: $(STAMP)
 	$(PY) recipes/report_results.py
 
+# The suite on one process a core, up to 4 (pytest-xdist, a test file each at a time), each at 1 torch
+# thread: two processes at torch's default threads would slow each other's training steps several times over.
 test: $(STAMP)
-	$(PY) -m pytest -q tests
+	OMP_NUM_THREADS=1 $(PY) -m pytest -q -n auto --maxprocesses 4 --dist loadfile tests
 
 bench: $(STAMP)
 	$(PY) bench/env_speed.py
