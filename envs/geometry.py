@@ -60,9 +60,7 @@ def _bounds(obstacle: "Obstacle") -> tuple[tuple[float, float], tuple[float, flo
 
 def extent(obstacle: "Obstacle") -> float:
     """The largest |x| or |y| the footprint reaches (for the inside-the-room check)."""
-    if hasattr(obstacle, "radius"):
-        return max(abs(obstacle.x), abs(obstacle.y)) + obstacle.radius
-    return float(np.abs(polygon(obstacle)).max())
+    return max(abs(v) for span in _bounds(obstacle) for v in span)
 
 
 def clearance(points: np.ndarray, obstacles: Sequence["Obstacle"], size: float) -> np.ndarray:
