@@ -10,7 +10,7 @@ from omegaconf import DictConfig
 
 from cleannav.configs import check_config
 from cleannav.evaluation.config import SOURCE
-from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, log_results, run_pool
+from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, log_results, run_caption, run_pool
 from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, suite_worlds, summary_table
 from cleannav.report.tables import table
 from cleannav.loggers import make_logger
@@ -25,8 +25,7 @@ def main(cfg: DictConfig) -> None:
     out = Path(cfg.out)
 
     def progress(name: str, k: int, row: dict) -> None:
-        print(f"{name} run {k + 1}: {row['outcome']}, {row['steps']} steps, {row['bumps']} bumps "
-              f"({row['contact_steps']} contact steps), "
+        print(f"{name} run {k + 1}: {run_caption(row)} ({row['contact_steps']} contact steps), "
               f"dirt {row['dirt_visited']}/{row['dirt_total']}, {row['wall_seconds']:.1f} s", flush=True)
 
     stuck = StuckRule(cfg.stuck_steps, cfg.stuck_distance)
