@@ -95,18 +95,19 @@ class FreeSpace:
         free = inner[:, None] & inner[None, :]
         for obstacle in self.world.obstacles:
             (x_low, x_high), (y_low, y_high) = _bounds(obstacle)
-            rows, cols = self._span(y_low - radius, y_high + radius), self._span(x_low - radius, x_high + radius)
-            if rows.start >= rows.stop or cols.start >= cols.stop:
-                continue
-            xs, ys = np.meshgrid(self.axis[cols], self.axis[rows], indexing="xy")
+            rows, cols, xs, ys = self._window(x_low - radius, x_high + radius, y_low - radius, y_high + radius)
             points = np.stack([xs.ravel(), ys.ravel()], axis=1)
-            near = (signed_distance(points, obstacle) >= radius).reshape(xs.shape)
-            free[rows, cols] &= near
+            free[rows, cols] &= (signed_distance(points, obstacle) >= radius).reshape(xs.shape)
         return free
 
-    def _span(self, low: float, high: float) -> slice:
-        """The grid indices whose centres lie in [low, high]."""
-        return slice(int(np.searchsorted(self.axis, low, "left")), int(np.searchsorted(self.axis, high, "right")))
+    def _window(self, x_low: float, x_high: float, y_low: float, y_high: float
+                ) -> tuple[slice, slice, np.ndarray, np.ndarray]:
+        """The grid's rows and columns whose centres lie in the rectangle, and those centres' x and y."""
+        def span(low: float, high: float) -> slice:
+            return slice(int(np.searchsorted(self.axis, low, "left")), int(np.searchsorted(self.axis, high, "right")))
+        rows, cols = span(y_low, y_high), span(x_low, x_high)
+        xs, ys = np.meshgrid(self.axis[cols], self.axis[rows], indexing="xy")
+        return rows, cols, xs, ys
 
     def cell(self, x: float, y: float) -> tuple[int, int]:
         """(row, column) of the grid cell holding a point; rows run along y."""
@@ -132,6 +133,5 @@ class FreeSpace:
 
     def can_visit(self, x: float, y: float, radius: float) -> bool:
         """Whether some reachable centre lies within `radius` of the point (a dirt visit)."""
-        rows, cols = self._span(y - radius, y + radius), self._span(x - radius, x + radius)
-        xs, ys = np.meshgrid(self.axis[cols], self.axis[rows], indexing="xy")
+        rows, cols, xs, ys = self._window(x - radius, x + radius, y - radius, y + radius)
         return bool(self.reachable[rows, cols][np.hypot(xs - x, ys - y) < radius].any())
