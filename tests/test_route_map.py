@@ -4,7 +4,8 @@ import numpy as np
 import torch
 
 from cleannav.files import read_png
-from cleannav.report.route_map import BUMP, DIRT, OBSTACLE, ROUTE, START, route_from_rollout, save_route_map
+from cleannav.report.route_map import (BUMP, DIRT, OBSTACLE, ROUTE, START, route_from_rollout, route_grid,
+                                       save_route_map)
 from envs import CleaningEnv, load_world
 
 
@@ -24,3 +25,15 @@ def test_route_map_from_an_eval_rollout(tiny_path, tmp_path):
     for colour in (ROUTE, BUMP, START, DIRT, OBSTACLE):
         assert has_colour(image, colour), colour
     assert not list(path.parent.glob(".*.tmp"))
+
+
+def test_route_grid_shows_each_map_under_its_labels_without_the_maps_own_title(tiny_path, tmp_path):
+    world = load_world(tiny_path)
+    poses = np.array([[0.0, 0.0, 0.0], [0.5, 0.0, 0.0]])
+    titled = save_route_map(tmp_path / "a.png", world, poses, np.zeros((0, 2)), title="tiny run 1: stuck, 2 steps")
+    plain = save_route_map(tmp_path / "b.png", world, poses, np.zeros((0, 2)))
+    tile = read_png(plain).shape[0]
+    grid = route_grid([str(titled), str(plain)], [("tiny", "run 1"), ("tiny", "run 1")], tile=tile)
+    assert grid.shape == (tile + 40, 2 * tile, 3)
+    np.testing.assert_array_equal(grid[40:, :tile], grid[40:, tile:])   # the title gone, the map the same
+    assert (grid[:40] < 128).any()                                     # the labels drawn above

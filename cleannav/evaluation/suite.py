@@ -16,11 +16,11 @@ from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
 
-import cv2
 import numpy as np
 
 from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, file_stem, run_caption
-from cleannav.files import atomic_write_bytes, read_png, save_png
+from cleannav.files import atomic_write_bytes, save_png
+from cleannav.report.route_map import route_grid
 from envs import World, load_world
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import generate_room
@@ -167,21 +167,3 @@ def summary_table(summary: dict) -> str:
         ratio = f"{s['median_steps_over_oracle']:.2f}" if s["median_steps_over_oracle"] is not None else "did not finish"
         lines.append(f"| {policy} | {s['finished_fraction']:.0%} of {s['runs']} | {ratio} | {s['median_bumps']:g} |")
     return "\n".join(lines) + "\n"
-
-
-def route_grid(pictures: list[str], labels: list[tuple[str, str]], tile: int = 260, columns: int = 6) -> np.ndarray:
-    """Route maps side by side, `columns` a row, each `tile` pixels square under its two label lines (the
-    room, then how the run went, each shrunk to the tile's width), on white."""
-    band = 40
-    rows = math.ceil(len(pictures) / columns)
-    grid = np.full((rows * (tile + band), min(columns, len(pictures)) * tile, 3), 255, np.uint8)
-    for k, (picture, (room, run)) in enumerate(zip(pictures, labels)):
-        r, c = divmod(k, columns)
-        top, left = r * (tile + band), c * tile
-        for text, y, size, colour in ((room, 17, 0.55, (0, 0, 0)), (run, 35, 0.45, (60, 60, 60))):
-            width = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, size, 1)[0][0]
-            size *= min(1.0, (tile - 24) / width)
-            cv2.putText(grid, text, (left + 6, top + y), cv2.FONT_HERSHEY_SIMPLEX, size, colour, 1, cv2.LINE_AA)
-        grid[top + band:top + band + tile, left:left + tile] = cv2.resize(read_png(picture), (tile, tile),
-                                                                          interpolation=cv2.INTER_AREA)
-    return grid

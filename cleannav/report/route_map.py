@@ -3,13 +3,14 @@ dirt brown (filled when still dirty, a ring once visited), obstacles grey."""
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import cv2
 import numpy as np
 from tensordict import TensorDictBase
 
-from cleannav.files import save_png
+from cleannav.files import read_png, save_png
 from envs.geometry import polygon
 from envs.world import VISIT_RADIUS, Cylinder, World
 
@@ -66,3 +67,24 @@ def save_route_map(path: str | Path, world: World, poses: np.ndarray, bumps: np.
                    title: str | None = None) -> Path:
     """Draw the picture and write it as a PNG, atomically."""
     return save_png(path, draw_route_map(world, poses, bumps, title=title))
+
+
+def route_grid(pictures: list[str], labels: list[tuple[str, str]], tile: int = 260, columns: int = 6) -> np.ndarray:
+    """Route maps side by side, `columns` a row, each `tile` pixels square under its two label lines (the
+    room, then how the run went, each shrunk to the tile's width), on white; each map's own title band is
+    blanked, the labels saying the same."""
+    band = 40
+    rows = math.ceil(len(pictures) / columns)
+    grid = np.full((rows * (tile + band), min(columns, len(pictures)) * tile, 3), 255, np.uint8)
+    for k, (picture, (room, run)) in enumerate(zip(pictures, labels)):
+        r, c = divmod(k, columns)
+        top, left = r * (tile + band), c * tile
+        for text, y, size, colour in ((room, 17, 0.55, (0, 0, 0)), (run, 35, 0.45, (60, 60, 60))):
+            width = cv2.getTextSize(text, cv2.FONT_HERSHEY_SIMPLEX, size, 1)[0][0]
+            size *= min(1.0, (tile - 24) / width)
+            cv2.putText(grid, text, (left + 6, top + y), cv2.FONT_HERSHEY_SIMPLEX, size, colour, 1, cv2.LINE_AA)
+        image = read_png(picture)
+        image[:MARGIN - 2] = 255   # above the wall line (3 px wide on row MARGIN)
+        grid[top + band:top + band + tile, left:left + tile] = cv2.resize(image, (tile, tile),
+                                                                          interpolation=cv2.INTER_AREA)
+    return grid
