@@ -30,7 +30,9 @@ captions:
     model was not kept; table1_3's includes about 7 minutes when tests shared the cores; table1_2's, run on the
     AVX2-only EPYC with fp32 perception, was stopped at its episode-200 checkpoint and resumed, and shared the
     cores with niced unit tests for about 12 of its minutes; table1_5's, on the same machine, with niced unit
-    tests and profiles for about 35 of its minutes, some 3 CPU minutes in all).
+    tests and profiles for about 35 of its minutes, some 3 CPU minutes in all; table1_6's, on the same machine,
+    was stopped by hand at its episode-75 and -350 checkpoints and resumed in a later session, and shared the
+    cores with niced unit tests for about 10 of its minutes).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
@@ -54,6 +56,7 @@ training:               # Table I and Fig. 10: configuration -> its training run
   table1_3: ["${root}/t1_3_s0"]
   table1_4: ["${root}/t1_4_s0"]
   table1_5: ["${root}/t1_5_s0"]
+  table1_6: ["${root}/t1_6_s0"]
   table1_8: ["${root}/t1_8_s0"]
   cleannav_2_base: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", pretrained/cleannav.pt]
   cleannav_2: ["${root}/ft_s0_end_stuck", "${root}/ft_s1_end_stuck", "${root}/ft_s2_end_stuck"]
@@ -72,10 +75,12 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_t1_4_s0
   - ${root}/eval_t1_2_s0
   - ${root}/eval_t1_5_s0
-paper_rows: {t1_2_s0: table1_2, t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: table1_5, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
+  - ${root}/eval_t1_6_s0
+paper_rows: {t1_2_s0: table1_2, t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: table1_5, t1_6_s0: table1_6,
+            t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
 figures:                # reward-curve pictures (file stem: {title, configurations}: Table I's configurations with
                         #   reward curves; null: one fig10_rewards of all)
-  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_2, table1_5]}
+  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_2, table1_5, table1_6]}
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
 hydra:
