@@ -85,11 +85,13 @@ def test_table2_names_a_row_by_its_contact_model_so_one_robot_under_both_is_two_
 
 
 def test_the_paper_row_beside_ours_by_name_or_by_paper_rows(tmp_path):
-    rows, _ = read_evaluations([str(_evaluation(tmp_path / "e", ["table1_8", "t1_3_s0", "t1_4_s0"]))], tmp_path)
-    lines = paper_table(rows, {"t1_3_s0": "table1_3"}).splitlines()
+    rows, _ = read_evaluations([str(_evaluation(tmp_path / "e", ["table1_8", "t1_3_s0", "t1_4_s0", "t1_6_s0"]))],
+                               tmp_path)
+    lines = paper_table(rows, {"t1_3_s0": "table1_3", "t1_6_s0": "table1_6"}).splitlines()
     assert "| table1_8 | 12085 | 160 | 29m 31s | 1/1 | 500 | 2 |" in lines
     assert "| t1_3_s0 | 15245 | 293 | 49m 26s | 1/1 | 500 | 2 |" in lines
     assert "| t1_4_s0 | - | - | - | 1/1 | 500 | 2 |" in lines
+    assert "| t1_6_s0 | did not finish (circled for hours, Section IV-G) | - | - | 1/1 | 500 | 2 |" in lines
 
 
 def _ablation(folder: Path) -> Path:

@@ -5,10 +5,11 @@ from __future__ import annotations
 
 PAPER_TABLE_II = {
     "random": (8410, 211, "28m 35s"), "table1_2": (9891, 190, "29m 24s"), "table1_3": (15245, 293, "49m 26s"),
-    "table1_4": (32533, 615, "1h 42m 52s"), "table1_5": (14685, 461, "44m 37s"), "table1_6": (None, None, None),
+    "table1_4": (32533, 615, "1h 42m 52s"), "table1_5": (14685, 461, "44m 37s"),
+    "table1_6": ("did not finish (circled for hours, Section IV-G)", None, None),
     "table1_7": (66768, 455, "3h 01m 15s"), "table1_8": (12085, 160, "29m 31s"),
 }
-"""The paper's Table II (avg. steps, bumps, test time; #6 never finished)."""
+"""The paper's Table II (avg. steps, bumps, test time; #6 never finished, its bumps and time omitted)."""
 
 
 BUMP_DEFINITION = ("Bumps: ours are bump events, the first step of each contact with a wall or an obstacle (a "
