@@ -1,5 +1,5 @@
 """Top-down pictures of an episode (paper Figures 11 and 12): route red, bumps blue, start orange,
-dirt brown (filled when still dirty, a ring once visited), obstacles grey."""
+dirt brown (filled when still dirty, a ring once visited), obstacles grey; and a grid of them, one a room."""
 
 from __future__ import annotations
 
