@@ -32,7 +32,7 @@ captions:
     cores with niced unit tests for about 12 of its minutes; table1_5's, on the same machine, with niced unit
     tests and profiles for about 35 of its minutes, some 3 CPU minutes in all; table1_6's, on the same machine,
     was stopped by hand at its episode-75 and -350 checkpoints and resumed in a later session, and shared the
-    cores with niced unit tests for about 10 of its minutes).
+    cores with niced unit tests and a niced diagnostic script for about 25 of its last 66.6 minutes).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
