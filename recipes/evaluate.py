@@ -29,7 +29,7 @@ def main(cfg: DictConfig) -> None:
               f"dirt {row['dirt_visited']}/{row['dirt_total']}, {row['wall_seconds']:.1f} s", flush=True)
 
     stuck = StuckRule(cfg.stuck_steps, cfg.stuck_distance)
-    variants = Variants(tuple(cfg.epsilons), tuple(cfg.reflexes))
+    variants = Variants(tuple(cfg.epsilons), tuple(cfg.reflexes), tuple(cfg.perceptions))
     if cfg.suite:
         worlds = suite_worlds(cfg.suite, UnseenSuite(**cfg.unseen))
         with run_pool(cfg.workers) as pool:

@@ -248,6 +248,33 @@ def test_the_turn_reflex_frees_a_network_that_presses_on(tiny_path, tmp_path):
     assert [r["reflex"] for r in results.values()] == ["none", "turn"]
 
 
+def test_a_trained_robot_runs_with_ground_truth_in_place_of_its_fcrno2(trained_run, tmp_path):
+    """`perceptions=[own, ground_truth]`: a row each; the second hands the simulator's depth and dirt to the same
+    Q-network, its stacks those a ground-truth robot's chain makes; a camera of another size is a clear error."""
+    from torchrl.envs import TransformedEnv
+    from cleannav.evaluation.protocol import Variants
+    from cleannav.perception import FCRNO2Perception, perception_transforms
+    world, spec = load_world(trained_run / "tiny.yaml"), str(trained_run / "d3qn" / "checkpoint.pt")
+    with pytest.raises(ValueError, match="perceptions: unknown perception 'lidar'"):
+        Variants(perceptions=("lidar",))
+    results = evaluate(world, [spec], 1, tmp_path / "eval", max_steps=5,
+                       variants=Variants(perceptions=("own", "ground_truth")))
+    assert list(results) == ["d3qn", "d3qn perception=ground_truth"]
+    assert [r["perception"] for r in results.values()] == ["own", "ground_truth"]
+    policy = make_policy(spec)
+    env = policy.make_env(world, 5, perception="ground_truth")
+    assert not any(isinstance(t, FCRNO2Perception) for t in env.transform)
+    truth = TransformedEnv(CleaningEnv(world, mode="eval", depth_gt=True, dirt_gt=True),
+                           perception_transforms("ground_truth"))
+    seen, expected = env.reset(), truth.reset()
+    for key in ("depth_stack", "dirt_stack"):
+        assert torch.equal(seen[key], expected[key]), key
+    policy.cfg.image.width, policy.cfg.image.height = 96, 64
+    with pytest.raises(ValueError, match=r"perceptions: ground_truth hands on 96 x 64 images \(the camera's\), but "
+                                         r".*checkpoint\.pt's Q-network reads 160 x 128 \(fcrno2's\)"):
+        policy.make_env(world, 5, perception="ground_truth")
+
+
 def test_the_wander_reflex_walks_straight_after_its_patience_and_stops_on_dirt():
     from tensordict import TensorDict
     from cleannav.evaluation.policies import Wander

@@ -8,7 +8,7 @@ from typing import Any, Optional
 from omegaconf import MISSING
 
 from cleannav.configs import COUNT, LoggerConfig, one_of, ranged, register
-from cleannav.evaluation.policies import REFLEXES
+from cleannav.evaluation.policies import PERCEPTION_VARIANTS, REFLEXES
 from envs.cleaning_env import CONTACT_MODELS
 
 SOURCE = "recipes/config/evaluate.yaml (with its overrides)"
@@ -51,6 +51,7 @@ class EvaluateConfig(ProtocolConfig):
     policies: Any = MISSING
     epsilons: list[float] = ranged(0, 1)
     reflexes: list[str] = one_of(*REFLEXES)
+    perceptions: list[str] = one_of(*PERCEPTION_VARIANTS)
     progress_bars: bool = MISSING
     workers: int = ranged(**COUNT)
     out: str = MISSING

@@ -9,7 +9,7 @@ from pathlib import Path
 
 import numpy as np
 import torch
-from omegaconf import OmegaConf
+from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
@@ -17,10 +17,14 @@ from cleannav.checkpoints import CheckpointError
 from cleannav.d3qn.factories import make_env, make_model
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.evaluation.oracle import Planner, plan_tour
+from cleannav.perception import perception_size
 from envs import VISIT_RADIUS, CleaningEnv, World
 from envs.robot import ACTIONS, DT, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, TURNS, apply_action, integrate
 
 TURN_RATE = {a: ACTIONS[a] for a in TURNS}
+PERCEPTION_VARIANTS = ("own", "ground_truth")
+"""What a trained robot may see in an evaluation: its own perception (what it was trained with), or the
+simulator's depth and dirt (a privileged upper bound on what better perception could give it)."""
 
 
 def _same(a: float, b: float) -> bool:
@@ -33,7 +37,7 @@ class BlindPolicy:
 
     looks = False
 
-    def make_env(self, world: World, max_steps: int, contact: str = "stop") -> EnvBase:
+    def make_env(self, world: World, max_steps: int, contact: str = "stop", perception: str = "own") -> EnvBase:
         return CleaningEnv(world, mode="eval", rgb=False, max_steps=max_steps, contact=contact)
 
     def describe(self) -> dict:
@@ -234,8 +238,11 @@ class CheckpointPolicy:
         self.fcrno2, self.training = robot.fcrno2, robot.training
         self.path, self.actor, self.reflexes = Path(path), None, []  # `reset` builds the reflexes of a run
 
-    def make_env(self, world: World, max_steps: int, contact: str = "stop") -> EnvBase:
-        env = make_env(self.cfg, self.fcrno2, mode="eval", world=world, max_steps=max_steps, contact=contact)
+    def make_env(self, world: World, max_steps: int, contact: str = "stop", perception: str = "own") -> EnvBase:
+        """Its env and perception chain; `perception="ground_truth"` swaps the simulator's depth and dirt in for
+        the perception it was trained with (`PERCEPTION_VARIANTS`), at the size its Q-network reads."""
+        env = make_env(self._config(perception), self.fcrno2, mode="eval", world=world, max_steps=max_steps,
+                       contact=contact)
         if self.actor is None:
             self.actor = make_model(self.cfg, env)
             self.actor(env.reset())
@@ -244,6 +251,20 @@ class CheckpointPolicy:
             except RuntimeError as err:
                 raise CheckpointError(f"{self.path}: field 'actor' does not fit its config ({err})") from err
         return env
+
+    def _config(self, perception: str) -> DictConfig:
+        if perception not in PERCEPTION_VARIANTS:
+            raise ValueError(f"perceptions: unknown perception {perception!r} (known: {', '.join(PERCEPTION_VARIANTS)})")
+        if perception in ("own", self.cfg.perception.name):
+            return self.cfg
+        camera = (self.cfg.image.height, self.cfg.image.width)
+        own, new = (perception_size(p, self.fcrno2, camera) for p in (self.cfg.perception.name, perception))
+        if own != new:
+            raise ValueError(f"perceptions: {perception} hands on {new[1]} x {new[0]} images (the camera's), but "
+                             f"{self.path}'s Q-network reads {own[1]} x {own[0]} ({self.cfg.perception.name}'s)")
+        cfg = self.cfg.copy()
+        cfg.perception.name = perception
+        return cfg
 
     def describe(self) -> dict:
         """Table II's layout and k_a columns, from the config it was trained with."""

@@ -4,6 +4,7 @@ seeded start orientation each, until all dirt is visited or the step cap ("did n
 from __future__ import annotations
 
 import contextlib
+import itertools
 import json
 import multiprocessing
 import os
@@ -22,7 +23,7 @@ from cleannav.device import describe_cpu
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
 from cleannav.report.charts import line_chart
-from cleannav.evaluation.policies import REFLEXES, make_policy
+from cleannav.evaluation.policies import PERCEPTION_VARIANTS, REFLEXES, make_policy
 from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
 from envs import World
@@ -52,18 +53,22 @@ OUTCOMES = ("finished", "stuck", "did not finish")
 @dataclass(frozen=True)
 class Variants:
     """How each trained robot runs, every combination side by side as its own row: exploration rates
-    (`epsilons`; 0 greedy, the DQN convention 0.05) and scripted reflexes (`reflexes`: none, turn or walk;
-    `cleannav.evaluation.policies.REFLEXES`)."""
+    (`epsilons`; 0 greedy, the DQN convention 0.05), scripted reflexes (`reflexes`: none, turn or walk;
+    `cleannav.evaluation.policies.REFLEXES`) and what it sees (`perceptions`: own or ground_truth;
+    `PERCEPTION_VARIANTS`)."""
 
     epsilons: tuple[float, ...] = (0.0,)
     reflexes: tuple[str, ...] = ("none",)
+    perceptions: tuple[str, ...] = ("own",)
 
     def __post_init__(self) -> None:
-        if not self.reflexes:
-            raise ValueError(f"reflexes: expected at least one of {', '.join(REFLEXES)}")
-        unknown = [r for r in self.reflexes if r not in REFLEXES]
-        if unknown:
-            raise ValueError(f"reflexes: unknown reflex {unknown[0]!r} (known: {', '.join(REFLEXES)})")
+        for field, noun, known in (("reflexes", "reflex", REFLEXES), ("perceptions", "perception", PERCEPTION_VARIANTS)):
+            values = getattr(self, field)
+            if not values:
+                raise ValueError(f"{field}: expected at least one of {', '.join(known)}")
+            unknown = [v for v in values if v not in known]
+            if unknown:
+                raise ValueError(f"{field}: unknown {noun} {unknown[0]!r} (known: {', '.join(known)})")
 
 
 RECORDED = ("pose", "bumps", ("next", "pose"), ("next", "bumps"), ("next", "pixels"), ("next", "depth"),
@@ -154,8 +159,8 @@ def prepare_out(out: Path) -> None:
 
 @dataclass(frozen=True)
 class Job:
-    """One run of the protocol: a policy (its spec, exploration rate and reflex) in a world from seed `seed`,
-    keeping the first `record` steps' pictures when `record` > 0."""
+    """One run of the protocol: a policy (its spec, exploration rate, reflex and perception) in a world from seed
+    `seed`, keeping the first `record` steps' pictures when `record` > 0."""
 
     spec: str
     world: World
@@ -166,6 +171,7 @@ class Job:
     reflex: str = "none"
     record: int = 0
     contact: str = "stop"
+    perception: str = "own"
 
 
 class Runner:
@@ -179,11 +185,11 @@ class Runner:
         if policy is None:
             policy = self.policies[job.spec] = make_policy(job.spec)
         key, env = self.envs.get(job.spec, (None, None))
-        if key != (job.world, job.max_steps, job.contact):
+        if key != (job.world, job.max_steps, job.contact, job.perception):
             if env is not None:
                 env.close()
-            env = policy.make_env(job.world, job.max_steps, job.contact)
-            self.envs[job.spec] = ((job.world, job.max_steps, job.contact), env)
+            env = policy.make_env(job.world, job.max_steps, job.contact, job.perception)
+            self.envs[job.spec] = ((job.world, job.max_steps, job.contact, job.perception), env)
         if policy.looks:
             policy.epsilon, policy.reflex = job.epsilon, job.reflex
         env.set_seed(job.seed)
@@ -253,8 +259,8 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
     prepare_out(out)
     rows = list(_variants(names or row_names(specs), specs, policies, variants))
     jobs = [(name, k, Job(spec, world, max_steps, seed + k, stuck, epsilon, reflex,
-                          recorder.steps if recorder is not None and looks and k == 0 else 0, contact))
-            for name, spec, looks, epsilon, reflex in rows for k in range(runs)]
+                          recorder.steps if recorder is not None and looks and k == 0 else 0, contact, perception))
+            for name, spec, looks, epsilon, reflex, perception in rows for k in range(runs)]
     done: dict[str, list[dict]] = {name: [] for name, *_ in rows}
     ran = _run_jobs([job for *_, job in jobs], dict(zip(specs, policies)), pool, bars,
                     [f"{name} run {k + 1}" for name, k, _ in jobs])
@@ -269,9 +275,9 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
             progress(name, k, row)
     machine = describe_cpu()   # the wall times' machine (evaluation runs on the CPU)
     results = {name: {"policy": spec, "epsilon": epsilon, "reflex": reflex if looks else "-", "contact": contact,
-                      **policies[specs.index(spec)].describe(), "machine": machine, "runs": done[name],
-                      "averages": averages(done[name])}
-               for name, spec, looks, epsilon, reflex in rows}
+                      "perception": perception if looks else "-", **policies[specs.index(spec)].describe(),
+                      "machine": machine, "runs": done[name], "averages": averages(done[name])}
+               for name, spec, looks, epsilon, reflex, perception in rows}
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
     atomic_write_bytes(out / "table.md", table(results).encode())
     save_png(out / "coverage.png", coverage_chart(results))
@@ -295,15 +301,17 @@ def _run_jobs(jobs: list[Job], policies: dict, pool: ProcessPoolExecutor | None,
 
 
 def _variants(names: list[str], specs: list[str], policies: list, variants: Variants):
-    """(row name, spec, looks, epsilon, reflex) for each row: a trained checkpoint once per epsilon and reflex."""
+    """(row name, spec, looks, epsilon, reflex, perception) for each row: a trained checkpoint once per epsilon,
+    reflex and perception."""
     for name, spec, policy in zip(names, specs, policies):
         if not policy.looks:
-            yield name, spec, False, 0.0, "none"
+            yield name, spec, False, 0.0, "none", "own"
             continue
-        for epsilon in variants.epsilons:
-            for reflex in variants.reflexes:
-                suffix = (f" eps={epsilon:g}" if epsilon else "") + (f" reflex={reflex}" if reflex != "none" else "")
-                yield name + suffix, spec, True, float(epsilon), reflex
+        for epsilon, reflex, perception in itertools.product(variants.epsilons, variants.reflexes,
+                                                             variants.perceptions):
+            suffix = ((f" eps={epsilon:g}" if epsilon else "") + (f" reflex={reflex}" if reflex != "none" else "")
+                      + (f" perception={perception}" if perception != "own" else ""))
+            yield name + suffix, spec, True, float(epsilon), reflex, perception
 
 
 def log_results(logger, results: dict[str, dict], out: Path) -> None:

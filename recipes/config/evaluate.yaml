@@ -19,6 +19,9 @@ epsilons: [0.0]                       # trained robots run once per rate: 0 gree
 reflexes: [none]                      # and once per scripted reflex: none; turn (on a bumper press, turn a random
                                       #   45-180 degrees as bump_turn does); walk (turn, and after 150 steps without
                                       #   dirt, 100 steps of bump_turn's straight walk), e.g. [none, turn, walk]
+perceptions: [own]                    # and once per perception: own (the one it was trained with); ground_truth
+                                      #   (the simulator's depth and dirt in its place: the upper bound that better
+                                      #   perception could reach), e.g. [own, ground_truth]
 progress_bars: true                   # a bar over each run's steps (over the runs with workers > 1)
 workers: 1                            # processes running whole runs side by side (each run the same as alone;
                                       #   threads shared out among them)
