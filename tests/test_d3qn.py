@@ -522,3 +522,16 @@ def test_init_from_needs_only_the_q_network(trained_run, tiny_path, tmp_path):
     env.close()
     weights = actor.state_dict()
     assert all(torch.equal(weights[k], state["actor"][k]) for k in state["actor"])
+
+
+def test_episodes_that_end_in_one_batch_each_record_its_updates_loss(write_world, tiny_raw, tmp_path):
+    """With 16 frames a batch and 5-step episodes, three episodes end in each batch: each records the mean
+    loss of the updates since the last episode ended (its batch's), not NaN; NaN only before the first update."""
+    result = train_d3qn(config("perception=ground_truth", f"world={write_world(tiny_raw)}", "replay.capacity=400",
+                               "random_episodes=0", "eval.every=0", "checkpoint.every=100", "max_episode_steps=5",
+                               "collector.frames_per_batch=16", "optim.batch_size=4", "logger.backend=csv",
+                               "episodes=7", f"out={tmp_path}"))
+    history = result["history"]
+    assert len(history) == 7 and len({h["frames"] for h in history}) < 7  # some share a batch
+    assert all(torch.isfinite(torch.tensor(h["loss"])) for h in history if h["updates"] > 0)
+    assert all(h["loss"] != h["loss"] for h in history if h["updates"] == 0)

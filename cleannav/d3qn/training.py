@@ -5,6 +5,7 @@ Readable top to bottom in `train_d3qn`; the parts come from `cleannav.d3qn.facto
 
 from __future__ import annotations
 
+import math
 import secrets
 import shutil
 import time
@@ -211,23 +212,26 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
                 losses.append(gradient_step(replay, loss_module, optimizer, target, device))
                 updates += 1
         update_weights(cfg, collector, explore, batches)
-        for record in episode_records(batch)[:cfg.episodes - episodes]:
+        ended = episode_records(batch)[:cfg.episodes - episodes]
+        for record in ended:  # episodes that end in one batch share its updates' mean loss (NaN: none yet)
             episodes += 1
             record.update(episode=episodes, frames=frames, epsilon=float(egreedy.eps), updates=updates,
                           loss=float(np.mean(losses)) if losses else float("nan"),
                           steps_per_second=(frames - start_frames) / (time.perf_counter() - began),
                           minutes=trained_seconds() / 60)
             history.append(record)
-            losses = []
             explore.set_active(episodes < cfg.random_episodes)
             bar.update(1)
             bar.set_postfix(reward=f"{record['reward']:.2f}", dirt=record["dirt_visited"])
             if logger is not None:
-                logger.log_metrics({f"train/{k}": v for k, v in record.items() if k != "frames"}, step=frames)
+                logger.log_metrics({f"train/{k}": v for k, v in record.items()
+                                    if k != "frames" and not (k == "loss" and math.isnan(v))}, step=frames)
             if cfg.eval.every and episodes % cfg.eval.every == 0:
                 _log_evaluation(logger, out, eval_env, actor, episodes, frames)
             if episodes % cfg.checkpoint.every == 0 or episodes == cfg.episodes:
                 save()
+        if ended:
+            losses = []
         if episodes >= cfg.episodes:
             break
         out_of_time = cfg.max_minutes and time.perf_counter() - began > 60 * cfg.max_minutes

@@ -27,6 +27,15 @@ PERCEPTION_VARIANTS = ("own", "ground_truth")
 simulator's depth and dirt (a privileged upper bound on what better perception could give it)."""
 
 
+def check_known(field: str, noun: str, values: tuple[str, ...] | list[str], known: tuple[str, ...]) -> None:
+    """A clear error naming the setting when `values` is empty or holds a name outside `known`."""
+    if not values:
+        raise ValueError(f"{field}: expected at least one of {', '.join(known)}")
+    unknown = [v for v in values if v not in known]
+    if unknown:
+        raise ValueError(f"{field}: unknown {noun} {unknown[0]!r} (known: {', '.join(known)})")
+
+
 def _same(a: float, b: float) -> bool:
     """Speeds arrive as float32: compare them with a tolerance."""
     return abs(a - b) < 1e-5
@@ -253,8 +262,7 @@ class CheckpointPolicy:
         return env
 
     def _config(self, perception: str) -> DictConfig:
-        if perception not in PERCEPTION_VARIANTS:
-            raise ValueError(f"perceptions: unknown perception {perception!r} (known: {', '.join(PERCEPTION_VARIANTS)})")
+        check_known("perceptions", "perception", (perception,), PERCEPTION_VARIANTS)
         if perception in ("own", self.cfg.perception.name):
             return self.cfg
         camera = (self.cfg.image.height, self.cfg.image.width)

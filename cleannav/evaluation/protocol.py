@@ -23,7 +23,7 @@ from cleannav.device import describe_cpu
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
 from cleannav.report.charts import line_chart
-from cleannav.evaluation.policies import PERCEPTION_VARIANTS, REFLEXES, make_policy
+from cleannav.evaluation.policies import PERCEPTION_VARIANTS, REFLEXES, check_known, make_policy
 from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
 from envs import World
@@ -63,12 +63,7 @@ class Variants:
 
     def __post_init__(self) -> None:
         for field, noun, known in (("reflexes", "reflex", REFLEXES), ("perceptions", "perception", PERCEPTION_VARIANTS)):
-            values = getattr(self, field)
-            if not values:
-                raise ValueError(f"{field}: expected at least one of {', '.join(known)}")
-            unknown = [v for v in values if v not in known]
-            if unknown:
-                raise ValueError(f"{field}: unknown {noun} {unknown[0]!r} (known: {', '.join(known)})")
+            check_known(field, noun, getattr(self, field), known)
 
 
 RECORDED = ("pose", "bumps", ("next", "pose"), ("next", "bumps"), ("next", "pixels"), ("next", "depth"),
