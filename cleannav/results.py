@@ -8,7 +8,9 @@ typed by hand, so that `python recipes/report_results.py` regenerates every file
 - Fig. 10: the configurations' reward curves (moving mean of 50 episodes; the mean over seeds, a +- std band), in
   the pictures the config names;
 - Table II: the evaluations' rows side by side, and the paper's numbers beside ours;
-- the FCRNO2 ablation (Section IV-C): the test metrics of every variant and its validation loss curves (Figs. 8-9).
+- the FCRNO2 ablation (Section IV-C): the test metrics of every variant and its validation loss curves (Figs. 8-9);
+- the unseen-room benchmark (`evaluate.py suite=unseen`): every suite's policies side by side (finished fraction,
+  median steps / oracle, median bump events, the shipped test world's runs), and each trained robot's route maps.
 
 Each input's figures are also kept as a small digest under `results/digests/<kind>/<name>.json` (a training run's
 setting, summary and per-episode rewards; an evaluation's results.json; the ablation's metrics and loss curves),
@@ -26,6 +28,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Callable, Optional
 
+import cv2
 import numpy as np
 from omegaconf import MISSING
 
@@ -33,9 +36,9 @@ from cleannav.checkpoints import CheckpointError, load_checkpoint
 from cleannav.configs import COUNT, ranged, register
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.fcrno2.network import CHECKPOINT_KIND as FCRNO2_KIND
-from cleannav.files import atomic_write_bytes, save_png
+from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.report.charts import line_chart, seeds_chart
-from cleannav.report.tables import PAPER_TABLE_II, ablation_table, paper_table, table
+from cleannav.report.tables import PAPER_TABLE_II, ablation_table, paper_table, suite_table, table
 
 SOURCE = "recipes/config/report_results.yaml (with its overrides)"
 
@@ -47,6 +50,7 @@ class Captions:
     table1: str = MISSING
     table2: str = MISSING
     ablation: str = MISSING
+    suite: str = MISSING
 
 
 @dataclass
@@ -54,7 +58,7 @@ class ReportResultsConfig:
     """`recipes/config/report_results.yaml`: where the runs are (`root`, for the paths below) and where to
     write; Table I's configurations, each a list of training runs (run folders, checkpoints or policy files; one
     a seed); Table II's evaluation folders, and the paper's row beside a row of another name (`paper_rows`); the
-    FCRNO2 ablation's folder; the reward curves' pictures (`figures`, by file stem; null: one Fig. 10 of
+    FCRNO2 ablation's folder; the unseen-room suites' folders (`suites`, rows in order); the reward curves' pictures (`figures`, by file stem; null: one Fig. 10 of
     every configuration) and window; the tables' captions."""
 
     root: str = MISSING
@@ -62,6 +66,7 @@ class ReportResultsConfig:
     training: dict[str, list[str]] = MISSING
     evaluations: list[str] = MISSING
     ablation: Optional[str] = None
+    suites: list[str] = field(default_factory=list)
     paper_rows: dict[str, str] = field(default_factory=dict)
     figures: Optional[dict[str, Any]] = None   # {title, configurations}, checked by pick_figures
     window: int = ranged(**COUNT)
@@ -253,6 +258,69 @@ def read_ablation(folder: str, digests: Path) -> dict:
                           ("results", "curves"))
 
 
+SUITE_KEYS = ("summary", "rooms", "settings")
+SUITE_PROTOCOL = ("rooms", "runs_per_room", "max_steps", "worlds")
+"""What two suites must share for their medians to be compared."""
+
+
+def read_suites(folders: list[str], digests: Path) -> tuple[dict[str, dict], dict[str, dict]]:
+    """Every suite's policies in order (its summary figures, contact model and its runs in the shipped `test`
+    world), a row run under `slide` named with it, the oracle once (the first suite's); a suite of other rooms,
+    runs or step cap than the first, or a row name twice, is an error naming both folders. Also each folder's
+    record (summary.json, rooms.json, its protocol settings) by digest name, from `digests/suites/<name>.json`
+    when the folder is gone."""
+    rows, kept, first = {}, {}, None
+    for k, folder in enumerate(folders):
+        stem = digest_name(folder)
+        if stem in kept:
+            raise ValueError(f"suites[{k}]: {folder} shares the digest name {stem!r} with an earlier suite")
+        record = kept[stem] = read_or_digest(f"suites[{k}]", _path(folder), digests / "suites" / f"{stem}.json",
+                                             functools.partial(_suite_folder, _path(folder), f"suites[{k}]"),
+                                             SUITE_KEYS)
+        protocol = {key: record["summary"][key] for key in SUITE_PROTOCOL}
+        first = first or (folder, protocol)
+        if protocol != first[1]:
+            raise ValueError(f"suites[{k}]: {folder} ran other rooms, runs or step cap than {first[0]}; their "
+                             f"medians do not compare")
+        contact = record["settings"].get("contact", "stop")
+        for policy, figures in record["summary"]["policies"].items():
+            name = policy if contact == "stop" else f"{policy} contact={contact}"
+            if policy == "oracle" and any(r.startswith("oracle") for r in rows):
+                continue
+            if name in rows:
+                raise ValueError(f"suites[{k}]: {folder}: row {name!r} is already in {rows[name]['suite']}")
+            test = [r for r in record["rooms"] if r["room"] == "test" and r["policy"] == policy]
+            rows[name] = {**figures, "contact": contact, "suite": folder, "test_world": test[0] if test else None}
+    return rows, kept
+
+
+def _suite_folder(folder: Path, label: str) -> dict:
+    """A suite's summary.json, rooms.json and the protocol its first room ran with (its suite_settings.json,
+    less that room's digest)."""
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+        rooms = json.loads((folder / "rooms.json").read_text())
+        settings = json.loads((folder / "rooms" / summary["worlds"][0] / "suite_settings.json").read_text())
+    except (OSError, ValueError, KeyError, IndexError) as err:
+        raise ValueError(f"{label}: {folder}: not a finished suite (summary.json, rooms.json and its rooms' "
+                         f"suite_settings.json: {err})") from err
+    settings.pop("room", None)
+    return {"summary": summary, "rooms": rooms, "settings": settings}
+
+
+def suite_maps(folders: list[str], out: Path) -> list[Path]:
+    """Each trained robot's route maps in every room of a suite whose folder is here, at half size, as
+    `out/unseen_maps/<policy>.png` (a suite read from its digest keeps the picture already committed)."""
+    written = []
+    for folder in map(_path, folders):
+        for picture in sorted(folder.glob("route_maps_*.png")):
+            if picture.stem != "route_maps_oracle":
+                image = read_png(picture)
+                half = cv2.resize(image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA)
+                written.append(save_png(out / "unseen_maps" / f"{picture.stem.removeprefix('route_maps_')}.png", half))
+    return written
+
+
 def loss_curves(folder: Path, variants: list[str]) -> dict[str, dict]:
     """Each variant's validation loss by task (depth, dirt) over training images seen, from the history in
     `folder/<variant>/checkpoint.pt`; a single-task variant has a curve for its task only."""
@@ -273,7 +341,7 @@ def loss_chart(series: dict, task: str) -> np.ndarray:
 
 def write_results(out: Path, training: dict[str, list[str]], evaluations: list[str], ablation: str | None,
                   window: int, captions: dict[str, str], paper_rows: dict[str, str] | None = None,
-                  figures: dict[str, dict] | None = None) -> list[Path]:
+                  figures: dict[str, dict] | None = None, suites: list[str] | None = None) -> list[Path]:
     """Read every input first (a bad one fails before anything is written), then write the files and every
     input's digest under `out/digests/`; returns them."""
     digests = out / DIGESTS
@@ -281,13 +349,14 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
     runs = read_training(training, digests) if training else None
     evaluated, kept = read_evaluations(evaluations, digests) if evaluations else (None, {})
     ablated = read_ablation(ablation, digests) if ablation else None
+    suited, suite_records = read_suites(suites, digests) if suites else (None, {})
     check_curves(figures, runs or {})
     for ours, paper in (paper_rows or {}).items():
         if ours not in (evaluated or {}) or paper not in PAPER_TABLE_II:
             raise ValueError(f"paper_rows.{ours}: {ours!r} must be a Table II row and {paper!r} one of the paper's "
                              f"({', '.join(PAPER_TABLE_II)})")
-    if runs is None and evaluated is None and ablated is None:
-        raise ValueError("training, evaluations, ablation: nothing to report (all empty)")
+    if runs is None and evaluated is None and ablated is None and suited is None:
+        raise ValueError("training, evaluations, ablation, suites: nothing to report (all empty)")
     written = []
 
     def text(name: str, content: Any) -> None:   # a table's JSON indented; a digest on one line (it holds curves)
@@ -315,4 +384,10 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
             if series:
                 written.append(save_png(out / f"fcrno2_loss_{task}.png", loss_chart(series, task)))
         text(f"{DIGESTS}/ablation/{digest_name(ablation)}.json", ablated)
+    if suited is not None:
+        text("unseen_suite.json", suited)
+        text("unseen_suite.md", f"{captions['suite']}\n\n{suite_table(suited)}")
+        for name, record in suite_records.items():
+            text(f"{DIGESTS}/suites/{name}.json", record)
+        written += suite_maps(suites, out)
     return written

@@ -1,5 +1,6 @@
-"""Write the committed `results/` (Table I's training figures, Fig. 10, Table II, the FCRNO2 ablation) from the
-runs' own outputs named in recipes/config/report_results.yaml (`cleannav.results`)."""
+"""Write the committed `results/` (Table I's training figures, Fig. 10, Table II, the FCRNO2 ablation, the
+unseen-room benchmark) from the runs' own outputs named in recipes/config/report_results.yaml
+(`cleannav.results`)."""
 
 from __future__ import annotations
 
@@ -18,7 +19,8 @@ def main(cfg: DictConfig) -> None:
     training = OmegaConf.to_container(cfg.training, resolve=True)
     written = write_results(Path(cfg.out), training, list(cfg.evaluations), cfg.ablation, cfg.window,
                             dict(cfg.captions), dict(cfg.paper_rows),
-                            None if cfg.figures is None else OmegaConf.to_container(cfg.figures))
+                            None if cfg.figures is None else OmegaConf.to_container(cfg.figures),
+                            OmegaConf.to_container(cfg.suites, resolve=True))
     print("written: " + ", ".join(str(p) for p in written))
 
 

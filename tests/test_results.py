@@ -1,6 +1,6 @@
 """`results/` from run outputs (`recipes/report_results.py`): Table I's figures over seeds against hand
-computation, Table II's rows merged from evaluations, the ablation's table and loss curves, and clear errors
-before anything is written."""
+computation, Table II's rows merged from evaluations, the ablation's table and loss curves, the unseen-room
+suites side by side, and clear errors before anything is written."""
 
 from __future__ import annotations
 
@@ -17,7 +17,8 @@ from cleannav.report.tables import paper_table, table
 from cleannav.results import pick_figures, read_evaluations, table1, table1_markdown, write_results
 
 ROOT = Path(__file__).resolve().parents[1]
-CAPTIONS = {"table1": "training caption", "table2": "protocol caption", "ablation": "ablation caption"}
+CAPTIONS = {"table1": "training caption", "table2": "protocol caption", "ablation": "ablation caption",
+            "suite": "suite caption"}
 
 
 def _run(source: str, minutes: float, last: float, machine: str | None = "CPU A") -> dict:
@@ -172,3 +173,45 @@ def test_a_digest_without_curves_reports_its_row_but_draws_no_picture(tmp_path):
     (out / "digests/training/t1_3_s0.json").write_text(json.dumps({"source": kept["source"]}))
     with pytest.raises(ValueError, match=r"training.#3: .*t1_3_s0.json: the digest lacks setting, summary, rewards"):
         write_results(out, {"#3": [kept["source"]]}, [], None, 50, CAPTIONS)
+
+
+def _suite(folder: Path, tiny_path: Path, policies: list[str], contact: str = "stop", max_steps: int = 400) -> Path:
+    """A real suite of two rooms (the tiny world, and the same room named `test`), one run each."""
+    from cleannav.evaluation.suite import evaluate_suite
+    from envs.world import load_world, parse_world, world_to_dict
+    tiny = load_world(tiny_path)
+    evaluate_suite([tiny, parse_world({**world_to_dict(tiny), "name": "test"})], policies, 1, folder, max_steps,
+                   contact=contact)
+    return folder
+
+
+def test_suites_side_by_side_with_the_oracle_once_and_the_test_world_then_from_their_digests(tmp_path, tiny_path):
+    a, b = _suite(tmp_path / "a", tiny_path, ["random"]), _suite(tmp_path / "b", tiny_path, ["bump_turn"], "slide")
+    out = tmp_path / "results"
+    write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(a), str(b)])
+    rows = json.loads((out / "unseen_suite.json").read_text())
+    assert list(rows) == ["random", "oracle", "bump_turn contact=slide"]   # b's oracle: the same rooms, once
+    summary = json.loads((b / "summary.json").read_text())["policies"]["bump_turn"]
+    assert {k: rows["bump_turn contact=slide"][k] for k in summary} == summary
+    rooms = json.loads((a / "rooms.json").read_text())
+    assert rows["oracle"]["test_world"] == next(r for r in rooms if r["room"] == "test" and r["policy"] == "oracle")
+    text = (out / "unseen_suite.md").read_text()
+    oracle = rows["oracle"]["test_world"]["steps"]
+    assert text.startswith("suite caption\n") and f"| oracle | stop | 100% of 2 | 1.00 | 0 | 1/1 | {oracle:,.0f} |" in text
+    assert "| random | stop | 0% of 2 | did not finish |" in text and "| bump_turn contact=slide | slide |" in text
+    assert sorted(p.name for p in (out / "unseen_maps").iterdir()) == ["bump_turn.png", "random.png"]
+    shutil.rmtree(a), shutil.rmtree(b)
+    again = tmp_path / "again"
+    shutil.copytree(out / "digests", again / "digests")
+    write_results(again, {}, [], None, 50, CAPTIONS, suites=[str(a), str(b)])
+    assert (again / "unseen_suite.md").read_text() == text and not (again / "unseen_maps").exists()
+
+
+def test_a_suite_of_another_step_cap_is_a_clear_error_before_anything_is_written(tmp_path, tiny_path):
+    a, c = _suite(tmp_path / "a", tiny_path, ["random"]), _suite(tmp_path / "c", tiny_path, ["random"], max_steps=401)
+    out = tmp_path / "results"
+    with pytest.raises(ValueError, match=r"suites\[1\]: .*c ran other rooms, runs or step cap than .*a;"):
+        write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(a), str(c)])
+    with pytest.raises(ValueError, match=r"suites\[0\]: .*gone does not exist and there is no digest"):
+        write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(tmp_path / "gone")])
+    assert not out.exists()

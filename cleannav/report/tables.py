@@ -1,5 +1,5 @@
-"""Tables as Markdown: Table II's columns for evaluated policies, the paper's own Table II, and the FCRNO2
-ablation's test metrics."""
+"""Tables as Markdown: Table II's columns for evaluated policies, the paper's own Table II, the FCRNO2
+ablation's test metrics, and the unseen-room benchmark's policies."""
 
 from __future__ import annotations
 
@@ -73,4 +73,19 @@ def ablation_table(results: dict[str, dict]) -> str:
         cells += [f"{result['epochs']}" if "epochs" in result else "-",
                   f"{result['train_minutes']:.1f}" if "train_minutes" in result else "-"]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
+    return "\n".join(lines) + "\n"
+
+
+def suite_table(rows: dict[str, dict]) -> str:
+    """The unseen-room benchmark's policies side by side (finished fraction, median steps / oracle, median bump
+    events a run) and each one's runs in the shipped test world (finished, mean steps of the finished runs)."""
+    lines = ["| policy | contact | finished | median steps / oracle | median bump events a run | test world: finished "
+             "| test world: avg. steps (finished runs) |", "|---" * 7 + "|"]
+    for name, row in rows.items():
+        ratio = row["median_steps_over_oracle"]
+        test = row["test_world"]
+        done = f"{test['outcomes'].count('finished')}/{len(test['outcomes'])}" if test else "-"
+        lines.append(f"| {name} | {row['contact']} | {row['finished_fraction']:.0%} of {row['runs']} | "
+                     f"{f'{ratio:.2f}' if ratio is not None else 'did not finish'} | {row['median_bumps']:g} | {done} | "
+                     f"{format_steps(test['steps']) if test else '-'} |")
     return "\n".join(lines) + "\n"
