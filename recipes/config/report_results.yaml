@@ -25,14 +25,20 @@ captions:
     (`experiment=cleannav_2`): each seed's stage-1 robot fine-tuned for 92,080 frames with the stuck rule in
     training (100 steps within 1 m without dirt end an episode with -10) under the sliding contact model; its
     curve starts where the stage-1 robot's ended. `_ground_truth`: the simulator's depth and dirt instead of
-    FCRNO2. Frames: at the end of each run's last finished episode. Minutes: training wall time on the machine
+    FCRNO2. `generalist` (`experiment=generalist perception.checkpoint=<the procedural FCRNO2>`, seed 0): the
+    issue-13 preset, a new procedural room every 5 episodes, the stuck rule in training from the start, 1,500
+    episodes, on the procedural FCRNO2 (`fcrno2_proc_13ep`, 13 epochs, fp32). Frames: at the end of each run's
+    last finished episode. Minutes: training wall time on the machine
     named, as the run recorded it (`not recorded`: a run of before 2026-12-17, on the earlier 2-core CPU, whose
     model was not kept; table1_3's includes about 7 minutes when tests shared the cores; table1_2's, run on the
     AVX2-only EPYC with fp32 perception, was stopped at its episode-200 checkpoint and resumed, and shared the
     cores with niced unit tests for about 12 of its minutes; table1_5's, on the same machine, with niced unit
     tests and profiles for about 35 of its minutes, some 3 CPU minutes in all; table1_6's, on the same machine,
     was stopped by hand at its episode-75 and -350 checkpoints and resumed in a later session, and shared the
-    cores with niced unit tests and a niced diagnostic script for about 25 of its last 66.6 minutes).
+    cores with niced unit tests and a niced diagnostic script for about 25 of its last 66.6 minutes; the
+    generalist's, on the same machine, was stopped at its episode-525 and -750 checkpoints and resumed (the last
+    time in a later session), and its last 72.8 minutes shared the cores with niced unit tests for about 25 and a
+    niced evaluation for about 47 of them).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
@@ -74,6 +80,7 @@ training:               # Table I and Fig. 10: configuration -> its training run
   cleannav_2: ["${root}/ft_s0_end_stuck", "${root}/ft_s1_end_stuck", "${root}/ft_s2_end_stuck"]
   cleannav_2_base_ground_truth: ["${root}/cn2_base_gt_s0"]
   cleannav_2_ground_truth: ["${root}/cn2_gt_s0"]
+  generalist: ["${root}/gen_s0"]
 evaluations:            # Table II: evaluation folders (each its results.json), rows in order
   - ${root}/table2_baselines
   - ${root}/eval_slide_baselines_nostuck
@@ -93,8 +100,10 @@ paper_rows: {t1_2_s0: table1_2, t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: t
 figures:                # reward-curve pictures (file stem: {title, configurations}: Table I's configurations with
                         #   reward curves; null: one fig10_rewards of all)
   fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_2, table1_5, table1_6]}
+  generalist_rewards: {title: "The generalist preset in procedural rooms", configurations: [generalist]}
 suites:                 # the unseen-room benchmark: suite folders (evaluate.py suite=unseen out=...), rows in order
   - ${root}/suite_gen_s0
+  - ${root}/suite_floors
   - ${root}/suite_t1_5_s0
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
