@@ -59,15 +59,15 @@ captions:
   suite: >-
     The unseen-room benchmark (`python recipes/evaluate.py suite=unseen max_steps=10000 ...`, the command of each
     suite in the README): 20 procedural rooms of seeds 1,000,000-1,000,019 (training rooms' seeds are below
-    1,000,000) and the shipped test world, 3 runs a room, the full protocol capped at 10,000 steps a run, the
-    stuck rule for trained robots (300 steps within 1 m without dirt). Finished: the fraction of the 63 runs that
-    visited every spot; steps / oracle: each run's steps over the map-knowing oracle's mean in the same room (a
-    run that did not finish counts as infinitely long, so the median "did not finish" when half did not);
+    1,000,000) and the shipped test world, 3 runs a room, the full protocol capped at 10,000 steps a run, the stuck
+    rule for every policy, the blind floors too (300 steps within 1 m without dirt). Finished: the fraction of the
+    63 runs that visited every spot; steps / oracle: each run's steps over the map-knowing oracle's mean in the same
+    room (a run that did not finish counts as infinitely long, so the median "did not finish" when half did not);
     bump events: the first step of each contact. `perception=ground_truth`: the same robot with the simulator's
     depth and dirt in place of its FCRNO2 (an upper bound). `gen_s0`: the `generalist` preset, seed 0, on the
-    procedural FCRNO2 (`fcrno2_proc_13ep`); `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`:
-    Table I's #5 (random layouts in the test world). Each robot's route maps (first run in every room):
-    `unseen_maps/`.
+    procedural FCRNO2 (`fcrno2_proc_13ep`); `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`: Table
+    I's #5 (random layouts in the test world); `bump_turn` and `random`: the blind floors. Each robot's route maps
+    (first run in every room): `unseen_maps/`.
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
   table1_2: ["${root}/t1_2_s0"]
