@@ -36,6 +36,8 @@ from cleannav.checkpoints import CheckpointError, load_checkpoint
 from cleannav.configs import COUNT, ranged, register
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.fcrno2.network import CHECKPOINT_KIND as FCRNO2_KIND
+from cleannav.evaluation.policies import BUILTIN
+from cleannav.evaluation.protocol import file_stem
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.report.charts import line_chart, seeds_chart
 from cleannav.report.tables import PAPER_TABLE_II, ablation_table, paper_table, suite_table, table
@@ -308,16 +310,18 @@ def _suite_folder(folder: Path, label: str) -> dict:
     return {"summary": summary, "rooms": rooms, "settings": settings}
 
 
-def suite_maps(folders: list[str], out: Path) -> list[Path]:
+def suite_maps(folders: list[str], records: dict[str, dict], out: Path) -> list[Path]:
     """Each trained robot's route maps in every room of a suite whose folder is here, at half size, as
-    `out/unseen_maps/<policy>.png` (a suite read from its digest keeps the picture already committed)."""
+    `out/unseen_maps/<policy>.png` (the blind policies' are left out; a suite read from its digest keeps the
+    picture already committed)."""
     written = []
-    for folder in map(_path, folders):
-        for picture in sorted(folder.glob("route_maps_*.png")):
-            if picture.stem != "route_maps_oracle":
+    for folder in folders:
+        for policy in records[digest_name(folder)]["summary"]["policies"]:
+            picture = _path(folder) / f"route_maps_{file_stem(policy)}.png"
+            if policy not in BUILTIN and picture.exists():
                 image = read_png(picture)
                 half = cv2.resize(image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA)
-                written.append(save_png(out / "unseen_maps" / f"{picture.stem.removeprefix('route_maps_')}.png", half))
+                written.append(save_png(out / "unseen_maps" / f"{file_stem(policy)}.png", half))
     return written
 
 
@@ -389,5 +393,5 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
         text("unseen_suite.md", f"{captions['suite']}\n\n{suite_table(suited)}")
         for name, record in suite_records.items():
             text(f"{DIGESTS}/suites/{name}.json", record)
-        written += suite_maps(suites, out)
+        written += suite_maps(suites, suite_records, out)
     return written

@@ -185,12 +185,14 @@ def _suite(folder: Path, tiny_path: Path, policies: list[str], contact: str = "s
     return folder
 
 
-def test_suites_side_by_side_with_the_oracle_once_and_the_test_world_then_from_their_digests(tmp_path, tiny_path):
-    a, b = _suite(tmp_path / "a", tiny_path, ["random"]), _suite(tmp_path / "b", tiny_path, ["bump_turn"], "slide")
+def test_suites_side_by_side_with_the_oracle_once_and_the_test_world_then_from_their_digests(tmp_path, tiny_path,
+                                                                                             trained_run):
+    a = _suite(tmp_path / "a", tiny_path, [str(trained_run / "d3qn" / "checkpoint.pt"), "random"])
+    b = _suite(tmp_path / "b", tiny_path, ["bump_turn"], "slide")
     out = tmp_path / "results"
     write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(a), str(b)])
     rows = json.loads((out / "unseen_suite.json").read_text())
-    assert list(rows) == ["random", "oracle", "bump_turn contact=slide"]   # b's oracle: the same rooms, once
+    assert list(rows) == ["d3qn", "random", "oracle", "bump_turn contact=slide"]   # b's oracle: the same rooms, once
     summary = json.loads((b / "summary.json").read_text())["policies"]["bump_turn"]
     assert {k: rows["bump_turn contact=slide"][k] for k in summary} == summary
     rooms = json.loads((a / "rooms.json").read_text())
@@ -199,7 +201,7 @@ def test_suites_side_by_side_with_the_oracle_once_and_the_test_world_then_from_t
     oracle = rows["oracle"]["test_world"]["steps"]
     assert text.startswith("suite caption\n") and f"| oracle | stop | 100% of 2 | 1.00 | 0 | 1/1 | {oracle:,.0f} |" in text
     assert "| random | stop | 0% of 2 | did not finish |" in text and "| bump_turn contact=slide | slide |" in text
-    assert sorted(p.name for p in (out / "unseen_maps").iterdir()) == ["bump_turn.png", "random.png"]
+    assert [p.name for p in (out / "unseen_maps").iterdir()] == ["d3qn.png"]   # the trained robot's only
     shutil.rmtree(a), shutil.rmtree(b)
     again = tmp_path / "again"
     shutil.copytree(out / "digests", again / "digests")

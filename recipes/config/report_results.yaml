@@ -100,7 +100,7 @@ paper_rows: {t1_2_s0: table1_2, t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: t
 figures:                # reward-curve pictures (file stem: {title, configurations}: Table I's configurations with
                         #   reward curves; null: one fig10_rewards of all)
   fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_2, table1_5, table1_6]}
-  generalist_rewards: {title: "The generalist preset in procedural rooms", configurations: [generalist]}
+  generalist_rewards: {title: "the generalist preset in procedural rooms", configurations: [generalist]}
 suites:                 # the unseen-room benchmark: suite folders (evaluate.py suite=unseen out=...), rows in order
   - ${root}/suite_gen_s0
   - ${root}/suite_floors
