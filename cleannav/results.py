@@ -60,8 +60,9 @@ class ReportResultsConfig:
     """`recipes/config/report_results.yaml`: where the runs are (`root`, for the paths below) and where to
     write; Table I's configurations, each a list of training runs (run folders, checkpoints or policy files; one
     a seed); Table II's evaluation folders, and the paper's row beside a row of another name (`paper_rows`); the
-    FCRNO2 ablation's folder; the unseen-room suites' folders (`suites`, rows in order); the reward curves' pictures (`figures`, by file stem; null: one Fig. 10 of
-    every configuration) and window; the tables' captions."""
+    FCRNO2 ablation's folder; the unseen-room suites' folders (`suites`, rows in order); the reward curves'
+    pictures (`figures`, by file stem; null: one Fig. 10 of every configuration) and window; the tables'
+    captions."""
 
     root: str = MISSING
     out: str = MISSING
@@ -213,6 +214,11 @@ def check_curves(figures: dict[str, dict], runs: dict[str, list[dict]]) -> None:
                              f"the summary only); draw the picture without them")
 
 
+def with_contact(name: str, contact: str) -> str:
+    """A row's name with its contact model when that is not `stop` (`x contact=slide`)."""
+    return name if contact == "stop" else f"{name} contact={contact}"
+
+
 def read_evaluations(folders: list[str], digests: Path) -> tuple[dict[str, dict], dict[str, dict]]:
     """The rows of every evaluation's results.json (or its digest `digests/evaluations/<folder name>.json`), in
     order, a row run with another contact model than `stop` named with it (`x contact=slide`: the same robot
@@ -227,8 +233,7 @@ def read_evaluations(folders: list[str], digests: Path) -> tuple[dict[str, dict]
                                               digests / "evaluations" / f"{stem}.json",
                                               functools.partial(_results_json, path, f"evaluations[{k}]"))
         for name, row in results.items():
-            contact = row.get("contact", "stop")
-            name = name if contact == "stop" else f"{name} contact={contact}"
+            name = with_contact(name, row.get("contact", "stop"))
             if name in rows:
                 raise ValueError(f"evaluations[{k}]: {path}: row {name!r} is already in {origin[name]}")
             rows[name], origin[name] = row, path
@@ -286,7 +291,7 @@ def read_suites(folders: list[str], digests: Path) -> tuple[dict[str, dict], dic
                              f"medians do not compare")
         contact = record["settings"].get("contact", "stop")
         for policy, figures in record["summary"]["policies"].items():
-            name = policy if contact == "stop" else f"{policy} contact={contact}"
+            name = with_contact(policy, contact)
             if policy == "oracle" and any(r.startswith("oracle") for r in rows):
                 continue
             if name in rows:
