@@ -184,10 +184,14 @@ def table1_markdown(rows: dict[str, dict], caption: str) -> str:
 
 
 def reward_figure(runs: dict[str, list[dict]], window: int, title: str) -> np.ndarray:
-    """The reward curves of these configurations (`seeds_chart`: the mean over seeds, a +- std band)."""
-    seeds = " over seeds (band: +- std)" if any(len(group) > 1 for group in runs.values()) else ", one seed each"
-    return seeds_chart({name: [r["rewards"] for r in group] for name, group in runs.items()}, window,
-                       f"training reward, {title}: mean of {window} episodes{seeds}")
+    """The reward curves of these configurations (`seeds_chart`: the mean over seeds, a +- std band), each over
+    its runs that kept their per-episode rewards (`check_curves`), named `x (k of n seeds' curves)` when a
+    digest recovered from a table lost the others'."""
+    kept = {name: [r["rewards"] for r in group if r["rewards"] is not None] for name, group in runs.items()}
+    named = {name if len(kept[name]) == len(group) else f"{name} ({len(kept[name])} of {len(group)} seeds' curves)":
+             kept[name] for name, group in runs.items()}
+    seeds = " over seeds (band: +- std)" if any(len(c) > 1 for c in named.values()) else ", one seed each"
+    return seeds_chart(named, window, f"training reward, {title}: mean of {window} episodes{seeds}")
 
 
 def pick_figures(figures: dict[str, dict] | None, configurations: list[str]) -> dict[str, dict]:
@@ -206,12 +210,14 @@ def pick_figures(figures: dict[str, dict] | None, configurations: list[str]) -> 
 
 
 def check_curves(figures: dict[str, dict], runs: dict[str, list[dict]]) -> None:
-    """Every run a picture draws has its per-episode rewards (a digest recovered from a table may not)."""
+    """Every configuration a picture draws has a run with its per-episode rewards (a digest recovered from a
+    table may not)."""
     for stem, figure in figures.items():
-        lost = [r["source"] for c in figure["configurations"] for r in runs[c] if r["rewards"] is None]
+        lost = [c for c in figure["configurations"] if all(r["rewards"] is None for r in runs[c])]
         if lost:
-            raise ValueError(f"figures.{stem}: no per-episode rewards for {', '.join(lost)} (their digests hold "
-                             f"the summary only); draw the picture without them")
+            sources = [r["source"] for c in lost for r in runs[c]]
+            raise ValueError(f"figures.{stem}: no per-episode rewards for {', '.join(sources)} (their digests hold "
+                             f"the summary only); draw the picture without {', '.join(lost)}")
 
 
 def with_contact(name: str, contact: str) -> str:

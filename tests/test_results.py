@@ -175,6 +175,23 @@ def test_a_digest_without_curves_reports_its_row_but_draws_no_picture(tmp_path):
         write_results(out, {"#3": [kept["source"]]}, [], None, 50, CAPTIONS)
 
 
+def test_a_picture_draws_the_seeds_that_kept_their_curves_and_says_so(tmp_path, monkeypatch):
+    import cleannav.results as results
+    out = tmp_path / "results"
+    (out / "digests/training").mkdir(parents=True)
+    lost = {**_run(str(tmp_path / "t1_8_s0"), 31.7, 2.3), "rewards": None}
+    kept = {**_run(str(tmp_path / "t1_8_s1"), 50.0, 4.0), "rewards": [1.0, 3.0]}
+    for run in (lost, kept):
+        (out / f"digests/training/{Path(run['source']).name}.json").write_text(json.dumps(run))
+    drawn = {}
+    real = results.seeds_chart
+    monkeypatch.setattr(results, "seeds_chart", lambda groups, window, title: drawn.update(groups) or
+                        real(groups, window, title))
+    write_results(out, {"#8": [lost["source"], kept["source"]]}, [], None, 1, CAPTIONS, figures=None)
+    assert drawn == {"#8 (1 of 2 seeds' curves)": [[1.0, 3.0]]} and (out / "fig10_rewards.png").exists()
+    assert json.loads((out / "table1.json").read_text())["#8"]["minutes"] == {"mean": 40.85, "min": 31.7, "max": 50.0}
+
+
 def _suite(folder: Path, tiny_path: Path, policies: list[str], contact: str = "stop", max_steps: int = 400) -> Path:
     """A real suite of two rooms (the tiny world, and the same room named `test`), one run each."""
     from cleannav.evaluation.suite import evaluate_suite
