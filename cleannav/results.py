@@ -140,10 +140,11 @@ def _training_run(run: str, label: str) -> dict:
 
 
 def setting(config: dict) -> dict:
-    """Table I's columns of what a run learned in (the paper's layout and k_a, the Q-network's views) and from
-    what perception."""
+    """Table I's columns of what a run learned in (the paper's layout and k_a, the Q-network's views), from what
+    perception and with what replay."""
     return {"layout": config["layout"]["kind"], "k_a": config["reward"].get("k_a", "-"),
-            "views": "+".join(config["model"]["views"]), "perception": config["perception"]["name"]}
+            "views": "+".join(config["model"]["views"]), "perception": config["perception"]["name"],
+            "replay": config["replay"]["name"]}
 
 
 def _spread(values: list[float]) -> dict:
@@ -171,12 +172,13 @@ def table1_markdown(rows: dict[str, dict], caption: str) -> str:
     def cell(s: dict, fmt: str) -> str:
         mean = format(s["mean"], fmt)
         return mean if s["min"] == s["max"] else f"{mean} ({format(s['min'], fmt)} to {format(s['max'], fmt)})"
-    lines = [caption, "", "| configuration | layout | k_a | views | perception | seeds | episodes | frames | updates | "
-             "training minutes | machine | mean reward, episodes 1-50 | mean reward, last 50 episodes |",
-             "|---" * 13 + "|"]
+    lines = [caption, "", "| configuration | layout | k_a | views | perception | replay | seeds | episodes | frames | "
+             "updates | training minutes | machine | mean reward, episodes 1-50 | mean reward, last 50 episodes |",
+             "|---" * 14 + "|"]
     for name, r in rows.items():
         lines.append(f"| {name} | {r.get('layout', '-')} | {r.get('k_a', '-')} | {r.get('views', '-')} | "
-                     f"{r.get('perception', '-')} | {len(r['runs'])} | {cell(r['episodes'], ',.0f')} | "
+                     f"{r.get('perception', '-')} | {r.get('replay', '-')} | {len(r['runs'])} | "
+                     f"{cell(r['episodes'], ',.0f')} | "
                      f"{cell(r['frames'], ',.0f')} | {cell(r['updates'], ',.0f')} | {cell(r['minutes'], '.1f')} | "
                      f"{r['machine']} | "
                      f"{cell(r['reward_first_50'], '+.2f')} | {cell(r['reward_last_50'], '+.2f')} |")
