@@ -38,7 +38,10 @@ captions:
     cores with niced unit tests and a niced diagnostic script for about 25 of its last 66.6 minutes; the
     generalist's, on the same machine, was stopped at its episode-525 and -750 checkpoints and resumed (the last
     time in a later session), and its last 72.8 minutes shared the cores with niced unit tests for about 25 and a
-    niced evaluation for about 47 of them).
+    niced evaluation for about 47 of them; table1_7's, on an Intel Xeon with AMX, where `perception.precision=auto`
+    runs FCRNO2 in bf16, shared the cores with niced unit tests for about 4 of its minutes). Replay `-`: a run
+    whose digest was recovered from a table that had no replay column (prioritized, the recipe's default, as
+    every run of before 2026-12-18).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
@@ -75,6 +78,7 @@ training:               # Table I and Fig. 10: configuration -> its training run
   table1_4: ["${root}/t1_4_s0"]
   table1_5: ["${root}/t1_5_s0"]
   table1_6: ["${root}/t1_6_s0"]
+  table1_7: ["${root}/t1_7_s0"]
   table1_8: ["${root}/t1_8_s0"]
   cleannav_2_base: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", pretrained/cleannav.pt]
   cleannav_2: ["${root}/ft_s0_end_stuck", "${root}/ft_s1_end_stuck", "${root}/ft_s2_end_stuck"]
@@ -95,11 +99,12 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_t1_2_s0
   - ${root}/eval_t1_5_s0
   - ${root}/eval_t1_6_s0
+  - ${root}/eval_t1_7_s0
 paper_rows: {t1_2_s0: table1_2, t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: table1_5, t1_6_s0: table1_6,
-            t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
+            t1_7_s0: table1_7, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside it (by name if not here)
 figures:                # reward-curve pictures (file stem: {title, configurations}: Table I's configurations with
                         #   reward curves; null: one fig10_rewards of all)
-  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_2, table1_5, table1_6]}
+  fig10_rewards: {title: "Table I (paper Fig. 10)", configurations: [table1_2, table1_5, table1_6, table1_7]}
   generalist_rewards: {title: "the generalist preset in procedural rooms", configurations: [generalist]}
 suites:                 # the unseen-room benchmark: suite folders (evaluate.py suite=unseen out=...), rows in order
   - ${root}/suite_gen_s0
