@@ -40,7 +40,8 @@ captions:
     time in a later session), and its last 72.8 minutes shared the cores with niced unit tests for about 25 and a
     niced evaluation for about 47 of them; table1_7's, on an Intel Xeon with AMX, where `perception.precision=auto`
     runs FCRNO2 in bf16, shared the cores with niced unit tests for about 4 of its minutes; table1_2_uniform's, on
-    the same Xeon, had the machine to itself). `table1_2_uniform`: #2 by the same recipe with the paper's uniform
+    the same Xeon, had the machine to itself, as table1_8's seed 1 there). `table1_8`: seeds 0 and 1 (seed 1
+    with `seed=1`). `table1_2_uniform`: #2 by the same recipe with the paper's uniform
     replay (`replay=uniform`). Replay `-`: a run
     whose digest was recovered from a table that had no replay column (prioritized, the recipe's default, as
     every run of before 2026-12-18).
@@ -82,7 +83,7 @@ training:               # Table I and Fig. 10: configuration -> its training run
   table1_5: ["${root}/t1_5_s0"]
   table1_6: ["${root}/t1_6_s0"]
   table1_7: ["${root}/t1_7_s0"]
-  table1_8: ["${root}/t1_8_s0"]
+  table1_8: ["${root}/t1_8_s0", "${root}/t1_8_s1"]
   cleannav_2_base: [pretrained/table1_2.pt, "${root}/t12_rs_tau5_w8_s1", pretrained/cleannav.pt]
   cleannav_2: ["${root}/ft_s0_end_stuck", "${root}/ft_s1_end_stuck", "${root}/ft_s2_end_stuck"]
   cleannav_2_base_ground_truth: ["${root}/cn2_base_gt_s0"]
@@ -104,14 +105,15 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_t1_6_s0
   - ${root}/eval_t1_7_s0
   - ${root}/eval_t1_2_uniform_s0
-paper_rows: {t1_2_s0: table1_2, t1_2_uniform_s0: table1_2, t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: table1_5,
-            t1_6_s0: table1_6, t1_7_s0: table1_7, t1_8_s0: table1_8}   # our row -> the paper's Table II row beside
-                                                                       #   it (by name if not here)
+  - ${root}/eval_t1_8_s1
+paper_rows:              # our row -> the paper's Table II row beside it (by name if not here)
+  {t1_2_s0: table1_2, t1_2_uniform_s0: table1_2, t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: table1_5,
+   t1_6_s0: table1_6, t1_7_s0: table1_7, t1_8_s0: table1_8, t1_8_s1: table1_8}
 figures:                # reward-curve pictures (file stem: {title, configurations}: Table I's configurations with
                         #   reward curves; null: one fig10_rewards of all)
   fig10_rewards:
     title: Table I (paper Fig. 10)
-    configurations: [table1_2, table1_2_uniform, table1_5, table1_6, table1_7]
+    configurations: [table1_2, table1_2_uniform, table1_5, table1_6, table1_7, table1_8]
   generalist_rewards: {title: "the generalist preset in procedural rooms", configurations: [generalist]}
 suites:                 # the unseen-room benchmark: suite folders (evaluate.py suite=unseen out=...), rows in order
   - ${root}/suite_gen_s0
