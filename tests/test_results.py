@@ -25,7 +25,8 @@ def _run(source: str, minutes: float, last: float, machine: str | None = "CPU A"
     summary = {"episodes": 400, "frames": 1000, "updates": 60, "minutes": minutes, "reward_first_50": -5.0,
                "reward_last_50": last, "machine": machine}
     setting = {"layout": "static", "k_a": -1, "views": "depth+dirt", "perception": "fcrno2"}
-    setting.update({"replay": replay} if replay else {})   # a digest recovered from an old table has no replay
+    if replay:   # a digest recovered from an old table has no replay
+        setting["replay"] = replay
     return {"source": source, "setting": setting, "summary": summary, "rewards": [0.0] * 400}
 
 
@@ -36,8 +37,8 @@ def test_table1_mean_and_spread_over_seeds_by_hand():
     assert rows["#2"]["machine"] == "CPU A" and rows["#8"]["machine"] == "not recorded; CPU B; CPU A"
     assert rows["#2"]["reward_last_50"]["mean"] == 13.0 and [r["source"] for r in rows["#2"]["runs"]] == ["a", "b"]
     text = table1_markdown(rows, "caption")
-    assert ("| #2 | static | -1 | depth+dirt | fcrno2 | uniform | 2 | 400 | 1,000 | 60 | 25.0 (20.0 to 30.0) | CPU A | -5.00 | "
-            "+13.00 (+10.00 to +16.00) |") in text
+    assert ("| #2 | static | -1 | depth+dirt | fcrno2 | uniform | 2 | 400 | 1,000 | 60 | 25.0 (20.0 to 30.0) | CPU A | "
+            "-5.00 | +13.00 (+10.00 to +16.00) |") in text
     assert ("| #8 | static | -1 | depth+dirt | fcrno2 | - | 3 | 400 | 1,000 | 60 | 12.5 | not recorded; CPU B; CPU A | "
             "-5.00 | -1.00 |") in text
     assert text.startswith("caption\n")

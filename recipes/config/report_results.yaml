@@ -41,10 +41,9 @@ captions:
     niced evaluation for about 47 of them; table1_7's, on an Intel Xeon with AMX, where `perception.precision=auto`
     runs FCRNO2 in bf16, shared the cores with niced unit tests for about 4 of its minutes; table1_2_uniform's, on
     the same Xeon, had the machine to itself, as table1_8's seed 1 there). `table1_8`: seeds 0 and 1 (seed 1
-    with `seed=1`). `table1_2_uniform`: #2 by the same recipe with the paper's uniform
-    replay (`replay=uniform`). Replay `-`: a run
-    whose digest was recovered from a table that had no replay column (prioritized, the recipe's default, as
-    every run of before 2026-12-18).
+    with `seed=1`). `table1_2_uniform`: #2 by the same recipe with the paper's uniform replay (`replay=uniform`).
+    Replay `-`: a run whose digest was recovered from a table that had no replay column (prioritized, the
+    recipe's default, as every run of before 2026-12-18).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
