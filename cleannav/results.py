@@ -32,7 +32,7 @@ import cv2
 import numpy as np
 from omegaconf import MISSING
 
-from cleannav.checkpoints import CheckpointError, load_checkpoint
+from cleannav.checkpoints import CheckpointError, load_checkpoint, require
 from cleannav.configs import COUNT, ranged, register
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.fcrno2.network import CHECKPOINT_KIND as FCRNO2_KIND
@@ -133,10 +133,16 @@ def _training_run(run: str, label: str) -> dict:
     source = _path(run) / "checkpoint.pt" if _path(run).is_dir() else _path(run)
     try:
         robot = load_robot(source, with_fcrno2=False)
+        require(source, {"kind": "D3QNI2", "config": robot.config}, SETTING_FIELDS)
     except CheckpointError as err:
         raise ValueError(f"{label}: {err}") from err
     return {"source": run, "setting": setting(robot.config), "summary": robot.training["summary"],
             "rewards": [round(float(r), 4) for r in robot.training["rewards"]]}
+
+
+SETTING_FIELDS = ("config.layout.kind", "config.reward", "config.model.views", "config.perception.name",
+                  "config.replay.name")
+"""The config fields `setting` reads."""
 
 
 def setting(config: dict) -> dict:

@@ -11,6 +11,7 @@ import sys
 from pathlib import Path
 
 import pytest
+import torch
 
 from cleannav.checkpoints import save_checkpoint
 from cleannav.report.tables import paper_table, table
@@ -140,6 +141,11 @@ def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, traine
                       {"t1_3_s0": "table1_33"})
     with pytest.raises(ValueError, match="nothing to report"):
         write_results(out, {}, [], None, 50, CAPTIONS)
+    state = torch.load(trained_run / "d3qn" / "checkpoint.pt", weights_only=True)
+    del state["config"]["replay"]
+    save_checkpoint(tmp_path / "old" / "checkpoint.pt", state)
+    with pytest.raises(ValueError, match=r"training.#2: .*old/checkpoint.pt: field 'config.replay.name' is missing"):
+        write_results(out, {"#2": [str(tmp_path / "old")]}, [], None, 50, CAPTIONS, figures={})
     assert not out.exists()
 
 
