@@ -19,9 +19,13 @@ def test_route_map_from_an_eval_rollout(tiny_path, tmp_path):
     poses, bumps = route_from_rollout(rollout)
     assert poses.shape == (31, 3)
     assert len(bumps) == 1  # 22 free steps to the east wall, then one bump held for 8 steps
-    path = save_route_map(tmp_path / "maps" / "route.png", load_world(tiny_path), poses, bumps, title="tiny")
+    world = load_world(tiny_path)
+    path = save_route_map(tmp_path / "maps" / "route.png", world, poses, bumps, title="tiny run 1:\nstuck, 30 steps")
     image = read_png(path)
-    assert image is not None and image.shape[0] == image.shape[1]
+    side = read_png(save_route_map(tmp_path / "plain.png", world, poses, bumps)).shape[0]
+    band = image.shape[0] - side
+    assert image.shape[1] == side and band == 2 * max(24, side // 16)   # the square map under two title lines
+    assert (image[:band] < 128).any() and (image[band // 2 - 2:band // 2 + 2] == 255).all()  # two lines, a gap
     for colour in (ROUTE, BUMP, START, DIRT, OBSTACLE):
         assert has_colour(image, colour), colour
     assert not list(path.parent.glob(".*.tmp"))

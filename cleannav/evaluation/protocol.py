@@ -264,7 +264,7 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
             recorder(name, row.pop("recording"))
         picture = out / "routes" / f"{file_stem(name)}_run{k + 1}.png"
         save_route_map(picture, world, row.pop("route"), row.pop("bump_xy"),
-                       title=f"{name} run {k + 1}: {run_caption(row)}")
+                       title=f"{name} run {k + 1}:\n{run_caption(row)}")
         done[name].append({**row, "route_map": str(picture)})
         if progress:
             progress(name, k, row)

@@ -29,7 +29,8 @@ def route_from_rollout(rollout: TensorDictBase) -> tuple[np.ndarray, np.ndarray]
 
 def draw_route_map(world: World, poses: np.ndarray, bumps: np.ndarray, px_per_m: float = 60.0,
                    title: str | None = None) -> np.ndarray:
-    """The picture as an RGB uint8 image; a spot counts as visited when the route came within 0.5 m."""
+    """The picture as an RGB uint8 image, the map square under its title band (if titled); a spot counts as
+    visited when the route came within 0.5 m."""
     side = int(round(world.size * px_per_m)) + 2 * MARGIN
     image = np.full((side, side, 3), 255, np.uint8)
 
@@ -58,9 +59,21 @@ def draw_route_map(world: World, poses: np.ndarray, bumps: np.ndarray, px_per_m:
         cv2.circle(image, tuple(point), 4, BUMP, -1)
     if len(poses):
         cv2.circle(image, tuple(px(poses[:1, :2])[0]), 7, START, -1)
-    if title:
-        cv2.putText(image, title, (MARGIN, MARGIN - 5), cv2.FONT_HERSHEY_SIMPLEX, 0.45, (0, 0, 0), 1, cv2.LINE_AA)
-    return image
+    return np.concatenate([title_band(title, side), image]) if title else image
+
+
+def title_band(title: str, width: int) -> np.ndarray:
+    """A white band holding each line of `title` in letters about 1/30 of the map's width tall (readable where a
+    page shows the map at a third of its size), a line shrunk to fit the width where it is longer."""
+    height = max(24, width // 16)
+    lines = title.split("\n")
+    band = np.full((height * len(lines), width, 3), 255, np.uint8)
+    for k, line in enumerate(lines):
+        size = height / 40
+        size *= min(1.0, (width - 2 * MARGIN) / cv2.getTextSize(line, cv2.FONT_HERSHEY_SIMPLEX, size, 1)[0][0])
+        cv2.putText(band, line, (MARGIN, int(height * (k + 0.75))), cv2.FONT_HERSHEY_SIMPLEX, size, (0, 0, 0),
+                    2 if size >= 0.6 else 1, cv2.LINE_AA)
+    return band
 
 
 def save_route_map(path: str | Path, world: World, poses: np.ndarray, bumps: np.ndarray,
@@ -72,7 +85,7 @@ def save_route_map(path: str | Path, world: World, poses: np.ndarray, bumps: np.
 def route_grid(pictures: list[str], labels: list[tuple[str, str]], tile: int = 260, columns: int = 6) -> np.ndarray:
     """Route maps side by side, `columns` a row, each `tile` pixels square under its two label lines (the
     room, then how the run went, each shrunk to the tile's width), on white; each map's own title band is
-    blanked, the labels saying the same."""
+    cut off (the map is the picture's bottom square), the labels saying the same."""
     band = 40
     rows = math.ceil(len(pictures) / columns)
     grid = np.full((rows * (tile + band), min(columns, len(pictures)) * tile, 3), 255, np.uint8)
@@ -84,7 +97,7 @@ def route_grid(pictures: list[str], labels: list[tuple[str, str]], tile: int = 2
             size *= min(1.0, (tile - 24) / width)
             cv2.putText(grid, text, (left + 6, top + y), cv2.FONT_HERSHEY_SIMPLEX, size, colour, 1, cv2.LINE_AA)
         image = read_png(picture)
-        image[:MARGIN - 2] = 255   # above the wall line (3 px wide on row MARGIN)
+        image = image[image.shape[0] - image.shape[1]:]
         grid[top + band:top + band + tile, left:left + tile] = cv2.resize(image, (tile, tile),
                                                                           interpolation=cv2.INTER_AREA)
     return grid
