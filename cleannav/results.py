@@ -8,7 +8,8 @@ typed by hand, so that `python recipes/report_results.py` regenerates every file
 - Fig. 10: the configurations' reward curves (moving mean of 50 episodes; the mean over seeds, a +- std band), in
   the pictures the config names;
 - Table II: the evaluations' rows side by side, and the paper's numbers beside ours;
-- the FCRNO2 ablation (Section IV-C): the test metrics of every variant and its validation loss curves (Figs. 8-9);
+- the FCRNO2 ablation (Section IV-C): the test metrics of every variant and its validation loss curves (Fig. 9), and its
+  predictions on the same test frames (Fig. 8, `samples.png`, copied as it is);
 - the unseen-room benchmark (`evaluate.py suite=unseen`): every suite's policies side by side (finished fraction,
   median steps / oracle, median bump events, the shipped test world's runs), and each trained robot's route maps.
 
@@ -358,8 +359,8 @@ def loss_curves(folder: Path, variants: list[str]) -> dict[str, dict]:
 
 
 def loss_chart(series: dict, task: str) -> np.ndarray:
-    """One task's validation loss curves of every variant (paper Figs. 8-9)."""
-    return line_chart(series, f"FCRNO2 validation {task} loss (paper Figs. 8-9)", "training images seen", "loss")
+    """One task's validation loss curves of every variant (paper Fig. 9)."""
+    return line_chart(series, f"FCRNO2 validation {task} loss (paper Fig. 9)", "training images seen", "loss")
 
 
 def write_results(out: Path, training: dict[str, list[str]], evaluations: list[str], ablation: str | None,
@@ -406,6 +407,8 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
         for task, series in (ablated["curves"] or {}).items():
             if series:
                 written.append(save_png(out / f"fcrno2_loss_{task}.png", loss_chart(series, task)))
+        if (_path(ablation) / "samples.png").exists():   # Fig. 8; a folder gone keeps the committed picture
+            written.append(save_png(out / "fcrno2_samples.png", read_png(_path(ablation) / "samples.png")))
         text(f"{DIGESTS}/ablation/{digest_name(ablation)}.json", ablated)
     if suited is not None:
         text("unseen_suite.json", suited)

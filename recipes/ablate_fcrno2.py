@@ -1,4 +1,5 @@
-"""Train every FCRNO2 variant of the paper's ablation; write a table of test metrics and Figure 9.
+"""Train every FCRNO2 variant of the paper's ablation; write a table of test metrics, Figure 8 (each variant's
+predictions on the same test frames) and Figure 9 (the loss curves).
 
 A finished variant (its metrics.json is there) is not trained again; an interrupted one resumes.
 """
@@ -12,7 +13,9 @@ import hydra
 from omegaconf import DictConfig
 
 from cleannav.configs import check_config
-from cleannav.fcrno2.training import train_fcrno2
+from cleannav.fcrno2.dataset import load_split
+from cleannav.fcrno2.network import load_fcrno2
+from cleannav.fcrno2.training import train_fcrno2, variant_samples
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.pipeline import stage_config
 from cleannav.results import loss_chart, loss_curves
@@ -42,8 +45,11 @@ def main(cfg: DictConfig) -> None:
     atomic_write_bytes(out / "table.md", ablation_table(results).encode())
     for task, series in loss_curves(out, list(results)).items():
         save_png(out / f"loss_{task}.png", loss_chart(series, task))
+    models = {name: load_fcrno2(out / name / "checkpoint.pt") for name in cfg.variants}
+    save_png(out / "samples.png", variant_samples(models, load_split(cfg.data, "test"),
+                                                  variant_config(cfg, next(iter(models))).loss.dirt_threshold))
     print(ablation_table(results))
-    print(f"written: {out / 'table.md'}, {out / 'loss_depth.png'}, {out / 'loss_dirt.png'}")
+    print(f"written: {out / 'table.md'}, {out / 'loss_depth.png'}, {out / 'loss_dirt.png'}, {out / 'samples.png'}")
 
 
 if __name__ == "__main__":

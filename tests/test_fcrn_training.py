@@ -10,9 +10,11 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
-from cleannav.fcrno2.dataset import CollectConfig, collect
+from cleannav.fcrno2.dataset import CollectConfig, collect, load_split
 from cleannav.fcrno2.network import load_fcrno2
-from cleannav.fcrno2.training import train_fcrno2
+from cleannav.fcrno2.training import train_fcrno2, variant_samples
+from cleannav.files import read_png
+from modules.fcrn import make_fcrn
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[1] / "recipes" / "config")
 
@@ -123,6 +125,22 @@ def test_ablation_recipe_writes_table_and_loss_curves(data, tmp_path):
     results = json.loads((tmp_path / "results.json").read_text())
     assert "depth/delta1" in results["L1"]["test"] and "depth/delta1" not in results["dirt_only"]["test"]
     assert (tmp_path / "loss_depth.png").stat().st_size > 0 and (tmp_path / "loss_dirt.png").stat().st_size > 0
+    samples = read_png(tmp_path / "samples.png")   # Fig. 8: columns RGB, truth, L1, dirt_only; 2 rows a frame
+    h, w = load_split(data, "test")["depth"].shape[-2:]
+    frames = min(3, load_split(data, "test").batch_size[0])
+    assert samples.shape == (28 + frames * 2 * h + (frames - 1) * 8, 4 * w, 3)
+    depth_row = samples[28 + h:28 + 2 * h]
+    assert (depth_row[:, 3 * w:] == 255).all() and (depth_row[:, 2 * w:3 * w] < 255).any()  # dirt_only: no depth
+
+
+def test_variant_samples_pick_the_frames_with_the_most_dirt(data):
+    split = load_split(data, "test")
+    model = make_fcrn("cpu", output_size=tuple(split["depth"].shape[-2:]))
+    grid = variant_samples({"L2": model}, split, 0.1, count=1)
+    dirt = (split["dirt"].float() / 255 > 0.1).sum((1, 2, 3))
+    h, w = split["depth"].shape[-2:]
+    truth = (grid[28:28 + h, w:2 * w, 0] == 255).sum()
+    assert dirt.max() > dirt.min() and truth == dirt.max()   # the truth cell shows the frame with the most dirt
 
 
 def test_evaluate_fcrno2_gives_the_training_runs_test_metrics(data, tmp_path):

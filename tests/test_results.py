@@ -10,10 +10,12 @@ import subprocess
 import sys
 from pathlib import Path
 
+import numpy as np
 import pytest
 import torch
 
 from cleannav.checkpoints import save_checkpoint
+from cleannav.files import read_png, save_png
 from cleannav.report.tables import paper_table, table
 from cleannav.results import pick_figures, read_evaluations, table1, table1_markdown, write_results
 
@@ -112,12 +114,15 @@ def _ablation(folder: Path) -> Path:
 
 def test_write_results_from_every_kind_of_run(tmp_path, trained_run):
     out = tmp_path / "results"
+    ablation = _ablation(tmp_path / "ablation")
+    samples = save_png(ablation / "samples.png", np.full((4, 6, 3), 7, np.uint8))
     written = write_results(out, {"#2": [str(trained_run / "d3qn")]}, [str(_evaluation(tmp_path / "e", ["random"]))],
-                            str(_ablation(tmp_path / "ablation")), 50, CAPTIONS)
+                            str(ablation), 50, CAPTIONS)
     assert {str(p.relative_to(out)) for p in written} == {
         "table1.json", "table1.md", "fig10_rewards.png", "table2.json", "table2.md", "fcrno2_ablation.json",
-        "fcrno2_ablation.md", "fcrno2_loss_depth.png", "fcrno2_loss_dirt.png", "digests/training/d3qn.json",
-        "digests/evaluations/e.json", "digests/ablation/ablation.json"}
+        "fcrno2_ablation.md", "fcrno2_loss_depth.png", "fcrno2_loss_dirt.png", "fcrno2_samples.png",
+        "digests/training/d3qn.json", "digests/evaluations/e.json", "digests/ablation/ablation.json"}
+    assert (read_png(out / "fcrno2_samples.png") == read_png(samples)).all()   # Fig. 8 as the ablation drew it
     assert json.loads((out / "table1.json").read_text())["#2"]["episodes"]["mean"] == 2   # the tiny run's 2 episodes
     assert "| 1 | random | - | - | stop | 1/1 | 0 | 500 | 2 |" in (out / "table2.md").read_text()
     assert (out / "table2.md").read_text().startswith("protocol caption\n")
@@ -152,11 +157,11 @@ def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, traine
 def test_a_run_folder_gone_is_read_from_its_digest_and_every_table_comes_out_the_same(tmp_path, trained_run):
     run, out = tmp_path / "t1_2_s0", tmp_path / "results"
     shutil.copytree(trained_run / "d3qn", run)
-    inputs = ({"#2": [str(run)]}, [str(_evaluation(tmp_path / "e", ["random"]))], str(_ablation(tmp_path / "abl")),
-              50, CAPTIONS)
+    save_png(_ablation(tmp_path / "abl") / "samples.png", np.zeros((4, 6, 3), np.uint8))
+    inputs = ({"#2": [str(run)]}, [str(_evaluation(tmp_path / "e", ["random"]))], str(tmp_path / "abl"), 50, CAPTIONS)
     write_results(out, *inputs)
     before = {p: (out / p).read_bytes() for p in ("table1.json", "table2.md", "fcrno2_ablation.md",
-                                                   "fcrno2_loss_dirt.png", "fig10_rewards.png")}
+                                                   "fcrno2_loss_dirt.png", "fig10_rewards.png", "fcrno2_samples.png")}
     for gone in (run, tmp_path / "e", tmp_path / "abl"):
         shutil.rmtree(gone)
     write_results(out, *inputs)

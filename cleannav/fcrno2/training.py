@@ -117,6 +117,34 @@ def sample_grid(model: FCRNO2, data: TensorDict, device: torch.device, dirt_thre
     return np.concatenate(rows, axis=0)
 
 
+def variant_samples(models: dict[str, FCRNO2], data: TensorDict, dirt_threshold: float, count: int = 3
+                    ) -> np.ndarray:
+    """The paper's Figure 8 for every variant: per frame a dirt row above a depth row, columns RGB | truth | each
+    variant's prediction (blank where a single-task variant has no such output), each column named on top. The
+    frames: of every 50th of the split, the `count` with the most dirt in view (in split order), so the dirt
+    columns have something to show."""
+    candidates = torch.arange(0, data.batch_size[0], max(1, data.batch_size[0] // 50))
+    _, _, seen = prepare(data[candidates], torch.device("cpu"), dirt_threshold)
+    picked = candidates[seen.sum((1, 2, 3)).topk(min(count, len(candidates))).indices.sort().values]
+    rgb, depth, dirt = prepare(data[picked], torch.device("cpu"), dirt_threshold)
+    outputs = {name: model.cpu().eval().predict(rgb) for name, model in models.items()}
+    h, w = depth.shape[-2:]
+    blank = np.full((h, w, 3), 255, np.uint8)
+    header = np.full((28, w * (2 + len(models)), 3), 255, np.uint8)
+    for k, name in enumerate(["RGB", "truth", *models]):
+        cv2.putText(header, name, (k * w + 6, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
+    rows = [header]
+    for i in range(len(picked)):
+        image = cv2.resize((rgb[i].permute(1, 2, 0).numpy() * 255).astype(np.uint8), (w, h),
+                           interpolation=cv2.INTER_AREA)
+        for task, truth, colour in (("dirt", dirt, gray), ("depth", depth, colour_depth)):
+            cells = [image if task == "dirt" else blank, colour(truth[i, 0].numpy())]
+            cells += [colour(out[task][i, 0].numpy()) if task in out else blank for out in outputs.values()]
+            rows.append(np.concatenate(cells, axis=1))
+        rows.append(np.full((8, header.shape[1], 3), 255, np.uint8))   # a gap between frames
+    return np.concatenate(rows[:-1], axis=0)
+
+
 def _mean(values: list[float]) -> float:
     return sum(values) / max(len(values), 1)
 

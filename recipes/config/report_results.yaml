@@ -60,7 +60,9 @@ captions:
     task-specific blocks, and the two single-task networks, each trained 4 epochs (the paper: 150) at Adam lr
     5e-4 with bf16 autocast on the same 10,000 frames (half from procedural rooms, `collect_dataset.py
     procedural_rooms=0.5`); test split metrics, dirt spot recall at the spot false-positive rate. Minutes: wall
-    time on the earlier 2-core CPU, before 2026-12-17 (L1's includes a share lost to tests run beside it).
+    time on an Intel Xeon (AVX512, AMX), 2 cores, torch 2 threads, 2026-12-18, the machine to itself. Run again
+    there from a new collection of the same dataset, every metric in `fcrno2_ablation.json` is the same, to the
+    last digit, as the run of before 2026-12-17 on the earlier 2-core CPU (the same frames, seed and steps).
   suite: >-
     The unseen-room benchmark (`python recipes/evaluate.py suite=unseen max_steps=10000 ...`, the command of each
     suite in the README): 20 procedural rooms of seeds 1,000,000-1,000,019 (training rooms' seeds are below
