@@ -40,10 +40,11 @@ captions:
     time in a later session), and its last 72.8 minutes shared the cores with niced unit tests for about 25 and a
     niced evaluation for about 47 of them; table1_7's, on an Intel Xeon with AMX, where `perception.precision=auto`
     runs FCRNO2 in bf16, shared the cores with niced unit tests for about 4 of its minutes; table1_2_uniform's, on
-    the same Xeon, had the machine to itself, as table1_8's seed 1 there). `table1_8`: seeds 0 and 1 (seed 1
-    with `seed=1`). `table1_2_uniform`: #2 by the same recipe with the paper's uniform replay (`replay=uniform`).
-    Replay `-`: a run whose digest was recovered from a table that had no replay column (prioritized, the
-    recipe's default, as every run of before 2026-12-18).
+    the same Xeon, had the machine to itself, as the seed-1 runs of table1_3, table1_4 and table1_8 there).
+    `table1_3`, `table1_4` and `table1_8`: seeds 0 and 1 (seed 1 with `seed=1`). `table1_2_uniform`: #2 by the
+    same recipe with the paper's uniform replay (`replay=uniform`). Replay `-`: a run whose digest was recovered
+    from a table that had no replay column (prioritized, the recipe's default, as every run of before
+    2026-12-18).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
@@ -52,9 +53,9 @@ captions:
     its last free position) or `slide` (along the surface, as the paper's Gazebo robot scrapes along a wall).
     Rows are named by their files: `table1_2` and `cleannav` are the shipped policy files of cleannav_2_base's
     seeds 0 and 2, `ft_s<seed>_end_stuck` cleannav_2's seeds, `cn2_gt_s0` cleannav_2 with ground truth,
-    `t1_<N>_s0` Table I's `table1_<N>` (the paper's #N beside it below). Avg. steps and time are over finished
-    runs; the wall time is on the machine each evaluation records (`machine` in table2.json; rows without it:
-    the earlier 2-core CPU, before 2026-12-17).
+    `t1_<N>_s<seed>` Table I's `table1_<N>` of that seed (the paper's #N beside it below). Avg. steps and time
+    are over finished runs; the wall time is on the machine each evaluation records (`machine` in table2.json;
+    rows without it: the earlier 2-core CPU, before 2026-12-17).
   ablation: >-
     The FCRNO2 ablation (Section IV-C): the `cpu` FCRN (half-width ResNet-18, 160 x 128) with L = 1, 2, 3, 10
     task-specific blocks, and the two single-task networks, each trained 4 epochs (the paper: 150) at Adam lr
@@ -79,8 +80,8 @@ training:               # Table I and Fig. 10: configuration -> its training run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
   table1_2: ["${root}/t1_2_s0"]
   table1_2_uniform: ["${root}/t1_2_uniform_s0"]
-  table1_3: ["${root}/t1_3_s0"]
-  table1_4: ["${root}/t1_4_s0"]
+  table1_3: ["${root}/t1_3_s0", "${root}/t1_3_s1"]
+  table1_4: ["${root}/t1_4_s0", "${root}/t1_4_s1"]
   table1_5: ["${root}/t1_5_s0"]
   table1_6: ["${root}/t1_6_s0"]
   table1_7: ["${root}/t1_7_s0"]
@@ -107,14 +108,17 @@ evaluations:            # Table II: evaluation folders (each its results.json), 
   - ${root}/eval_t1_7_s0
   - ${root}/eval_t1_2_uniform_s0
   - ${root}/eval_t1_8_s1
+  - ${root}/eval_t1_3_s1
+  - ${root}/eval_t1_4_s1
 paper_rows:              # our row -> the paper's Table II row beside it (by name if not here)
   {t1_2_s0: table1_2, t1_2_uniform_s0: table1_2, t1_3_s0: table1_3, t1_4_s0: table1_4, t1_5_s0: table1_5,
-   t1_6_s0: table1_6, t1_7_s0: table1_7, t1_8_s0: table1_8, t1_8_s1: table1_8}
+   t1_6_s0: table1_6, t1_7_s0: table1_7, t1_8_s0: table1_8, t1_8_s1: table1_8,
+   t1_3_s1: table1_3, t1_4_s1: table1_4}
 figures:                # reward-curve pictures (file stem: {title, configurations}: Table I's configurations with
                         #   reward curves; null: one fig10_rewards of all)
   fig10_rewards:
     title: Table I (paper Fig. 10)
-    configurations: [table1_2, table1_2_uniform, table1_5, table1_6, table1_7, table1_8]
+    configurations: [table1_2, table1_2_uniform, table1_3, table1_4, table1_5, table1_6, table1_7, table1_8]
   generalist_rewards: {title: "the generalist preset in procedural rooms", configurations: [generalist]}
 suites:                 # the unseen-room benchmark: suite folders (evaluate.py suite=unseen out=...), rows in order
   - ${root}/suite_gen_s0
