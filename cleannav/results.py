@@ -330,19 +330,27 @@ def _suite_folder(folder: Path, label: str) -> dict:
     return {"summary": summary, "rooms": rooms, "settings": settings}
 
 
-def suite_maps(folders: list[str], records: dict[str, dict], out: Path) -> list[Path]:
-    """Each trained robot's route maps in every room of a suite whose folder is here, at half size, as
-    `out/unseen_maps/<policy>.png` (the blind policies' are left out; a suite read from its digest keeps the
-    picture already committed)."""
-    written = []
-    for folder in folders:
+def _picture(path: Path, label: str) -> np.ndarray:
+    """An input picture, or an error naming the config field and the file."""
+    try:
+        return read_png(path)
+    except FileNotFoundError as err:
+        raise ValueError(f"{label}: {err}") from err
+
+
+def suite_maps(folders: list[str], records: dict[str, dict]) -> dict[str, np.ndarray]:
+    """Each trained robot's route maps in every room of a suite whose folder is here, at half size, by the
+    file name they go to, `unseen_maps/<policy>.png` (the blind policies' are left out; a suite read from its
+    digest keeps the picture already committed)."""
+    maps = {}
+    for k, folder in enumerate(folders):
         for policy in records[digest_name(folder)]["summary"]["policies"]:
             picture = _path(folder) / f"route_maps_{file_stem(policy)}.png"
             if policy not in BUILTIN and picture.exists():
-                image = read_png(picture)
-                half = cv2.resize(image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA)
-                written.append(save_png(out / "unseen_maps" / f"{file_stem(policy)}.png", half))
-    return written
+                image = _picture(picture, f"suites[{k}]")
+                maps[f"unseen_maps/{file_stem(policy)}.png"] = cv2.resize(
+                    image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA)
+    return maps
 
 
 def loss_curves(folder: Path, variants: list[str]) -> dict[str, dict]:
@@ -374,6 +382,9 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
     evaluated, kept = read_evaluations(evaluations, digests) if evaluations else (None, {})
     ablated = read_ablation(ablation, digests) if ablation else None
     suited, suite_records = read_suites(suites, digests) if suites else (None, {})
+    fig8 = _path(ablation) / "samples.png" if ablation else None   # a folder gone keeps the committed picture
+    samples = _picture(fig8, "ablation") if fig8 is not None and fig8.exists() else None
+    maps = suite_maps(suites, suite_records) if suites else {}
     check_curves(figures, runs or {})
     for ours, paper in (paper_rows or {}).items():
         if ours not in (evaluated or {}) or paper not in PAPER_TABLE_II:
@@ -407,13 +418,13 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
         for task, series in (ablated["curves"] or {}).items():
             if series:
                 written.append(save_png(out / f"fcrno2_loss_{task}.png", loss_chart(series, task)))
-        if (_path(ablation) / "samples.png").exists():   # Fig. 8; a folder gone keeps the committed picture
-            written.append(save_png(out / "fcrno2_samples.png", read_png(_path(ablation) / "samples.png")))
+        if samples is not None:
+            written.append(save_png(out / "fcrno2_samples.png", samples))
         text(f"{DIGESTS}/ablation/{digest_name(ablation)}.json", ablated)
     if suited is not None:
         text("unseen_suite.json", suited)
         text("unseen_suite.md", f"{captions['suite']}\n\n{suite_table(suited)}")
         for name, record in suite_records.items():
             text(f"{DIGESTS}/suites/{name}.json", record)
-        written += suite_maps(suites, suite_records, out)
+        written += [save_png(out / name, image) for name, image in maps.items()]
     return written

@@ -151,6 +151,9 @@ def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, traine
     save_checkpoint(tmp_path / "old" / "checkpoint.pt", state)
     with pytest.raises(ValueError, match=r"training.#2: .*old/checkpoint.pt: field 'config.replay.name' is missing"):
         write_results(out, {"#2": [str(tmp_path / "old")]}, [], None, 50, CAPTIONS, figures={})
+    (_ablation(tmp_path / "abl") / "samples.png").write_bytes(b"\x89PNG cut short")   # Fig. 8 truncated
+    with pytest.raises(ValueError, match=r"ablation: .*abl/samples.png: not a readable image"):
+        write_results(out, {"#2": [str(trained_run / "d3qn")]}, [], str(tmp_path / "abl"), 50, CAPTIONS, figures={})
     assert not out.exists()
 
 

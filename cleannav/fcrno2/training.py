@@ -96,6 +96,12 @@ def evaluate(model: FCRNO2, data: TensorDict, device: torch.device, dirt_fn: Cal
     return result
 
 
+def _rgb_cell(rgb: torch.Tensor, shape: tuple[int, int]) -> np.ndarray:
+    """One (3, H, W) image in 0..1 as an RGB uint8 cell of the truth's (h, w)."""
+    image = (rgb.permute(1, 2, 0).cpu().numpy() * 255).astype(np.uint8)
+    return cv2.resize(image, shape[::-1], interpolation=cv2.INTER_AREA)
+
+
 @torch.no_grad()
 def sample_grid(model: FCRNO2, data: TensorDict, device: torch.device, dirt_threshold: float, count: int = 4
                 ) -> np.ndarray:
@@ -107,9 +113,7 @@ def sample_grid(model: FCRNO2, data: TensorDict, device: torch.device, dirt_thre
     blank = np.zeros((*depth.shape[-2:], 3), np.uint8)
     rows = []
     for i in range(count):
-        image = (rgb[i].permute(1, 2, 0).cpu().numpy() * 255).astype(np.uint8)
-        image = cv2.resize(image, depth.shape[-2:][::-1], interpolation=cv2.INTER_AREA)
-        cells = [image, colour_depth(depth[i, 0].cpu().numpy())]
+        cells = [_rgb_cell(rgb[i], depth.shape[-2:]), colour_depth(depth[i, 0].cpu().numpy())]
         cells.append(colour_depth(out["depth"][i, 0].cpu().numpy()) if "depth" in out else blank)
         cells.append(gray(dirt[i, 0].cpu().numpy()))
         cells.append(gray(out["dirt"][i, 0].cpu().numpy()) if "dirt" in out else blank)
@@ -124,9 +128,9 @@ def variant_samples(models: dict[str, FCRNO2], data: TensorDict, dirt_threshold:
     frames: of every 50th of the split, the `count` with the most dirt in view (in split order), so the dirt
     columns have something to show."""
     candidates = torch.arange(0, data.batch_size[0], max(1, data.batch_size[0] // 50))
-    _, _, seen = prepare(data[candidates], torch.device("cpu"), dirt_threshold)
-    picked = candidates[seen.sum((1, 2, 3)).topk(min(count, len(candidates))).indices.sort().values]
-    rgb, depth, dirt = prepare(data[picked], torch.device("cpu"), dirt_threshold)
+    rgb, depth, dirt = prepare(data[candidates], torch.device("cpu"), dirt_threshold)
+    picked = dirt.sum((1, 2, 3)).topk(min(count, len(candidates))).indices.sort().values
+    rgb, depth, dirt = rgb[picked], depth[picked], dirt[picked]
     outputs = {name: model.cpu().eval().predict(rgb) for name, model in models.items()}
     h, w = depth.shape[-2:]
     blank = np.full((h, w, 3), 255, np.uint8)
@@ -135,8 +139,7 @@ def variant_samples(models: dict[str, FCRNO2], data: TensorDict, dirt_threshold:
         cv2.putText(header, name, (k * w + 6, 20), cv2.FONT_HERSHEY_SIMPLEX, 0.55, (0, 0, 0), 1, cv2.LINE_AA)
     rows = [header]
     for i in range(len(picked)):
-        image = cv2.resize((rgb[i].permute(1, 2, 0).numpy() * 255).astype(np.uint8), (w, h),
-                           interpolation=cv2.INTER_AREA)
+        image = _rgb_cell(rgb[i], (h, w))
         for task, truth, colour in (("dirt", dirt, gray), ("depth", depth, colour_depth)):
             cells = [image if task == "dirt" else blank, colour(truth[i, 0].numpy())]
             cells += [colour(out[task][i, 0].numpy()) if task in out else blank for out in outputs.values()]
