@@ -94,6 +94,8 @@ RECIPE_COMMANDS = {  # the command lines the README measured, which the presets 
     "cleannav_2": "experiment=table1_2 init_from=runs/cleannav_2_base/checkpoint.pt stuck.steps=100 contact=slide "
                   "random_episodes=0 collector.frames_per_batch=16 collector.workers=8 optim.batch_size=32 "
                   "target.tau=0.005 eval.every=100 checkpoint.every=25 random_starts=0.5 episodes=400 max_frames=92080",
+    "generalist_turn": "experiment=generalist init_from=pretrained/cleannav_2.pt bump=continue reflex=turn "
+                       "contact=slide random_episodes=0 max_frames=92080 eval.every=100 checkpoint.every=25",
 }
 
 

@@ -275,23 +275,6 @@ def test_a_trained_robot_runs_with_ground_truth_in_place_of_its_fcrno2(trained_r
         policy.make_env(world, 5, perception="ground_truth")
 
 
-def test_the_wander_reflex_walks_straight_after_its_patience_and_stops_on_dirt():
-    from tensordict import TensorDict
-    from cleannav.evaluation.policies import Wander
-    from envs.robot import FAST, STRAIGHT
-
-    def step(left: int, w: float = 0.5) -> TensorDict:
-        return TensorDict({"dirt_left": torch.tensor([left]), "velocity": torch.tensor([0.2, w])})
-
-    wander = Wander(patience=3, steps=2)
-    assert [wander(step(5)) for _ in range(2)] == [None, None]
-    assert wander(step(5)) == STRAIGHT  # 3 steps without dirt: its walk straightens the robot first
-    assert wander(step(5, w=0.0)) == FAST  # then full speed, for its 2 steps
-    assert [wander(step(5)) for _ in range(2)] == [None, None] and wander(step(5)) == STRAIGHT  # patience again
-    assert wander(step(4)) is None  # a spot cleaned: the walk stops, patience starts over
-    assert [wander(step(4)) for _ in range(2)] == [None, None] and wander(step(4)) == STRAIGHT
-
-
 POOL_SCRIPT = """
 import time
 from cleannav.evaluation.protocol import run_pool

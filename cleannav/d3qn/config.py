@@ -204,6 +204,7 @@ class TrainD3QNConfig(RunConfig):
     bump: str = one_of("end", "continue")
     random_starts: float = ranged(0, 1)
     contact: str = one_of(*CONTACT_MODELS)
+    reflex: str = one_of("none", "turn")
     stuck: StuckConfig = MISSING
     gamma: float = ranged(0, 1, open_low=True)
     optim: OptimConfig = MISSING

@@ -7,6 +7,7 @@ import functools
 import shutil
 from pathlib import Path
 
+import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
@@ -21,6 +22,7 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.perception import FCRNO2Perception, load_perception_model, perception_transforms
+from cleannav.reflexes import BumperTurn
 from envs import CleaningEnv, LayoutSchedule, make_reward
 from envs.stuck import StuckRule
 from modules.d3qn import D3QNI2, VIEWS
@@ -98,12 +100,35 @@ class RandomWarmup(TensorDictModuleBase):
         return self.policy(td)
 
 
+class BumperReflex(TensorDictModuleBase):
+    """`policy`, with `BumperTurn` taking the wheels of each robot in the batch from its bumper press until its
+    turn is done (`reflex: turn` in training): the action it sets is the one the env executes and the replay
+    stores, so the off-policy DQN learns its Q-values as any other (the robot learns what follows a turn).
+    Its own generator, seeded from the run's seed, draws the turns."""
+
+    def __init__(self, policy: TensorDictModuleBase, seed: int) -> None:
+        super().__init__()
+        self.policy, self.turn = policy, BumperTurn(np.random.default_rng(seed))
+        self.in_keys, self.out_keys = [*policy.in_keys, "contact_steps", "velocity"], policy.out_keys
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        td = self.policy(td)
+        actions = torch.from_numpy(self.turn.actions(td["contact_steps"].reshape(-1).cpu().numpy(),
+                                                     td["velocity"].reshape(-1, 2).cpu().numpy()))
+        action = td["action"]
+        turning = (actions >= 0).reshape(action.shape).to(action.device)
+        return td.set("action", torch.where(turning, actions.reshape(action.shape).to(action), action))
+
+
 def make_exploration(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv
                      ) -> tuple[RandomWarmup, EGreedyModule]:
-    """Random warm-up episodes, then epsilon-greedy annealed linearly (Xie: 0.1 -> 0.0001 over 20,000)."""
+    """Random warm-up episodes, then epsilon-greedy annealed linearly (Xie: 0.1 -> 0.0001 over 20,000), with
+    `reflex: turn` the bumper turn over the epsilon-greedy policy (`BumperReflex`; warm-up stays random)."""
     greedy = EGreedyModule(env.action_spec_unbatched, eps_init=cfg.exploration.eps_init, eps_end=cfg.exploration.eps_end,
                            annealing_num_steps=cfg.exploration.annealing_steps)
-    return RandomWarmup(TensorDictSequential(actor, greedy), env.action_spec_unbatched), greedy
+    explore = TensorDictSequential(actor, greedy)
+    warmup = RandomWarmup(BumperReflex(explore, cfg.seed) if cfg.get("reflex", "none") == "turn" else explore, env.action_spec_unbatched)
+    return warmup, greedy
 
 
 def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv) -> tuple[DQNLoss, object]:

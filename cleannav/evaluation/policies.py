@@ -17,9 +17,10 @@ from cleannav.checkpoints import CheckpointError
 from cleannav.d3qn.factories import make_env, make_model
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.evaluation.oracle import Planner, plan_tour
+from cleannav.reflexes import BumperTurn, _same, make_reflexes
 from cleannav.perception import perception_size
 from envs import VISIT_RADIUS, CleaningEnv, World
-from envs.robot import ACTIONS, DT, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, TURNS, apply_action, integrate
+from envs.robot import ACTIONS, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, TURNS, apply_action, integrate
 
 TURN_RATE = {a: ACTIONS[a] for a in TURNS}
 PERCEPTION_VARIANTS = ("own", "ground_truth")
@@ -34,11 +35,6 @@ def check_known(field: str, noun: str, values: tuple[str, ...] | list[str], know
     unknown = [v for v in values if v not in known]
     if unknown:
         raise ValueError(f"{field}: unknown {noun} {unknown[0]!r} (known: {', '.join(known)})")
-
-
-def _same(a: float, b: float) -> bool:
-    """Speeds arrive as float32: compare them with a tolerance."""
-    return abs(a - b) < 1e-5
 
 
 class BlindPolicy:
@@ -65,55 +61,6 @@ class RandomPolicy(BlindPolicy):
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
         return self._set(td, int(self.rng.integers(N_ACTIONS)))
-
-
-class BumperTurn:
-    """The cheap cleaning robot's reflex: on a bumper press (a new contact step) turn a random 45-180 degrees,
-    left or right at random, at the slow speed; `__call__` gives the action while it turns, else None."""
-
-    def __init__(self, rng: np.random.Generator) -> None:
-        self.rng, self.contacts, self.turn_steps, self.turn_action = rng, 0, 0, LEFT
-
-    def __call__(self, td: TensorDictBase) -> int | None:
-        contacts = int(td["contact_steps"])  # the bumper is pressed on this step
-        if contacts > self.contacts and self.turn_steps == 0:
-            angle = self.rng.uniform(math.pi / 4, math.pi)
-            self.turn_action = LEFT if self.rng.random() < 0.5 else RIGHT
-            self.turn_steps = int(math.ceil(angle / (ACTIONS[LEFT] * DT)))
-        self.contacts = contacts
-        if self.turn_steps == 0:
-            return None
-        self.turn_steps -= 1
-        v, w = (float(x) for x in td["velocity"])
-        if not _same(w, ACTIONS[self.turn_action]):
-            return self.turn_action
-        return self.turn_action if _same(v, ACTIONS[SLOW]) else SLOW
-
-
-class Wander:
-    """A restless reflex: after `patience` steps in which no dirt was cleaned, `steps` steps of bump_turn's
-    straight walk at full speed (the robot's dirt sensor, `dirt_left`, tells it when it cleaned a spot)."""
-
-    def __init__(self, patience: int = 150, steps: int = 100) -> None:
-        self.patience, self.steps, self.left, self.idle, self.walking = patience, steps, None, 0, 0
-
-    def __call__(self, td: TensorDictBase) -> int | None:
-        left = int(td["dirt_left"])
-        cleaned = self.left is not None and left < self.left
-        self.left, self.idle = left, 0 if cleaned else self.idle + (self.walking == 0)  # a walk's steps not counted
-        if cleaned:
-            self.walking = 0
-        elif self.walking == 0 and self.idle >= self.patience:
-            self.walking, self.idle = self.steps, 0
-        if self.walking == 0:
-            return None
-        self.walking -= 1
-        return FAST if _same(float(td["velocity"][1]), 0.0) else STRAIGHT
-
-
-REFLEXES = ("none", "turn", "walk")
-"""What a trained robot may do besides its network, all scripted: nothing; `turn`, `BumperTurn` on a bumper
-press; `walk`, that and `Wander` when it has cleaned nothing for a while."""
 
 
 class BumpTurnPolicy(BlindPolicy):
@@ -228,7 +175,8 @@ class CheckpointPolicy:
     """A trained D3QNI2 (a policy file or a training checkpoint) acting through the same perception stack it
     was trained with: greedily, or with a uniformly random action at a rate `epsilon` (the DQN evaluation
     convention, e.g. 0.05); with `reflex="turn"` a bumper press hands the wheels to `BumperTurn` until its turn
-    is done, with `reflex="walk"` also to `Wander` after a while without dirt (scripted aids beside the
+    is done, with `reflex="walk"` also to `Wander` after a while without dirt, with `reflex="shield"` also to
+    `DepthShield` when its own depth shows an obstacle close ahead (scripted aids beside the
     network, not learned). A robot trained with bf16 perception runs it at `auto` precision (bf16 only where the
     hardware has it): the two agree within 0.001 on the test metrics, so bf16 was a speed choice, and emulated it
     is slower than fp32."""
@@ -281,7 +229,10 @@ class CheckpointPolicy:
     def reset(self, seed: int, env: EnvBase) -> None:
         torch.manual_seed(seed)
         self.rng = np.random.default_rng(seed)
-        self.reflexes = [BumperTurn(self.rng), Wander()][:REFLEXES.index(self.reflex)]
+        if self.reflex == "shield" and "depth" not in self.cfg.model.views:
+            raise ValueError(f"reflexes: shield reads the depth view, which {self.path}'s Q-network does not see "
+                             f"(its views: {', '.join(self.cfg.model.views)})")
+        self.reflexes = make_reflexes(self.reflex, self.rng, (self.cfg.image.height, self.cfg.image.width))
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
         scripted = [reflex(td) for reflex in self.reflexes]  # each sees every step; the first that acts wins

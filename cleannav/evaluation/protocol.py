@@ -23,7 +23,8 @@ from cleannav.device import describe_cpu
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
 from cleannav.report.charts import line_chart
-from cleannav.evaluation.policies import PERCEPTION_VARIANTS, REFLEXES, check_known, make_policy
+from cleannav.evaluation.policies import PERCEPTION_VARIANTS, check_known, make_policy
+from cleannav.reflexes import REFLEXES
 from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
 from envs import World
@@ -53,8 +54,8 @@ OUTCOMES = ("finished", "stuck", "did not finish")
 @dataclass(frozen=True)
 class Variants:
     """How each trained robot runs, every combination side by side as its own row: exploration rates
-    (`epsilons`; 0 greedy, the DQN convention 0.05), scripted reflexes (`reflexes`: none, turn or walk;
-    `cleannav.evaluation.policies.REFLEXES`) and what it sees (`perceptions`: own or ground_truth;
+    (`epsilons`; 0 greedy, the DQN convention 0.05), scripted reflexes (`reflexes`: none, turn, walk or shield;
+    `cleannav.reflexes.REFLEXES`) and what it sees (`perceptions`: own or ground_truth;
     `PERCEPTION_VARIANTS`)."""
 
     epsilons: tuple[float, ...] = (0.0,)

@@ -29,6 +29,8 @@ bump: end                       # end: a training episode ends on its first cont
                                 #   contact step and the episode goes on, so the robot learns to leave a wall
 contact: stop                   # a contact step leaves the robot at its last free position (stop) or slides it
                                 #   along the surface (slide); with bump=end only the episode's last frame differs
+reflex: none                    # turn: the bumper turn (a random 45-180 degrees, as bump_turn's) drives after each
+                                #   press and the replay stores its actions; evaluate such a robot with 'reflexes=[turn]'
 random_starts: 0.0              # share of training episodes that start from a random free pose, not the world's start
 stuck: {steps: 0, distance: 1.0}   # steps > 0: a training episode that stays within distance m of one point for
                                 #   steps steps with no dirt visited ends with the -10 of a bump (0: never, the paper)
