@@ -72,8 +72,10 @@ captions:
     63 runs that visited every spot; steps / oracle: each run's steps over the map-knowing oracle's mean in the same
     room (a run that did not finish counts as infinitely long, so the median "did not finish" when half did not);
     bump events: the first step of each contact. `perception=ground_truth`: the same robot with the simulator's
-    depth and dirt in place of its FCRNO2 (an upper bound). `gen_s0`: the `generalist` preset, seed 0, on the
-    procedural FCRNO2 (`fcrno2_proc_13ep`); `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`: Table
+    depth and dirt in place of its FCRNO2 (an upper bound). `gen_turn reflex=turn`: the `generalist_turn` preset
+    (the shipped cleannav_2 fine-tuned in procedural rooms with the bumper turn in the loop), seed 1, on the
+    procedural FCRNO2 (`fcrno2_proc_13ep`), run with the turn it was trained with, under the sliding contact model
+    it was trained in; `gen_s0`: the `generalist` preset, seed 0, on the same FCRNO2; `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`: Table
     I's #5 (random layouts in the test world); `bump_turn` and `random`: the blind floors. Each robot's route maps
     (first run in every room): `unseen_maps/`.
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
@@ -91,6 +93,7 @@ training:               # Table I and Fig. 10: configuration -> its training run
   cleannav_2_base_ground_truth: ["${root}/cn2_base_gt_s0"]
   cleannav_2_ground_truth: ["${root}/cn2_gt_s0"]
   generalist: ["${root}/gen_s0"]
+  generalist_turn: ["${root}/gen_turn"]
 evaluations:            # Table II: evaluation folders (each its results.json), rows in order
   - ${root}/table2_baselines
   - ${root}/eval_slide_baselines_nostuck
@@ -119,8 +122,9 @@ figures:                # reward-curve pictures (file stem: {title, configuratio
   fig10_rewards:
     title: Table I (paper Fig. 10)
     configurations: [table1_2, table1_2_uniform, table1_3, table1_4, table1_5, table1_6, table1_7, table1_8]
-  generalist_rewards: {title: "the generalist preset in procedural rooms", configurations: [generalist]}
+  generalist_rewards: {title: "the generalist presets in procedural rooms", configurations: [generalist, generalist_turn]}
 suites:                 # the unseen-room benchmark: suite folders (evaluate.py suite=unseen out=...), rows in order
+  - ${root}/suite_gen_turn
   - ${root}/suite_gen_s0
   - ${root}/suite_floors
   - ${root}/suite_t1_5_s0
