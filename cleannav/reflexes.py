@@ -22,7 +22,7 @@ def _same(a: float, b: float) -> bool:
 
 
 def _turn(v: float, w: float, action: int) -> int:
-    """The next action of a slow hard turn `action` (LEFT or RIGHT) at (v, w): the turn rate first, then the slow speed."""
+    """The next action of a slow hard turn `action` (LEFT or RIGHT) at (v, w): the turn rate, then the slow speed."""
     if not _same(w, ACTIONS[action]):
         return action
     return action if _same(v, ACTIONS[SLOW]) else SLOW

@@ -127,8 +127,9 @@ def make_exploration(cfg: DictConfig, actor: TensorDictSequential, env: Transfor
     greedy = EGreedyModule(env.action_spec_unbatched, eps_init=cfg.exploration.eps_init, eps_end=cfg.exploration.eps_end,
                            annealing_num_steps=cfg.exploration.annealing_steps)
     explore = TensorDictSequential(actor, greedy)
-    warmup = RandomWarmup(BumperReflex(explore, cfg.seed) if cfg.get("reflex", "none") == "turn" else explore, env.action_spec_unbatched)
-    return warmup, greedy
+    if cfg.get("reflex", "none") == "turn":
+        explore = BumperReflex(explore, cfg.seed)
+    return RandomWarmup(explore, env.action_spec_unbatched), greedy
 
 
 def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv) -> tuple[DQNLoss, object]:
