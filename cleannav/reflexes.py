@@ -10,8 +10,9 @@ import numpy as np
 import torch
 from tensordict import TensorDictBase
 
-from envs.robot import ACTIONS, DT, FAST, LEFT, RIGHT, SLOW, STRAIGHT
-from envs.scene import CAMERA_HEIGHT, CAMERA_HFOV
+from cleannav.own_map import OwnMap, camera_rays
+from envs.robot import ACTIONS, DT, FAST, LEFT, RIGHT, SLOW, STRAIGHT, TURNS
+from envs.scene import CAMERA_HEIGHT
 from envs.world import ROBOT_RADIUS
 from modules.d3qn import DEPTH_SCALE_M, VIEWS
 
@@ -19,6 +20,25 @@ from modules.d3qn import DEPTH_SCALE_M, VIEWS
 def _same(a: float, b: float) -> bool:
     """Speeds arrive as float32: compare them with a tolerance."""
     return abs(a - b) < 1e-5
+
+
+def wrap_angle(a: float) -> float:
+    """An angle wrapped to (-pi, pi]."""
+    return math.atan2(math.sin(a), math.cos(a))
+
+
+def pursue(v: float, w: float, error: float) -> int:
+    """Pure pursuit's action for a heading `error` (rad) to the carrot: slow down for a sharp turn, then set the
+    turn rate nearest 2 x error, then the speed."""
+    want_w = min(TURNS, key=lambda a: abs(ACTIONS[a] - 2.0 * error))
+    want_v = FAST if abs(error) < 0.3 else SLOW
+    if want_v == SLOW and not _same(v, ACTIONS[SLOW]):
+        return SLOW
+    if not _same(ACTIONS[want_w], w):
+        return want_w
+    if not _same(ACTIONS[want_v], v):
+        return want_v
+    return want_w
 
 
 def _turn(v: float, w: float, action: int) -> int:
@@ -99,13 +119,8 @@ class DepthShield:
         self.rise, self.min_pixels, self.turning, self._grid = rise, min_pixels, None, None
 
     def _rays(self, h: int, w: int) -> tuple[torch.Tensor, torch.Tensor]:
-        """Each pixel's ray (x right, y down) per metre of z-depth, for an image of (h, w) over the camera's view."""
         if self._grid is None or self._grid[0].shape != (h, w):
-            tan_x = math.tan(math.radians(CAMERA_HFOV / 2))
-            tan_y = tan_x * self.camera[0] / self.camera[1]  # the vertical view follows the camera's aspect
-            x = (torch.arange(w) + 0.5 - w / 2) / (w / 2) * tan_x
-            y = (torch.arange(h) + 0.5 - h / 2) / (h / 2) * tan_y
-            self._grid = (x.expand(h, w), y[:, None].expand(h, w))
+            self._grid = camera_rays(h, w, self.camera)
         return self._grid
 
     def obstacle_range(self, depth: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
@@ -134,13 +149,76 @@ class DepthShield:
         return _turn(v, w, self.turning)
 
 
-REFLEXES = ("none", "turn", "walk", "shield")
+class FrontierExplorer:
+    """Frontier exploration (Yamauchi 1997) on the robot's own map (`OwnMap`: its perception's depth and dirt and
+    its odometry, the env's exact `pose`), the memory a 4-frame network lacks: once its dirt view has shown no dirt
+    for `patience` steps, or it has cleaned nothing for `stall` steps, it drives pure pursuit along the shortest
+    seen-floor path to the nearest spot it saw and has not visited, else to the nearest floor it has not looked at,
+    replanning every `replan` steps and after a press; it gives the wheels back as soon as dirt shows (and nothing
+    stalls), when it arrives, or with nothing left to go to (then it starts its map over but for the floor: FCRNO2
+    may miss a spot, or wall one in with an obstacle that is not there)."""
+
+    def __init__(self, camera: tuple[int, int], patience: int = 10, stall: int = 60, replan: int = 10,
+                 dirt_pixels: int = 10, lookahead: float = 0.5, arrive: float = 0.3) -> None:
+        self.map, self.patience, self.stall, self.replan = OwnMap(camera), patience, stall, replan
+        self.dirt_pixels, self.lookahead, self.arrive = dirt_pixels, lookahead, arrive
+        self.quiet = self.idle = self.since_plan = 0
+        self.left = self.contacts = None
+        self.path, self.goal = np.zeros((0, 2)), ""
+
+    def _observe(self, td: TensorDictBase) -> bool:
+        """Update the map and the counters; whether the bumper was pressed on this step."""
+        contacts, left = int(td["contact_steps"]), int(td["dirt_left"])
+        pressed = self.contacts is not None and contacts > self.contacts
+        cleaned = self.left is not None and left < self.left
+        self.contacts, self.left = contacts, left
+        pose = td["pose"].double().numpy()
+        self.map.update(pose, td["depth"], td.get("dirt", None), pressed, cleaned)
+        sees_dirt = int((td["dirt"] > 127).sum()) >= self.dirt_pixels if "dirt" in td.keys() else False
+        self.quiet = 0 if sees_dirt else self.quiet + 1
+        self.idle = 0 if cleaned else self.idle + 1
+        return pressed
+
+    def _plan(self, pose: np.ndarray) -> None:
+        self.path, self.goal = self.map.plan(pose)
+        if not self.goal:
+            self.map.look_again()
+        self.since_plan = 0
+
+    def __call__(self, td: TensorDictBase) -> int | None:
+        pressed = self._observe(td)
+        if self.quiet < self.patience and self.idle < self.stall:
+            self.path, self.goal = np.zeros((0, 2)), ""
+            return None
+        pose = td["pose"].double().numpy()
+        if len(self.path) and np.hypot(*(self.path[-1] - pose[:2])) < self.arrive:
+            if self.goal == "frontier":
+                window, mask = self.map.around(*self.path[-1], 0.5)
+                self.map.explored[window] |= mask
+            self.path = np.zeros((0, 2))
+        self.since_plan += 1
+        if not len(self.path) or pressed or self.since_plan >= self.replan:
+            self._plan(pose)
+        if not len(self.path):
+            return None
+        ahead = np.hypot(*(self.path - pose[:2]).T)
+        near = int(ahead.argmin())
+        beyond = np.flatnonzero(ahead[near:] >= self.lookahead)
+        carrot = self.path[near + int(beyond[0])] if len(beyond) else self.path[-1]
+        heading = math.atan2(carrot[1] - pose[1], carrot[0] - pose[0])
+        v, w = (float(x) for x in td["velocity"])
+        return pursue(v, w, wrap_angle(heading - pose[2]))
+
+
+REFLEXES = ("none", "turn", "walk", "shield", "explore")
 """What a trained robot may do besides its network, all scripted: nothing; `turn`, `BumperTurn` on a bumper
 press; `walk`, that and `Wander` when it has cleaned nothing for a while; `shield`, those and `DepthShield`
-between them (a bumper press first, then what its depth shows ahead, then the walk)."""
+between them (a bumper press first, then what its depth shows ahead, then the walk); `explore`, the bumper turn
+and `FrontierExplorer` when no dirt shows."""
 
 
 def make_reflexes(reflex: str, rng: np.random.Generator, camera: tuple[int, int]) -> list:
     """The reflexes of `reflex` (one of `REFLEXES`) in the order they take the wheels; `camera` (H, W)."""
     turn, walk = [BumperTurn(rng)], [Wander()]
-    return {"none": [], "turn": turn, "walk": turn + walk, "shield": turn + [DepthShield(camera)] + walk}[reflex]
+    return {"none": [], "turn": turn, "walk": turn + walk, "shield": turn + [DepthShield(camera)] + walk,
+            "explore": turn + [FrontierExplorer(camera)]}[reflex]

@@ -17,12 +17,11 @@ from cleannav.checkpoints import CheckpointError
 from cleannav.d3qn.factories import make_env, make_model
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.evaluation.oracle import Planner, plan_tour
-from cleannav.reflexes import BumperTurn, _same, make_reflexes
+from cleannav.reflexes import BumperTurn, _same, make_reflexes, pursue, wrap_angle
 from cleannav.perception import perception_size
 from envs import VISIT_RADIUS, CleaningEnv, World
-from envs.robot import ACTIONS, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, TURNS, apply_action, integrate
+from envs.robot import ACTIONS, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, apply_action, integrate
 
-TURN_RATE = {a: ACTIONS[a] for a in TURNS}
 PERCEPTION_VARIANTS = ("own", "ground_truth")
 """What a trained robot may see in an evaluation: its own perception (what it was trained with), or the
 simulator's depth and dirt (a privileged upper bound on what better perception could give it)."""
@@ -128,21 +127,7 @@ class OraclePolicy(BlindPolicy):
         carrot = self.path[min(self.index + int(beyond[0]), len(self.path) - 1)] if len(beyond) else self.path[-1]
         dx, dy = carrot - pose[:2]
         heading = math.atan2(dy, dx)
-        return self._set(td, self._unblocked(pose, v, w, self._pursue(v, w, _angle(heading - pose[2])), heading))
-
-    @staticmethod
-    def _pursue(v: float, w: float, error: float) -> int:
-        """Pure pursuit's action for a heading `error` (rad) to the carrot: slow down for a sharp turn, then
-        set the turn rate nearest 2 x error, then the speed."""
-        want_w = min(TURN_RATE, key=lambda a: abs(TURN_RATE[a] - 2.0 * error))
-        want_v = FAST if abs(error) < 0.3 else SLOW
-        if want_v == SLOW and not _same(v, ACTIONS[SLOW]):
-            return SLOW
-        if not _same(TURN_RATE[want_w], w):
-            return want_w
-        if not _same(ACTIONS[want_v], v):
-            return want_v
-        return want_w
+        return self._set(td, self._unblocked(pose, v, w, pursue(v, w, wrap_angle(heading - pose[2])), heading))
 
     def _free(self, pose: np.ndarray, v: float, w: float, action: int) -> np.ndarray | None:
         """The pose after `action`, or None when that step would touch an obstacle (the env's own test)."""
@@ -154,7 +139,7 @@ class OraclePolicy(BlindPolicy):
         with none free, the turn (left or right) towards the nearer heading whose straight step is free."""
         if self._free(pose, v, w, action) is not None:
             return action
-        free = [(abs(_angle(after[2] - heading)), a) for a in range(N_ACTIONS)
+        free = [(abs(wrap_angle(after[2] - heading)), a) for a in range(N_ACTIONS)
                 if (after := self._free(pose, v, w, a)) is not None]
         if free:
             return min(free)[1]
@@ -164,11 +149,6 @@ class OraclePolicy(BlindPolicy):
                 if self._free(np.array([pose[0], pose[1], yaw]), max(v, ACTIONS[SLOW]), 0.0, STRAIGHT) is not None:
                     return turn
         return LEFT
-
-
-def _angle(a: float) -> float:
-    """An angle wrapped to (-pi, pi]."""
-    return math.atan2(math.sin(a), math.cos(a))
 
 
 class CheckpointPolicy:
