@@ -149,6 +149,12 @@ class OwnMap:
         obstacle = self.obstacle[box]
         return (obstacle >= 2) & (obstacle > self.floor[box])
 
+    def obstacles_near(self, x: float, y: float, radius: float) -> np.ndarray:
+        """(M, 2) centres of the obstacle cells within `radius` m of (x, y)."""
+        window, near = self.around(x, y, radius)
+        rows, cols = np.nonzero(near & self.blocked(window))
+        return self.origin + (np.stack([cols + window[1].start, rows + window[0].start], 1) + 0.5) * self.res
+
     def traversable(self, box: tuple[slice, slice] = (slice(None), slice(None))) -> np.ndarray:
         """Seen floor at least the robot's radius plus the margin from every obstacle cell."""
         return (self.floor[box] > 0) & ~_dilate(self.blocked(box), self.clearance)

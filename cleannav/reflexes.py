@@ -11,7 +11,7 @@ import torch
 from tensordict import TensorDictBase
 
 from cleannav.own_map import OwnMap, camera_rays
-from envs.robot import ACTIONS, DT, FAST, LEFT, RIGHT, SLOW, STRAIGHT, TURNS
+from envs.robot import ACTIONS, DT, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, TURNS, apply_action, integrate
 from envs.scene import CAMERA_HEIGHT
 from envs.world import ROBOT_RADIUS
 from modules.d3qn import DEPTH_SCALE_M, VIEWS
@@ -210,15 +210,70 @@ class FrontierExplorer:
         return pursue(v, w, wrap_angle(heading - pose[2]))
 
 
+class MapGuard:
+    """The last say on every action, from the robot's own map (the `FrontierExplorer`'s, which updates it): where
+    `action` followed by the best next one, each held, would bring the robot within `reach` m of an obstacle cell's
+    centre in `horizon` steps, the first action of the pair that stays clear longest instead (on a tie, `action`).
+    The map remembers the obstacles beside and behind the robot, which its camera no longer sees; the base cannot
+    stop (v >= 0.2 m/s), so a pair of actions can slow down and then turn."""
+
+    def __init__(self, own_map: OwnMap, horizon: int = 8, reach: float = ROBOT_RADIUS + 0.07) -> None:
+        self.map, self.horizon, self.reach = own_map, horizon, reach
+
+    def __call__(self, td: TensorDictBase) -> None:
+        return None
+
+    def _clear_steps(self, pose: np.ndarray, v: float, w: float, first: int, obstacles: np.ndarray) -> int:
+        """Steps `first` and then the best next action (each held) keep the robot clear of `obstacles`."""
+        v1, w1 = apply_action(first, v, w)
+        after = integrate(pose, v1, w1)
+        if np.hypot(*(obstacles - after[:2]).T).min() < self.reach:
+            return 0
+        best = 1
+        for second in range(N_ACTIONS):
+            (v2, w2), here, k = apply_action(second, v1, w1), after, 1
+            while k < self.horizon:
+                here = integrate(here, v2, w2)
+                if np.hypot(*(obstacles - here[:2]).T).min() < self.reach:
+                    break
+                k += 1
+            best = max(best, k)
+            if best >= self.horizon:
+                break
+        return best
+
+    def veto(self, td: TensorDictBase, action: int) -> int:
+        """`action`, or the action that keeps clear of the mapped obstacles longest."""
+        if self.map.origin is None:
+            return action
+        pose = td["pose"].double().numpy()
+        v, w = (float(x) for x in td["velocity"])
+        obstacles = self.map.obstacles_near(pose[0], pose[1], 0.4 * DT * self.horizon + self.reach + 0.1)
+        if not len(obstacles):
+            return action
+        steps = {action: self._clear_steps(pose, v, w, action, obstacles)}
+        if steps[action] >= self.horizon:
+            return action
+        for other in range(N_ACTIONS):
+            steps.setdefault(other, self._clear_steps(pose, v, w, other, obstacles))
+        best = max(steps, key=steps.get)
+        return best if steps[best] > steps[action] else action
+
+
 REFLEXES = ("none", "turn", "walk", "shield", "explore")
 """What a trained robot may do besides its network, all scripted: nothing; `turn`, `BumperTurn` on a bumper
 press; `walk`, that and `Wander` when it has cleaned nothing for a while; `shield`, those and `DepthShield`
 between them (a bumper press first, then what its depth shows ahead, then the walk); `explore`, the bumper turn
-and `FrontierExplorer` when no dirt shows."""
+and `FrontierExplorer` when no dirt shows, with `MapGuard` on its map over every action."""
 
 
 def make_reflexes(reflex: str, rng: np.random.Generator, camera: tuple[int, int]) -> list:
     """The reflexes of `reflex` (one of `REFLEXES`) in the order they take the wheels; `camera` (H, W)."""
     turn, walk = [BumperTurn(rng)], [Wander()]
     return {"none": [], "turn": turn, "walk": turn + walk, "shield": turn + [DepthShield(camera)] + walk,
-            "explore": turn + [FrontierExplorer(camera)]}[reflex]
+            "explore": turn + _explorer(camera)}[reflex]
+
+
+def _explorer(camera: tuple[int, int]) -> list:
+    explorer = FrontierExplorer(camera)
+    return [explorer, MapGuard(explorer.map)]

@@ -156,7 +156,8 @@ class CheckpointPolicy:
     was trained with: greedily, or with a uniformly random action at a rate `epsilon` (the DQN evaluation
     convention, e.g. 0.05); with `reflex="turn"` a bumper press hands the wheels to `BumperTurn` until its turn
     is done, with `reflex="walk"` also to `Wander` after a while without dirt, with `reflex="shield"` also to
-    `DepthShield` when its own depth shows an obstacle close ahead (scripted aids beside the
+    `DepthShield` when its own depth shows an obstacle close ahead, with `reflex="explore"` to `FrontierExplorer`
+    when no dirt shows and `MapGuard` over every action, both on the robot's own map (scripted aids beside the
     network, not learned). A robot trained with bf16 perception runs it at `auto` precision (bf16 only where the
     hardware has it): the two agree within 0.001 on the test metrics, so bf16 was a speed choice, and emulated it
     is slower than fp32."""
@@ -218,11 +219,14 @@ class CheckpointPolicy:
         scripted = [reflex(td) for reflex in self.reflexes]  # each sees every step; the first that acts wins
         scripted = next((action for action in scripted if action is not None), None)
         if scripted is not None:
-            return td.set("action", torch.tensor(scripted))
-        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-            td = self.actor(td)
-        if self.epsilon and self.rng.random() < self.epsilon:
-            td.set("action", torch.tensor(int(self.rng.integers(N_ACTIONS))))
+            td.set("action", torch.tensor(scripted))
+        else:
+            with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+                td = self.actor(td)
+            if self.epsilon and self.rng.random() < self.epsilon:
+                td.set("action", torch.tensor(int(self.rng.integers(N_ACTIONS))))
+        for guard in (reflex for reflex in self.reflexes if hasattr(reflex, "veto")):  # the last say: MapGuard
+            td.set("action", torch.tensor(guard.veto(td, int(td["action"]))))
         return td
 
 
