@@ -121,3 +121,29 @@ def test_the_explorer_takes_the_wheels_after_its_patience_without_dirt_and_gives
     explorer.map.dirt[:], explorer.map.explored[:], explorer.path = 0, True, np.zeros((0, 2))
     assert explorer(step(depth, clean)) is None  # nothing left to go to: the wheels go back, and it looks again
     assert not explorer.map.explored.any()
+
+
+def wall_ahead() -> OwnMap:
+    """Seen floor with a wall of obstacle cells across column 25 (centres at x = 0.55), y -0.95 to 1.05."""
+    own = open_map()
+    own.obstacle[10:31, 25] = 5
+    return own
+
+
+def test_the_map_guard_keeps_an_action_that_stays_clear_and_swaps_one_that_runs_into_the_wall():
+    """At 0.4 m/s (0.08 m a step) from (0, 0.05) towards the wall at x = 0.55, no action pair stays out of reach
+    (0.25 m) of it for 8 steps: the guard takes the pair that stays clear longest instead of going straight on."""
+    from cleannav.reflexes import MapGuard
+    from envs.robot import FAST, STRAIGHT
+    guard = MapGuard(wall_ahead())
+    pose, wall = np.array([0.0, 0.05, 0.0]), guard.map.obstacles_near(0.0, 0.05, 1.0)
+    assert len(wall) == 17 and wall[:, 0] == pytest.approx(np.full(17, 0.55))  # |y - 0.05| <= 0.835: 17 rows
+    td = TensorDict({"pose": torch.tensor(pose, dtype=torch.float32), "velocity": torch.tensor([0.4, 0.0])})
+    assert guard._clear_steps(pose, 0.4, 0.0, FAST, wall) < guard.horizon  # no second action saves it in 8 steps
+    swapped = guard.veto(td, STRAIGHT)
+    assert swapped != STRAIGHT and guard._clear_steps(pose, 0.4, 0.0, swapped, wall) > guard._clear_steps(
+        pose, 0.4, 0.0, STRAIGHT, wall)
+    far = TensorDict({"pose": torch.tensor([-1.0, 0.05, 0.0]), "velocity": torch.tensor([0.4, 0.0])})
+    assert guard.veto(far, STRAIGHT) == STRAIGHT  # 1.55 m off: 8 steps (0.64 m) stay clear
+    near = np.array([0.25, 0.05, 0.0])  # 0.3 m off: the first step already ends within reach of it
+    assert guard._clear_steps(near, 0.4, 0.0, STRAIGHT, wall) == 0
