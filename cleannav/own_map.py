@@ -61,7 +61,7 @@ class OwnMap:
     would show in the dirt view), and so is the floor the robot passed within `VISIT_RADIUS` (it cleaned it). Dirt
     pixels on the floor mark remembered spots until the robot passes within `VISIT_RADIUS`. A cell is an obstacle
     with 2 obstacle points out to `obstacle_range` m and more of them than floor points (FCRNO2's depth is noisy,
-    more so far off); a bumper press marks the cell ahead, and the floor under the robot counts `BODY_WEIGHT` points
+    more so far off); a contact step marks the cell it touched, and the floor under the robot counts `BODY_WEIGHT` points
     a step. Paths keep the robot's radius plus `margin` from obstacles, over floor it has seen."""
 
     def __init__(self, camera: tuple[int, int], resolution: float = 0.1, size: float = 32.0, rise: float = 0.06,
@@ -102,10 +102,10 @@ class OwnMap:
         return (rows, cols), (cx - x) ** 2 + (cy - y) ** 2 <= radius ** 2
 
     def update(self, pose: np.ndarray, depth: torch.Tensor, dirt: torch.Tensor | None = None,
-               pressed: bool = False, cleaned: bool = False) -> None:
+               touched: np.ndarray | None = None, cleaned: bool = False) -> None:
         """Add one step: the pose (x, y, yaw), the newest uint8 depth frame (…, H, W), the newest uint8 dirt frame
-        (…, R, W: the image's bottom R rows), whether the bumper was pressed and whether a spot was cleaned on this
-        step (the spot's whole tile, up to `tile` m, is then forgotten)."""
+        (…, R, W: the image's bottom R rows), the (x, y) where the robot touched an obstacle on this step, if it did,
+        and whether it cleaned a spot (the spot's whole tile, up to `tile` m, is then forgotten)."""
         x, y, yaw = (float(v) for v in pose)
         if self.origin is None:
             self.origin = np.array([x, y]) - self.n * self.res / 2
@@ -128,9 +128,8 @@ class OwnMap:
             spotted = torch.zeros_like(floor)
             spotted[-frame.shape[0]:] = frame > 127
             self._add(self.dirt, points[(spotted & floor).numpy()])
-        if pressed:
-            self.obstacle[self.cell(x + (ROBOT_RADIUS + 0.05) * math.cos(yaw),
-                                    y + (ROBOT_RADIUS + 0.05) * math.sin(yaw))] += 10
+        if touched is not None:
+            self.obstacle[self.cell(*touched)] += 10
         window, passed = self.around(x, y, VISIT_RADIUS)
         self.explored[window] |= passed
         window, cleared = self.around(x, y, VISIT_RADIUS + (self.tile if cleaned else 0.0))

@@ -163,21 +163,30 @@ class FrontierExplorer:
         self.map, self.patience, self.stall, self.replan = OwnMap(camera), patience, stall, replan
         self.dirt_pixels, self.lookahead, self.arrive = dirt_pixels, lookahead, arrive
         self.quiet = self.idle = self.since_plan = 0
-        self.left = self.contacts = None
+        self.left = self.contacts = self.pose = None
         self.path, self.goal = np.zeros((0, 2)), ""
 
     def _observe(self, td: TensorDictBase) -> bool:
-        """Update the map and the counters; whether the bumper was pressed on this step."""
+        """Update the map and the counters; whether the robot touched an obstacle on this step."""
         contacts, left = int(td["contact_steps"]), int(td["dirt_left"])
         pressed = self.contacts is not None and contacts > self.contacts
         cleaned = self.left is not None and left < self.left
-        self.contacts, self.left = contacts, left
         pose = td["pose"].double().numpy()
-        self.map.update(pose, td["depth"], td.get("dirt", None), pressed, cleaned)
+        touched = self._touched(pose, td) if pressed else None
+        self.contacts, self.left, self.pose = contacts, left, pose
+        self.map.update(pose, td["depth"], td.get("dirt", None), touched, cleaned)
         sees_dirt = int((td["dirt"] > 127).sum()) >= self.dirt_pixels if "dirt" in td.keys() else False
         self.quiet = 0 if sees_dirt else self.quiet + 1
         self.idle = 0 if cleaned else self.idle + 1
         return pressed
+
+    def _touched(self, pose: np.ndarray, td: TensorDictBase) -> np.ndarray:
+        """Where the robot touched: the way the step's (v, w) would have taken it and the obstacle did not let it
+        (straight ahead when it could not tell), at its radius from its centre."""
+        push = integrate(self.pose, *(float(x) for x in td["velocity"]))[:2] - pose[:2]
+        if np.hypot(*push) < 1e-3:
+            push = np.array([math.cos(pose[2]), math.sin(pose[2])])
+        return pose[:2] + push / np.hypot(*push) * (ROBOT_RADIUS + 0.03)
 
     def _plan(self, pose: np.ndarray) -> None:
         self.path, self.goal = self.map.plan(pose)
@@ -213,7 +222,8 @@ class FrontierExplorer:
 class MapGuard:
     """The last say on every action, from the robot's own map (the `FrontierExplorer`'s, which updates it): where
     `action` followed by the best next one, each held, would bring the robot within `reach` m of an obstacle cell's
-    centre in `horizon` steps, the first action of the pair that stays clear longest instead (on a tie, `action`).
+    centre in `horizon` steps, the first action of the pair that stays clear longest instead (on a tie, `action`;
+    where every first step already ends within reach, the one that ends farthest from them).
     The map remembers the obstacles beside and behind the robot, which its camera no longer sees; the base cannot
     stop (v >= 0.2 m/s), so a pair of actions can slow down and then turn."""
 
@@ -223,12 +233,15 @@ class MapGuard:
     def __call__(self, td: TensorDictBase) -> None:
         return None
 
-    def _clear_steps(self, pose: np.ndarray, v: float, w: float, first: int, obstacles: np.ndarray) -> int:
-        """Steps `first` and then the best next action (each held) keep the robot clear of `obstacles`."""
+    def _clear_steps(self, pose: np.ndarray, v: float, w: float, first: int,
+                     obstacles: np.ndarray) -> tuple[int, float]:
+        """Steps `first` and then the best next action (each held) keep the robot clear of `obstacles`, and how far
+        from them the first step leaves it (which way out, when it is already within reach)."""
         v1, w1 = apply_action(first, v, w)
         after = integrate(pose, v1, w1)
-        if np.hypot(*(obstacles - after[:2]).T).min() < self.reach:
-            return 0
+        gap = float(np.hypot(*(obstacles - after[:2]).T).min())
+        if gap < self.reach:
+            return 0, gap
         best = 1
         for second in range(N_ACTIONS):
             (v2, w2), here, k = apply_action(second, v1, w1), after, 1
@@ -240,7 +253,7 @@ class MapGuard:
             best = max(best, k)
             if best >= self.horizon:
                 break
-        return best
+        return best, gap
 
     def veto(self, td: TensorDictBase, action: int) -> int:
         """`action`, or the action that keeps clear of the mapped obstacles longest."""
@@ -252,12 +265,14 @@ class MapGuard:
         if not len(obstacles):
             return action
         steps = {action: self._clear_steps(pose, v, w, action, obstacles)}
-        if steps[action] >= self.horizon:
+        if steps[action][0] >= self.horizon:
             return action
         for other in range(N_ACTIONS):
             steps.setdefault(other, self._clear_steps(pose, v, w, other, obstacles))
-        best = max(steps, key=steps.get)
-        return best if steps[best] > steps[action] else action
+        pressed_in = steps[action][0] == 0  # already within reach: the way out is the step that gains the most room
+        key = (lambda a: steps[a]) if pressed_in else (lambda a: steps[a][0])
+        best = max(steps, key=key)
+        return best if key(best) > key(action) else action
 
 
 REFLEXES = ("none", "turn", "walk", "shield", "explore")

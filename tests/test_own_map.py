@@ -139,11 +139,23 @@ def test_the_map_guard_keeps_an_action_that_stays_clear_and_swaps_one_that_runs_
     pose, wall = np.array([0.0, 0.05, 0.0]), guard.map.obstacles_near(0.0, 0.05, 1.0)
     assert len(wall) == 17 and wall[:, 0] == pytest.approx(np.full(17, 0.55))  # |y - 0.05| <= 0.835: 17 rows
     td = TensorDict({"pose": torch.tensor(pose, dtype=torch.float32), "velocity": torch.tensor([0.4, 0.0])})
-    assert guard._clear_steps(pose, 0.4, 0.0, FAST, wall) < guard.horizon  # no second action saves it in 8 steps
+    assert guard._clear_steps(pose, 0.4, 0.0, FAST, wall)[0] < guard.horizon  # no second action saves it in 8 steps
     swapped = guard.veto(td, STRAIGHT)
     assert swapped != STRAIGHT and guard._clear_steps(pose, 0.4, 0.0, swapped, wall) > guard._clear_steps(
         pose, 0.4, 0.0, STRAIGHT, wall)
     far = TensorDict({"pose": torch.tensor([-1.0, 0.05, 0.0]), "velocity": torch.tensor([0.4, 0.0])})
     assert guard.veto(far, STRAIGHT) == STRAIGHT  # 1.55 m off: 8 steps (0.64 m) stay clear
     near = np.array([0.25, 0.05, 0.0])  # 0.3 m off: the first step already ends within reach of it
-    assert guard._clear_steps(near, 0.4, 0.0, STRAIGHT, wall) == 0
+    assert guard._clear_steps(near, 0.4, 0.0, STRAIGHT, wall) == (0, pytest.approx(0.22))  # 0.55 - 0.33
+
+
+def test_a_contact_marks_the_side_the_obstacle_held_the_robot_back_on():
+    """Commanded 45 degrees up-right at 0.4 m/s from (0, 0): the step would end at (0.057, 0.057); a wall above
+    lets it slide to (0.057, 0) only, so it touched straight up, at its 0.18 m radius (+3 cm): (0.057, 0.21)."""
+    explorer = FrontierExplorer(CAMERA)
+    explorer.pose = np.array([0.0, 0.0, math.pi / 4])
+    slid = np.array([0.4 * 0.2 * math.cos(math.pi / 4), 0.0, math.pi / 4])
+    td = TensorDict({"velocity": torch.tensor([0.4, 0.0])})
+    assert explorer._touched(slid, td) == pytest.approx([0.0566, 0.21], abs=1e-3)
+    assert explorer._touched(explorer.pose, TensorDict({"velocity": torch.tensor([0.0, 0.0])})) == pytest.approx(
+        [0.21 * math.cos(math.pi / 4), 0.21 * math.sin(math.pi / 4)])  # no motion to tell by: straight ahead

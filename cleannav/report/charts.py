@@ -3,6 +3,7 @@ arrays for PNG files and loggers alike."""
 
 from __future__ import annotations
 
+import textwrap
 from typing import Mapping, Sequence
 
 import matplotlib
@@ -31,7 +32,7 @@ def line_chart(series: Series, title: str, xlabel: str, ylabel: str, size: tuple
             if bands and name in bands:
                 low, high = bands[name]
                 axes.fill_between(np.asarray(x, float), low, high, color=line.get_color(), alpha=0.2, linewidth=0)
-        axes.set_title(title, fontsize=11)
+        axes.set_title(textwrap.fill(title, width=size[0] // 9), fontsize=11)  # ~9 px a character at 11 pt
         axes.set_xlabel(xlabel)
         axes.set_ylabel(ylabel)
         axes.grid(True, alpha=0.3)
