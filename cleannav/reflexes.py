@@ -149,6 +149,44 @@ class DepthShield:
         return _turn(v, w, self.turning)
 
 
+class EscapeTurn:
+    """The bumper turn of a robot with a map (`explore`): on a press, a slow hard turn towards the way out, not a
+    random one: the mean direction to the robot from the obstacle cells of its own map within `near` m and from the
+    side the obstacle held it back on (`FrontierExplorer._touched`), so a corner's two walls turn it to face the
+    room; it turns the shorter way until it faces there, and again on a press after that."""
+
+    def __init__(self, explorer: "FrontierExplorer", near: float = 0.4) -> None:
+        self.explorer, self.near, self.contacts, self.steps, self.action = explorer, near, None, 0, LEFT
+        self.acting = False  # whether it drove this step (`MapGuard` leaves its turns alone)
+
+    def _way_out(self, pose: np.ndarray, td: TensorDictBase) -> float:
+        """The heading (rad) away from what the robot touches."""
+        away = [pose[:2] - self.explorer._touched(pose, td)] if self.explorer.pose is not None else []
+        obstacles = self.explorer.map.obstacles_near(pose[0], pose[1], self.near)
+        away += list(pose[:2] - obstacles) if len(obstacles) else []
+        if not away:
+            return pose[2] + math.pi
+        unit = np.array(away) / np.hypot(*np.array(away).T)[:, None]
+        x, y = unit.mean(0)
+        return math.atan2(y, x) if math.hypot(x, y) > 1e-6 else pose[2] + math.pi
+
+    def __call__(self, td: TensorDictBase) -> int | None:
+        contacts = int(td["contact_steps"])
+        pressed = self.contacts is not None and contacts > self.contacts
+        self.contacts = contacts
+        if pressed and self.steps == 0:
+            pose = td["pose"].double().numpy()
+            error = wrap_angle(self._way_out(pose, td) - pose[2])
+            self.action = LEFT if error >= 0 else RIGHT
+            self.steps = int(math.ceil(abs(error) / (ACTIONS[LEFT] * DT)))
+        self.acting = self.steps > 0
+        if not self.acting:
+            return None
+        self.steps -= 1
+        v, w = (float(x) for x in td["velocity"])
+        return _turn(v, w, self.action)
+
+
 class FrontierExplorer:
     """Frontier exploration (Yamauchi 1997) on the robot's own map (`OwnMap`: its perception's depth and dirt and
     its odometry, the env's exact `pose`), the memory a 4-frame network lacks: once its dirt view has shown no dirt
@@ -222,26 +260,25 @@ class FrontierExplorer:
 class MapGuard:
     """The last say on every action, from the robot's own map (the `FrontierExplorer`'s, which updates it): where
     `action` followed by the best next one, each held, would bring the robot within `reach` m of an obstacle cell's
-    centre in `horizon` steps, the first action of the pair that stays clear longest instead (on a tie, `action`;
-    where every first step already ends within reach, the one that ends farthest from them).
+    centre in `horizon` steps, the first action of the pair that stays clear longest instead (on a tie, `action`);
+    where its first step already ends within reach, or while `escape` turns, `action` (getting out is
+    `EscapeTurn`'s part).
     The map remembers the obstacles beside and behind the robot, which its camera no longer sees; the base cannot
     stop (v >= 0.2 m/s), so a pair of actions can slow down and then turn."""
 
-    def __init__(self, own_map: OwnMap, horizon: int = 8, reach: float = ROBOT_RADIUS + 0.07) -> None:
-        self.map, self.horizon, self.reach = own_map, horizon, reach
+    def __init__(self, own_map: OwnMap, escape: EscapeTurn | None = None, horizon: int = 8,
+                 reach: float = ROBOT_RADIUS + 0.07) -> None:
+        self.map, self.escape, self.horizon, self.reach = own_map, escape, horizon, reach
 
     def __call__(self, td: TensorDictBase) -> None:
         return None
 
-    def _clear_steps(self, pose: np.ndarray, v: float, w: float, first: int,
-                     obstacles: np.ndarray) -> tuple[int, float]:
-        """Steps `first` and then the best next action (each held) keep the robot clear of `obstacles`, and how far
-        from them the first step leaves it (which way out, when it is already within reach)."""
+    def _clear_steps(self, pose: np.ndarray, v: float, w: float, first: int, obstacles: np.ndarray) -> int:
+        """Steps `first` and then the best next action (each held) keep the robot clear of `obstacles`."""
         v1, w1 = apply_action(first, v, w)
         after = integrate(pose, v1, w1)
-        gap = float(np.hypot(*(obstacles - after[:2]).T).min())
-        if gap < self.reach:
-            return 0, gap
+        if np.hypot(*(obstacles - after[:2]).T).min() < self.reach:
+            return 0
         best = 1
         for second in range(N_ACTIONS):
             (v2, w2), here, k = apply_action(second, v1, w1), after, 1
@@ -253,11 +290,11 @@ class MapGuard:
             best = max(best, k)
             if best >= self.horizon:
                 break
-        return best, gap
+        return best
 
     def veto(self, td: TensorDictBase, action: int) -> int:
         """`action`, or the action that keeps clear of the mapped obstacles longest."""
-        if self.map.origin is None:
+        if self.map.origin is None or (self.escape is not None and self.escape.acting):
             return action
         pose = td["pose"].double().numpy()
         v, w = (float(x) for x in td["velocity"])
@@ -265,30 +302,29 @@ class MapGuard:
         if not len(obstacles):
             return action
         steps = {action: self._clear_steps(pose, v, w, action, obstacles)}
-        if steps[action][0] >= self.horizon:
+        if steps[action] >= self.horizon or steps[action] == 0:  # clear; or pressed already: EscapeTurn's part
             return action
         for other in range(N_ACTIONS):
             steps.setdefault(other, self._clear_steps(pose, v, w, other, obstacles))
-        pressed_in = steps[action][0] == 0  # already within reach: the way out is the step that gains the most room
-        key = (lambda a: steps[a]) if pressed_in else (lambda a: steps[a][0])
-        best = max(steps, key=key)
-        return best if key(best) > key(action) else action
+        best = max(steps, key=steps.get)
+        return best if steps[best] > steps[action] else action
 
 
 REFLEXES = ("none", "turn", "walk", "shield", "explore")
 """What a trained robot may do besides its network, all scripted: nothing; `turn`, `BumperTurn` on a bumper
 press; `walk`, that and `Wander` when it has cleaned nothing for a while; `shield`, those and `DepthShield`
-between them (a bumper press first, then what its depth shows ahead, then the walk); `explore`, the bumper turn
-and `FrontierExplorer` when no dirt shows, with `MapGuard` on its map over every action."""
+between them (a bumper press first, then what its depth shows ahead, then the walk); `explore`, `EscapeTurn` on a
+press and `FrontierExplorer` when no dirt shows, with `MapGuard` on its map over every action."""
 
 
 def make_reflexes(reflex: str, rng: np.random.Generator, camera: tuple[int, int]) -> list:
     """The reflexes of `reflex` (one of `REFLEXES`) in the order they take the wheels; `camera` (H, W)."""
     turn, walk = [BumperTurn(rng)], [Wander()]
     return {"none": [], "turn": turn, "walk": turn + walk, "shield": turn + [DepthShield(camera)] + walk,
-            "explore": turn + _explorer(camera)}[reflex]
+            "explore": _explorer(camera)}[reflex]
 
 
 def _explorer(camera: tuple[int, int]) -> list:
     explorer = FrontierExplorer(camera)
-    return [explorer, MapGuard(explorer.map)]
+    escape = EscapeTurn(explorer)
+    return [escape, explorer, MapGuard(explorer.map, escape)]

@@ -11,7 +11,7 @@ from tensordict import TensorDict
 
 from cleannav.own_map import DEPTH_M_PER_BYTE, OwnMap, camera_rays
 from cleannav.reflexes import FrontierExplorer
-from envs.robot import N_ACTIONS
+from envs.robot import ACTIONS, N_ACTIONS
 from envs.scene import CAMERA_HEIGHT
 from tests.test_reflexes import facing_wall
 
@@ -139,14 +139,16 @@ def test_the_map_guard_keeps_an_action_that_stays_clear_and_swaps_one_that_runs_
     pose, wall = np.array([0.0, 0.05, 0.0]), guard.map.obstacles_near(0.0, 0.05, 1.0)
     assert len(wall) == 17 and wall[:, 0] == pytest.approx(np.full(17, 0.55))  # |y - 0.05| <= 0.835: 17 rows
     td = TensorDict({"pose": torch.tensor(pose, dtype=torch.float32), "velocity": torch.tensor([0.4, 0.0])})
-    assert guard._clear_steps(pose, 0.4, 0.0, FAST, wall)[0] < guard.horizon  # no second action saves it in 8 steps
+    assert guard._clear_steps(pose, 0.4, 0.0, FAST, wall) < guard.horizon  # no second action saves it in 8 steps
     swapped = guard.veto(td, STRAIGHT)
     assert swapped != STRAIGHT and guard._clear_steps(pose, 0.4, 0.0, swapped, wall) > guard._clear_steps(
         pose, 0.4, 0.0, STRAIGHT, wall)
     far = TensorDict({"pose": torch.tensor([-1.0, 0.05, 0.0]), "velocity": torch.tensor([0.4, 0.0])})
     assert guard.veto(far, STRAIGHT) == STRAIGHT  # 1.55 m off: 8 steps (0.64 m) stay clear
     near = np.array([0.25, 0.05, 0.0])  # 0.3 m off: the first step already ends within reach of it
-    assert guard._clear_steps(near, 0.4, 0.0, STRAIGHT, wall) == (0, pytest.approx(0.22))  # 0.55 - 0.33
+    assert guard._clear_steps(near, 0.4, 0.0, STRAIGHT, wall) == 0
+    pressed = TensorDict({"pose": torch.tensor(near, dtype=torch.float32), "velocity": torch.tensor([0.4, 0.0])})
+    assert guard.veto(pressed, STRAIGHT) == STRAIGHT  # getting out is the escape turn's part
 
 
 def test_a_contact_marks_the_side_the_obstacle_held_the_robot_back_on():
@@ -159,3 +161,23 @@ def test_a_contact_marks_the_side_the_obstacle_held_the_robot_back_on():
     assert explorer._touched(slid, td) == pytest.approx([0.0566, 0.21], abs=1e-3)
     assert explorer._touched(explorer.pose, TensorDict({"velocity": torch.tensor([0.0, 0.0])})) == pytest.approx(
         [0.21 * math.cos(math.pi / 4), 0.21 * math.sin(math.pi / 4)])  # no motion to tell by: straight ahead
+
+
+def test_the_escape_turn_faces_a_corner_robot_to_the_room_the_shorter_way():
+    """Pressed into the corner of walls at x = -2 and y = -2 (their cells' centres at -1.95) from (-1.8, -1.8),
+    facing down: the 11 wall cells within 0.4 m lie symmetric about the diagonal, so the way out is +45 degrees, 135
+    degrees to the left: a left turn of ceil(135 / 6) = 23 steps, the turn rate first, then the slow speed."""
+    from cleannav.reflexes import EscapeTurn
+    from envs.robot import LEFT, SLOW
+    explorer = FrontierExplorer(CAMERA, patience=100)
+    explorer.map = open_map()
+    explorer.map.obstacle[0, :] = explorer.map.obstacle[:, 0] = 5
+    escape = EscapeTurn(explorer)
+    pose = np.array([-1.8, -1.8, -math.pi / 2])
+    td = lambda contacts, w=0.0: TensorDict({  # noqa: E731
+        "pose": torch.tensor(pose, dtype=torch.float32), "velocity": torch.tensor([0.4, w]),
+        "contact_steps": torch.tensor([contacts])})
+    assert escape(td(0)) is None
+    assert escape._way_out(pose, td(1)) == pytest.approx(math.pi / 4, abs=1e-6)
+    assert escape(td(1)) == LEFT and escape.steps == 22
+    assert escape(td(2, w=ACTIONS[LEFT])) == SLOW
