@@ -19,10 +19,10 @@ epsilons: [0.0]                       # trained robots run once per rate: 0 gree
 reflexes: [none]                      # and once per scripted reflex: none; turn (on a bumper press, turn a random
                                       #   45-180 degrees as bump_turn does); walk (turn, and after 150 steps without
                                       #   dirt, 100 steps of bump_turn's straight walk); shield (those, and a turn away
-                                      #   from what its own depth shows within 0.75 m ahead); explore (turn, and a map
-                                      #   of its own from its depth, dirt and odometry: when no dirt shows, the
-                                      #   shortest path to a spot it saw or floor it has not looked at, and a guard
-                                      #   on that map over every action), e.g. [none, turn, walk]
+                                      #   from what its own depth shows within 0.75 m ahead); explore (a map of its
+                                      #   own from its depth, dirt and odometry: on a press a turn towards the way
+                                      #   out; when no dirt shows, the shortest path to a spot it saw or floor it has
+                                      #   not looked at; a guard on that map over every action), e.g. [none, turn, walk]
 perceptions: [own]                    # and once per perception: own (the one it was trained with); ground_truth
                                       #   (the simulator's depth and dirt in its place: the upper bound that better
                                       #   perception could reach), e.g. [own, ground_truth]

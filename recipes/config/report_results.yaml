@@ -75,10 +75,10 @@ captions:
     depth and dirt in place of its FCRNO2 (an upper bound). `gen_turn reflex=turn`: the `generalist_turn` preset
     (the shipped cleannav_2 fine-tuned in procedural rooms with the bumper turn in the loop), seed 1, on the
     procedural FCRNO2 (`fcrno2_proc_13ep`), run with the turn it was trained with, under the sliding contact model
-    it was trained in; `gen_turn reflex=explore`: the same robot with the `explore` reflexes (the bumper turn, and
-    a floor map of its own from its FCRNO2's depth and dirt and its odometry: a frontier explorer that drives to the
-    nearest spot it saw or floor it has not looked at when no dirt shows, and a guard over every action; scripted,
-    not learned); `gen_s0`: the `generalist` preset, seed 0, on the same FCRNO2; `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`: Table
+    it was trained in; `gen_turn reflex=explore`: the same robot with the `explore` reflexes (a floor map of its own
+    from its FCRNO2's depth and dirt and its odometry: a turn towards the way out on a press, a frontier explorer
+    that drives to the nearest spot it saw or floor it has not looked at when no dirt shows, and a guard over every
+    action; scripted, not learned); `gen_s0`: the `generalist` preset, seed 0, on the same FCRNO2; `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`: Table
     I's #5 (random layouts in the test world); `bump_turn` and `random`: the blind floors. Each robot's route maps
     (first run in every room): `unseen_maps/`.
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
