@@ -16,9 +16,10 @@ import torch
 from envs import VISIT_RADIUS
 from envs.scene import CAMERA_HEIGHT, CAMERA_HFOV
 from envs.world import ROBOT_RADIUS
+from modules.d3qn import DEPTH_SCALE_M, VIEWS
 
-DEPTH_M_PER_BYTE = 5.0 / 85.0
-"""The depth view's uint8 is metres / 5 x 85 (Xie et al.'s metres / 5, as `modules.d3qn.VIEWS` scales it)."""
+DEPTH_M_PER_BYTE = DEPTH_SCALE_M / VIEWS["depth"].scale
+"""Metres per byte of the depth view (Xie et al.'s metres / 5, scaled to uint8 by 85)."""
 
 
 def camera_rays(h: int, w: int, camera: tuple[int, int]) -> tuple[torch.Tensor, torch.Tensor]:

@@ -152,7 +152,7 @@ class DepthShield:
 class EscapeTurn:
     """The bumper turn of a robot with a map (`explore`): on a press, a slow hard turn towards the way out, not a
     random one: the mean direction to the robot from the obstacle cells of its own map within `near` m and from the
-    side the obstacle held it back on (`FrontierExplorer._touched`), so a corner's two walls turn it to face the
+    side the obstacle held it back on (`FrontierExplorer.touched`), so a corner's two walls turn it to face the
     room; it turns the shorter way until it faces there, and again on a press after that."""
 
     def __init__(self, explorer: "FrontierExplorer", near: float = 0.4) -> None:
@@ -161,7 +161,7 @@ class EscapeTurn:
 
     def _way_out(self, pose: np.ndarray, td: TensorDictBase) -> float:
         """The heading (rad) away from what the robot touches."""
-        away = [pose[:2] - self.explorer._touched(pose, td)] if self.explorer.pose is not None else []
+        away = [pose[:2] - self.explorer.touched(pose, td)] if self.explorer.pose is not None else []
         obstacles = self.explorer.map.obstacles_near(pose[0], pose[1], self.near)
         away += list(pose[:2] - obstacles) if len(obstacles) else []
         if not away:
@@ -204,23 +204,23 @@ class FrontierExplorer:
         self.left = self.contacts = self.pose = None
         self.path, self.goal = np.zeros((0, 2)), ""
 
-    def _observe(self, td: TensorDictBase) -> bool:
-        """Update the map and the counters; whether the robot touched an obstacle on this step."""
+    def _observe(self, td: TensorDictBase) -> tuple[np.ndarray, bool]:
+        """Update the map and the counters; the pose, and whether the robot touched an obstacle on this step."""
         contacts, left = int(td["contact_steps"]), int(td["dirt_left"])
         pressed = self.contacts is not None and contacts > self.contacts
         cleaned = self.left is not None and left < self.left
         pose = td["pose"].double().numpy()
-        touched = self._touched(pose, td) if pressed else None
+        touched = self.touched(pose, td) if pressed else None
         self.contacts, self.left, self.pose = contacts, left, pose
         self.map.update(pose, td["depth"], td.get("dirt", None), touched, cleaned)
         sees_dirt = int((td["dirt"] > 127).sum()) >= self.dirt_pixels if "dirt" in td.keys() else False
         self.quiet = 0 if sees_dirt else self.quiet + 1
         self.idle = 0 if cleaned else self.idle + 1
-        return pressed
+        return pose, pressed
 
-    def _touched(self, pose: np.ndarray, td: TensorDictBase) -> np.ndarray:
+    def touched(self, pose: np.ndarray, td: TensorDictBase) -> np.ndarray:
         """Where the robot touched: the way the step's (v, w) would have taken it and the obstacle did not let it
-        (straight ahead when it could not tell), at its radius from its centre."""
+        (straight ahead when it could not tell), at its radius from its centre; `self.pose` is the step's start."""
         push = integrate(self.pose, *(float(x) for x in td["velocity"]))[:2] - pose[:2]
         if np.hypot(*push) < 1e-3:
             push = np.array([math.cos(pose[2]), math.sin(pose[2])])
@@ -233,11 +233,10 @@ class FrontierExplorer:
         self.since_plan = 0
 
     def __call__(self, td: TensorDictBase) -> int | None:
-        pressed = self._observe(td)
+        pose, pressed = self._observe(td)
         if self.quiet < self.patience and self.idle < self.stall:
             self.path, self.goal = np.zeros((0, 2)), ""
             return None
-        pose = td["pose"].double().numpy()
         if len(self.path) and np.hypot(*(self.path[-1] - pose[:2])) < self.arrive:
             if self.goal == "frontier":
                 window, mask = self.map.around(*self.path[-1], 0.5)

@@ -220,7 +220,8 @@ def test_a_checkpoint_with_wrong_content_names_the_field(tmp_path):
 
 def test_the_turn_reflex_frees_a_network_that_presses_on(tiny_path, tmp_path):
     """A network that always drives straight presses on at the wall (step 22); with `reflex="turn"` each bumper
-    press hands the wheels to bump_turn's turn, after which the network drives again."""
+    press hands the wheels to bump_turn's turn, after which the network drives again; with `reflex="explore"` its
+    action goes through `MapGuard` too (the hook in `CheckpointPolicy`)."""
     from hydra import compose, initialize_config_dir
     from cleannav.d3qn.training import train_d3qn
     from cleannav.evaluation.protocol import Variants
@@ -233,13 +234,15 @@ def test_the_turn_reflex_frees_a_network_that_presses_on(tiny_path, tmp_path):
     env = policy.make_env(load_world(tiny_path), 60)
     policy.actor = lambda td: td.set("action", torch.tensor(4))  # straight ahead, whatever it sees
     rows = {}
-    for reflex in ("none", "turn"):
+    for reflex in ("none", "turn", "explore"):
         policy.reflex = reflex
         policy.reset(0, env)
         rows[reflex] = run_episode(env, policy, 60)
     assert (rows["none"]["bumps"], rows["none"]["contact_steps"]) == (1, 38)
     # it turns away, leaves the wall and meets the next one: more presses, far fewer steps pressed
     assert rows["turn"]["bumps"] >= 2 and rows["turn"]["contact_steps"] <= 20
+    # with `explore` the map guard, from the wall its depth mapped, swaps the straight action before the wall
+    assert (rows["explore"]["bumps"], rows["explore"]["contact_steps"]) == (0, 0)
     with pytest.raises(ValueError, match="reflexes: unknown reflex 'wiggle'"):
         Variants(reflexes=("wiggle",))
     results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], 1, tmp_path / "eval", max_steps=5,

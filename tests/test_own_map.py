@@ -158,8 +158,8 @@ def test_a_contact_marks_the_side_the_obstacle_held_the_robot_back_on():
     explorer.pose = np.array([0.0, 0.0, math.pi / 4])
     slid = np.array([0.4 * 0.2 * math.cos(math.pi / 4), 0.0, math.pi / 4])
     td = TensorDict({"velocity": torch.tensor([0.4, 0.0])})
-    assert explorer._touched(slid, td) == pytest.approx([0.0566, 0.21], abs=1e-3)
-    assert explorer._touched(explorer.pose, TensorDict({"velocity": torch.tensor([0.0, 0.0])})) == pytest.approx(
+    assert explorer.touched(slid, td) == pytest.approx([0.0566, 0.21], abs=1e-3)
+    assert explorer.touched(explorer.pose, TensorDict({"velocity": torch.tensor([0.0, 0.0])})) == pytest.approx(
         [0.21 * math.cos(math.pi / 4), 0.21 * math.sin(math.pi / 4)])  # no motion to tell by: straight ahead
 
 

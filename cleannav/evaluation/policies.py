@@ -156,9 +156,9 @@ class CheckpointPolicy:
     was trained with: greedily, or with a uniformly random action at a rate `epsilon` (the DQN evaluation
     convention, e.g. 0.05); with `reflex="turn"` a bumper press hands the wheels to `BumperTurn` until its turn
     is done, with `reflex="walk"` also to `Wander` after a while without dirt, with `reflex="shield"` also to
-    `DepthShield` when its own depth shows an obstacle close ahead, with `reflex="explore"` to `FrontierExplorer`
-    when no dirt shows and `MapGuard` over every action, both on the robot's own map (scripted aids beside the
-    network, not learned). A robot trained with bf16 perception runs it at `auto` precision (bf16 only where the
+    `DepthShield` when its own depth shows an obstacle close ahead, with `reflex="explore"` to `EscapeTurn` on a
+    press and `FrontierExplorer` when no dirt shows, with `MapGuard` over every other action, all on the robot's own
+    map (scripted aids beside the network, not learned). A robot trained with bf16 perception runs it at `auto` precision (bf16 only where the
     hardware has it): the two agree within 0.001 on the test metrics, so bf16 was a speed choice, and emulated it
     is slower than fp32."""
 
