@@ -342,3 +342,13 @@ def test_runs_on_a_pool_are_the_runs_of_one_process(tiny_path, tmp_path, trained
                [{k: r[k] for k in keys} for r in results[2][name]["runs"]]
     with pytest.raises(ValueError, match="workers: need at least 1"):
         run_pool(0)
+
+
+@pytest.mark.parametrize("reflex", ["shield", "explore"])
+def test_a_reflex_that_reads_depth_is_refused_for_a_network_without_the_depth_view(reflex):
+    policy = make_policy(str(ROOT / "pretrained" / "table1_2.pt"))
+    policy.cfg.model.views = ["dirt"]  # configuration #8's views
+    policy.reflex = reflex
+    with pytest.raises(ValueError, match=rf"reflexes: {reflex} reads the depth view, which .*table1_2\.pt's "
+                                         r"Q-network does not see \(its views: dirt\)"):
+        policy.reset(0, None)

@@ -210,8 +210,8 @@ class CheckpointPolicy:
     def reset(self, seed: int, env: EnvBase) -> None:
         torch.manual_seed(seed)
         self.rng = np.random.default_rng(seed)
-        if self.reflex == "shield" and "depth" not in self.cfg.model.views:
-            raise ValueError(f"reflexes: shield reads the depth view, which {self.path}'s Q-network does not see "
+        if self.reflex in ("shield", "explore") and "depth" not in self.cfg.model.views:
+            raise ValueError(f"reflexes: {self.reflex} reads the depth view, which {self.path}'s Q-network does not see "
                              f"(its views: {', '.join(self.cfg.model.views)})")
         self.reflexes = make_reflexes(self.reflex, self.rng, (self.cfg.image.height, self.cfg.image.width))
 
