@@ -11,7 +11,8 @@ typed by hand, so that `python recipes/report_results.py` regenerates every file
 - the FCRNO2 ablation (Section IV-C): the test metrics of every variant and its validation loss curves (Fig. 9), and its
   predictions on the same test frames (Fig. 8, `samples.png`, copied as it is);
 - the unseen-room benchmark (`evaluate.py suite=unseen`): every suite's policies side by side (finished fraction,
-  median steps / oracle, median bump events, the shipped test world's runs), and each trained robot's route maps.
+  median steps / oracle, median bump events, the shipped test world's runs), and each trained robot's route maps;
+  the held-out suites (other rooms that no setting was chosen on) in a table and a maps folder of their own.
 
 Each input's figures are also kept as a small digest under `results/digests/<kind>/<name>.json` (a training run's
 setting, summary and per-episode rewards; an evaluation's results.json; the ablation's metrics and loss curves),
@@ -54,6 +55,7 @@ class Captions:
     table2: str = MISSING
     ablation: str = MISSING
     suite: str = MISSING
+    heldout: str = MISSING
 
 
 @dataclass
@@ -61,8 +63,8 @@ class ReportResultsConfig:
     """`recipes/config/report_results.yaml`: where the runs are (`root`, for the paths below) and where to
     write; Table I's configurations, each a list of training runs (run folders, checkpoints or policy files; one
     a seed); Table II's evaluation folders, and the paper's row beside a row of another name (`paper_rows`); the
-    FCRNO2 ablation's folder; the unseen-room suites' folders (`suites`, rows in order); the reward curves'
-    pictures (`figures`, by file stem; null: one Fig. 10 of every configuration) and window; the tables'
+    FCRNO2 ablation's folder; the unseen-room suites' folders (`suites`, rows in order) and the held-out suites'
+    (`heldout_suites`: other rooms, compared among themselves); the reward curves' pictures (`figures`, by file stem; null: one Fig. 10 of every configuration) and window; the tables'
     captions."""
 
     root: str = MISSING
@@ -71,6 +73,7 @@ class ReportResultsConfig:
     evaluations: list[str] = MISSING
     ablation: Optional[str] = None
     suites: list[str] = field(default_factory=list)
+    heldout_suites: list[str] = field(default_factory=list)
     paper_rows: dict[str, str] = field(default_factory=dict)
     figures: Optional[dict[str, Any]] = None   # {title, configurations}, checked by pick_figures
     window: int = ranged(**COUNT)
@@ -285,7 +288,12 @@ SUITE_PROTOCOL = ("rooms", "runs_per_room", "max_steps", "worlds")
 """What two suites must share for their medians to be compared."""
 
 
-def read_suites(folders: list[str], digests: Path) -> tuple[dict[str, dict], dict[str, dict]]:
+SUITE_SETS = {"suites": ("suite", "unseen_suite", "unseen_maps"),
+              "heldout_suites": ("heldout", "unseen_suite_heldout", "unseen_maps_heldout")}
+"""Each set of suites compared among themselves: its caption, its table's file stem and its maps folder."""
+
+
+def read_suites(folders: list[str], digests: Path, label: str = "suites") -> tuple[dict[str, dict], dict[str, dict]]:
     """Every suite's policies in order (its summary figures, contact model and its runs in the shipped `test`
     world), a row run under `slide` named with it, the oracle once (the first suite's); a suite of other rooms,
     runs or step cap than the first, or a row name twice, is an error naming both folders. Also each folder's
@@ -295,14 +303,14 @@ def read_suites(folders: list[str], digests: Path) -> tuple[dict[str, dict], dic
     for k, folder in enumerate(folders):
         stem = digest_name(folder)
         if stem in kept:
-            raise ValueError(f"suites[{k}]: {folder} shares the digest name {stem!r} with an earlier suite")
-        record = kept[stem] = read_or_digest(f"suites[{k}]", _path(folder), digests / "suites" / f"{stem}.json",
-                                             functools.partial(_suite_folder, _path(folder), f"suites[{k}]"),
+            raise ValueError(f"{label}[{k}]: {folder} shares the digest name {stem!r} with an earlier suite")
+        record = kept[stem] = read_or_digest(f"{label}[{k}]", _path(folder), digests / "suites" / f"{stem}.json",
+                                             functools.partial(_suite_folder, _path(folder), f"{label}[{k}]"),
                                              SUITE_KEYS)
         protocol = {key: record["summary"][key] for key in SUITE_PROTOCOL}
         first = first or (folder, protocol)
         if protocol != first[1]:
-            raise ValueError(f"suites[{k}]: {folder} ran other rooms, runs or step cap than {first[0]}; their "
+            raise ValueError(f"{label}[{k}]: {folder} ran other rooms, runs or step cap than {first[0]}; their "
                              f"medians do not compare")
         contact = record["settings"].get("contact", "stop")
         for policy, figures in record["summary"]["policies"].items():
@@ -310,10 +318,20 @@ def read_suites(folders: list[str], digests: Path) -> tuple[dict[str, dict], dic
             if policy == "oracle" and any(r.startswith("oracle") for r in rows):
                 continue
             if name in rows:
-                raise ValueError(f"suites[{k}]: {folder}: row {name!r} is already in {rows[name]['suite']}")
+                raise ValueError(f"{label}[{k}]: {folder}: row {name!r} is already in {rows[name]['suite']}")
             test = [r for r in record["rooms"] if r["room"] == "test" and r["policy"] == policy]
             rows[name] = {**figures, "contact": contact, "suite": folder, "test_world": test[0] if test else None}
     return rows, kept
+
+
+def read_suite_sets(sets: dict[str, list[str]], digests: Path) -> dict[str, tuple[dict, dict, dict]]:
+    """Each non-empty set of `SUITE_SETS`: its rows, its folders' records and its route-map pictures; a folder's
+    digest name in two sets is an error naming both (they would share one digest file)."""
+    read = {key: read_suites(folders, digests, key) for key, folders in sets.items() if folders}
+    if len(read) == 2 and (shared := set(read["suites"][1]) & set(read["heldout_suites"][1])):
+        raise ValueError(f"suites, heldout_suites: both hold a folder of the digest name {sorted(shared)[0]!r}")
+    return {key: (rows, records, suite_maps(sets[key], records, key, SUITE_SETS[key][2]))
+            for key, (rows, records) in read.items()}
 
 
 def _suite_folder(folder: Path, label: str) -> dict:
@@ -338,17 +356,18 @@ def _picture(path: Path, label: str) -> np.ndarray:
         raise ValueError(f"{label}: {err}") from err
 
 
-def suite_maps(folders: list[str], records: dict[str, dict]) -> dict[str, np.ndarray]:
+def suite_maps(folders: list[str], records: dict[str, dict], label: str = "suites",
+               maps_dir: str = "unseen_maps") -> dict[str, np.ndarray]:
     """Each trained robot's route maps in every room of a suite whose folder is here, at half size, by the
-    file name they go to, `unseen_maps/<policy>.png` (the blind policies' are left out; a suite read from its
+    file name they go to, `<maps_dir>/<policy>.png` (the blind policies' are left out; a suite read from its
     digest keeps the picture already committed)."""
     maps = {}
     for k, folder in enumerate(folders):
         for policy in records[digest_name(folder)]["summary"]["policies"]:
             picture = _path(folder) / f"route_maps_{file_stem(policy)}.png"
             if policy not in BUILTIN and picture.exists():
-                image = _picture(picture, f"suites[{k}]")
-                maps[f"unseen_maps/{file_stem(policy)}.png"] = cv2.resize(
+                image = _picture(picture, f"{label}[{k}]")
+                maps[f"{maps_dir}/{file_stem(policy)}.png"] = cv2.resize(
                     image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA)
     return maps
 
@@ -373,7 +392,8 @@ def loss_chart(series: dict, task: str) -> np.ndarray:
 
 def write_results(out: Path, training: dict[str, list[str]], evaluations: list[str], ablation: str | None,
                   window: int, captions: dict[str, str], paper_rows: dict[str, str] | None = None,
-                  figures: dict[str, dict] | None = None, suites: list[str] | None = None) -> list[Path]:
+                  figures: dict[str, dict] | None = None, suites: list[str] | None = None,
+                  heldout_suites: list[str] | None = None) -> list[Path]:
     """Read every input first (a bad one fails before anything is written), then write the files and every
     input's digest under `out/digests/`; returns them."""
     digests = out / DIGESTS
@@ -381,16 +401,15 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
     runs = read_training(training, digests) if training else None
     evaluated, kept = read_evaluations(evaluations, digests) if evaluations else (None, {})
     ablated = read_ablation(ablation, digests) if ablation else None
-    suited, suite_records = read_suites(suites, digests) if suites else (None, {})
+    suited = read_suite_sets({"suites": suites or [], "heldout_suites": heldout_suites or []}, digests)
     fig8 = _path(ablation) / "samples.png" if ablation else None   # a folder gone keeps the committed picture
     samples = _picture(fig8, "ablation") if fig8 is not None and fig8.exists() else None
-    maps = suite_maps(suites, suite_records) if suites else {}
     check_curves(figures, runs or {})
     for ours, paper in (paper_rows or {}).items():
         if ours not in (evaluated or {}) or paper not in PAPER_TABLE_II:
             raise ValueError(f"paper_rows.{ours}: {ours!r} must be a Table II row and {paper!r} one of the paper's "
                              f"({', '.join(PAPER_TABLE_II)})")
-    if runs is None and evaluated is None and ablated is None and suited is None:
+    if runs is None and evaluated is None and ablated is None and not suited:
         raise ValueError("training, evaluations, ablation, suites: nothing to report (all empty)")
     written = []
 
@@ -421,10 +440,11 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
         if samples is not None:
             written.append(save_png(out / "fcrno2_samples.png", samples))
         text(f"{DIGESTS}/ablation/{digest_name(ablation)}.json", ablated)
-    if suited is not None:
-        text("unseen_suite.json", suited)
-        text("unseen_suite.md", f"{captions['suite']}\n\n{suite_table(suited)}")
-        for name, record in suite_records.items():
+    for key, (rows, records, maps) in suited.items():
+        caption, stem, _ = SUITE_SETS[key]
+        text(f"{stem}.json", rows)
+        text(f"{stem}.md", f"{captions[caption]}\n\n{suite_table(rows)}")
+        for name, record in records.items():
             text(f"{DIGESTS}/suites/{name}.json", record)
         written += [save_png(out / name, image) for name, image in maps.items()]
     return written

@@ -20,7 +20,8 @@ def main(cfg: DictConfig) -> None:
     written = write_results(Path(cfg.out), training, list(cfg.evaluations), cfg.ablation, cfg.window,
                             dict(cfg.captions), dict(cfg.paper_rows),
                             None if cfg.figures is None else OmegaConf.to_container(cfg.figures),
-                            OmegaConf.to_container(cfg.suites, resolve=True))
+                            OmegaConf.to_container(cfg.suites, resolve=True),
+                            OmegaConf.to_container(cfg.heldout_suites, resolve=True))
     print("written: " + ", ".join(str(p) for p in written))
 
 

@@ -21,7 +21,7 @@ from cleannav.results import pick_figures, read_evaluations, table1, table1_mark
 
 ROOT = Path(__file__).resolve().parents[1]
 CAPTIONS = {"table1": "training caption", "table2": "protocol caption", "ablation": "ablation caption",
-            "suite": "suite caption"}
+            "suite": "suite caption", "heldout": "heldout caption"}
 
 
 def _run(source: str, minutes: float, last: float, machine: str | None = "CPU A", replay: str | None = None) -> dict:
@@ -250,3 +250,18 @@ def test_a_suite_of_another_step_cap_is_a_clear_error_before_anything_is_written
     with pytest.raises(ValueError, match=r"suites\[0\]: .*gone does not exist and there is no digest"):
         write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(tmp_path / "gone")])
     assert not out.exists()
+
+
+def test_a_heldout_suite_of_other_rooms_gets_its_own_table_and_maps_folder(tmp_path, tiny_path, trained_run):
+    a = _suite(tmp_path / "a", tiny_path, ["random"])
+    h = _suite(tmp_path / "h", tiny_path, [str(trained_run / "d3qn" / "checkpoint.pt")], max_steps=401)
+    out = tmp_path / "results"
+    with pytest.raises(ValueError, match=r"suites, heldout_suites: both hold a folder of the digest name 'a'"):
+        write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(a)], heldout_suites=[str(a)])
+    assert not out.exists()
+    write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(a)], heldout_suites=[str(h)])
+    assert list(json.loads((out / "unseen_suite.json").read_text())) == ["random", "oracle"]
+    assert list(json.loads((out / "unseen_suite_heldout.json").read_text())) == ["d3qn", "oracle"]
+    assert (out / "unseen_suite_heldout.md").read_text().startswith("heldout caption\n\n| policy |")
+    assert [p.name for p in (out / "unseen_maps_heldout").iterdir()] == ["d3qn.png"]
+    assert not (out / "unseen_maps").exists() and (out / "digests" / "suites" / "h.json").is_file()

@@ -81,6 +81,15 @@ captions:
     action; scripted, not learned); `gen_s0`: the `generalist` preset, seed 0, on the same FCRNO2; `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`: Table
     I's #5 (random layouts in the test world); `bump_turn` and `random`: the blind floors. Each robot's route maps
     (first run in every room): `unseen_maps/`.
+  heldout: >-
+    The held-out unseen-room suite (`python recipes/evaluate.py suite=unseen unseen.first_seed=1000020
+    max_steps=10000 ...`, the command in the README): 20 procedural rooms of seeds 1,000,020-1,000,039, which no
+    setting of the `explore` reflexes was chosen on (they were tuned on training rooms 11-27 and watched on the
+    benchmark's rooms 1,000,000-1,000,019), and the shipped test world; the benchmark's protocol, columns and step
+    cap. `generalist`: the shipped `pretrained/generalist.pt` (the `generalist_turn` preset, seed 1, on the
+    procedural FCRNO2), greedy, under the sliding contact model it trained in; `reflex=explore`: with its own map
+    beside the network (scripted, not learned); `perception=ground_truth`: the simulator's depth and dirt in place
+    of its FCRNO2. Each robot's route maps (first run in every room): `unseen_maps_heldout/`.
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
   table1_2: ["${root}/t1_2_s0"]
@@ -132,6 +141,7 @@ suites:                 # the unseen-room benchmark: suite folders (evaluate.py 
   - ${root}/suite_gen_s0
   - ${root}/suite_floors
   - ${root}/suite_t1_5_s0
+heldout_suites: []      # the held-out suites (other rooms than `suites`'), compared among themselves
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
 hydra:
