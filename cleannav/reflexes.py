@@ -309,11 +309,16 @@ class MapGuard:
         return best if steps[best] > steps[action] else action
 
 
-REFLEXES = ("none", "turn", "walk", "shield", "explore")
-"""What a trained robot may do besides its network, all scripted: nothing; `turn`, `BumperTurn` on a bumper
-press; `walk`, that and `Wander` when it has cleaned nothing for a while; `shield`, those and `DepthShield`
-between them (a bumper press first, then what its depth shows ahead, then the walk); `explore`, `EscapeTurn` on a
-press and `FrontierExplorer` when no dirt shows, with `MapGuard` on its map over every action."""
+REFLEXES = {
+    "none": "its network alone",
+    "turn": "on a bumper press, a random turn away (BumperTurn)",
+    "walk": "turn, and a straight walk after 150 steps without dirt (Wander)",
+    "shield": "turn, then a turn from what its depth shows close ahead (DepthShield), then walk",
+    "explore": ("a map of its own from its depth and dirt views: on a press it turns to face the way out "
+                "(EscapeTurn), when no dirt shows it drives to the nearest remembered spot or unexplored floor "
+                "(FrontierExplorer), and its map vetoes any action that runs into an obstacle (MapGuard)"),
+}
+"""What a trained robot may do besides its network, all scripted (not learned), by name, in words."""
 
 
 def make_reflexes(reflex: str, rng: np.random.Generator, camera: tuple[int, int]) -> list:

@@ -17,6 +17,7 @@ from cleannav.evaluation.protocol import StuckRule, Variants, file_stem, run_poo
 from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, summary_table
 from cleannav.files import save_png
 from cleannav.pipeline import check_stages, evaluate_and_report, stage_config
+from cleannav.reflexes import REFLEXES
 from cleannav.report.charts import reward_chart
 from cleannav.report.video import episode_video, save_gif, with_route
 from envs import load_world
@@ -61,8 +62,7 @@ def how_it_runs(evaluation: DictConfig) -> str:
     words = " and ".join((["greedy"] if 0 in evaluation.epsilons else []) + rates)
     reflexes = [r for r in evaluation.reflexes if r != "none"]
     if reflexes:
-        words += (f", with the scripted reflex{'es' * (len(reflexes) > 1)} {', '.join(reflexes)} (turn: on a bumper "
-                  f"press, turn away; walk: turn, and walk straight after 150 steps without dirt)")
+        words += ", with the scripted reflexes " + "; ".join(f"{r} ({REFLEXES[r]})" for r in reflexes)
     return f"its network {words}, every robot under the `{evaluation.contact}` contact model"
 
 

@@ -38,16 +38,17 @@ def test_demo_shows_a_shipped_robot(trained_run, tmp_path):
                           cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert done.returncode == 0, done.stderr[-3000:]
     out = tmp_path / "demo"
-    for name in ("cleannav", "cleannav eps=0.05", "random", "bump_turn", "oracle"):  # greedy and eps, as demo.yaml
+    for name in ("cleannav reflex=explore", "random", "bump_turn", "oracle"):  # greedy with its map, as demo.yaml
         assert f"| {name} |" in done.stdout
     assert "| slide |" in done.stdout  # the contact model the shipped robot trained under
     page = (out / "report.html").read_text()
-    for picture in ("video.gif", "reward.png", "coverage.png", "routes/cleannav_run1.png",
-                    "unseen/route_maps_robot.png", "unseen/route_maps_oracle.png"):
+    for picture in ("video.gif", "reward.png", "coverage.png", "routes/cleannav_reflex=explore_run1.png",
+                    "unseen/route_maps_robot_reflex=explore.png", "unseen/route_maps_oracle.png"):
         assert (out / picture).is_file() and f'src="{picture}"' in page
     report = (out / "report.md").read_text()
     assert "<table>" in page and "2 training episodes" in report
-    assert "its network greedy and with an evaluation epsilon of 0.05, every robot under the `slide`" in report
+    assert "its network greedy, with the scripted reflexes explore (a map of its own" in report
+    assert "every robot under the `slide`" in report
     assert "1 room it has never seen" in page and "(seeds 1000000)" in page  # the unseen suite's first room
     from PIL import Image
     assert Image.open(out / "video.gif").n_frames == 3   # steps 1, 3, 5 of 6

@@ -1,26 +1,26 @@
-# `make demo`: the shipped robot (pretrained/cleannav_2.pt, greedy and with eps 0.05, no scripted reflex) in the
+# `make demo`: the shipped generalist (pretrained/generalist.pt, greedy, with the scripted explore reflexes) in the
 # test world by the paper's protocol, beside random, bump_turn and the map-knowing oracle, then in 3 rooms of the unseen suite; writes
 # outputs/demo/report.html and report.md (Table II, route maps, dirt visited over steps, the robot's training reward
 # curve, a video). Show another robot:
-#   python recipes/demo.py policy=pretrained/cleannav.pt 'evaluate.reflexes=[walk]' out=outputs/demo_cleannav
+#   python recipes/demo.py policy=pretrained/cleannav_2.pt 'evaluate.reflexes=[none]' 'evaluate.epsilons=[0.0,0.05]' out=outputs/demo_cleannav_2
 defaults:
   - demo_schema
   - _self_
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-policy: pretrained/cleannav_2.pt           # a policy file (recipes/export.py) or a D3QNI2 training checkpoint
+policy: pretrained/generalist.pt          # a policy file (recipes/export.py) or a D3QNI2 training checkpoint
 out: outputs/demo
 evaluate:                                  # recipes/config/evaluate.yaml
   world: test
   runs: 3
   max_steps: 10000                         # the unseen suite's cap (bump_turn needs about 5,600); the stuck rule ends a frozen run
   workers: 2                               # runs side by side, each as it runs alone
-  contact: slide                           # the contact model cleannav_2 trained under (every robot and baseline here)
-  epsilons: [0.0, 0.05]                    # greedy, and with a random action one step in 20 (the DQN evaluation
-                                           #   convention), which breaks the loops a greedy robot can drive for ever
-  reflexes: [none]                         # as trained: it leaves walls by itself; [none, walk] adds the scripted
-                                           #   reflexes (turn on a bumper press, walk when idle) that stage-1 robots need
+  contact: slide                           # the contact model the generalist trained under (every robot and baseline here)
+  epsilons: [0.0]                          # greedy; [0.0, 0.05] adds a random action one step in 20 (the DQN
+                                           #   evaluation convention), which breaks the loops a greedy robot can drive
+  reflexes: [explore]                      # its own map beside the network (cleannav/reflexes.py; scripted, not
+                                           #   learned); [none, explore] shows the network alone too
 video: {steps: 600, every: 2, fps: 10, scale: 2.0}   # the first run: RGB | depth | dirt | route from above
 unseen: {rooms: 3, runs: 1, max_steps: 2000}       # the first rooms of the unseen suite (seeds 1,000,000 up; 0: none)
 

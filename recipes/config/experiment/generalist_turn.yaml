@@ -4,7 +4,8 @@
 # rooms (perception.checkpoint=...: collect_dataset procedural_rooms=0.5, then train_fcrno2; README), with the
 # bumper turn in the loop (reflex=turn) and bump=continue: a press no longer ends the episode, the turn takes the
 # wheels (-10 each contact step, Eq. 6) and the robot learns what to do after it, under the sliding contact
-# model. 92,080 frames (the cleannav_2 stage-2 budget). Evaluate it with 'reflexes=[turn]'.
+# model. 92,080 frames (the cleannav_2 stage-2 budget). Evaluate it with 'reflexes=[explore]' (its own map beside
+# the network, as pretrained/generalist.pt is shown) or 'reflexes=[turn]' (as it trained).
 defaults:
   - generalist
 init_from: pretrained/cleannav_2.pt
