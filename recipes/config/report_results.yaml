@@ -27,7 +27,10 @@ captions:
     curve starts where the stage-1 robot's ended. `_ground_truth`: the simulator's depth and dirt instead of
     FCRNO2. `generalist` (`experiment=generalist perception.checkpoint=<the procedural FCRNO2>`, seed 0): the
     issue-13 preset, a new procedural room every 5 episodes, the stuck rule in training from the start, 1,500
-    episodes, on the procedural FCRNO2 (`fcrno2_proc_13ep`, 13 epochs, fp32). Frames: at the end of each run's
+    episodes, on the procedural FCRNO2 (`fcrno2_proc_13ep`, 13 epochs, fp32). `generalist_turn`
+    (`experiment=generalist_turn`): cleannav_2's seed-1 robot fine-tuned in procedural rooms with the bumper turn
+    in the loop, seed 1 twice by the same command: on an Intel Xeon (`gen_turn`) and on an AMD EPYC (`gen_turn2`,
+    shipped as `pretrained/generalist.pt`); seeded, but not the same network across CPUs. Frames: at the end of each run's
     last finished episode. Minutes: training wall time on the machine
     named, as the run recorded it (`not recorded`: a run of before 2026-12-17, on the earlier 2-core CPU, whose
     model was not kept; table1_3's includes about 7 minutes when tests shared the cores; table1_2's, run on the
@@ -75,7 +78,10 @@ captions:
     depth and dirt in place of its FCRNO2 (an upper bound). `gen_turn reflex=turn`: the `generalist_turn` preset
     (the shipped cleannav_2 fine-tuned in procedural rooms with the bumper turn in the loop), seed 1, on the
     procedural FCRNO2 (`fcrno2_proc_13ep`), run with the turn it was trained with, under the sliding contact model
-    it was trained in; `gen_turn reflex=explore`: the same robot with the `explore` reflexes (a floor map of its own
+    it was trained in (on an Intel Xeon; its checkpoint was lost with that machine); `generalist`: the shipped
+    `pretrained/generalist.pt`, the same preset, seed and FCRNO2 commands trained again on an AMD EPYC (another
+    network: the run is seeded, not the same across CPUs), compact; `gen_turn reflex=explore`: the first robot with
+    the `explore` reflexes (a floor map of its own
     from its FCRNO2's depth and dirt and its odometry: a turn towards the way out on a press, a frontier explorer
     that drives to the nearest spot it saw or floor it has not looked at when no dirt shows, and a guard over every
     action; scripted, not learned); `gen_s0`: the `generalist` preset, seed 0, on the same FCRNO2; `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`: Table
@@ -105,7 +111,7 @@ training:               # Table I and Fig. 10: configuration -> its training run
   cleannav_2_base_ground_truth: ["${root}/cn2_base_gt_s0"]
   cleannav_2_ground_truth: ["${root}/cn2_gt_s0"]
   generalist: ["${root}/gen_s0"]
-  generalist_turn: ["${root}/gen_turn"]
+  generalist_turn: ["${root}/gen_turn", "${root}/gen_turn2"]   # seed 1 twice: on a Xeon (lost), on an EPYC (shipped)
 evaluations:            # Table II: evaluation folders (each its results.json), rows in order
   - ${root}/table2_baselines
   - ${root}/eval_slide_baselines_nostuck
@@ -136,12 +142,14 @@ figures:                # reward-curve pictures (file stem: {title, configuratio
     configurations: [table1_2, table1_2_uniform, table1_3, table1_4, table1_5, table1_6, table1_7, table1_8]
   generalist_rewards: {title: "the generalist presets in procedural rooms", configurations: [generalist, generalist_turn]}
 suites:                 # the unseen-room benchmark: suite folders (evaluate.py suite=unseen out=...), rows in order
+  - ${root}/suite_generalist
   - ${root}/suite_gen_explore
   - ${root}/suite_gen_turn
   - ${root}/suite_gen_s0
   - ${root}/suite_floors
   - ${root}/suite_t1_5_s0
-heldout_suites: []      # the held-out suites (other rooms than `suites`'), compared among themselves
+heldout_suites:         # the held-out suites (other rooms than `suites`'), compared among themselves
+  - ${root}/suite_generalist_heldout
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
 hydra:
