@@ -64,8 +64,8 @@ class ReportResultsConfig:
     write; Table I's configurations, each a list of training runs (run folders, checkpoints or policy files; one
     a seed); Table II's evaluation folders, and the paper's row beside a row of another name (`paper_rows`); the
     FCRNO2 ablation's folder; the unseen-room suites' folders (`suites`, rows in order) and the held-out suites'
-    (`heldout_suites`: other rooms, compared among themselves); the reward curves' pictures (`figures`, by file stem; null: one Fig. 10 of every configuration) and window; the tables'
-    captions."""
+    (`heldout_suites`: other rooms, compared among themselves); the reward curves' pictures (`figures`, by file
+    stem; null: one Fig. 10 of every configuration) and window; the tables' captions."""
 
     root: str = MISSING
     out: str = MISSING
@@ -293,7 +293,7 @@ SUITE_SETS = {"suites": ("suite", "unseen_suite", "unseen_maps"),
 """Each set of suites compared among themselves: its caption, its table's file stem and its maps folder."""
 
 
-def read_suites(folders: list[str], digests: Path, label: str = "suites") -> tuple[dict[str, dict], dict[str, dict]]:
+def read_suites(folders: list[str], digests: Path, label: str) -> tuple[dict[str, dict], dict[str, dict]]:
     """Every suite's policies in order (its summary figures, contact model and its runs in the shipped `test`
     world), a row run under `slide` named with it, the oracle once (the first suite's); a suite of other rooms,
     runs or step cap than the first, or a row name twice, is an error naming both folders. Also each folder's
@@ -328,8 +328,12 @@ def read_suite_sets(sets: dict[str, list[str]], digests: Path) -> dict[str, tupl
     """Each non-empty set of `SUITE_SETS`: its rows, its folders' records and its route-map pictures; a folder's
     digest name in two sets is an error naming both (they would share one digest file)."""
     read = {key: read_suites(folders, digests, key) for key, folders in sets.items() if folders}
-    if len(read) == 2 and (shared := set(read["suites"][1]) & set(read["heldout_suites"][1])):
-        raise ValueError(f"suites, heldout_suites: both hold a folder of the digest name {sorted(shared)[0]!r}")
+    owner = {}
+    for key, (_, records) in read.items():
+        for stem in records:
+            if stem in owner:
+                raise ValueError(f"{owner[stem]}, {key}: both hold a folder of the digest name {stem!r}")
+            owner[stem] = key
     return {key: (rows, records, suite_maps(sets[key], records, key, SUITE_SETS[key][2]))
             for key, (rows, records) in read.items()}
 
@@ -356,8 +360,7 @@ def _picture(path: Path, label: str) -> np.ndarray:
         raise ValueError(f"{label}: {err}") from err
 
 
-def suite_maps(folders: list[str], records: dict[str, dict], label: str = "suites",
-               maps_dir: str = "unseen_maps") -> dict[str, np.ndarray]:
+def suite_maps(folders: list[str], records: dict[str, dict], label: str, maps_dir: str) -> dict[str, np.ndarray]:
     """Each trained robot's route maps in every room of a suite whose folder is here, at half size, by the
     file name they go to, `<maps_dir>/<policy>.png` (the blind policies' are left out; a suite read from its
     digest keeps the picture already committed)."""
