@@ -53,6 +53,8 @@ BODY_WEIGHT = 10
 BLIND = 0.7
 """A level camera 0.30 m up with a 49.6-degree vertical view first sees the floor 0.65 m ahead: a plan counts the
 floor within 0.7 m of the robot as seen (where it is not an obstacle), so one can start from there."""
+ESCAPE = 0.5
+"""How far a plan may start inside an obstacle's clearance: a slow hard turn's 0.38 m radius and a cell more."""
 
 
 class OwnMap:
@@ -71,6 +73,7 @@ class OwnMap:
         self.camera, self.res, self.n, self.tile = camera, resolution, int(round(size / resolution)), tile
         self.rise, self.map_range, self.obstacle_range, self.see_range = rise, map_range, obstacle_range, see_range
         self.clearance = _disk((ROBOT_RADIUS + margin) / resolution)
+        self.body = _disk(ROBOT_RADIUS / resolution)
         self.origin: np.ndarray | None = None
         shape = (self.n, self.n)
         self.floor, self.obstacle, self.dirt = (np.zeros(shape, np.int32) for _ in range(3))
@@ -180,9 +183,20 @@ class OwnMap:
         self.explored[:] = False
         self.obstacle[:] = 0
 
+    def _way_out(self, pose: np.ndarray, box: tuple[slice, slice]) -> np.ndarray:
+        """The cells under the robot (it stands there, whatever its map says) and those within `ESCAPE` m of it that
+        its body fits in (its radius from every obstacle cell): a robot that slid against a wall stands inside the
+        wall's clearance, or in cells its noisy depth or its own contacts marked, and plans its way out over them."""
+        near, body = (np.zeros((self.n, self.n), bool) for _ in range(2))
+        for mask, radius in ((near, ESCAPE), (body, ROBOT_RADIUS)):
+            window, inside = self.around(pose[0], pose[1], radius)
+            mask[window] = inside
+        return (near[box] & ~_dilate(self.blocked(box), self.body)) | body[box]
+
     def plan(self, pose: np.ndarray) -> tuple[np.ndarray, str]:
-        """The shortest path (K, 2) over traversable floor to the nearest remembered spot, or with none reachable
-        to the nearest frontier cell, and which ("spot", "frontier"; "" and an empty path when neither is)."""
+        """The shortest path (K, 2) over traversable floor (and the robot's way out onto it, `_way_out`) to the
+        nearest remembered spot, or with none reachable to the nearest frontier cell, and which ("spot", "frontier";
+        "" and an empty path when neither is)."""
         box = self._box()
         offset = np.array([box[0].start, box[1].start])
         start = tuple(np.array(self.cell(*pose[:2])) - offset)
@@ -190,7 +204,7 @@ class OwnMap:
         self.floor[window] += near  # the floor under and just ahead of the camera, which it cannot see
         free = self.traversable(box)
         self.floor[window] -= near
-        free[start] = True
+        free |= self._way_out(pose, box)  # the start cell among them
         goals = {"spot": self.spots(box) & free, "frontier": self.frontier(box) & free}
         dist = np.full(free.shape, -1, np.int32)
         dist[start] = 0

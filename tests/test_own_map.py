@@ -100,6 +100,22 @@ def test_paths_keep_the_robots_radius_and_margin_from_obstacles_and_a_done_map_h
     assert own.plan(np.array([-1.45, 0.05, 0.0]))[1] == ""
 
 
+def test_a_robot_pressed_against_a_wall_plans_its_way_out_and_then_keeps_the_margin():
+    """At x = -0.68 the robot's centre is 0.23 m from the wall's cell centres (x = -0.45), inside the 0.30 m
+    clearance, and its contacts marked its own cell and the one ahead (columns 13-14): it starts out over the cells
+    under it and those its body fits in (1.8 cells from every obstacle cell) within 0.5 m, beyond which the path
+    keeps the clearance. Without that way out its search could not leave its own cell: no goal at all."""
+    own = open_map()
+    own.obstacle[8:33, 15] = 5
+    own.obstacle[19:22, 13:15] = 10
+    start = np.array([-0.68, 0.05, 0.0])
+    path, goal = own.plan(start)
+    wall = np.array([own.center(r, c) for r in range(8, 33) for c in (13, 14, 15) if own.blocked()[r, c]])
+    gap = np.hypot(*(path[:, None] - wall[None]).transpose(2, 0, 1)).min(axis=1)
+    far = np.hypot(*(path - start[:2]).T) > 0.5 + 0.1
+    assert goal == "frontier" and far.any() and gap[far].min() > 0.18 + 0.12
+
+
 def step(depth: torch.Tensor, dirt: torch.Tensor, pose=(0.2, -0.3, 0.0), left: int = 2) -> TensorDict:
     return TensorDict({"depth": depth, "dirt": dirt, "pose": torch.tensor(pose, dtype=torch.float32),
                        "velocity": torch.tensor([0.4, 0.0]), "contact_steps": torch.tensor([0]),
