@@ -81,10 +81,9 @@ captions:
     it was trained in (on an Intel Xeon; its checkpoint was lost with that machine); `generalist`: the shipped
     `pretrained/generalist.pt`, the same preset, seed and FCRNO2 commands trained again on an AMD EPYC (another
     network: the run is seeded, not the same across CPUs), compact, run at 9273188 (its own map's plans start
-    from the cells under the robot and those its body fits in within 0.5 m, chosen on 12 crowded
-    training rooms: the first seeds from 500,000 with at least 17 obstacles per 100 m2, 500,001-500,062);
-    `gen_turn reflex=explore`: the first robot with
-    the `explore` reflexes (a floor map of its own
+    from the cells under the robot and those its body fits in within 0.5 m, chosen on 12 crowded training rooms:
+    the first 12 seeds from 500,000 with at least 17 obstacles per 100 m2, 500,001-500,062); `gen_turn
+    reflex=explore`: the first robot with the `explore` reflexes (a floor map of its own
     from its FCRNO2's depth and dirt and its odometry: a turn towards the way out on a press, a frontier explorer
     that drives to the nearest spot it saw or floor it has not looked at when no dirt shows, and a guard over every
     action; scripted, not learned); `gen_s0`: the `generalist` preset, seed 0, on the same FCRNO2; `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`: Table
@@ -94,11 +93,10 @@ captions:
     The held-out unseen-room suite (`python recipes/evaluate.py suite=unseen unseen.first_seed=1000020
     max_steps=10000 ...`, the command in the README): 20 procedural rooms of seeds 1,000,020-1,000,039, which no
     setting of the `explore` reflexes was chosen on (they were tuned on training rooms 11-27 and 12 crowded ones of
-    seeds 500,001-500,062, and watched on the benchmark's rooms 1,000,000-1,000,019), and the shipped test world; the benchmark's protocol, columns and step
-    cap. `generalist`: the shipped `pretrained/generalist.pt` (the `generalist_turn` preset, seed 1, on the
-    procedural FCRNO2), greedy, under the sliding contact model it trained in, run at 9273188;
-    `reflex=explore`: with its own map
-    beside the network (scripted, not learned); `perception=ground_truth`: the simulator's depth and dirt in place
+    seeds 500,001-500,062, and watched on the benchmark's rooms 1,000,000-1,000,019), and the shipped test world;
+    the benchmark's protocol, columns and step cap. `generalist`: the shipped `pretrained/generalist.pt` (the
+    `generalist_turn` preset, seed 1, on the procedural FCRNO2), greedy, under the sliding contact model it
+    trained in, run at 9273188; `reflex=explore`: with its own map beside the network (scripted, not learned); `perception=ground_truth`: the simulator's depth and dirt in place
     of its FCRNO2. Each robot's route maps (first run in every room): `unseen_maps_heldout/`.
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
