@@ -74,22 +74,31 @@ def main() -> None:
     rows = {}
     for preset in args.presets:
         repeats = args.repeats if preset == "cpu" else max(2, args.repeats // 5)
-        rows[preset] = (inference_ms(preset, 1, repeats, device), inference_ms(preset, 8, repeats, device),
-                        train_images_per_s(preset, args.train_steps if preset == "cpu" else 2, device))
+        rows[preset] = (
+            inference_ms(preset, 1, repeats, device),
+            inference_ms(preset, 8, repeats, device),
+            train_images_per_s(preset, args.train_steps if preset == "cpu" else 2, device),
+        )
         b1, b8, train = rows[preset]
-        print(f"{preset:6s} infer {b1:7.1f} ms/image (batch 1) {b8:7.1f} ms/image (batch 8)   "
-              f"train {train:6.1f} images/s (batch 16)")
+        print(
+            f"{preset:6s} infer {b1:7.1f} ms/image (batch 1) {b8:7.1f} ms/image (batch 8)   "
+            f"train {train:6.1f} images/s (batch 16)"
+        )
     if "cpu" in rows and "paper" in rows:
-        print(f"cpu preset speed-up over paper: inference x{rows['paper'][0] / rows['cpu'][0]:.1f} (batch 1), "
-              f"training x{rows['cpu'][2] / rows['paper'][2]:.1f}")
+        print(
+            f"cpu preset speed-up over paper: inference x{rows['paper'][0] / rows['cpu'][0]:.1f} (batch 1), "
+            f"training x{rows['cpu'][2] / rows['paper'][2]:.1f}"
+        )
     if "cpu" in rows:
         print(f"target: cpu preset <= 15 ms/image at batch 1: {'met' if rows['cpu'][0] <= 15 else 'NOT met'}")
         bf16 = train_images_per_s("cpu", args.train_steps, device, "bf16")
         print(f"cpu preset training in bf16 autocast: {bf16:.1f} images/s (x{bf16 / rows['cpu'][2]:.2f} over fp32)")
         b8 = inference_ms("cpu", 8, args.repeats, device, "bf16")
-        print(f"cpu preset inference in bf16 autocast: {b8:.1f} ms/image at batch 8 (x{rows['cpu'][1] / b8:.2f} over "
-              f"fp32); native bf16 here: {native_bf16(device.type)}, so precision=auto runs "
-              f"{resolve_precision('auto', device.type)}")
+        print(
+            f"cpu preset inference in bf16 autocast: {b8:.1f} ms/image at batch 8 (x{rows['cpu'][1] / b8:.2f} over "
+            f"fp32); native bf16 here: {native_bf16(device.type)}, so precision=auto runs "
+            f"{resolve_precision('auto', device.type)}"
+        )
 
 
 if __name__ == "__main__":

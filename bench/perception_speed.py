@@ -15,8 +15,8 @@ import time
 
 import torch
 
-from cleannav.fcrno2.dataset import load_split
 from cleannav.checkpoints import load_checkpoint
+from cleannav.fcrno2.dataset import load_split
 from cleannav.fcrno2.losses import bce
 from cleannav.fcrno2.network import CHECKPOINT_KIND, load_fcrno2
 from cleannav.fcrno2.training import evaluate
@@ -45,32 +45,47 @@ def main() -> None:
     args = parser.parse_args()
     test = load_split(args.data, "test")
     threshold = load_checkpoint(args.fcrno2, CHECKPOINT_KIND, ("config",))["config"]["loss"]["dirt_threshold"]
-    variants = {"fp32": (torch.contiguous_format, "fp32", False), "fp32_channels_last": (torch.channels_last, "fp32", False),
-                "bf16_channels_last": (torch.channels_last, "bf16", False)}
+    variants = {
+        "fp32": (torch.contiguous_format, "fp32", False),
+        "fp32_channels_last": (torch.channels_last, "fp32", False),
+        "bf16_channels_last": (torch.channels_last, "bf16", False),
+    }
     if args.compile:
-        variants.update({"fp32_channels_last_compiled": (torch.channels_last, "fp32", True),
-                         "bf16_channels_last_compiled": (torch.channels_last, "bf16", True)})
+        variants.update(
+            {
+                "fp32_channels_last_compiled": (torch.channels_last, "fp32", True),
+                "bf16_channels_last_compiled": (torch.channels_last, "bf16", True),
+            }
+        )
     rows = {}
     for name, (memory, precision, compiled) in variants.items():
         model = load_fcrno2(args.fcrno2).to(memory_format=memory).requires_grad_(False)
         net = torch.compile(model) if compiled else model
         net.config, net.activate = model.config, model.activate
         metrics = evaluate(model, test, torch.device("cpu"), bce, threshold, precision=precision)
-        rows[name] = {"ms_batch1": ms_per_image(net, 1, memory, precision, args.repeats),
-                      "ms_batch8": ms_per_image(net, 8, memory, precision, args.repeats),
-                      "test_delta1": metrics["depth/delta1"], "test_f1": metrics["dirt/f1"]}
+        rows[name] = {
+            "ms_batch1": ms_per_image(net, 1, memory, precision, args.repeats),
+            "ms_batch8": ms_per_image(net, 8, memory, precision, args.repeats),
+            "test_delta1": metrics["depth/delta1"],
+            "test_f1": metrics["dirt/f1"],
+        }
     base = rows["fp32"]
     for row in rows.values():
-        row["holds_accuracy"] = (abs(row["test_delta1"] - base["test_delta1"]) <= TOLERANCE
-                                 and abs(row["test_f1"] - base["test_f1"]) <= TOLERANCE)
+        row["holds_accuracy"] = (
+            abs(row["test_delta1"] - base["test_delta1"]) <= TOLERANCE
+            and abs(row["test_f1"] - base["test_f1"]) <= TOLERANCE
+        )
         row["speedup_batch8"] = base["ms_batch8"] / row["ms_batch8"]
     if args.json:
         print(json.dumps({"threads": torch.get_num_threads(), "variants": rows}))
         return
     print(f"FCRNO2 inference, {torch.get_num_threads()} threads, {len(test)} test frames (tolerance {TOLERANCE}):")
     for name, r in rows.items():
-        print(f"  {name:30s} {r['ms_batch1']:6.2f} ms (batch 1) {r['ms_batch8']:6.2f} ms (batch 8, x{r['speedup_batch8']:.2f})"
-              f"  delta1 {r['test_delta1']:.4f}  F1 {r['test_f1']:.4f}  {'holds' if r['holds_accuracy'] else 'LOSES accuracy'}")
+        print(
+            f"  {name:30s} {r['ms_batch1']:6.2f} ms (batch 1) {r['ms_batch8']:6.2f} ms "
+            f"(batch 8, x{r['speedup_batch8']:.2f})  delta1 {r['test_delta1']:.4f}  F1 {r['test_f1']:.4f}  "
+            f"{'holds' if r['holds_accuracy'] else 'LOSES accuracy'}"
+        )
 
 
 if __name__ == "__main__":

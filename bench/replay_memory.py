@@ -41,12 +41,22 @@ def collector_batch() -> TensorDict:
     shape = (WORKERS, STEPS)
 
     def stacks() -> dict:
-        return {"depth_stack": torch.randint(0, 255, (*shape, 4, 128, 160), dtype=torch.uint8),
-                "dirt_stack": torch.randint(0, 255, (*shape, 4, 77, 160), dtype=torch.uint8)}
+        return {
+            "depth_stack": torch.randint(0, 255, (*shape, 4, 128, 160), dtype=torch.uint8),
+            "dirt_stack": torch.randint(0, 255, (*shape, 4, 77, 160), dtype=torch.uint8),
+        }
+
     count = (torch.arange(STEPS) % 7).expand(shape).unsqueeze(-1)
     flags = {"done": count == 6, "terminated": count == 6, "truncated": torch.zeros(*shape, 1, dtype=torch.bool)}
-    return TensorDict({**stacks(), "action": torch.randint(0, 7, shape), "step_count": count,
-                       "next": {**stacks(), "reward": torch.randn(*shape, 1), **flags}}, list(shape))
+    return TensorDict(
+        {
+            **stacks(),
+            "action": torch.randint(0, 7, shape),
+            "step_count": count,
+            "next": {**stacks(), "reward": torch.randn(*shape, 1), **flags},
+        },
+        list(shape),
+    )
 
 
 def main() -> None:
@@ -59,26 +69,41 @@ def main() -> None:
     if args.json:  # stdout holds the JSON object alone (torchrl logs its storages' start-up there)
         logging.getLogger("torchrl").setLevel(logging.WARNING)
     with tempfile.TemporaryDirectory(dir=".") as tmp, initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
-        cfg = compose("train_d3qn", overrides=[f"replay.capacity={args.capacity}", f"replay.storage={args.storage}",
-                                               f"replay.store={args.store}", f"collector.workers={WORKERS}",
-                                               f"collector.frames_per_batch={WORKERS * STEPS}"])
+        cfg = compose(
+            "train_d3qn",
+            overrides=[
+                f"replay.capacity={args.capacity}",
+                f"replay.storage={args.storage}",
+                f"replay.store={args.store}",
+                f"collector.workers={WORKERS}",
+                f"collector.frames_per_batch={WORKERS * STEPS}",
+            ],
+        )
         batch = collector_batch()
         before = status_mb("RssAnon")
         replay = make_replay(cfg, Path(tmp))
         for _ in range(0, args.capacity + WORKERS * STEPS, WORKERS * STEPS):
             store(replay, batch, replay_keys(cfg))
         replay.sample()
-        disk = sum(f.stat().st_size for f in Path(tmp).rglob("*") if f.is_file()) / 2 ** 20
-        result = {"transitions": len(replay), "store": args.store, "storage": args.storage,
-                  "ram_mb": status_mb("RssAnon") - before, "rss_file_mb": status_mb("RssFile"), "disk_mb": disk,
-                  "kb_per_transition": disk / len(replay) * 1024}
+        disk = sum(f.stat().st_size for f in Path(tmp).rglob("*") if f.is_file()) / 2**20
+        result = {
+            "transitions": len(replay),
+            "store": args.store,
+            "storage": args.storage,
+            "ram_mb": status_mb("RssAnon") - before,
+            "rss_file_mb": status_mb("RssFile"),
+            "disk_mb": disk,
+            "kb_per_transition": disk / len(replay) * 1024,
+        }
     result["within_targets"] = all(result[k] <= v for k, v in TARGETS_MB.items())
     if args.json:
         print(json.dumps(result))
         return
-    print(f"{result['transitions']} transitions, store {args.store}, storage {args.storage}: RssAnon "
-          f"+{result['ram_mb']:.0f} MB (target <= 256), RssFile {result['rss_file_mb']:.0f} MB, on disk "
-          f"{disk:.0f} MB (target <= 1024; {result['kb_per_transition']:.0f} KB a transition)")
+    print(
+        f"{result['transitions']} transitions, store {args.store}, storage {args.storage}: RssAnon "
+        f"+{result['ram_mb']:.0f} MB (target <= 256), RssFile {result['rss_file_mb']:.0f} MB, on disk "
+        f"{disk:.0f} MB (target <= 1024; {result['kb_per_transition']:.0f} KB a transition)"
+    )
 
 
 if __name__ == "__main__":

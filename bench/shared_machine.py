@@ -15,14 +15,15 @@ import subprocess
 import time
 
 import torch
-
 from fcrn_speed import train_images_per_s
+
+from cleannav.perception import BYTE_SCALES
 from modules.d3qn import D3QNI2
 
 
 def d3qn_updates_per_s(steps: int) -> float:
     """Forward and backward of D3QNI2 on a batch of 32 stacks (the update's bulk), per second."""
-    net = D3QNI2()
+    net = D3QNI2(scales=BYTE_SCALES)
     depth = torch.randint(0, 255, (32, 4, 128, 160), dtype=torch.uint8)
     dirt = torch.randint(0, 255, (32, 4, 77, 160), dtype=torch.uint8)
     net(depth, dirt).sum().backward()
@@ -44,9 +45,14 @@ def main() -> None:
         try:
             for threads in args.threads:
                 torch.set_num_threads(threads)
-                rows.append({"busy_neighbour": busy, "threads": threads,
-                             "fcrno2_images_per_s": train_images_per_s("cpu", args.steps, torch.device("cpu")),
-                             "d3qn_updates_per_s": d3qn_updates_per_s(args.steps)})
+                rows.append(
+                    {
+                        "busy_neighbour": busy,
+                        "threads": threads,
+                        "fcrno2_images_per_s": train_images_per_s("cpu", args.steps, torch.device("cpu")),
+                        "d3qn_updates_per_s": d3qn_updates_per_s(args.steps),
+                    }
+                )
         finally:
             if hog is not None:
                 hog.kill()
@@ -54,8 +60,10 @@ def main() -> None:
         print(json.dumps(rows))
         return
     for r in rows:
-        print(f"{'beside a busy process' if r['busy_neighbour'] else 'alone':22s} threads {r['threads']}: FCRNO2 "
-              f"{r['fcrno2_images_per_s']:6.1f} images/s, D3QNI2 {r['d3qn_updates_per_s']:5.2f} updates/s")
+        print(
+            f"{'beside a busy process' if r['busy_neighbour'] else 'alone':22s} threads {r['threads']}: FCRNO2 "
+            f"{r['fcrno2_images_per_s']:6.1f} images/s, D3QNI2 {r['d3qn_updates_per_s']:5.2f} updates/s"
+        )
 
 
 if __name__ == "__main__":

@@ -10,8 +10,9 @@ of the workers; the gradient step spread over its 16 frames) and given as shares
     python bench/train_speed.py [--frames 1200] [--workers 8] [--async] [--ray] [--json] [overrides for both runs ...]
 
 `--async` also runs the fast loop with its collector in a process of its own (`collector.backend=async`: it
-collects the next batch while this process learns). `--ray` also runs the fast loop with its workers as Ray remote collectors (`collector.backend=ray`, a local Ray
-of this machine's cores; the distributed extra), each with its own perception chain, beside the local workers.
+collects the next batch while this process learns). `--ray` also runs the fast loop with its workers as Ray remote
+collectors (`collector.backend=ray`, a local Ray of this machine's cores; the distributed extra), each with its own
+perception chain, beside the local workers.
 """
 
 from __future__ import annotations
@@ -67,12 +68,16 @@ def parts_ms(cfg, repeats: int) -> dict[str, float]:
             render = make_env(cfg, fcrno2).base_env
             render.reset()
             perception = env.transform[0]
-            result = {"render": timed(lambda: render.scene.render(render._ep.pose, depth=False), repeats),
-                      "FCRNO2": timed(lambda: perception._call(td.clone()), repeats) / workers,
-                      "Q-network act": timed(lambda: actor(td.clone()), repeats) / workers,
-                      "gradient step": timed(lambda: gradient_step(replay, loss_module, optimizer, target,
-                                                                   torch.device("cpu")), repeats)
-                      * cfg.optim.updates_per_batch / cfg.collector.frames_per_batch}
+            result = {
+                "render": timed(lambda: render.scene.render(render._ep.pose, depth=False), repeats),
+                "FCRNO2": timed(lambda: perception._call(td.clone()), repeats) / workers,
+                "Q-network act": timed(lambda: actor(td.clone()), repeats) / workers,
+                "gradient step": timed(
+                    lambda: gradient_step(replay, loss_module, optimizer, target, torch.device("cpu")), repeats
+                )
+                * cfg.optim.updates_per_batch
+                / cfg.collector.frames_per_batch,
+            }
             render.close()
     finally:
         env.close()
@@ -80,7 +85,7 @@ def parts_ms(cfg, repeats: int) -> dict[str, float]:
 
 
 def steps_per_second(cfg, frames: int) -> float:
-    cfg.episodes, cfg.random_episodes, cfg.max_frames = 10 ** 9, 0, frames
+    cfg.episodes, cfg.random_episodes, cfg.max_frames = 10**9, 0, frames
     result = train_d3qn(cfg)
     return result["frames"] / result["wall_seconds"]
 
@@ -90,9 +95,15 @@ def main() -> None:
     parser.add_argument("--fcrno2", help="an FCRNO2 checkpoint (default: random weights, the cpu preset)")
     parser.add_argument("--frames", type=int, default=1200)
     parser.add_argument("--repeats", type=int, default=20)
-    parser.add_argument("--workers", type=int, default=None, help="collector.workers of the fast run (default: the recipe's)")
-    parser.add_argument("--async", dest="async_", action="store_true",
-                        help="also time the fast loop with its collector in its own process")
+    parser.add_argument(
+        "--workers", type=int, default=None, help="collector.workers of the fast run (default: the recipe's)"
+    )
+    parser.add_argument(
+        "--async",
+        dest="async_",
+        action="store_true",
+        help="also time the fast loop with its collector in its own process",
+    )
     parser.add_argument("--ray", action="store_true", help="also time the fast loop on Ray remote collectors")
     parser.add_argument("--json", action="store_true", help="print one JSON object")
     parser.add_argument("overrides", nargs="*", help="train_d3qn overrides for both runs")
@@ -100,18 +111,38 @@ def main() -> None:
     if args.json:  # stdout holds the JSON object alone (torchrl logs its storages' start-up there)
         logging.getLogger("torchrl").setLevel(logging.WARNING)
     with tempfile.TemporaryDirectory() as tmp, initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
-        checkpoint = args.fcrno2 or str(save_checkpoint(Path(tmp) / "fcrno2.pt", {
-            "kind": "fcrno2", "model_config": model_config_dict(make_fcrn("cpu", L=2)),
-            "model": make_fcrn("cpu", L=2).state_dict()}))
+        checkpoint = args.fcrno2 or str(
+            save_checkpoint(
+                Path(tmp) / "fcrno2.pt",
+                {
+                    "kind": "fcrno2",
+                    "model_config": model_config_dict(make_fcrn("cpu", L=2)),
+                    "model": make_fcrn("cpu", L=2).state_dict(),
+                },
+            )
+        )
 
         def config(name: str, *extra: str):
-            cfg = compose("train_d3qn", overrides=[
-                "experiment=table1_2", f"perception.checkpoint={checkpoint}", f"out={tmp}/{name}",
-                "logger.backend=none", "eval.every=0", "checkpoint.every=100000", "device=cpu",
-                "collector.frames_per_batch=16", "optim.batch_size=32", *args.overrides, *extra])
+            cfg = compose(
+                "train_d3qn",
+                overrides=[
+                    "experiment=table1_2",
+                    f"perception.checkpoint={checkpoint}",
+                    f"out={tmp}/{name}",
+                    "logger.backend=none",
+                    "eval.every=0",
+                    "checkpoint.every=100000",
+                    "device=cpu",
+                    "collector.frames_per_batch=16",
+                    "optim.batch_size=32",
+                    *args.overrides,
+                    *extra,
+                ],
+            )
             OmegaConf.set_struct(cfg, False)
             cfg.device_resolved = "cpu"
             return cfg
+
         workers = [f"collector.workers={args.workers}"] if args.workers else []
         fast = config("fast", *workers)
         baseline = config("baseline", *BASELINE)
@@ -119,30 +150,45 @@ def main() -> None:
         for name, asked in (("async", args.async_), ("ray", args.ray)):
             if asked:
                 rates[name] = steps_per_second(config(name, *workers, f"collector.backend={name}"), args.frames)
-        parts = {"baseline": parts_ms(config("parts_baseline", *BASELINE), args.repeats),
-                 "fast": parts_ms(config("parts_fast", *workers), args.repeats)}
-    result = {"steps_per_second": rates["fast"], "baseline_steps_per_second": rates["baseline"],
-              "ratio": rates["fast"] / rates["baseline"], "projected_minutes_800": FRAMES_800 / rates["fast"] / 60,
-              "baseline_projected_minutes_800": FRAMES_800 / rates["baseline"] / 60, "frames": args.frames,
-              "workers": fast.collector.workers, "threads": torch.get_num_threads(),
-              "precision": resolve_precision(fast.perception.precision, "cpu"),
-              **{f"{name}_steps_per_second": rates[name] for name in ("async", "ray") if name in rates},
-              **{f"{name}_ratio": rates[name] / rates["baseline"] for name in ("async", "ray") if name in rates},
-              "parts_ms": parts, "shares": {run: {k: v / sum(p.values()) for k, v in p.items()} for run, p in parts.items()}}
+        parts = {
+            "baseline": parts_ms(config("parts_baseline", *BASELINE), args.repeats),
+            "fast": parts_ms(config("parts_fast", *workers), args.repeats),
+        }
+    result = {
+        "steps_per_second": rates["fast"],
+        "baseline_steps_per_second": rates["baseline"],
+        "ratio": rates["fast"] / rates["baseline"],
+        "projected_minutes_800": FRAMES_800 / rates["fast"] / 60,
+        "baseline_projected_minutes_800": FRAMES_800 / rates["baseline"] / 60,
+        "frames": args.frames,
+        "workers": fast.collector.workers,
+        "threads": torch.get_num_threads(),
+        "precision": resolve_precision(fast.perception.precision, "cpu"),
+        **{f"{name}_steps_per_second": rates[name] for name in ("async", "ray") if name in rates},
+        **{f"{name}_ratio": rates[name] / rates["baseline"] for name in ("async", "ray") if name in rates},
+        "parts_ms": parts,
+        "shares": {run: {k: v / sum(p.values()) for k, v in p.items()} for run, p in parts.items()},
+    }
     if args.json:
         print(json.dumps(result))
         return
     for run in ("baseline", "fast"):
-        print(f"{run}: parts of one env step (ms):", ", ".join(f"{k} {v:.2f} ({result['shares'][run][k]:.0%})"
-                                                           for k, v in parts[run].items()))
-    print(f"training loop over {args.frames} frames: {rates['fast']:.1f} env steps/s with {result['workers']} workers "
-          f"against {rates['baseline']:.1f} for the one-env eager loop (ratio {result['ratio']:.2f}, target >= 2.5); "
-          f"800 episodes ({FRAMES_800:,} frames) projected {result['projected_minutes_800']:.0f} min "
-          f"(baseline {result['baseline_projected_minutes_800']:.0f} min)")
+        print(
+            f"{run}: parts of one env step (ms):",
+            ", ".join(f"{k} {v:.2f} ({result['shares'][run][k]:.0%})" for k, v in parts[run].items()),
+        )
+    print(
+        f"training loop over {args.frames} frames: {rates['fast']:.1f} env steps/s with {result['workers']} workers "
+        f"against {rates['baseline']:.1f} for the one-env eager loop (ratio {result['ratio']:.2f}, target >= 2.5); "
+        f"800 episodes ({FRAMES_800:,} frames) projected {result['projected_minutes_800']:.0f} min "
+        f"(baseline {result['baseline_projected_minutes_800']:.0f} min)"
+    )
     for name, where in (("async", "its collector in a process of its own"), ("ray", "Ray remote collectors")):
         if name in rates:
-            print(f"the same loop with {where}: {rates[name]:.1f} env steps/s (ratio {result[name + '_ratio']:.2f}, "
-                  f"{rates[name] / rates['fast']:.2f} of the local loop's rate)")
+            print(
+                f"the same loop with {where}: {rates[name]:.1f} env steps/s (ratio {result[name + '_ratio']:.2f}, "
+                f"{rates[name] / rates['fast']:.2f} of the local loop's rate)"
+            )
 
 
 if __name__ == "__main__":

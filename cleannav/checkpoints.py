@@ -20,17 +20,20 @@ def save_checkpoint(path: str | Path, state: dict[str, Any]) -> Path:
     torch.save writes through a Python file object, so a full disk surfaces as ENOSPC (named by
     `atomic_write`) instead of the C++ stream's bare "iostream error".
     """
+
     def write(tmp: Path) -> None:
         with open(tmp, "wb") as f:
             torch.save(state, f)
+
     return atomic_write(path, write)
 
 
 def refuse_overwrite(path: str | Path, resume: bool) -> None:
     """A fresh run (resume=false) never overwrites an existing checkpoint."""
     if Path(path).exists() and not resume:
-        raise FileExistsError(f"{path}: a checkpoint is already there; pass resume=true to continue it "
-                              f"or choose another out")
+        raise FileExistsError(
+            f"{path}: a checkpoint is already there; pass resume=true to continue it or choose another out"
+        )
 
 
 def load_checkpoint(path: str | Path, kind: str | tuple[str, ...], required: tuple[str, ...] = ()) -> dict[str, Any]:
@@ -57,8 +60,10 @@ def require(path: str | Path, state: dict[str, Any], required: tuple[str, ...]) 
         node = state
         for part in key.split("."):
             if not isinstance(node, dict) or part not in node:
-                raise CheckpointError(f"{path}: field {key!r} is missing (a {state.get('kind')!r} checkpoint of "
-                                      f"another version, or not written by CleanNav)")
+                raise CheckpointError(
+                    f"{path}: field {key!r} is missing (a {state.get('kind')!r} checkpoint of "
+                    f"another version, or not written by CleanNav)"
+                )
             node = node[part]
 
 
@@ -68,8 +73,9 @@ def _leaves(tree: Any, prefix: str = "") -> dict[str, Any]:
     return {k: v for key, value in tree.items() for k, v in _leaves(value, f"{prefix}{key}.").items()}
 
 
-def check_same_config(path: str | Path, saved: dict, current: dict, may_change: tuple[str, ...],
-                      added: dict[str, Any] | None = None) -> None:
+def check_same_config(
+    path: str | Path, saved: dict, current: dict, may_change: tuple[str, ...], added: dict[str, Any] | None = None
+) -> None:
     """A resume goes on with the settings it was started with: any other difference names the field.
 
     `may_change` lists the dotted fields (or their parents) that a resume may set anew (a longer run,
@@ -86,6 +92,8 @@ def check_same_config(path: str | Path, saved: dict, current: dict, may_change: 
             continue
         before, now = saved_leaves.get(key, "<not set>"), current_leaves.get(key, "<not set>")
         if before != now:
-            raise CheckpointError(f"{path}: config.{name} is {before!r} in the checkpoint but {now!r} now; a resume "
-                                  f"keeps the run's settings (only {', '.join(may_change)} may change): drop the "
-                                  f"override, or start a new run in another out")
+            raise CheckpointError(
+                f"{path}: config.{name} is {before!r} in the checkpoint but {now!r} now; a resume "
+                f"keeps the run's settings (only {', '.join(may_change)} may change): drop the "
+                f"override, or start a new run in another out"
+            )

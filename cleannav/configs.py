@@ -44,7 +44,11 @@ class Range:
             return bool(value) and all(self.allows(v) for v in value)
         if value is None:
             return self.optional
-        if isinstance(value, bool) or not isinstance(value, (int, float)) or (self.integer and not isinstance(value, int)):
+        if (
+            isinstance(value, bool)
+            or not isinstance(value, (int, float))
+            or (self.integer and not isinstance(value, int))
+        ):
             return False
         above = self.low is None or (value > self.low if self.open_low else value >= self.low)
         return above and (self.high is None or value <= self.high)
@@ -65,8 +69,14 @@ class OneOf:
         return value in self.names
 
 
-def ranged(low: float | None = None, high: float | None = None, *, integer: bool = False, open_low: bool = False,
-           optional: bool = False) -> Any:
+def ranged(
+    low: float | None = None,
+    high: float | None = None,
+    *,
+    integer: bool = False,
+    open_low: bool = False,
+    optional: bool = False,
+) -> Any:
     """A schema field whose value (given in the YAML) must lie in a range."""
     return dataclasses.field(default=MISSING, metadata={"check": Range(low, high, integer, open_low, optional)})
 

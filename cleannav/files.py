@@ -45,8 +45,9 @@ def disk_full(path: str | Path, needed: int | None = None) -> DiskFullError:
     """The error for a file that does not fit: names it, the free space and, if known, what it needs."""
     free = free_bytes(Path(path).parent)
     need = f"; it needs {needed / 2**20:,.1f} MiB" if needed is not None else ""
-    error = DiskFullError(f"{path}: the disk is full ({free / 2**20:,.1f} MiB free{need}); free some space and "
-                          f"run again")
+    error = DiskFullError(
+        f"{path}: the disk is full ({free / 2**20:,.1f} MiB free{need}); free some space and run again"
+    )
     error.errno = errno.ENOSPC
     return error
 

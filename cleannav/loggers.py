@@ -12,10 +12,16 @@ from cleannav.configs import BACKENDS
 from cleannav.files import atomic_write_bytes, save_png
 
 
-
-def make_logger(backend: str, out: str | Path, name: str, project: str = "cleannav", mode: str = "offline",
-                state: Mapping[str, Any] | None = None, config: dict | None = None,
-                resume_step: int | None = None) -> Logger | None:
+def make_logger(
+    backend: str,
+    out: str | Path,
+    name: str,
+    project: str = "cleannav",
+    mode: str = "offline",
+    state: Mapping[str, Any] | None = None,
+    config: dict | None = None,
+    resume_step: int | None = None,
+) -> Logger | None:
     """A logger writing under `out`; `state` (from `logger.state_dict()`) resumes the same run.
 
     On a resume from the checkpoint taken at `resume_step`, CSV rows logged after it (by the run that
@@ -35,8 +41,15 @@ def make_logger(backend: str, out: str | Path, name: str, project: str = "cleann
     else:
         # torchrl 0.15 keeps the run's id under "local" (earlier releases at the top level)
         run_id = (state.get("local") or state).get("id") if state else None
-        logger = WandbLogger(name, offline=mode == "offline", save_dir=str(out), project=project, id=run_id,
-                             log_env_packages=False, config=config or {})
+        logger = WandbLogger(
+            name,
+            offline=mode == "offline",
+            save_dir=str(out),
+            project=project,
+            id=run_id,
+            log_env_packages=False,
+            config=config or {},
+        )
     if state:
         logger.load_state_dict(state)
     return logger
@@ -56,6 +69,7 @@ def log_image(logger: Logger | None, out: str | Path, name: str, image: np.ndarr
     path = save_png(Path(out) / "images" / f"{name.replace('/', '_')}_{step:06d}.png", image)
     if isinstance(logger, WandbLogger):
         import wandb
+
         logger.log_metrics({name: wandb.Image(image)}, step=step)
     return path
 
@@ -64,4 +78,5 @@ def log_video_file(logger: Logger | None, name: str, path: str | Path, step: int
     """Send an MP4 already written at `path` to wandb when in use (other backends keep the file only)."""
     if isinstance(logger, WandbLogger):
         import wandb
+
         logger.log_metrics({name: wandb.Video(str(path), format="mp4")}, step=step)

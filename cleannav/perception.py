@@ -16,8 +16,15 @@ from torchrl.envs import CatFrames, Compose, Crop, RenameTransform, Transform
 
 from cleannav.fcrno2.network import forward_at, load_fcrno2
 from envs.robot import ACTIONS
-from modules.d3qn import DEPTH_SCALE_M, FRAMES, IMAGE_SIZE, IMAGE_VIEWS, VIEWS, dirt_rows
+from modules.d3qn import FRAMES, IMAGE_SIZE, IMAGE_VIEWS, VIEWS, dirt_rows
 
+DEPTH_SCALE_M = 5.0
+"""Xie et al. feed depth as metres / 5."""
+BYTE_SCALES = {"depth": 85.0, "dirt": 255.0, "bumper": 1.0, "motion": 1.0}
+"""Each view's bytes per unit, which the Q-network divides by (`modules.d3qn.D3QNI2`'s `scales`): depth 85 per
+metres / 5, dirt 255 per unit of the 0..1 image, the sensors' flags 1."""
+DEPTH_M_PER_BYTE = DEPTH_SCALE_M / BYTE_SCALES["depth"]
+"""Metres per byte of the depth view."""
 MIN_DEPTH = 0.4
 """Xie et al. zero depth closer than 0.4 m (the Kinect's blind range)."""
 PERCEPTIONS = ("fcrno2", "ground_truth")
@@ -78,9 +85,9 @@ class ToBytes(Transform):
         if "depth" in self.in_keys:
             depth = td.get("depth")
             depth = torch.where(depth < self.min_depth, torch.zeros_like(depth), depth) / DEPTH_SCALE_M
-            td.set("depth", (depth * VIEWS["depth"].scale).round().clamp(0, 255).to(torch.uint8))
+            td.set("depth", (depth * BYTE_SCALES["depth"]).round().clamp(0, 255).to(torch.uint8))
         if "dirt" in self.in_keys:
-            td.set("dirt", (td.get("dirt") * VIEWS["dirt"].scale).round().clamp(0, 255).to(torch.uint8))
+            td.set("dirt", (td.get("dirt") * BYTE_SCALES["dirt"]).round().clamp(0, 255).to(torch.uint8))
         return td
 
     def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
@@ -139,9 +146,14 @@ def perception_size(perception: str, fcrno2: torch.nn.Module | None, image_size:
     return tuple(fcrno2.config.output_size) if perception == "fcrno2" and fcrno2 is not None else tuple(image_size)
 
 
-def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None, device: str | torch.device = "cpu",
-                          image_size: tuple[int, int] = IMAGE_SIZE, precision: str = "fp32",
-                          views: tuple[str, ...] | list[str] = ("depth", "dirt")) -> Compose:
+def perception_transforms(
+    perception: str,
+    fcrno2: torch.nn.Module | None = None,
+    device: str | torch.device = "cpu",
+    image_size: tuple[int, int] = IMAGE_SIZE,
+    precision: str = "fp32",
+    views: tuple[str, ...] | list[str] = ("depth", "dirt"),
+) -> Compose:
     """The chain from the env's observations to the stacks of `views`: `depth_stack` (4, H, W) and `dirt_stack`
     (4, h, W), h the bottom 60 % of the rows; (4, 128, 160) and (4, 77, 160) at the paper's sizes.
 
@@ -161,8 +173,10 @@ def perception_transforms(perception: str, fcrno2: torch.nn.Module | None = None
             raise ValueError("perception: 'fcrno2' needs a trained FCRNO2 (perception.checkpoint)")
         missing = [v for v in views if v not in fcrno2.config.tasks]
         if missing:
-            raise ValueError(f"perception.checkpoint: its FCRN predicts {', '.join(fcrno2.config.tasks)} only, but "
-                             f"model.views asks for {', '.join(missing)}")
+            raise ValueError(
+                f"perception.checkpoint: its FCRN predicts {', '.join(fcrno2.config.tasks)} only, but "
+                f"model.views asks for {', '.join(missing)}"
+            )
         first: Transform = FCRNO2Perception(fcrno2, device, precision)
     else:
         first = RenameTransform([f"{v}_gt" for v in views], list(views), create_copy=True)

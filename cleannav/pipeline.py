@@ -32,8 +32,12 @@ from cleannav.report.document import write_report
 from cleannav.report.tables import BUMP_DEFINITION, paper_table, table
 from envs import load_world
 
-STAGES = {"collect_dataset": DATASET_SOURCE, "train_fcrno2": FCRNO2_SOURCE, "train_d3qn": D3QN_SOURCE,
-          "evaluate": EVALUATE_SOURCE}
+STAGES = {
+    "collect_dataset": DATASET_SOURCE,
+    "train_fcrno2": FCRNO2_SOURCE,
+    "train_d3qn": D3QN_SOURCE,
+    "evaluate": EVALUATE_SOURCE,
+}
 """Each stage's recipe and the file its errors name."""
 
 
@@ -151,24 +155,49 @@ def ensure_d3qn(settings: dict | DictConfig, **extra: Any) -> Path:
     return out / "checkpoint.pt"
 
 
-def evaluate_and_report(settings: dict | DictConfig, policies: dict[str, str], out: Path, title: str, notes: str,
-                        with_paper: bool = False, sections: str = "", recorder=None, pool=None) -> Path:
+def evaluate_and_report(
+    settings: dict | DictConfig,
+    policies: dict[str, str],
+    out: Path,
+    title: str,
+    notes: str,
+    with_paper: bool = False,
+    sections: str = "",
+    recorder=None,
+    pool=None,
+) -> Path:
     """Evaluate the named policies (name: spec) by the evaluate stage's settings; write `out/report.md` and
     `out/report.html` (Table II, coverage, route maps, then the Markdown `sections`); returns the HTML page.
     `recorder`, `pool`: as `cleannav.evaluation.protocol.evaluate` takes them; `sections` may be a callable that
     gives the Markdown once the runs are done (a section computed alongside them)."""
     cfg = stage_config("evaluate", settings)
-    results = evaluate(load_world(cfg.world), list(policies.values()), cfg.runs, out, cfg.max_steps, cfg.seed,
-                       stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance),
-                       variants=Variants(tuple(cfg.epsilons), tuple(cfg.reflexes)),
-                       bars=cfg.progress_bars, names=list(policies), recorder=recorder,
-                       pool=pool, contact=cfg.contact)
+    results = evaluate(
+        load_world(cfg.world),
+        list(policies.values()),
+        cfg.runs,
+        out,
+        cfg.max_steps,
+        cfg.seed,
+        stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance),
+        variants=Variants(tuple(cfg.epsilons), tuple(cfg.reflexes)),
+        bars=cfg.progress_bars,
+        names=list(policies),
+        recorder=recorder,
+        pool=pool,
+        contact=cfg.contact,
+    )
     lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(results).rstrip(), ""]
-    lines += ["## Beside the paper's Table II (Gazebo)", "", paper_table(results)] if with_paper else [BUMP_DEFINITION, ""]
+    lines += (
+        ["## Beside the paper's Table II (Gazebo)", "", paper_table(results)] if with_paper else [BUMP_DEFINITION, ""]
+    )
     lines += ["## Dirt visited over steps", "", "![coverage chart](coverage.png)", "", "## Route maps", ""]
     for name, result in results.items():
-        lines += [" ".join(f"![{name} run {k + 1}]({Path(r['route_map']).relative_to(out)})"
-                           for k, r in enumerate(result["runs"])), ""]
+        lines += [
+            " ".join(
+                f"![{name} run {k + 1}]({Path(r['route_map']).relative_to(out)})" for k, r in enumerate(result["runs"])
+            ),
+            "",
+        ]
     sections = sections() if callable(sections) else sections
     _, page = write_report(out, "\n".join(lines) + "\n" + sections, title)
     print(table(results))

@@ -33,8 +33,11 @@ def encode(weights: dict[str, torch.Tensor], encoding: str) -> dict:
     for name, tensor in weights.items():
         if not tensor.is_floating_point() or encoding == "fp32":
             out[name] = tensor.clone()
-        elif tensor.ndim == 2 and tensor.numel() >= INT8_MIN_ELEMENTS and (
-                encoding == "int8" or (encoding == "compact" and VALUE_STREAM in name)):
+        elif (
+            tensor.ndim == 2
+            and tensor.numel() >= INT8_MIN_ELEMENTS
+            and (encoding == "int8" or (encoding == "compact" and VALUE_STREAM in name))
+        ):
             scale = tensor.abs().amax(dim=1).clamp_min(1e-12) / 127.0
             out[name] = {"int8": (tensor / scale[:, None]).round().clamp(-127, 127).to(torch.int8), "scale": scale}
         else:
@@ -55,7 +58,9 @@ def decode(weights: dict) -> dict[str, torch.Tensor]:
 def check_format(path: str | Path, state: dict) -> None:
     """A loaded policy file's format version and weight encoding (errors name the file and the field)."""
     if state.get("format_version") != FORMAT_VERSION:
-        raise CheckpointError(f"{path}: field 'format_version' is {state.get('format_version')!r}; this CleanNav "
-                              f"reads format {FORMAT_VERSION} (export the run again with recipes/export.py)")
+        raise CheckpointError(
+            f"{path}: field 'format_version' is {state.get('format_version')!r}; this CleanNav "
+            f"reads format {FORMAT_VERSION} (export the run again with recipes/export.py)"
+        )
     if state.get("encoding") not in ENCODINGS:
         raise CheckpointError(f"{path}: field 'encoding' is {state.get('encoding')!r}, expected one of {ENCODINGS}")

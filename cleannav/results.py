@@ -37,9 +37,9 @@ from omegaconf import MISSING
 from cleannav.checkpoints import CheckpointError, load_checkpoint, require
 from cleannav.configs import COUNT, ranged, register
 from cleannav.d3qn.policy_file import load_robot
-from cleannav.fcrno2.network import CHECKPOINT_KIND as FCRNO2_KIND
 from cleannav.evaluation.policies import BUILTIN
 from cleannav.evaluation.protocol import file_stem
+from cleannav.fcrno2.network import CHECKPOINT_KIND as FCRNO2_KIND
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.report.charts import line_chart, seeds_chart
 from cleannav.report.tables import PAPER_TABLE_II, ablation_table, paper_table, suite_table, table
@@ -75,7 +75,7 @@ class ReportResultsConfig:
     suites: list[str] = field(default_factory=list)
     heldout_suites: list[str] = field(default_factory=list)
     paper_rows: dict[str, str] = field(default_factory=dict)
-    figures: Optional[dict[str, Any]] = None   # {title, configurations}, checked by pick_figures
+    figures: Optional[dict[str, Any]] = None  # {title, configurations}, checked by pick_figures
     window: int = ranged(**COUNT)
     captions: Captions = MISSING
 
@@ -87,7 +87,7 @@ def _path(value: str) -> Path:
     return Path(value).expanduser()
 
 
-DIGESTS = "digests"   # results/digests/: every input's digest
+DIGESTS = "digests"  # results/digests/: every input's digest
 TRAINING_KEYS = ("source", "setting", "summary", "rewards")
 
 
@@ -127,8 +127,15 @@ def read_training(groups: dict[str, list[str]], digests: Path) -> dict[str, list
             stem = digest_name(run)
             if origin.setdefault(stem, run) != run:
                 raise ValueError(f"training.{name}: {run} and {origin[stem]} share the digest name {stem!r}")
-            out[name].append(read_or_digest(f"training.{name}", _path(run), digests / "training" / f"{stem}.json",
-                                            functools.partial(_training_run, run, f"training.{name}"), TRAINING_KEYS))
+            out[name].append(
+                read_or_digest(
+                    f"training.{name}",
+                    _path(run),
+                    digests / "training" / f"{stem}.json",
+                    functools.partial(_training_run, run, f"training.{name}"),
+                    TRAINING_KEYS,
+                )
+            )
     return out
 
 
@@ -140,21 +147,34 @@ def _training_run(run: str, label: str) -> dict:
         require(source, {"kind": "D3QNI2", "config": robot.config}, SETTING_FIELDS)
     except CheckpointError as err:
         raise ValueError(f"{label}: {err}") from err
-    return {"source": run, "setting": setting(robot.config), "summary": robot.training["summary"],
-            "rewards": [round(float(r), 4) for r in robot.training["rewards"]]}
+    return {
+        "source": run,
+        "setting": setting(robot.config),
+        "summary": robot.training["summary"],
+        "rewards": [round(float(r), 4) for r in robot.training["rewards"]],
+    }
 
 
-SETTING_FIELDS = ("config.layout.kind", "config.reward", "config.model.views", "config.perception.name",
-                  "config.replay.name")
+SETTING_FIELDS = (
+    "config.layout.kind",
+    "config.reward",
+    "config.model.views",
+    "config.perception.name",
+    "config.replay.name",
+)
 """The config fields `setting` reads."""
 
 
 def setting(config: dict) -> dict:
     """Table I's columns of what a run learned in (the paper's layout and k_a, the Q-network's views), from what
     perception and with what replay."""
-    return {"layout": config["layout"]["kind"], "k_a": config["reward"].get("k_a", "-"),
-            "views": "+".join(config["model"]["views"]), "perception": config["perception"]["name"],
-            "replay": config["replay"]["name"]}
+    return {
+        "layout": config["layout"]["kind"],
+        "k_a": config["reward"].get("k_a", "-"),
+        "views": "+".join(config["model"]["views"]),
+        "perception": config["perception"]["name"],
+        "replay": config["replay"]["name"],
+    }
 
 
 def _spread(values: list[float]) -> dict:
@@ -165,9 +185,15 @@ def table1(runs: dict[str, list[dict]]) -> dict[str, dict]:
     """Per configuration: its first run's setting, every run's summary, and the mean and spread of its figures
     over the runs."""
     keys = ("episodes", "frames", "updates", "minutes", "reward_first_50", "reward_last_50")
-    return {name: {"runs": [{"source": r["source"], **r["summary"]} for r in group], **group[0]["setting"],
-                   "machine": machines(group), **{k: _spread([r["summary"][k] for r in group]) for k in keys}}
-            for name, group in runs.items()}
+    return {
+        name: {
+            "runs": [{"source": r["source"], **r["summary"]} for r in group],
+            **group[0]["setting"],
+            "machine": machines(group),
+            **{k: _spread([r["summary"][k] for r in group]) for k in keys},
+        }
+        for name, group in runs.items()
+    }
 
 
 def machines(group: list[dict]) -> str:
@@ -179,19 +205,27 @@ def machines(group: list[dict]) -> str:
 
 def table1_markdown(rows: dict[str, dict], caption: str) -> str:
     """Table I's training figures as Markdown: a value, or the mean with the min-max over seeds."""
+
     def cell(s: dict, fmt: str) -> str:
         mean = format(s["mean"], fmt)
         return mean if s["min"] == s["max"] else f"{mean} ({format(s['min'], fmt)} to {format(s['max'], fmt)})"
-    lines = [caption, "", "| configuration | layout | k_a | views | perception | replay | seeds | episodes | frames | "
-             "updates | training minutes | machine | mean reward, episodes 1-50 | mean reward, last 50 episodes |",
-             "|---" * 14 + "|"]
+
+    lines = [
+        caption,
+        "",
+        "| configuration | layout | k_a | views | perception | replay | seeds | episodes | frames | "
+        "updates | training minutes | machine | mean reward, episodes 1-50 | mean reward, last 50 episodes |",
+        "|---" * 14 + "|",
+    ]
     for name, r in rows.items():
-        lines.append(f"| {name} | {r.get('layout', '-')} | {r.get('k_a', '-')} | {r.get('views', '-')} | "
-                     f"{r.get('perception', '-')} | {r.get('replay', '-')} | {len(r['runs'])} | "
-                     f"{cell(r['episodes'], ',.0f')} | "
-                     f"{cell(r['frames'], ',.0f')} | {cell(r['updates'], ',.0f')} | {cell(r['minutes'], '.1f')} | "
-                     f"{r['machine']} | "
-                     f"{cell(r['reward_first_50'], '+.2f')} | {cell(r['reward_last_50'], '+.2f')} |")
+        lines.append(
+            f"| {name} | {r.get('layout', '-')} | {r.get('k_a', '-')} | {r.get('views', '-')} | "
+            f"{r.get('perception', '-')} | {r.get('replay', '-')} | {len(r['runs'])} | "
+            f"{cell(r['episodes'], ',.0f')} | "
+            f"{cell(r['frames'], ',.0f')} | {cell(r['updates'], ',.0f')} | {cell(r['minutes'], '.1f')} | "
+            f"{r['machine']} | "
+            f"{cell(r['reward_first_50'], '+.2f')} | {cell(r['reward_last_50'], '+.2f')} |"
+        )
     return "\n".join(lines) + "\n"
 
 
@@ -200,8 +234,12 @@ def reward_figure(runs: dict[str, list[dict]], window: int, title: str) -> np.nd
     its runs that kept their per-episode rewards (`check_curves`), named `x (k of n seeds' curves)` when a
     digest recovered from a table lost the others'."""
     kept = {name: [r["rewards"] for r in group if r["rewards"] is not None] for name, group in runs.items()}
-    named = {name if len(kept[name]) == len(group) else f"{name} ({len(kept[name])} of {len(group)} seeds' curves)":
-             kept[name] for name, group in runs.items()}
+    named = {
+        name if len(kept[name]) == len(group) else f"{name} ({len(kept[name])} of {len(group)} seeds' curves)": kept[
+            name
+        ]
+        for name, group in runs.items()
+    }
     seeds = " over seeds (band: +- std)" if any(len(c) > 1 for c in named.values()) else ", one seed each"
     return seeds_chart(named, window, f"training reward, {title}: mean of {window} episodes{seeds}")
 
@@ -216,8 +254,9 @@ def pick_figures(figures: dict[str, dict] | None, configurations: list[str]) -> 
             raise ValueError(f"figures.{stem}: expected {{title, configurations}}, got {figure!r}")
         unknown = [c for c in figure["configurations"] if c not in configurations]
         if unknown or not figure["configurations"]:
-            raise ValueError(f"figures.{stem}.configurations: {unknown or 'empty'} not among training's "
-                             f"{', '.join(configurations)}")
+            raise ValueError(
+                f"figures.{stem}.configurations: {unknown or 'empty'} not among training's {', '.join(configurations)}"
+            )
     return figures
 
 
@@ -228,8 +267,10 @@ def check_curves(figures: dict[str, dict], runs: dict[str, list[dict]]) -> None:
         lost = [c for c in figure["configurations"] if all(r["rewards"] is None for r in runs[c])]
         if lost:
             sources = [r["source"] for c in lost for r in runs[c]]
-            raise ValueError(f"figures.{stem}: no per-episode rewards for {', '.join(sources)} (their digests hold "
-                             f"the summary only); draw the picture without {', '.join(lost)}")
+            raise ValueError(
+                f"figures.{stem}: no per-episode rewards for {', '.join(sources)} (their digests hold "
+                f"the summary only); draw the picture without {', '.join(lost)}"
+            )
 
 
 def with_contact(name: str, contact: str) -> str:
@@ -247,9 +288,12 @@ def read_evaluations(folders: list[str], digests: Path) -> tuple[dict[str, dict]
         path, stem = _path(folder) / "results.json", digest_name(folder)
         if names.setdefault(stem, folder) != folder:
             raise ValueError(f"evaluations[{k}]: {folder} and {names[stem]} share the digest name {stem!r}")
-        results = kept[stem] = read_or_digest(f"evaluations[{k}]", _path(folder),
-                                              digests / "evaluations" / f"{stem}.json",
-                                              functools.partial(_results_json, path, f"evaluations[{k}]"))
+        results = kept[stem] = read_or_digest(
+            f"evaluations[{k}]",
+            _path(folder),
+            digests / "evaluations" / f"{stem}.json",
+            functools.partial(_results_json, path, f"evaluations[{k}]"),
+        )
         for name, row in results.items():
             name = with_contact(name, row.get("contact", "stop"))
             if name in rows:
@@ -279,8 +323,10 @@ def read_ablation(folder: str, digests: Path) -> dict:
             return {"results": results, "curves": loss_curves(path, list(results))}
         except CheckpointError as err:
             raise ValueError(f"ablation: {err}") from err
-    return read_or_digest("ablation", path, digests / "ablation" / f"{digest_name(folder)}.json", read,
-                          ("results", "curves"))
+
+    return read_or_digest(
+        "ablation", path, digests / "ablation" / f"{digest_name(folder)}.json", read, ("results", "curves")
+    )
 
 
 SUITE_KEYS = ("summary", "rooms", "settings")
@@ -288,8 +334,10 @@ SUITE_PROTOCOL = ("rooms", "runs_per_room", "max_steps", "worlds")
 """What two suites must share for their medians to be compared."""
 
 
-SUITE_SETS = {"suites": ("suite", "unseen_suite", "unseen_maps"),
-              "heldout_suites": ("heldout", "unseen_suite_heldout", "unseen_maps_heldout")}
+SUITE_SETS = {
+    "suites": ("suite", "unseen_suite", "unseen_maps"),
+    "heldout_suites": ("heldout", "unseen_suite_heldout", "unseen_maps_heldout"),
+}
 """Each set of suites compared among themselves: its caption, its table's file stem and its maps folder."""
 
 
@@ -304,14 +352,20 @@ def read_suites(folders: list[str], digests: Path, label: str) -> tuple[dict[str
         stem = digest_name(folder)
         if stem in kept:
             raise ValueError(f"{label}[{k}]: {folder} shares the digest name {stem!r} with an earlier suite")
-        record = kept[stem] = read_or_digest(f"{label}[{k}]", _path(folder), digests / "suites" / f"{stem}.json",
-                                             functools.partial(_suite_folder, _path(folder), f"{label}[{k}]"),
-                                             SUITE_KEYS)
+        record = kept[stem] = read_or_digest(
+            f"{label}[{k}]",
+            _path(folder),
+            digests / "suites" / f"{stem}.json",
+            functools.partial(_suite_folder, _path(folder), f"{label}[{k}]"),
+            SUITE_KEYS,
+        )
         protocol = {key: record["summary"][key] for key in SUITE_PROTOCOL}
         first = first or (folder, protocol)
         if protocol != first[1]:
-            raise ValueError(f"{label}[{k}]: {folder} ran other rooms, runs or step cap than {first[0]}; their "
-                             f"medians do not compare")
+            raise ValueError(
+                f"{label}[{k}]: {folder} ran other rooms, runs or step cap than {first[0]}; their "
+                f"medians do not compare"
+            )
         contact = record["settings"].get("contact", "stop")
         for policy, figures in record["summary"]["policies"].items():
             name = with_contact(policy, contact)
@@ -334,8 +388,10 @@ def read_suite_sets(sets: dict[str, list[str]], digests: Path) -> dict[str, tupl
             if stem in owner:
                 raise ValueError(f"{owner[stem]}, {key}: both hold a folder of the digest name {stem!r}")
             owner[stem] = key
-    return {key: (rows, records, suite_maps(sets[key], records, key, SUITE_SETS[key][2]))
-            for key, (rows, records) in read.items()}
+    return {
+        key: (rows, records, suite_maps(sets[key], records, key, SUITE_SETS[key][2]))
+        for key, (rows, records) in read.items()
+    }
 
 
 def _suite_folder(folder: Path, label: str) -> dict:
@@ -346,8 +402,10 @@ def _suite_folder(folder: Path, label: str) -> dict:
         rooms = json.loads((folder / "rooms.json").read_text())
         settings = json.loads((folder / "rooms" / summary["worlds"][0] / "suite_settings.json").read_text())
     except (OSError, ValueError, KeyError, IndexError) as err:
-        raise ValueError(f"{label}: {folder}: not a finished suite (summary.json, rooms.json and its rooms' "
-                         f"suite_settings.json: {err})") from err
+        raise ValueError(
+            f"{label}: {folder}: not a finished suite (summary.json, rooms.json and its rooms' "
+            f"suite_settings.json: {err})"
+        ) from err
     settings.pop("room", None)
     return {"summary": summary, "rooms": rooms, "settings": settings}
 
@@ -371,7 +429,8 @@ def suite_maps(folders: list[str], records: dict[str, dict], label: str, maps_di
             if policy not in BUILTIN and picture.exists():
                 image = _picture(picture, f"{label}[{k}]")
                 maps[f"{maps_dir}/{file_stem(policy)}.png"] = cv2.resize(
-                    image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA)
+                    image, (image.shape[1] // 2, image.shape[0] // 2), interpolation=cv2.INTER_AREA
+                )
     return maps
 
 
@@ -393,10 +452,18 @@ def loss_chart(series: dict, task: str) -> np.ndarray:
     return line_chart(series, f"FCRNO2 validation {task} loss (paper Fig. 9)", "training images seen", "loss")
 
 
-def write_results(out: Path, training: dict[str, list[str]], evaluations: list[str], ablation: str | None,
-                  window: int, captions: dict[str, str], paper_rows: dict[str, str] | None = None,
-                  figures: dict[str, dict] | None = None, suites: list[str] | None = None,
-                  heldout_suites: list[str] | None = None) -> list[Path]:
+def write_results(
+    out: Path,
+    training: dict[str, list[str]],
+    evaluations: list[str],
+    ablation: str | None,
+    window: int,
+    captions: dict[str, str],
+    paper_rows: dict[str, str] | None = None,
+    figures: dict[str, dict] | None = None,
+    suites: list[str] | None = None,
+    heldout_suites: list[str] | None = None,
+) -> list[Path]:
     """Read every input first (a bad one fails before anything is written), then write the files and every
     input's digest under `out/digests/`; returns them."""
     digests = out / DIGESTS
@@ -405,20 +472,23 @@ def write_results(out: Path, training: dict[str, list[str]], evaluations: list[s
     evaluated, kept = read_evaluations(evaluations, digests) if evaluations else (None, {})
     ablated = read_ablation(ablation, digests) if ablation else None
     suited = read_suite_sets({"suites": suites or [], "heldout_suites": heldout_suites or []}, digests)
-    fig8 = _path(ablation) / "samples.png" if ablation else None   # a folder gone keeps the committed picture
+    fig8 = _path(ablation) / "samples.png" if ablation else None  # a folder gone keeps the committed picture
     samples = _picture(fig8, "ablation") if fig8 is not None and fig8.exists() else None
     check_curves(figures, runs or {})
     for ours, paper in (paper_rows or {}).items():
         if ours not in (evaluated or {}) or paper not in PAPER_TABLE_II:
-            raise ValueError(f"paper_rows.{ours}: {ours!r} must be a Table II row and {paper!r} one of the paper's "
-                             f"({', '.join(PAPER_TABLE_II)})")
+            raise ValueError(
+                f"paper_rows.{ours}: {ours!r} must be a Table II row and {paper!r} one of the paper's "
+                f"({', '.join(PAPER_TABLE_II)})"
+            )
     if runs is None and evaluated is None and ablated is None and not suited:
         raise ValueError("training, evaluations, ablation, suites: nothing to report (all empty)")
     written = []
 
-    def text(name: str, content: Any) -> None:   # a table's JSON indented; a digest on one line (it holds curves)
+    def text(name: str, content: Any) -> None:  # a table's JSON indented; a digest on one line (it holds curves)
         content = content if isinstance(content, str) else json.dumps(content, indent=None if "/" in name else 2)
         written.append(atomic_write_bytes(out / name, content.encode()))
+
     if runs is not None:
         rows = table1(runs)
         text("table1.json", rows)

@@ -31,6 +31,7 @@ def swept_keys(sweep_dir: str | Path) -> set[str] | None:
     if not saved.is_file():
         return None
     from hydra.core.override_parser.overrides_parser import OverridesParser
+
     overrides = (yaml.safe_load(saved.read_text()) or {}).get("hydra", {}).get("overrides", {}).get("task", [])
     return {o.key_or_group for o in OverridesParser.create().parse_overrides(overrides) if o.is_sweep_override()}
 
@@ -42,12 +43,13 @@ def folder_name(sweep_dir: str, overrides: list[str]) -> str:
     items = sorted(o for o in overrides if swept is None or o.split("=", 1)[0].lstrip("+~") in swept)
     name = ITEM_SEP.join(items).replace("/", "%") or "defaults"
     if len(name) > MAX_NAME:
-        name = f"{name[:MAX_NAME - 11]}-{hashlib.sha1(name.encode()).hexdigest()[:10]}"
+        name = f"{name[: MAX_NAME - 11]}-{hashlib.sha1(name.encode()).hexdigest()[:10]}"
     return name
 
 
-OmegaConf.register_new_resolver("folder_name", lambda sweep_dir, overrides: folder_name(sweep_dir, list(overrides)),
-                                replace=True)
+OmegaConf.register_new_resolver(
+    "folder_name", lambda sweep_dir, overrides: folder_name(sweep_dir, list(overrides)), replace=True
+)
 
 
 def job_out(cfg: DictConfig) -> DictConfig:
@@ -55,6 +57,7 @@ def job_out(cfg: DictConfig) -> DictConfig:
     logger run after that folder (`table1_2-experiment=table1_2__seed=0`); a single run keeps both."""
     from hydra.core.hydra_config import HydraConfig
     from hydra.types import RunMode
+
     if HydraConfig.initialized() and HydraConfig.get().mode == RunMode.MULTIRUN:
         out = Path(HydraConfig.get().runtime.output_dir)
         with open_dict(cfg):

@@ -13,11 +13,11 @@ from tensordict import TensorDict, TensorDictBase
 from torchrl.data import Bounded, Categorical, Composite, Unbounded
 from torchrl.envs import EnvBase
 
+from envs.geometry import FreeSpace
 from envs.layouts import LayoutSchedule
 from envs.reward import DirtReward, DriveReward
 from envs.robot import DT, INITIAL_VELOCITY, N_ACTIONS, apply_action, integrate
 from envs.scene import Scene
-from envs.geometry import FreeSpace
 from envs.stuck import StuckRule, StuckWatch
 from envs.world import ROBOT_RADIUS, VISIT_RADIUS, World, load_world, same_room
 
@@ -98,12 +98,26 @@ class CleaningEnv(EnvBase):
 
     batch_locked = True
 
-    def __init__(self, world: str | Path | World = "train", mode: str = "train", width: int = 160,
-                 height: int = 128, rgb: bool = True, depth_gt: bool = False, dirt_gt: bool = False,
-                 max_steps: int | None = None, reward: DirtReward | DriveReward | None = None,
-                 layout: LayoutSchedule | None = None, seed: int | None = None, device: str = "cpu",
-                 bump: str = "end", random_starts: float = 0.0, stuck: StuckRule = StuckRule(0),
-                 worker: int = 0, contact: str = "stop") -> None:
+    def __init__(
+        self,
+        world: str | Path | World = "train",
+        mode: str = "train",
+        width: int = 160,
+        height: int = 128,
+        rgb: bool = True,
+        depth_gt: bool = False,
+        dirt_gt: bool = False,
+        max_steps: int | None = None,
+        reward: DirtReward | DriveReward | None = None,
+        layout: LayoutSchedule | None = None,
+        seed: int | None = None,
+        device: str = "cpu",
+        bump: str = "end",
+        random_starts: float = 0.0,
+        stuck: StuckRule = StuckRule(0),
+        worker: int = 0,
+        contact: str = "stop",
+    ) -> None:
         if mode not in MODES:
             raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
         if bump not in BUMP_RULES:
@@ -233,6 +247,7 @@ class CleaningEnv(EnvBase):
     def _flags(self, terminated: bool, truncated: bool) -> dict[str, torch.Tensor]:
         def flag(value: bool) -> torch.Tensor:
             return torch.tensor([value], dtype=torch.bool, device=self.device)
+
         return {"terminated": flag(terminated), "truncated": flag(truncated), "done": flag(terminated or truncated)}
 
     def _observation(self) -> TensorDict:
@@ -269,8 +284,11 @@ class CleaningEnv(EnvBase):
         return copy.deepcopy(self._before_reset) if self._before_reset is not None else self._snapshot()
 
     def _snapshot(self) -> dict:
-        return {"rng": copy.deepcopy(self._rng.bit_generator.state), "episode": self._episode,
-                "layout": self.layout.state()}
+        return {
+            "rng": copy.deepcopy(self._rng.bit_generator.state),
+            "episode": self._episode,
+            "layout": self.layout.state(),
+        }
 
     def load_resume_state(self, state: dict | list[dict]) -> None:
         """Restore `resume_state()` (this worker's, from a list of all workers'): the next reset starts the

@@ -52,8 +52,10 @@ def signed_distance(points: np.ndarray, obstacle: "Obstacle") -> np.ndarray:
 def _bounds(obstacle: "Obstacle") -> tuple[tuple[float, float], tuple[float, float]]:
     """((x_min, x_max), (y_min, y_max)) of the footprint."""
     if hasattr(obstacle, "radius"):
-        return ((obstacle.x - obstacle.radius, obstacle.x + obstacle.radius),
-                (obstacle.y - obstacle.radius, obstacle.y + obstacle.radius))
+        return (
+            (obstacle.x - obstacle.radius, obstacle.x + obstacle.radius),
+            (obstacle.y - obstacle.radius, obstacle.y + obstacle.radius),
+        )
     corners = polygon(obstacle)
     return tuple((float(corners[:, i].min()), float(corners[:, i].max())) for i in range(2))
 
@@ -100,11 +102,14 @@ class FreeSpace:
             free[rows, cols] &= (signed_distance(points, obstacle) >= radius).reshape(xs.shape)
         return free
 
-    def _window(self, x_low: float, x_high: float, y_low: float, y_high: float
-                ) -> tuple[slice, slice, np.ndarray, np.ndarray]:
+    def _window(
+        self, x_low: float, x_high: float, y_low: float, y_high: float
+    ) -> tuple[slice, slice, np.ndarray, np.ndarray]:
         """The grid's rows and columns whose centres lie in the rectangle, and those centres' x and y."""
+
         def span(low: float, high: float) -> slice:
             return slice(int(np.searchsorted(self.axis, low, "left")), int(np.searchsorted(self.axis, high, "right")))
+
         rows, cols = span(y_low, y_high), span(x_low, x_high)
         xs, ys = np.meshgrid(self.axis[cols], self.axis[rows], indexing="xy")
         return rows, cols, xs, ys

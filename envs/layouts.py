@@ -28,8 +28,9 @@ def free_dirt_tiles(world: World) -> list[tuple[int, int]]:
     return tiles
 
 
-def random_dirt_layout(world: World, rng: np.random.Generator, n_min: int = 15, n_max: int = 25,
-                       tiles: list[tuple[int, int]] | None = None) -> World:
+def random_dirt_layout(
+    world: World, rng: np.random.Generator, n_min: int = 15, n_max: int = 25, tiles: list[tuple[int, int]] | None = None
+) -> World:
     """The same room and obstacles with `n_min`..`n_max` dirt spots on free, reachable tiles."""
     tiles = free_dirt_tiles(world) if tiles is None else tiles
     if not 0 < n_min <= n_max:

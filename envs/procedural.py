@@ -62,11 +62,18 @@ def _draw(rng: np.random.Generator, spec: RoomSpec, name: str) -> dict | None:
     half = size / 2
     obstacles = [_obstacle(rng, half) for _ in range(int(rng.integers(spec.obstacles[0], spec.obstacles[1] + 1)))]
     x, y = (round(float(v), 2) for v in rng.uniform(-half + 0.5, half - 0.5, 2))
-    raw = {"name": name, "size": size, "tile": spec.tile, "start": {"x": x, "y": y, "yaw": "random"},
-           "wall_color": _color(rng, 0.45, 0.95), "floor_color": _color(rng, 0.55, 0.95),
-           "obstacles": obstacles, "dirt": []}
+    raw = {
+        "name": name,
+        "size": size,
+        "tile": spec.tile,
+        "start": {"x": x, "y": y, "yaw": "random"},
+        "wall_color": _color(rng, 0.45, 0.95),
+        "floor_color": _color(rng, 0.55, 0.95),
+        "obstacles": obstacles,
+        "dirt": [],
+    }
     try:
-        empty = parse_world(raw, source=name)   # the start free and every obstacle inside the room
+        empty = parse_world(raw, source=name)  # the start free and every obstacle inside the room
     except WorldError:
         return None
     space = FreeSpace(empty, PASSAGE / 2)

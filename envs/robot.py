@@ -33,8 +33,10 @@ def integrate(pose: np.ndarray, v: float, w: float, dt: float = DT) -> np.ndarra
     if abs(w) < 1e-12:
         return np.array([x + v * dt * math.cos(yaw), y + v * dt * math.sin(yaw), yaw])
     new_yaw = yaw + w * dt
-    return np.array([
-        x + v / w * (math.sin(new_yaw) - math.sin(yaw)),
-        y - v / w * (math.cos(new_yaw) - math.cos(yaw)),
-        math.atan2(math.sin(new_yaw), math.cos(new_yaw)),
-    ])
+    return np.array(
+        [
+            x + v / w * (math.sin(new_yaw) - math.sin(yaw)),
+            y - v / w * (math.cos(new_yaw) - math.cos(yaw)),
+            math.atan2(math.sin(new_yaw), math.cos(new_yaw)),
+        ]
+    )

@@ -42,8 +42,8 @@ def _floor_texture(world: World, directory: Path) -> Path:
     image = np.empty((n * px, n * px, 3), np.uint8)
     image[:] = floor[::-1]
     for k in range(n + 1):
-        image[max(k * px - 1, 0):k * px + 1, :] = grout[::-1]
-        image[:, max(k * px - 1, 0):k * px + 1] = grout[::-1]
+        image[max(k * px - 1, 0) : k * px + 1, :] = grout[::-1]
+        image[:, max(k * px - 1, 0) : k * px + 1] = grout[::-1]
     path = directory / "floor.png"
     cv2.imwrite(str(path), image)
     return path
@@ -90,8 +90,9 @@ class Scene:
         self._build_static(world)
         # The robot's footprint is a bare collision shape, never a body: pybullet draws a body without a
         # visual shape by its collision shape, so a body moved to each tested pose would show in the camera.
-        self._probe = p.createCollisionShape(p.GEOM_CYLINDER, radius=ROBOT_RADIUS, height=ROBOT_HEIGHT,
-                                             physicsClientId=self.client)
+        self._probe = p.createCollisionShape(
+            p.GEOM_CYLINDER, radius=ROBOT_RADIUS, height=ROBOT_HEIGHT, physicsClientId=self.client
+        )
         self.set_dirt(world)
 
     def _body(self, collision: int, visual: int, position: tuple, yaw: float = 0.0) -> int:
@@ -104,21 +105,33 @@ class Scene:
         with tempfile.TemporaryDirectory() as tmp:
             texture = p.loadTexture(str(_floor_texture(world, Path(tmp))), physicsClientId=c)
         quad = [(-half, -half, 0), (half, -half, 0), (half, half, 0), (-half, half, 0)]
-        floor = p.createVisualShape(p.GEOM_MESH, vertices=quad, indices=[0, 1, 2, 0, 2, 3],
-                                    uvs=[(0, 0), (1, 0), (1, 1), (0, 1)], normals=[(0, 0, 1)] * 4,
-                                    physicsClientId=c)
+        floor = p.createVisualShape(
+            p.GEOM_MESH,
+            vertices=quad,
+            indices=[0, 1, 2, 0, 2, 3],
+            uvs=[(0, 0), (1, 0), (1, 1), (0, 1)],
+            normals=[(0, 0, 1)] * 4,
+            physicsClientId=c,
+        )
         floor_body = self._body(-1, floor, (0, 0, 0))
         p.changeVisualShape(floor_body, -1, textureUniqueId=texture, physicsClientId=c)
         span = world.size + 2 * WALL_THICKNESS
-        for x, y, lx, ly in [(half + WALL_THICKNESS / 2, 0, WALL_THICKNESS, span),
-                             (-half - WALL_THICKNESS / 2, 0, WALL_THICKNESS, span),
-                             (0, half + WALL_THICKNESS / 2, span, WALL_THICKNESS),
-                             (0, -half - WALL_THICKNESS / 2, span, WALL_THICKNESS)]:
+        for x, y, lx, ly in [
+            (half + WALL_THICKNESS / 2, 0, WALL_THICKNESS, span),
+            (-half - WALL_THICKNESS / 2, 0, WALL_THICKNESS, span),
+            (0, half + WALL_THICKNESS / 2, span, WALL_THICKNESS),
+            (0, -half - WALL_THICKNESS / 2, span, WALL_THICKNESS),
+        ]:
             extents = [lx / 2, ly / 2, WALL_HEIGHT / 2]
-            self._solids.append(self._body(
-                p.createCollisionShape(p.GEOM_BOX, halfExtents=extents, physicsClientId=c),
-                p.createVisualShape(p.GEOM_BOX, halfExtents=extents, rgbaColor=[*world.wall_color, 1.0], physicsClientId=c),
-                (x, y, WALL_HEIGHT / 2)))
+            self._solids.append(
+                self._body(
+                    p.createCollisionShape(p.GEOM_BOX, halfExtents=extents, physicsClientId=c),
+                    p.createVisualShape(
+                        p.GEOM_BOX, halfExtents=extents, rgbaColor=[*world.wall_color, 1.0], physicsClientId=c
+                    ),
+                    (x, y, WALL_HEIGHT / 2),
+                )
+            )
         for obstacle in world.obstacles:
             self._solids.append(self._obstacle(obstacle))
         boxes = [p.getAABB(body, physicsClientId=c) for body in self._solids]
@@ -129,20 +142,28 @@ class Scene:
         rgba = [*o.color, 1.0]
         if isinstance(o, Box):
             extents = [o.size[0] / 2, o.size[1] / 2, o.height / 2]
-            return self._body(p.createCollisionShape(p.GEOM_BOX, halfExtents=extents, physicsClientId=c),
-                              p.createVisualShape(p.GEOM_BOX, halfExtents=extents, rgbaColor=rgba, physicsClientId=c),
-                              (o.x, o.y, o.height / 2), o.yaw)
+            return self._body(
+                p.createCollisionShape(p.GEOM_BOX, halfExtents=extents, physicsClientId=c),
+                p.createVisualShape(p.GEOM_BOX, halfExtents=extents, rgbaColor=rgba, physicsClientId=c),
+                (o.x, o.y, o.height / 2),
+                o.yaw,
+            )
         if isinstance(o, Cylinder):
             return self._body(
                 p.createCollisionShape(p.GEOM_CYLINDER, radius=o.radius, height=o.height, physicsClientId=c),
-                p.createVisualShape(p.GEOM_CYLINDER, radius=o.radius, length=o.height, rgbaColor=rgba,
-                                    physicsClientId=c),
-                (o.x, o.y, o.height / 2))
+                p.createVisualShape(
+                    p.GEOM_CYLINDER, radius=o.radius, length=o.height, rgbaColor=rgba, physicsClientId=c
+                ),
+                (o.x, o.y, o.height / 2),
+            )
         vertices, indices, normals = _prism_mesh(o.side, o.yaw, o.height)
-        return self._body(p.createCollisionShape(p.GEOM_MESH, vertices=vertices, physicsClientId=c),
-                          p.createVisualShape(p.GEOM_MESH, vertices=vertices, indices=indices, normals=normals,
-                                              rgbaColor=rgba, physicsClientId=c),
-                          (o.x, o.y, 0.0))
+        return self._body(
+            p.createCollisionShape(p.GEOM_MESH, vertices=vertices, physicsClientId=c),
+            p.createVisualShape(
+                p.GEOM_MESH, vertices=vertices, indices=indices, normals=normals, rgbaColor=rgba, physicsClientId=c
+            ),
+            (o.x, o.y, 0.0),
+        )
 
     def set_dirt(self, world: World) -> None:
         """Replace the dirt tiles by those of `world` (same room and obstacles), all visible."""
@@ -150,16 +171,18 @@ class Scene:
             p.removeBody(body, physicsClientId=self.client)
         self.world = world
         half = world.tile / 2 * 0.96
-        visual = p.createVisualShape(p.GEOM_BOX, halfExtents=[half, half, 0.001], rgbaColor=DIRT_RGBA,
-                                     physicsClientId=self.client)
+        visual = p.createVisualShape(
+            p.GEOM_BOX, halfExtents=[half, half, 0.001], rgbaColor=DIRT_RGBA, physicsClientId=self.client
+        )
         self._centers = world.dirt_centers
         self._dirt = [self._body(-1, visual, (x, y, 0.002)) for x, y in self._centers]
 
     def show_dirt(self, index: int, visible: bool) -> None:
         """Show or hide one dirt tile (a visited tile is hidden until the next reset)."""
         x, y = self._centers[index]
-        p.resetBasePositionAndOrientation(self._dirt[index], [x, y, 0.002 if visible else _HIDDEN_Z], [0, 0, 0, 1],
-                                          physicsClientId=self.client)
+        p.resetBasePositionAndOrientation(
+            self._dirt[index], [x, y, 0.002 if visible else _HIDDEN_Z], [0, 0, 0, 1], physicsClientId=self.client
+        )
 
     def collides(self, x: float, y: float) -> bool:
         """Whether the robot's body at (x, y) touches a wall or an obstacle.
@@ -175,10 +198,21 @@ class Scene:
         bounding boxes come within `margin` of it (those within `margin` metres: distance <= margin)."""
         r = ROBOT_RADIUS + margin
         boxes = self._aabbs
-        near = np.flatnonzero((boxes[:, 0] < x + r) & (boxes[:, 2] > x - r) & (boxes[:, 1] < y + r) & (boxes[:, 3] > y - r))
+        near = np.flatnonzero(
+            (boxes[:, 0] < x + r) & (boxes[:, 2] > x - r) & (boxes[:, 1] < y + r) & (boxes[:, 3] > y - r)
+        )
         where = [x, y, 0.01 + ROBOT_HEIGHT / 2]
-        return (p.getClosestPoints(-1, self._solids[i], margin, collisionShapeA=self._probe,
-                                   collisionShapePositionA=where, physicsClientId=self.client) for i in near)
+        return (
+            p.getClosestPoints(
+                -1,
+                self._solids[i],
+                margin,
+                collisionShapeA=self._probe,
+                collisionShapePositionA=where,
+                physicsClientId=self.client,
+            )
+            for i in near
+        )
 
     def _last_free(self, start: np.ndarray, end: np.ndarray) -> np.ndarray:
         """The farthest collision-free point of the segment start -> end (start free, end blocked), by bisection
@@ -225,9 +259,16 @@ class Scene:
         eye = [x, y, CAMERA_HEIGHT]
         target = [x + math.cos(yaw), y + math.sin(yaw), CAMERA_HEIGHT]
         view = p.computeViewMatrix(eye, target, [0, 0, 1], physicsClientId=self.client)
-        _, _, rgba, buffer, _ = p.getCameraImage(self.width, self.height, view, self._projection, shadow=0,
-                                                  renderer=p.ER_TINY_RENDERER, flags=p.ER_NO_SEGMENTATION_MASK,
-                                                  physicsClientId=self.client)
+        _, _, rgba, buffer, _ = p.getCameraImage(
+            self.width,
+            self.height,
+            view,
+            self._projection,
+            shadow=0,
+            renderer=p.ER_TINY_RENDERER,
+            flags=p.ER_NO_SEGMENTATION_MASK,
+            physicsClientId=self.client,
+        )
         rgb = cv2.cvtColor(np.asarray(rgba, np.uint8).reshape(self.height, self.width, 4), cv2.COLOR_RGBA2RGB)
         if not depth:
             return rgb, None

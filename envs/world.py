@@ -153,8 +153,9 @@ def load_world(path: str | Path) -> World:
     except OSError as err:
         raise WorldError(f"{path}: cannot read world file ({err.strerror or err})") from err
     except UnicodeDecodeError as err:
-        raise WorldError(f"{path}: not a text (UTF-8) file, so not a world file ({err.reason} at byte {err.start})"
-                         ) from err
+        raise WorldError(
+            f"{path}: not a text (UTF-8) file, so not a world file ({err.reason} at byte {err.start})"
+        ) from err
     try:
         raw = yaml.load(text, Loader=_LOADER)  # a safe loader: plain data only
     except yaml.YAMLError as err:
@@ -189,21 +190,34 @@ def parse_world(raw: Any, source: Path | str = "<world>") -> World:
 
 def same_room(a: World, b: World) -> bool:
     """Whether two worlds share the room (size, tiles, obstacles, colours), whatever their dirt."""
-    return (a.size, a.tile, a.obstacles, a.wall_color, a.floor_color) == (b.size, b.tile, b.obstacles, b.wall_color,
-                                                                          b.floor_color)
+    return (a.size, a.tile, a.obstacles, a.wall_color, a.floor_color) == (
+        b.size,
+        b.tile,
+        b.obstacles,
+        b.wall_color,
+        b.floor_color,
+    )
 
 
 def world_to_dict(world: World) -> dict:
     """A world as the plain mapping of its file (`parse_world` reads it back to an equal world)."""
+
     def obstacle(o: Obstacle) -> dict:
         raw = {"shape": {Box: "box", Cylinder: "cylinder", Prism: "prism"}[type(o)]}
         raw.update({k: (list(v) if isinstance(v, tuple) else v) for k, v in dataclasses.asdict(o).items()})
         return raw
+
     start = world.start
-    return {"name": world.name, "size": world.size, "tile": world.tile,
-            "start": {"x": start.x, "y": start.y, "yaw": "random" if start.yaw is None else start.yaw},
-            "wall_color": list(world.wall_color), "floor_color": list(world.floor_color),
-            "obstacles": [obstacle(o) for o in world.obstacles], "dirt": [list(d) for d in world.dirt]}
+    return {
+        "name": world.name,
+        "size": world.size,
+        "tile": world.tile,
+        "start": {"x": start.x, "y": start.y, "yaw": "random" if start.yaw is None else start.yaw},
+        "wall_color": list(world.wall_color),
+        "floor_color": list(world.floor_color),
+        "obstacles": [obstacle(o) for o in world.obstacles],
+        "dirt": [list(d) for d in world.dirt],
+    }
 
 
 def save_world(world: World, path: str | Path) -> Path:
@@ -226,8 +240,9 @@ def _check_placement(world: World, check: "_Checker") -> None:
         where = "outside the room" if wall <= 0 else "touching a wall"
         check.fail("start", f"the robot (radius {ROBOT_RADIUS} m) at ({x0}, {y0}) would be {where}")
     if obstacle < ROBOT_RADIUS:
-        check.fail("start", f"the robot (radius {ROBOT_RADIUS} m) at ({x0}, {y0}) would be inside an obstacle "
-                            f"or touch it")
+        check.fail(
+            "start", f"the robot (radius {ROBOT_RADIUS} m) at ({x0}, {y0}) would be inside an obstacle or touch it"
+        )
     seen: dict[tuple[int, int], int] = {}
     spots = np.asarray(world.dirt, dtype=np.float64).reshape(-1, 2)
     inside = np.zeros((len(world.obstacles), len(spots)), dtype=bool)
@@ -245,8 +260,11 @@ def _check_placement(world: World, check: "_Checker") -> None:
     space = geometry.FreeSpace(world, ROBOT_RADIUS)
     for i, (x, y) in enumerate(world.dirt_centers):
         if not space.can_visit(x, y, VISIT_RADIUS):
-            check.fail(f"dirt[{i}]", f"the robot (radius {ROBOT_RADIUS} m) cannot come within {VISIT_RADIUS} m "
-                                     f"of the spot's tile centre ({x}, {y}) from the start: it is walled in")
+            check.fail(
+                f"dirt[{i}]",
+                f"the robot (radius {ROBOT_RADIUS} m) cannot come within {VISIT_RADIUS} m "
+                f"of the spot's tile centre ({x}, {y}) from the start: it is walled in",
+            )
 
 
 class _Checker:

@@ -3,7 +3,8 @@
 Each view's CNN has Xie et al.'s layers: 32@10x14/8, 64@4x4/2, 64@3x3/1, TF-style SAME padding and
 ReLU. At the paper's 160 x 128 perception output, the depth view (4 x 128 x 160) gives 16x20x32 after
 the first conv and the cropped dirt view (4 x 77 x 160) 10x20x32; any other image size gives its own
-(`view_shape`). Views arrive as uint8 stacks; each CNN first divides by its view's scale. Beside the
+(`view_shape`). Views arrive as uint8 stacks; each CNN first divides by its view's scale (`scales`: the bytes per
+unit that perception encoded it with). Beside the
 paper's two camera views, two of the robot's own sensors (not the paper's) are fed to the head as they are
 (no CNN): `bumper`, the last 4 steps' contact flags, the bumper every cleaning robot has; and `motion`, the
 last 4 steps' wheel command (v, w) as 7 flags, one per action, set where the value that action sets is in
@@ -26,8 +27,6 @@ from envs.cleaning_env import DIRT_CROP_TOP
 from envs.robot import N_ACTIONS
 
 FRAMES = 4
-DEPTH_SCALE_M = 5.0
-"""Xie et al. feed depth as metres / 5."""
 IMAGE_SIZE = (128, 160)
 """(H, W) of the perception output the paper feeds D3QNI2: FCRNO2's 160 x 128 depth and dirt."""
 
@@ -40,11 +39,10 @@ def dirt_rows(height: int) -> int:
 
 @dataclasses.dataclass(frozen=True)
 class View:
-    """A stacked input: its tensordict key, its uint8 scale, and its rows out of a perception image's height
-    (`cropped`), or a fixed (H, W) `size` of its own (not a picture: no CNN)."""
+    """A stacked input: its tensordict key and its rows out of a perception image's height (`cropped`), or a fixed
+    (H, W) `size` of its own (not a picture: no CNN)."""
 
     key: str
-    scale: float
     cropped: bool = False
     size: tuple[int, int] | None = None
 
@@ -57,10 +55,10 @@ class View:
 
 
 VIEWS = {
-    "depth": View("depth_stack", 85.0),   # uint8 / 85 = metres / 5 (Xie)
-    "dirt": View("dirt_stack", 255.0, cropped=True),
-    "bumper": View("bumper_stack", 1.0, size=(1, 1)),   # 0 or 1: the step's motion touched an obstacle
-    "motion": View("motion_stack", 1.0, size=(1, N_ACTIONS)),   # 0 or 1: action i's v or w is in force
+    "depth": View("depth_stack"),
+    "dirt": View("dirt_stack", cropped=True),
+    "bumper": View("bumper_stack", size=(1, 1)),  # 0 or 1: the step's motion touched an obstacle
+    "motion": View("motion_stack", size=(1, N_ACTIONS)),  # 0 or 1: action i's v or w is in force
 }
 IMAGE_VIEWS = tuple(name for name, view in VIEWS.items() if view.size is None)
 """The views perception draws (depth, dirt); the rest come from the robot's own sensors."""
@@ -81,8 +79,10 @@ class SameConv(nn.Conv2d):
     """
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        pads = [max((math.ceil(size / s) - 1) * s + k - size, 0)
-                for size, k, s in zip(x.shape[-2:], self.kernel_size, self.stride)]
+        pads = [
+            max((math.ceil(size / s) - 1) * s + k - size, 0)
+            for size, k, s in zip(x.shape[-2:], self.kernel_size, self.stride)
+        ]
         if any(total % 2 for total in pads):
             x = F.pad(x, [0, pads[1] % 2, 0, pads[0] % 2])
         return F.conv2d(x, self.weight, self.bias, self.stride, [total // 2 for total in pads])
@@ -91,13 +91,19 @@ class SameConv(nn.Conv2d):
 class ViewCNN(nn.Module):
     """Xie et al.'s three conv layers for one stacked view, flattened."""
 
-    def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE) -> None:
+    def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE, scale: float = 1.0) -> None:
         super().__init__()
-        self.scale = view.scale
+        self.scale = scale
         frames, h, w = view.shape(image_size)
-        self.net = nn.Sequential(SameConv(frames, 32, (10, 14), (8, 8)), nn.ReLU(),
-                                 SameConv(32, 64, (4, 4), (2, 2)), nn.ReLU(),
-                                 SameConv(64, 64, (3, 3), (1, 1)), nn.ReLU(), nn.Flatten())
+        self.net = nn.Sequential(
+            SameConv(frames, 32, (10, 14), (8, 8)),
+            nn.ReLU(),
+            SameConv(32, 64, (4, 4), (2, 2)),
+            nn.ReLU(),
+            SameConv(64, 64, (3, 3), (1, 1)),
+            nn.ReLU(),
+            nn.Flatten(),
+        )
         self.features = 64 * math.ceil(math.ceil(h / 8) / 2) * math.ceil(math.ceil(w / 8) / 2)
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -108,9 +114,9 @@ class ViewFlat(nn.Module):
     """A small view that is not a picture (a sensor's flags: the bumper's 4, the motion's 28), flattened for the
     head as it is."""
 
-    def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE) -> None:
+    def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE, scale: float = 1.0) -> None:
         super().__init__()
-        self.scale = view.scale
+        self.scale = scale
         self.features = math.prod(view.shape(image_size))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -138,10 +144,16 @@ HEADS = {"dueling": DuelingHead}
 
 class D3QNI2(nn.Module):
     """Q-values (…, 7) from one stacked image per view; `views` picks them by name (`VIEWS`), `image_size`
-    is the (H, W) of the perception images they are stacked from."""
+    is the (H, W) of the perception images they are stacked from, `scales` what each view's stack is divided by
+    first (a view it does not name: 1, stacks in the network's own units)."""
 
-    def __init__(self, views: list[str] | tuple[str, ...] = ("depth", "dirt"), head: str = "dueling",
-                 image_size: tuple[int, int] = IMAGE_SIZE) -> None:
+    def __init__(
+        self,
+        views: list[str] | tuple[str, ...] = ("depth", "dirt"),
+        head: str = "dueling",
+        image_size: tuple[int, int] = IMAGE_SIZE,
+        scales: dict[str, float] | None = None,
+    ) -> None:
         super().__init__()
         unknown = [v for v in views if v not in VIEWS]
         if not views or unknown:
@@ -151,8 +163,13 @@ class D3QNI2(nn.Module):
         if head not in HEADS:
             raise ValueError(f"model.head: unknown head {head!r} (known: {', '.join(HEADS)})")
         self.views = tuple(views)
-        self.cnns = nn.ModuleList([(ViewCNN if v in IMAGE_VIEWS else ViewFlat)(VIEWS[v], tuple(image_size))
-                                   for v in views])
+        scales = scales or {}
+        self.cnns = nn.ModuleList(
+            [
+                (ViewCNN if v in IMAGE_VIEWS else ViewFlat)(VIEWS[v], tuple(image_size), scales.get(v, 1.0))
+                for v in views
+            ]
+        )
         self.head = HEADS[head](sum(cnn.features for cnn in self.cnns))
         self.apply(_truncated_normal_)
 
@@ -163,8 +180,9 @@ class D3QNI2(nn.Module):
         a trained robot, as Net2Net widens a trained layer; not in TorchRL, hence here)."""
         extra = [v for v in views if v not in self.views]
         if extra or len(set(views)) != len(views):
-            raise ValueError(f"model.views: a network of views {list(views)} cannot grow into one of "
-                             f"{list(self.views)}")
+            raise ValueError(
+                f"model.views: a network of views {list(views)} cannot grow into one of {list(self.views)}"
+            )
         widths = dict(zip(self.views, (cnn.features for cnn in self.cnns)))
         starts = dict(zip(self.views, itertools.accumulate(widths.values(), initial=0)))
         columns = torch.cat([torch.arange(starts[v], starts[v] + widths[v]) for v in views])
@@ -175,7 +193,7 @@ class D3QNI2(nn.Module):
                 index, rest = key.split(".", 2)[1:]
                 view = self.views[int(index)]
                 source = state[f"cnns.{views.index(view)}.{rest}"] if view in views else value
-            elif key in reading:   # the old columns where their views now sit, zeros for the new views
+            elif key in reading:  # the old columns where their views now sit, zeros for the new views
                 source = torch.zeros_like(value)
                 source[:, columns] = state[key]
             else:

@@ -55,7 +55,6 @@ PRESETS = {
 trains on a 2-core machine; its 80 x 64 decoder output is brought to 160 x 128 bilinearly."""
 
 
-
 def resnet_blocks(encoder: str, width: float = 1.0) -> tuple[list[nn.Module], int]:
     """The stem and residual blocks of a torchvision ResNet (no weights), channels scaled by `width`.
 
@@ -63,17 +62,19 @@ def resnet_blocks(encoder: str, width: float = 1.0) -> tuple[list[nn.Module], in
     """
     block, layers = ENCODERS[encoder]
     base = int(64 * width)
-    stem = nn.Sequential(nn.Conv2d(3, base, 7, 2, 3, bias=False), nn.BatchNorm2d(base), nn.ReLU(inplace=True),
-                         nn.MaxPool2d(3, 2, 1))
+    stem = nn.Sequential(
+        nn.Conv2d(3, base, 7, 2, 3, bias=False), nn.BatchNorm2d(base), nn.ReLU(inplace=True), nn.MaxPool2d(3, 2, 1)
+    )
     blocks: list[nn.Module] = [stem]
     inplanes = base
     for stage, count in enumerate(layers):
-        planes, stride = base * 2 ** stage, 1 if stage == 0 else 2
+        planes, stride = base * 2**stage, 1 if stage == 0 else 2
         for k in range(count):
             downsample = None
             if k == 0 and (stride != 1 or inplanes != planes * block.expansion):
-                downsample = nn.Sequential(conv1x1(inplanes, planes * block.expansion, stride),
-                                           nn.BatchNorm2d(planes * block.expansion))
+                downsample = nn.Sequential(
+                    conv1x1(inplanes, planes * block.expansion, stride), nn.BatchNorm2d(planes * block.expansion)
+                )
             blocks.append(block(inplanes, planes, stride if k == 0 else 1, downsample))
             inplanes = planes * block.expansion
     for m in blocks:
@@ -109,8 +110,13 @@ class UpProjection(nn.Module):
     def __init__(self, in_ch: int, out_ch: int, bridge: nn.Module | None = None) -> None:
         super().__init__()
         self.bridge = bridge if bridge is not None else nn.Identity()
-        self.main = nn.Sequential(FastUpConv(in_ch, out_ch), nn.BatchNorm2d(out_ch), nn.ReLU(inplace=True),
-                                  nn.Conv2d(out_ch, out_ch, 3, padding=1), nn.BatchNorm2d(out_ch))
+        self.main = nn.Sequential(
+            FastUpConv(in_ch, out_ch),
+            nn.BatchNorm2d(out_ch),
+            nn.ReLU(inplace=True),
+            nn.Conv2d(out_ch, out_ch, 3, padding=1),
+            nn.BatchNorm2d(out_ch),
+        )
         self.project = nn.Sequential(FastUpConv(in_ch, out_ch), nn.BatchNorm2d(out_ch))
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
@@ -133,16 +139,18 @@ class FCRNO2(nn.Module):
         blocks, channels = resnet_blocks(config.encoder, config.width)
         bridge_ch = channels // 2
         bridge = nn.Sequential(nn.Conv2d(channels, bridge_ch, 1, bias=False), nn.BatchNorm2d(bridge_ch))
-        widths = [bridge_ch // 2 ** k for k in range(5)]
+        widths = [bridge_ch // 2**k for k in range(5)]
         decoder = [UpProjection(widths[k], widths[k + 1], bridge if k == 0 else None) for k in range(4)]
         blocks += decoder
         split = len(blocks) - config.L
         self.shared = nn.Sequential(*blocks[:split])
         head = nn.Conv2d(widths[-1], 1, 3, padding=1)
-        self.branches = nn.ModuleDict({
-            task: nn.Sequential(*[copy.deepcopy(b) for b in blocks[split:]], copy.deepcopy(head))
-            for task in config.tasks
-        })
+        self.branches = nn.ModuleDict(
+            {
+                task: nn.Sequential(*[copy.deepcopy(b) for b in blocks[split:]], copy.deepcopy(head))
+                for task in config.tasks
+            }
+        )
         self.register_buffer("mean", torch.tensor(IMAGENET_MEAN).view(1, 3, 1, 1), persistent=False)
         self.register_buffer("std", torch.tensor(IMAGENET_STD).view(1, 3, 1, 1), persistent=False)
 

@@ -18,15 +18,16 @@ from cleannav.fcrno2.network import load_fcrno2
 from cleannav.fcrno2.training import train_fcrno2, variant_samples
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.pipeline import stage_config
-from cleannav.results import loss_chart, loss_curves
 from cleannav.report.tables import ablation_table
+from cleannav.results import loss_chart, loss_curves
 
 
 def variant_config(cfg: DictConfig, name: str) -> DictConfig:
     """train_fcrno2's own config with the ablation's `train` overrides, then the variant's."""
     out = Path(cfg.out) / name
-    vcfg = stage_config("train_fcrno2", cfg.train, cfg.variants[name], data=cfg.data, out=str(out),
-                        **{"logger.name": f"ablate_{name}"})
+    vcfg = stage_config(
+        "train_fcrno2", cfg.train, cfg.variants[name], data=cfg.data, out=str(out), **{"logger.name": f"ablate_{name}"}
+    )
     vcfg.resume = (out / "checkpoint.pt").exists()
     return vcfg
 
@@ -46,8 +47,12 @@ def main(cfg: DictConfig) -> None:
     for task, series in loss_curves(out, list(results)).items():
         save_png(out / f"loss_{task}.png", loss_chart(series, task))
     models = {name: load_fcrno2(out / name / "checkpoint.pt") for name in cfg.variants}
-    save_png(out / "samples.png", variant_samples(models, load_split(cfg.data, "test"),
-                                                  variant_config(cfg, next(iter(models))).loss.dirt_threshold))
+    save_png(
+        out / "samples.png",
+        variant_samples(
+            models, load_split(cfg.data, "test"), variant_config(cfg, next(iter(models))).loss.dirt_threshold
+        ),
+    )
     print(ablation_table(results))
     print(f"written: {out / 'table.md'}, {out / 'loss_depth.png'}, {out / 'loss_dirt.png'}, {out / 'samples.png'}")
 

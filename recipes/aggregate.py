@@ -19,8 +19,17 @@ from envs import load_world
 def main(cfg: DictConfig) -> None:
     check_config(cfg, AGGREGATE_SOURCE)
     out = Path(cfg.out) if cfg.out else Path(cfg.sweep) / "aggregate"
-    stats = aggregate_sweep(Path(cfg.sweep), load_world(cfg.world), cfg.runs, cfg.max_steps,
-                            StuckRule(cfg.stuck_steps, cfg.stuck_distance), out, cfg.seed, cfg.window, cfg.contact)
+    stats = aggregate_sweep(
+        Path(cfg.sweep),
+        load_world(cfg.world),
+        cfg.runs,
+        cfg.max_steps,
+        StuckRule(cfg.stuck_steps, cfg.stuck_distance),
+        out,
+        cfg.seed,
+        cfg.window,
+        cfg.contact,
+    )
     print(aggregate_table(stats))
     print(f"written: {out / 'aggregate.json'}, {out / 'aggregate.md'}, {out / 'rewards.png'}")
 

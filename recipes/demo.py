@@ -16,8 +16,8 @@ from cleannav.d3qn.policy_file import load_robot
 from cleannav.evaluation.protocol import StuckRule, Variants, file_stem, run_pool
 from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, summary_table
 from cleannav.files import save_png
+from cleannav.navigation.registry import REFLEXES
 from cleannav.pipeline import check_stages, evaluate_and_report, stage_config
-from cleannav.reflexes import REFLEXES
 from cleannav.report.charts import reward_chart
 from cleannav.report.video import episode_video, save_gif, with_route
 from envs import load_world
@@ -34,26 +34,39 @@ class GifRecorder:
 
     def __call__(self, name: str, rollout) -> None:
         if not self.written:
-            rollout = rollout[::self.video.every]
-            save_gif(self.path, with_route(episode_video(rollout), rollout, self.world), self.video.fps,
-                     self.video.scale)
+            rollout = rollout[:: self.video.every]
+            save_gif(
+                self.path, with_route(episode_video(rollout), rollout, self.world), self.video.fps, self.video.scale
+            )
             self.written = True
 
 
 def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Path, pool) -> str:
     """The robot in the first rooms of the unseen suite beside random, bump_turn and the oracle, as Markdown."""
     rooms = UnseenSuite(rooms=cfg.unseen.rooms, with_test=False).worlds()
-    summary = evaluate_suite(rooms, [policy, "random", "bump_turn"], cfg.unseen.runs, out / "unseen",
-                             cfg.unseen.max_steps, evaluation.seed,
-                             StuckRule(evaluation.stuck_steps, evaluation.stuck_distance),
-                             Variants(tuple(evaluation.epsilons), tuple(evaluation.reflexes)), pool=pool,
-                             contact=evaluation.contact)
+    summary = evaluate_suite(
+        rooms,
+        [policy, "random", "bump_turn"],
+        cfg.unseen.runs,
+        out / "unseen",
+        cfg.unseen.max_steps,
+        evaluation.seed,
+        StuckRule(evaluation.stuck_steps, evaluation.stuck_distance),
+        Variants(tuple(evaluation.epsilons), tuple(evaluation.reflexes)),
+        pool=pool,
+        contact=evaluation.contact,
+    )
     print(summary_table(summary))
-    grids = "\n\n".join(f"![{name}: route grid of every room](unseen/route_maps_{file_stem(name)}.png)" for name in summary["policies"])
-    return (f"\n## {len(rooms)} room{'s' * (len(rooms) != 1)} it has never seen\n\nProcedural rooms of the unseen suite (seeds "
-            f"{', '.join(w.name.removeprefix('unseen_') for w in rooms)}), never used in training; the median of steps / "
-            f"the oracle's steps counts a run that did not finish as infinitely long.\n\n{summary_table(summary)}\n"
-            f"{grids}\n")
+    grids = "\n\n".join(
+        f"![{name}: route grid of every room](unseen/route_maps_{file_stem(name)}.png)" for name in summary["policies"]
+    )
+    return (
+        f"\n## {len(rooms)} room{'s' * (len(rooms) != 1)} it has never seen\n\n"
+        "Procedural rooms of the unseen suite (seeds "
+        f"{', '.join(w.name.removeprefix('unseen_') for w in rooms)}), never used in training; the median of steps / "
+        f"the oracle's steps counts a run that did not finish as infinitely long.\n\n{summary_table(summary)}\n"
+        f"{grids}\n"
+    )
 
 
 def how_it_runs(evaluation: DictConfig) -> str:
@@ -62,7 +75,7 @@ def how_it_runs(evaluation: DictConfig) -> str:
     words = " and ".join((["greedy"] if 0 in evaluation.epsilons else []) + rates)
     reflexes = [r for r in evaluation.reflexes if r != "none"]
     if reflexes:
-        words += ", with the scripted reflexes " + "; ".join(f"{r} ({REFLEXES[r]})" for r in reflexes)
+        words += ", with the scripted reflexes " + "; ".join(f"{r} ({REFLEXES[r].words})" for r in reflexes)
     return f"its network {words}, every robot under the `{evaluation.contact}` contact model"
 
 
@@ -75,23 +88,35 @@ def main(cfg: DictConfig) -> None:
     world = load_world(evaluation.world)
     save_png(out / "reward.png", reward_chart(training["rewards"], "the shipped robot's training reward"))
     s = training["summary"]
-    notes = (f"The shipped robot `{cfg.policy}` ({s['experiment']}, seed {s['seed']}: {s['episodes']} training "
-             f"episodes, {s['frames']:,} frames, {s['minutes']:.0f} min; mean reward of the last 50 episodes "
-             f"{s['reward_last_50']:+.2f}) in the `{evaluation.world}` world, {evaluation.runs} run{'s' * (evaluation.runs != 1)} capped at "
-             f"{evaluation.max_steps:,} steps, {how_it_runs(evaluation)}; `pretrained/README.md` is its model card.")
-    sections = ("## The robot's first test run\n\nRGB | FCRNO2 depth | FCRNO2 dirt (bottom 60 %) | route from above, "
-                f"one frame in {cfg.video.every} of its first {cfg.video.steps} steps.\n\n![video of the first run](video.gif)\n\n"
-                "## Its training\n\n![reward chart](reward.png)\n")
+    notes = (
+        f"The shipped robot `{cfg.policy}` ({s['experiment']}, seed {s['seed']}: {s['episodes']} training "
+        f"episodes, {s['frames']:,} frames, {s['minutes']:.0f} min; mean reward of the last 50 episodes "
+        f"{s['reward_last_50']:+.2f}) in the `{evaluation.world}` world, "
+        f"{evaluation.runs} run{'s' * (evaluation.runs != 1)} capped at "
+        f"{evaluation.max_steps:,} steps, {how_it_runs(evaluation)}; `pretrained/README.md` is its model card."
+    )
+    sections = (
+        "## The robot's first test run\n\nRGB | FCRNO2 depth | FCRNO2 dirt (bottom 60 %) | route from above, "
+        f"one frame in {cfg.video.every} of its first {cfg.video.steps} steps.\n\n"
+        "![video of the first run](video.gif)\n\n"
+        "## Its training\n\n![reward chart](reward.png)\n"
+    )
     with run_pool(evaluation.workers) as pool, ThreadPoolExecutor(1) as side:
         unseen = None
         if cfg.unseen.rooms and pool is not None:  # the unseen rooms' runs share the pool with the test world's
             unseen = side.submit(unseen_section, cfg, policy, evaluation, out, pool).result
         elif cfg.unseen.rooms:
             unseen = functools.partial(unseen_section, cfg, policy, evaluation, out, None)
-        page = evaluate_and_report(cfg.evaluate, {"cleannav": policy, "random": "random", "bump_turn": "bump_turn",
-                                                  "oracle": "oracle"}, out, "CleanNav demo", notes,
-                                   sections=lambda: sections + (unseen() if unseen else ""),
-                                   recorder=GifRecorder(out / "video.gif", world, cfg.video), pool=pool)
+        page = evaluate_and_report(
+            cfg.evaluate,
+            {"cleannav": policy, "random": "random", "bump_turn": "bump_turn", "oracle": "oracle"},
+            out,
+            "CleanNav demo",
+            notes,
+            sections=lambda: sections + (unseen() if unseen else ""),
+            recorder=GifRecorder(out / "video.gif", world, cfg.video),
+            pool=pool,
+        )
     print(f"report: {page} and {out / 'report.md'}  (demo {time.perf_counter() - began:.0f} s)")
 
 

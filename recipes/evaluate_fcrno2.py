@@ -27,13 +27,19 @@ def main(cfg: DictConfig) -> None:
     check_config(cfg, EVALUATE_SOURCE)
     model = load_fcrno2(cfg.checkpoint)
     splits = {split: load_split(cfg.data, split) for split in cfg.splits}  # every split checked before the first runs
-    result = {split: evaluate(model, data, torch.device("cpu"), bce, cfg.dirt_threshold, precision=cfg.precision)
-              for split, data in splits.items()}
+    result = {
+        split: evaluate(model, data, torch.device("cpu"), bce, cfg.dirt_threshold, precision=cfg.precision)
+        for split, data in splits.items()
+    }
     for split, metrics in result.items():
         print(split, " ".join(f"{k}={v:.4f}" for k, v in metrics.items()))
     if cfg.out:
-        atomic_write_bytes(Path(cfg.out), json.dumps({"checkpoint": cfg.checkpoint, "data": cfg.data,
-                                                      "precision": cfg.precision, **result}, indent=2).encode())
+        atomic_write_bytes(
+            Path(cfg.out),
+            json.dumps(
+                {"checkpoint": cfg.checkpoint, "data": cfg.data, "precision": cfg.precision, **result}, indent=2
+            ).encode(),
+        )
         print(f"written: {cfg.out}")
 
 

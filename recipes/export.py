@@ -17,8 +17,10 @@ def main(cfg: DictConfig) -> None:
     check_config(cfg, EXPORT_SOURCE)
     path = export_policy(Path(cfg.run).expanduser(), Path(cfg.out).expanduser(), cfg.encoding)
     summary = load_robot(path).training["summary"]
-    print(f"{path}: {path.stat().st_size / 2 ** 20:.1f} MB ({cfg.encoding}); trained {summary['episodes']} episodes, "
-          f"{summary['frames']:,} frames, mean reward of the last 50 episodes {summary['reward_last_50']:+.2f}")
+    print(
+        f"{path}: {path.stat().st_size / 2**20:.1f} MB ({cfg.encoding}); trained {summary['episodes']} episodes, "
+        f"{summary['frames']:,} frames, mean reward of the last 50 episodes {summary['reward_last_50']:+.2f}"
+    )
 
 
 if __name__ == "__main__":

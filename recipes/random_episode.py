@@ -26,12 +26,19 @@ def main(cfg: DictConfig) -> None:
     last = rollout[-1]["next"]
     total = len(env.world.dirt)
     poses, bumps = route_from_rollout(rollout)
-    picture = save_route_map(Path(cfg.out) / "route_random.png", env.world, poses, bumps,
-                             title=f"random, {env.world.name}: {len(rollout)} steps, {len(bumps)} bumps")
+    picture = save_route_map(
+        Path(cfg.out) / "route_random.png",
+        env.world,
+        poses,
+        bumps,
+        title=f"random, {env.world.name}: {len(rollout)} steps, {len(bumps)} bumps",
+    )
     env.close()
-    print(f"world {env.world.name}: {len(rollout)} steps ({len(rollout) * 0.2:.0f} s simulated, {wall:.1f} s wall), "
-          f"{int(last['bumps'])} bumps, dirt visited {total - int(last['dirt_left'])}/{total}, "
-          f"finished: {bool(last['terminated'])}")
+    print(
+        f"world {env.world.name}: {len(rollout)} steps ({len(rollout) * 0.2:.0f} s simulated, {wall:.1f} s wall), "
+        f"{int(last['bumps'])} bumps, dirt visited {total - int(last['dirt_left'])}/{total}, "
+        f"finished: {bool(last['terminated'])}"
+    )
     print(f"route map: {picture}")
 
 

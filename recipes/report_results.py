@@ -17,11 +17,18 @@ from cleannav.results import SOURCE, write_results
 def main(cfg: DictConfig) -> None:
     check_config(cfg, SOURCE)
     training = OmegaConf.to_container(cfg.training, resolve=True)
-    written = write_results(Path(cfg.out), training, list(cfg.evaluations), cfg.ablation, cfg.window,
-                            dict(cfg.captions), dict(cfg.paper_rows),
-                            None if cfg.figures is None else OmegaConf.to_container(cfg.figures),
-                            OmegaConf.to_container(cfg.suites, resolve=True),
-                            OmegaConf.to_container(cfg.heldout_suites, resolve=True))
+    written = write_results(
+        Path(cfg.out),
+        training,
+        list(cfg.evaluations),
+        cfg.ablation,
+        cfg.window,
+        dict(cfg.captions),
+        dict(cfg.paper_rows),
+        None if cfg.figures is None else OmegaConf.to_container(cfg.figures),
+        OmegaConf.to_container(cfg.suites, resolve=True),
+        OmegaConf.to_container(cfg.heldout_suites, resolve=True),
+    )
     print("written: " + ", ".join(str(p) for p in written))
 
 

@@ -13,9 +13,11 @@ from cleannav.sweeps import job_out
 def main(cfg: DictConfig) -> None:
     cfg = job_out(cfg)  # a multirun job writes into its own folder
     s = summarize(train_d3qn(cfg))
-    print(f"{s['episodes']} episodes, {s['frames']} frames in {s['wall_minutes_this_run']:.1f} min this run "
-          f"({s['training_minutes_total']:.1f} min in all); mean episode reward: first 50 {s['reward_first_50']:.3f}, "
-          f"last 50 {s['reward_last_50']:.3f}")
+    print(
+        f"{s['episodes']} episodes, {s['frames']} frames in {s['wall_minutes_this_run']:.1f} min this run "
+        f"({s['training_minutes_total']:.1f} min in all); mean episode reward: first 50 {s['reward_first_50']:.3f}, "
+        f"last 50 {s['reward_last_50']:.3f}"
+    )
     print(f"checkpoint: {cfg.out}/checkpoint.pt")
 
 

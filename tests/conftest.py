@@ -31,10 +31,12 @@ def tiny_raw() -> dict:
 @pytest.fixture
 def write_world(tmp_path: Path):
     """Write a mapping (or raw text) as a world file and return its path."""
+
     def write(content, name: str = "world.yaml") -> Path:
         path = tmp_path / name
         path.write_text(content if isinstance(content, str) else yaml.safe_dump(content))
         return path
+
     return write
 
 
@@ -48,10 +50,15 @@ def small_disk(tmp_path: Path):
     """A 256 KiB tmpfs to fill, where this process may mount one (root); else None, and the test simulates
     ENOSPC instead."""
     import subprocess
+
     folder = tmp_path / "small_disk"
     folder.mkdir()
-    mounted = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(folder)],
-                             capture_output=True).returncode == 0
+    mounted = (
+        subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "size=256k", "tmpfs", str(folder)], capture_output=True
+        ).returncode
+        == 0
+    )
     yield folder if mounted else None
     if mounted:
         subprocess.run(["umount", str(folder)], check=True)
@@ -62,6 +69,7 @@ def read_only_dir(tmp_path: Path):
     """A folder nothing can be written into: a read-only tmpfs for root (whom modes do not stop), else mode 0555."""
     import os
     import subprocess
+
     folder = tmp_path / "read_only"
     folder.mkdir()
     if os.geteuid() != 0:
@@ -69,8 +77,12 @@ def read_only_dir(tmp_path: Path):
         yield folder
         folder.chmod(0o755)
         return
-    if subprocess.run(["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(folder)],
-                      capture_output=True).returncode != 0:
+    if (
+        subprocess.run(
+            ["mount", "-t", "tmpfs", "-o", "ro,size=64k", "tmpfs", str(folder)], capture_output=True
+        ).returncode
+        != 0
+    ):
         pytest.skip("root without the right to mount a read-only tmpfs: no read-only folder to test with")
     yield folder
     subprocess.run(["umount", str(folder)], check=True)
@@ -80,19 +92,36 @@ def read_only_dir(tmp_path: Path):
 def trained_run(tmp_path_factory) -> Path:
     """A 2-episode FCRNO2-perception run on the tiny world (its FCRNO2 random, written beside it)."""
     from hydra import compose, initialize_config_dir
+
     from cleannav.checkpoints import save_checkpoint
     from cleannav.d3qn.training import train_d3qn
     from cleannav.fcrno2.network import model_config_dict
     from modules.fcrn import make_fcrn
+
     root = tmp_path_factory.mktemp("run")
     (root / "tiny.yaml").write_text(yaml.safe_dump(TINY))
     model = make_fcrn("cpu", L=2)
-    fcrno2 = save_checkpoint(root / "fcrno2" / "checkpoint.pt", {"kind": "fcrno2", "model": model.state_dict(),
-                                                                 "model_config": model_config_dict(model)})
-    with initialize_config_dir(config_dir=str(Path(__file__).resolve().parents[1] / "recipes" / "config"), version_base=None):
-        cfg = compose("train_d3qn", overrides=[f"perception.checkpoint={fcrno2}", f"world={root / 'tiny.yaml'}",
-                                               f"out={root / 'd3qn'}", "logger.backend=none", "replay.storage=memory",
-                                               "episodes=2", "random_episodes=1", "eval.every=0", "checkpoint.every=1",
-                                               "max_episode_steps=20"])
+    fcrno2 = save_checkpoint(
+        root / "fcrno2" / "checkpoint.pt",
+        {"kind": "fcrno2", "model": model.state_dict(), "model_config": model_config_dict(model)},
+    )
+    with initialize_config_dir(
+        config_dir=str(Path(__file__).resolve().parents[1] / "recipes" / "config"), version_base=None
+    ):
+        cfg = compose(
+            "train_d3qn",
+            overrides=[
+                f"perception.checkpoint={fcrno2}",
+                f"world={root / 'tiny.yaml'}",
+                f"out={root / 'd3qn'}",
+                "logger.backend=none",
+                "replay.storage=memory",
+                "episodes=2",
+                "random_episodes=1",
+                "eval.every=0",
+                "checkpoint.every=1",
+                "max_episode_steps=20",
+            ],
+        )
     train_d3qn(cfg)
     return root

@@ -21,8 +21,16 @@ ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "recipes" / "config"
 RECIPES = sorted(p.stem for p in CONFIG.glob("*.yaml"))
 GROUP_OPTIONS = sorted((p.parent.name, p.stem) for p in CONFIG.glob("*/*.yaml"))
-OWNER = {"reward": "train_d3qn", "model": "train_d3qn", "perception": "train_d3qn", "replay": "train_d3qn",
-         "target": "train_d3qn", "experiment": "train_d3qn", "fcrn": "train_fcrno2", "dirt_loss": "train_fcrno2"}
+OWNER = {
+    "reward": "train_d3qn",
+    "model": "train_d3qn",
+    "perception": "train_d3qn",
+    "replay": "train_d3qn",
+    "target": "train_d3qn",
+    "experiment": "train_d3qn",
+    "fcrn": "train_fcrno2",
+    "dirt_loss": "train_fcrno2",
+}
 
 
 def compose_config(name: str, *overrides: str):
@@ -53,7 +61,9 @@ def test_each_group_option_matches_its_schema(group, option):
         return
     schema = OmegaConf.get_type(cfg[group])
     assert len(raw["defaults"]) == 1 and raw["defaults"][0].endswith("_schema")
-    assert set(raw) - {"defaults"} == set(schema.__dataclass_fields__), f"{group}/{option}.yaml: not its schema's fields"
+    assert set(raw) - {"defaults"} == set(schema.__dataclass_fields__), (
+        f"{group}/{option}.yaml: not its schema's fields"
+    )
 
 
 RANGE_ERRORS = [
@@ -66,16 +76,29 @@ RANGE_ERRORS = [
     ("demo", "evaluate.runs=0", "evaluate.yaml (with its overrides): runs must be an integer >= 1, got 0"),
     ("demo", "video.fps=0", "demo.yaml (with its overrides): video.fps must be an integer >= 1, got 0"),
     ("export", "encoding=int4", "export.yaml (with its overrides): encoding must be one of fp32, fp16, compact, int8"),
-    ("reproduce_paper", "+d3qn.gamma=2", "train_d3qn.yaml (with its overrides): gamma must be a number in (0, 1], got 2"),
-    ("ablate_fcrno2", "+variants.bad.fcrn.L=-1", "train_fcrno2.yaml (with its overrides): fcrn.L must be an integer >= 0"),
+    (
+        "reproduce_paper",
+        "+d3qn.gamma=2",
+        "train_d3qn.yaml (with its overrides): gamma must be a number in (0, 1], got 2",
+    ),
+    (
+        "ablate_fcrno2",
+        "+variants.bad.fcrn.L=-1",
+        "train_fcrno2.yaml (with its overrides): fcrn.L must be an integer >= 0",
+    ),
 ]
 
 
 @pytest.mark.parametrize("recipe, override, message", RANGE_ERRORS, ids=[f"{r}:{o}" for r, o, _ in RANGE_ERRORS])
 def test_each_recipe_refuses_an_out_of_range_value_before_writing(recipe, override, message, tmp_path):
     data = ["data=/nonexistent"] if recipe in ("train_fcrno2", "ablate_fcrno2") else []
-    out = subprocess.run([sys.executable, f"recipes/{recipe}.py", *override.split(), f"out={tmp_path / 'out'}", *data],
-                         cwd=ROOT, capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [sys.executable, f"recipes/{recipe}.py", *override.split(), f"out={tmp_path / 'out'}", *data],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode != 0
     assert message in out.stderr, out.stderr[-1500:]
     assert not (tmp_path / "out").exists()
@@ -90,18 +113,19 @@ def test_reward_drive_carries_no_paper_parameters():
 
 RECIPE_COMMANDS = {  # the command lines the README measured, which the presets name
     "cleannav_2_base": "experiment=table1_2 collector.frames_per_batch=16 collector.workers=8 optim.batch_size=32 "
-                       "target.tau=0.005 eval.every=100 checkpoint.every=25 random_starts=0.5 episodes=400",
+    "target.tau=0.005 eval.every=100 checkpoint.every=25 random_starts=0.5 episodes=400",
     "cleannav_2": "experiment=table1_2 init_from=runs/cleannav_2_base/checkpoint.pt stuck.steps=100 contact=slide "
-                  "random_episodes=0 collector.frames_per_batch=16 collector.workers=8 optim.batch_size=32 "
-                  "target.tau=0.005 eval.every=100 checkpoint.every=25 random_starts=0.5 episodes=400 max_frames=92080",
+    "random_episodes=0 collector.frames_per_batch=16 collector.workers=8 optim.batch_size=32 "
+    "target.tau=0.005 eval.every=100 checkpoint.every=25 random_starts=0.5 episodes=400 max_frames=92080",
     "generalist_turn": "experiment=generalist init_from=pretrained/cleannav_2.pt bump=continue reflex=turn "
-                       "contact=slide random_episodes=0 max_frames=92080 eval.every=100 checkpoint.every=25",
+    "contact=slide random_episodes=0 max_frames=92080 eval.every=100 checkpoint.every=25",
 }
 
 
 @pytest.mark.parametrize("preset", sorted(RECIPE_COMMANDS))
 def test_each_recipe_preset_is_the_measured_command(preset):
     named = OmegaConf.to_container(compose_config("train_d3qn", f"experiment={preset}", "out=o", "logger.name=n"))
-    spelled = OmegaConf.to_container(compose_config("train_d3qn", *RECIPE_COMMANDS[preset].split(), "out=o",
-                                                    "logger.name=n"))
+    spelled = OmegaConf.to_container(
+        compose_config("train_d3qn", *RECIPE_COMMANDS[preset].split(), "out=o", "logger.name=n")
+    )
     assert named == spelled

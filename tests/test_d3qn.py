@@ -44,8 +44,9 @@ def gt_env(world) -> TransformedEnv:
 def fcrno2_checkpoint(tmp_path_factory) -> Path:
     model = make_fcrn("cpu")
     path = tmp_path_factory.mktemp("fcrno2") / "checkpoint.pt"
-    return save_checkpoint(path, {"kind": "fcrno2", "model_config": model_config_dict(model),
-                                  "model": model.state_dict()})
+    return save_checkpoint(
+        path, {"kind": "fcrno2", "model_config": model_config_dict(model), "model": model.state_dict()}
+    )
 
 
 def test_specs_through_the_ground_truth_stack(tiny_path):
@@ -65,13 +66,16 @@ def test_specs_through_the_fcrno2_stack(tiny_path, fcrno2_checkpoint):
 
 def test_fcrno2_runs_once_for_all_parallel_workers(tiny_path, fcrno2_checkpoint):
     import functools
+
     from torchrl.envs import ParallelEnv
+
     model = load_fcrno2(fcrno2_checkpoint)
     calls = []
     forward = model.forward
     model.forward = lambda rgb: calls.append(rgb.shape[0]) or forward(rgb)
-    env = TransformedEnv(ParallelEnv(2, functools.partial(CleaningEnv, tiny_path)),
-                         perception_transforms("fcrno2", model))
+    env = TransformedEnv(
+        ParallelEnv(2, functools.partial(CleaningEnv, tiny_path)), perception_transforms("fcrno2", model)
+    )
     try:
         out = env.rollout(3, break_when_any_done=False)
         assert out["next", "depth_stack"].shape == (2, 3, 4, 128, 160)
@@ -118,8 +122,12 @@ def test_dueling_identity():
 def test_each_view_preset(views, flat):
     net = D3QNI2(views)
     assert sum(c.features for c in net.cnns) == flat
-    stacks = [torch.zeros(2, 4, 128, 160, dtype=torch.uint8) if v == "depth" else
-              torch.zeros(2, 4, 77, 160, dtype=torch.uint8) for v in views]
+    stacks = [
+        torch.zeros(2, 4, 128, 160, dtype=torch.uint8)
+        if v == "depth"
+        else torch.zeros(2, 4, 77, 160, dtype=torch.uint8)
+        for v in views
+    ]
     assert net(*stacks).shape == (2, 7)
     first = net.cnns[0].net[0](torch.zeros(1, 4, *((128, 160) if views[0] == "depth" else (77, 160))))
     assert first.shape[-2:] == ((16, 20) if views[0] == "depth" else (10, 20))
@@ -128,12 +136,14 @@ def test_each_view_preset(views, flat):
 
 
 def test_the_bumper_view_is_the_last_4_contact_flags_fed_to_the_head(tiny_path):
-    env = TransformedEnv(CleaningEnv(tiny_path, mode="eval", depth_gt=True, dirt_gt=True),
-                         perception_transforms("ground_truth", views=("depth", "bumper")))
+    env = TransformedEnv(
+        CleaningEnv(tiny_path, mode="eval", depth_gt=True, dirt_gt=True),
+        perception_transforms("ground_truth", views=("depth", "bumper")),
+    )
     td = env.reset()
     assert td["bumper_stack"].shape == (4, 1, 1) and td["bumper_stack"].dtype == torch.uint8
     flags = []
-    for _ in range(25):   # straight into the east wall: contact from the 23rd step on
+    for _ in range(25):  # straight into the east wall: contact from the 23rd step on
         td = env.step(td.set("action", torch.tensor(4)))["next"]
         flags.append(td["bumper_stack"].flatten().tolist())
     assert flags[21] == [0, 0, 0, 0] and flags[22] == [0, 0, 0, 1] and flags[24] == [0, 1, 1, 1]
@@ -145,13 +155,15 @@ def test_the_bumper_view_is_the_last_4_contact_flags_fed_to_the_head(tiny_path):
 
 
 def test_the_motion_view_is_the_last_4_wheel_commands_as_action_flags(tiny_path):
-    env = TransformedEnv(CleaningEnv(tiny_path, mode="eval", depth_gt=True, dirt_gt=True),
-                         perception_transforms("ground_truth", views=("depth", "motion")))
+    env = TransformedEnv(
+        CleaningEnv(tiny_path, mode="eval", depth_gt=True, dirt_gt=True),
+        perception_transforms("ground_truth", views=("depth", "motion")),
+    )
     td = env.reset()
     assert td["motion_stack"].shape == (4, 1, 7) and td["motion_stack"].dtype == torch.uint8
-    assert td["motion_stack"][-1, 0].tolist() == [1, 0, 0, 0, 1, 0, 0]   # the start: v = 0.4, w = 0
+    assert td["motion_stack"][-1, 0].tolist() == [1, 0, 0, 0, 1, 0, 0]  # the start: v = 0.4, w = 0
     frames = []
-    for action in (2, 1, 6):   # LEFT (w = pi/6), SLOW (v = 0.2, w kept), RIGHT (w = -pi/6, v kept)
+    for action in (2, 1, 6):  # LEFT (w = pi/6), SLOW (v = 0.2, w kept), RIGHT (w = -pi/6, v kept)
         td = env.step(td.set("action", torch.tensor(action)))["next"]
         frames.append(td["motion_stack"][-1, 0].tolist())
     assert frames == [[1, 0, 1, 0, 0, 0, 0], [0, 1, 1, 0, 0, 0, 0], [0, 1, 0, 0, 0, 0, 1]]
@@ -199,8 +211,14 @@ def test_double_dqn_target_by_hand(tiny_path):
 
 @pytest.mark.parametrize("store_as", ["frames", "stacks"])
 def test_priorities_are_updated_after_a_step(tiny_path, tmp_path, store_as):
-    cfg = config("perception=ground_truth", "model.views=[depth]", "replay.storage=memory", "replay.capacity=16",
-                 "optim.batch_size=4", f"replay.store={store_as}")
+    cfg = config(
+        "perception=ground_truth",
+        "model.views=[depth]",
+        "replay.storage=memory",
+        "replay.capacity=16",
+        "optim.batch_size=4",
+        f"replay.store={store_as}",
+    )
     env = gt_env(tiny_path)
     env.append_transform(StepCounter())
     actor = make_model(cfg, env)
@@ -219,9 +237,18 @@ def test_priorities_are_updated_after_a_step(tiny_path, tmp_path, store_as):
 
 
 def test_training_smoke_run_and_resume(tiny_path, tmp_path):
-    common = ["perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "logger.backend=csv",
-              "replay.storage=memmap", "replay.capacity=400", "random_episodes=2", "eval.every=3",
-              "checkpoint.every=3", "max_episode_steps=60"]
+    common = [
+        "perception=ground_truth",
+        f"world={tiny_path}",
+        f"out={tmp_path}",
+        "logger.backend=csv",
+        "replay.storage=memmap",
+        "replay.capacity=400",
+        "random_episodes=2",
+        "eval.every=3",
+        "checkpoint.every=3",
+        "max_episode_steps=60",
+    ]
     first = train_d3qn(config(*common, "episodes=3"))
     saved_seconds = torch.load(tmp_path / "checkpoint.pt", weights_only=True)["counters"]["seconds"]
     assert first["episodes"] == 3 and first["frames"] > 0
@@ -236,7 +263,7 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
     assert second["total_seconds"] > first["total_seconds"] > 0
     assert second["history"][3]["minutes"] * 60 > saved_seconds > 0  # the clock goes on from the checkpoint's
     assert summarize(second)["training_minutes_total"] == pytest.approx(second["total_seconds"] / 60)
-    machine = describe_machine(torch.device("cpu"))   # the same machine twice: named once, from episode 0
+    machine = describe_machine(torch.device("cpu"))  # the same machine twice: named once, from episode 0
     assert load_robot(tmp_path / "checkpoint.pt", with_fcrno2=False).training["summary"]["machine"] == machine
 
 
@@ -244,18 +271,29 @@ def test_a_resume_on_another_machine_names_both():
     one = with_machine([], "CPU A", 0)
     assert with_machine(one, "CPU A", 25) == one == [{"machine": "CPU A", "from_episode": 0}]
     assert with_machine(one, "GPU B", 25) == [*one, {"machine": "GPU B", "from_episode": 25}]
-    record = training_record([{"reward": 1.0, "frames": 9, "updates": 1, "minutes": 2.0}], {"seed": 0},
-                             with_machine(one, "GPU B", 25))
+    record = training_record(
+        [{"reward": 1.0, "frames": 9, "updates": 1, "minutes": 2.0}], {"seed": 0}, with_machine(one, "GPU B", 25)
+    )
     assert record["summary"]["machine"] == "CPU A + GPU B"
-    assert training_record([], {}, None)["summary"]["machine"] is None   # a run older than the record
+    assert training_record([], {}, None)["summary"]["machine"] is None  # a run older than the record
 
 
-@pytest.mark.parametrize("override, field", [
-    ("collector.frames_per_batch=0", "collector.frames_per_batch"), ("optim.batch_size=-1", "optim.batch_size"),
-    ("gamma=1.5", "gamma"), ("optim.lr=0", "optim.lr"), ("exploration.eps_init=2", "exploration.eps_init"),
-    ("max_minutes=-3", "max_minutes"), ("replay.beta=1.5", "replay.beta"),
-    ("target.interval=0", "target.interval"), ("reward.k_c=-1", "reward.k_c"), ("model.views=[sonar]", "model.views"),
-    ("layout.kind=shuffled", "layout.kind")])
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ("collector.frames_per_batch=0", "collector.frames_per_batch"),
+        ("optim.batch_size=-1", "optim.batch_size"),
+        ("gamma=1.5", "gamma"),
+        ("optim.lr=0", "optim.lr"),
+        ("exploration.eps_init=2", "exploration.eps_init"),
+        ("max_minutes=-3", "max_minutes"),
+        ("replay.beta=1.5", "replay.beta"),
+        ("target.interval=0", "target.interval"),
+        ("reward.k_c=-1", "reward.k_c"),
+        ("model.views=[sonar]", "model.views"),
+        ("layout.kind=shuffled", "layout.kind"),
+    ],
+)
 def test_out_of_range_training_values_name_file_and_field(tmp_path, override, field):
     overrides = ["perception=ground_truth", f"out={tmp_path}", "logger.backend=none", override]
     if override.startswith("target.interval"):
@@ -265,10 +303,18 @@ def test_out_of_range_training_values_name_file_and_field(tmp_path, override, fi
     assert not (tmp_path / "checkpoint.pt").exists()
 
 
-@pytest.mark.parametrize("override, field", [("episodes=2.5", "episodes"), ("checkpoint.every=abc", "checkpoint.every"),
-                                             ("reward=drive reward.k_a=-1", "reward.k_a"), ("colour=red", "colour")])
+@pytest.mark.parametrize(
+    "override, field",
+    [
+        ("episodes=2.5", "episodes"),
+        ("checkpoint.every=abc", "checkpoint.every"),
+        ("reward=drive reward.k_a=-1", "reward.k_a"),
+        ("colour=red", "colour"),
+    ],
+)
 def test_wrong_types_and_unknown_keys_are_refused_while_composing(override, field):
     from hydra.errors import ConfigCompositionException
+
     with pytest.raises(ConfigCompositionException, match=re.escape(field)):
         config(*override.split())
 
@@ -281,19 +327,46 @@ def test_every_component_is_chosen_by_name():
 
 
 def test_drive_reward_and_uniform_replay_train(tiny_path, tmp_path):
-    result = train_d3qn(config("reward=drive", "replay=uniform", "target=hard", "target.interval=5",
-                               "perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}",
-                               "logger.backend=none", "replay.storage=memory", "episodes=2", "random_episodes=1",
-                               "eval.every=0", "max_episode_steps=20", "optim.batch_size=4"))
+    result = train_d3qn(
+        config(
+            "reward=drive",
+            "replay=uniform",
+            "target=hard",
+            "target.interval=5",
+            "perception=ground_truth",
+            f"world={tiny_path}",
+            f"out={tmp_path}",
+            "logger.backend=none",
+            "replay.storage=memory",
+            "episodes=2",
+            "random_episodes=1",
+            "eval.every=0",
+            "max_episode_steps=20",
+            "optim.batch_size=4",
+        )
+    )
     assert result["episodes"] == 2 and result["history"][-1]["updates"] > 0
     state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
     assert state["config"]["reward"] == {"name": "drive", "collision": -10.0}
 
 
 def test_bump_continue_and_random_starts_train(tiny_path, tmp_path):
-    result = train_d3qn(config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "bump=continue",
-                               "random_starts=0.5", "logger.backend=none", "replay.storage=memory", "episodes=2",
-                               "random_episodes=1", "eval.every=0", "max_episode_steps=40", "optim.batch_size=4"))
+    result = train_d3qn(
+        config(
+            "perception=ground_truth",
+            f"world={tiny_path}",
+            f"out={tmp_path}",
+            "bump=continue",
+            "random_starts=0.5",
+            "logger.backend=none",
+            "replay.storage=memory",
+            "episodes=2",
+            "random_episodes=1",
+            "eval.every=0",
+            "max_episode_steps=40",
+            "optim.batch_size=4",
+        )
+    )
     # episodes go on after a contact, so only the step cap (or all dirt) ends them
     assert all(h["length"] == 40 or h["dirt_visited"] == 2 for h in result["history"])
     state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
@@ -303,9 +376,21 @@ def test_bump_continue_and_random_starts_train(tiny_path, tmp_path):
 def test_the_stuck_rule_ends_training_episodes(tiny_path, tmp_path):
     """The untrained greedy network (no exploration) presses or circles: with `bump=continue` its episodes run
     to the 100-step cap, and `stuck.steps=20` ends each of them early."""
-    common = ("perception=ground_truth", f"world={tiny_path}", "bump=continue", "logger.backend=none",
-              "replay.storage=memory", "episodes=2", "random_episodes=0", "eval.every=0", "max_episode_steps=100",
-              "optim.batch_size=4", "exploration.eps_init=0", "exploration.eps_end=0", "stuck.distance=1.0")
+    common = (
+        "perception=ground_truth",
+        f"world={tiny_path}",
+        "bump=continue",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "episodes=2",
+        "random_episodes=0",
+        "eval.every=0",
+        "max_episode_steps=100",
+        "optim.batch_size=4",
+        "exploration.eps_init=0",
+        "exploration.eps_end=0",
+        "stuck.distance=1.0",
+    )
     free = train_d3qn(config(*common, f"out={tmp_path / 'free'}"))
     assert [h["length"] for h in free["history"]] == [100, 100]
     stuck = train_d3qn(config(*common, f"out={tmp_path / 'stuck'}", "stuck.steps=20"))
@@ -313,10 +398,21 @@ def test_the_stuck_rule_ends_training_episodes(tiny_path, tmp_path):
 
 
 def test_a_robot_with_a_bumper_trains_and_resumes(tiny_path, tmp_path):
-    base = ("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "bump=continue",
-            "model.views=[depth,dirt,bumper]", "logger.backend=none", "random_episodes=1", "eval.every=0",
-            "max_episode_steps=40", "optim.batch_size=4", "checkpoint.every=1", "collector.workers=2",
-            "collector.frames_per_batch=2")
+    base = (
+        "perception=ground_truth",
+        f"world={tiny_path}",
+        f"out={tmp_path}",
+        "bump=continue",
+        "model.views=[depth,dirt,bumper]",
+        "logger.backend=none",
+        "random_episodes=1",
+        "eval.every=0",
+        "max_episode_steps=40",
+        "optim.batch_size=4",
+        "checkpoint.every=1",
+        "collector.workers=2",
+        "collector.frames_per_batch=2",
+    )
     train_d3qn(config(*base, "episodes=2"))
     result = train_d3qn(config(*base, "episodes=3", "resume=true"))
     assert result["episodes"] == 3 and result["history"][-1]["updates"] > 0
@@ -325,8 +421,11 @@ def test_a_robot_with_a_bumper_trains_and_resumes(tiny_path, tmp_path):
 def test_episode_records_are_per_worker(tiny_path):
     """Two workers whose episodes last 3 and 5 steps: each record is its own worker's episode."""
     import functools
+
     from torchrl.envs import ParallelEnv, RewardSum, StepCounter
+
     from cleannav.d3qn.training import episode_records
+
     makers = [functools.partial(CleaningEnv, tiny_path, rgb=False, mode="eval", max_steps=n) for n in (3, 5)]
     env = TransformedEnv(ParallelEnv(2, makers), RewardSum())
     env.append_transform(StepCounter())
@@ -339,24 +438,40 @@ def test_episode_records_are_per_worker(tiny_path):
     assert sorted(r["length"] for r in records) == [3, 3, 3, 5, 5]
     for worker, length in ((0, 3), (1, 5)):
         rewards = batch["next", "reward"][worker, :, 0]
-        sums = [float(rewards[k:k + length].sum()) for k in range(0, 10 - length + 1, length)]
+        sums = [float(rewards[k : k + length].sum()) for k in range(0, 10 - length + 1, length)]
         mine = [r["reward"] for r in records if r["length"] == length]
         assert mine == pytest.approx(sums, abs=1e-5)
         bumps = batch["next", "bumps"][worker, :, 0]
-        assert sorted(r["bumps"] for r in records if r["length"] == length) == \
-            sorted(int(bumps[k + length - 1]) for k in range(0, 10 - length + 1, length))
+        assert sorted(r["bumps"] for r in records if r["length"] == length) == sorted(
+            int(bumps[k + length - 1]) for k in range(0, 10 - length + 1, length)
+        )
 
 
 def test_bad_preset_name_is_clear():
-    out = subprocess.run([sys.executable, "recipes/train_d3qn.py", "experiment=table1_9"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=120)
+    out = subprocess.run(
+        [sys.executable, "recipes/train_d3qn.py", "experiment=table1_9"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=120,
+    )
     assert out.returncode != 0
     assert "table1_9" in out.stderr and "table1_2" in out.stderr
 
 
-RESUME = ["perception=ground_truth", "replay.storage=memmap", "replay.capacity=400", "random_episodes=1",
-          "eval.every=0", "checkpoint.every=2", "checkpoint.replay=true", "max_episode_steps=25",
-          "optim.batch_size=4", "logger.backend=csv", "episodes=4"]
+RESUME = [
+    "perception=ground_truth",
+    "replay.storage=memmap",
+    "replay.capacity=400",
+    "random_episodes=1",
+    "eval.every=0",
+    "checkpoint.every=2",
+    "checkpoint.replay=true",
+    "max_episode_steps=25",
+    "optim.batch_size=4",
+    "logger.backend=csv",
+    "episodes=4",
+]
 DETERMINISTIC = ("episode", "frames", "reward", "length", "dirt_visited", "bumps", "updates", "epsilon", "loss")
 
 
@@ -370,10 +485,18 @@ def test_a_kill_during_a_save_then_resume_repeats_the_uninterrupted_run(write_wo
     a run that was never stopped (same rewards, lengths, losses), logging each episode once. Random start
     yaws and a random layout kept over 3 episodes make the env's own state part of what must resume."""
     import cleannav.d3qn.training as training
+
     tiny_raw["start"]["yaw"] = "random"
     tiny_path = write_world(tiny_raw)
-    common = [*RESUME, f"world={tiny_path}", "layout.kind=random", "layout.warmup=1", "layout.every=3",
-              "layout.n_min=2", "layout.n_max=4"]
+    common = [
+        *RESUME,
+        f"world={tiny_path}",
+        "layout.kind=random",
+        "layout.warmup=1",
+        "layout.every=3",
+        "layout.n_min=2",
+        "layout.n_max=4",
+    ]
     whole = train_d3qn(config(*common, f"out={tmp_path / 'whole'}"))
     assert len(whole["history"]) == 4 and whole["frames"] >= 8
 
@@ -384,6 +507,7 @@ def test_a_kill_during_a_save_then_resume_repeats_the_uninterrupted_run(write_wo
         if len(saves) == 2:
             raise KeyboardInterrupt  # the kill: the new replay folder is written, the checkpoint is not
         return real_save(path, state)
+
     out = tmp_path / "killed"
     monkeypatch.setattr(training, "save_checkpoint", killed_on_the_second_save)
     with pytest.raises(KeyboardInterrupt):
@@ -394,7 +518,9 @@ def test_a_kill_during_a_save_then_resume_repeats_the_uninterrupted_run(write_wo
     assert state["counters"]["episodes"] == 2 and state["replay"] == saves[0]
     resumed = train_d3qn(config(*common, f"out={out}", "resume=true"))
     assert _curve(resumed) == _curve(whole)
-    assert [p.name for p in out.glob("*replay_state*")] == [torch.load(out / "checkpoint.pt", weights_only=True)["replay"]["dir"]]
+    assert [p.name for p in out.glob("*replay_state*")] == [
+        torch.load(out / "checkpoint.pt", weights_only=True)["replay"]["dir"]
+    ]
     rows = (next(out.rglob("scalars/train/reward.csv"))).read_text().splitlines()
     assert [int(r.split(",")[0]) for r in rows] == [h["frames"] for h in whole["history"]]
 
@@ -403,14 +529,20 @@ def test_a_mismatched_replay_or_config_is_refused_on_resume(tiny_path, tmp_path)
     common = [*RESUME, f"world={tiny_path}", f"out={tmp_path}"]
     train_d3qn(config(*common, "episodes=2"))
     path = tmp_path / "checkpoint.pt"
-    with pytest.raises(CheckpointError, match=r"checkpoint\.pt: config\.model\.views is \['depth', 'dirt'\] in the "
-                                              r"checkpoint but \['dirt'\] now"):
+    with pytest.raises(
+        CheckpointError,
+        match=r"checkpoint\.pt: config\.model\.views is \['depth', 'dirt'\] in the "
+        r"checkpoint but \['dirt'\] now",
+    ):
         train_d3qn(config(*common, "resume=true", "model.views=[dirt]"))
     state = torch.load(path, weights_only=True)
     state["replay"]["length"] += 40
     save_checkpoint(path, state)
-    with pytest.raises(CheckpointError, match=rf"holds {state['replay']['length'] - 40} transitions, but .*checkpoint"
-                                              r"\.pt field 'replay\.length' says"):
+    with pytest.raises(
+        CheckpointError,
+        match=rf"holds {state['replay']['length'] - 40} transitions, but .*checkpoint"
+        r"\.pt field 'replay\.length' says",
+    ):
         train_d3qn(config(*common, "resume=true"))
     del state["counters"]["frames"]
     save_checkpoint(path, state)
@@ -434,9 +566,20 @@ def test_a_checkpoint_older_than_a_new_setting_resumes_at_its_old_value(tiny_pat
 
 def test_training_closes_its_envs(tiny_path, tmp_path):
     import pybullet as p
+
     before = sum(p.isConnected(i) for i in range(256))
-    train_d3qn(config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}", "logger.backend=none",
-                      "replay.storage=memory", "episodes=1", "eval.every=0", "max_episode_steps=10"))
+    train_d3qn(
+        config(
+            "perception=ground_truth",
+            f"world={tiny_path}",
+            f"out={tmp_path}",
+            "logger.backend=none",
+            "replay.storage=memory",
+            "episodes=1",
+            "eval.every=0",
+            "max_episode_steps=10",
+        )
+    )
     assert sum(p.isConnected(i) for i in range(256)) == before
 
 
@@ -444,47 +587,100 @@ def test_a_dirt_only_fcrn_is_the_perception_of_configuration_8(tiny_path, tmp_pa
     """#8 (views [dirt]) perceives with a dirt-only FCRN (the single-task network of the FCRNO2 ablation); a
     Q-network that also wants depth is refused before anything is written, naming the setting."""
     model = make_fcrn("cpu", tasks=("dirt",))
-    dirt_only = save_checkpoint(tmp_path / "dirt_fcrn.pt", {"kind": "fcrno2", "model_config": model_config_dict(model),
-                                                             "model": model.state_dict()})
-    common = [f"perception.checkpoint={dirt_only}", f"world={tiny_path}", "logger.backend=none",
-              "replay.storage=memory", "random_episodes=1", "eval.every=2", "checkpoint.every=2", "max_episode_steps=15"]
+    dirt_only = save_checkpoint(
+        tmp_path / "dirt_fcrn.pt",
+        {"kind": "fcrno2", "model_config": model_config_dict(model), "model": model.state_dict()},
+    )
+    common = [
+        f"perception.checkpoint={dirt_only}",
+        f"world={tiny_path}",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "random_episodes=1",
+        "eval.every=2",
+        "checkpoint.every=2",
+        "max_episode_steps=15",
+    ]
     result = train_d3qn(config("experiment=table1_8", *common, "episodes=2", f"out={tmp_path / 'run8'}"))
     assert result["episodes"] == 2
-    with pytest.raises(ValueError, match=r"perception.checkpoint: its FCRN predicts dirt only, but model.views "
-                                         r"asks for depth"):
+    with pytest.raises(
+        ValueError,
+        match=r"perception.checkpoint: its FCRN predicts dirt only, but model.views "
+        r"asks for depth",
+    ):
         train_d3qn(config("experiment=table1_2", *common, "episodes=2", f"out={tmp_path / 'run2'}"))
     assert not (tmp_path / "run2" / "checkpoint.pt").exists()
 
 
 def test_init_from_starts_from_another_robots_weights_and_refuses_other_shapes(tiny_path, tmp_path):
-    common = ["perception=ground_truth", f"world={tiny_path}", "logger.backend=none", "replay.storage=memory",
-              "eval.every=0", "max_episode_steps=20", "optim.batch_size=4"]
+    common = [
+        "perception=ground_truth",
+        f"world={tiny_path}",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "eval.every=0",
+        "max_episode_steps=20",
+        "optim.batch_size=4",
+    ]
     train_d3qn(config(*common, f"out={tmp_path / 'a'}", "episodes=2", "random_episodes=1"))
     first = torch.load(tmp_path / "a" / "checkpoint.pt", weights_only=True)
     # no gradient step in the second run: its weights are the first run's, where a fresh seed would differ
-    train_d3qn(config(*common, f"out={tmp_path / 'b'}", "episodes=1", "random_episodes=0", "seed=5",
-                      "learn_after_episodes=5", f"init_from={tmp_path / 'a' / 'checkpoint.pt'}", "bump=continue"))
+    train_d3qn(
+        config(
+            *common,
+            f"out={tmp_path / 'b'}",
+            "episodes=1",
+            "random_episodes=0",
+            "seed=5",
+            "learn_after_episodes=5",
+            f"init_from={tmp_path / 'a' / 'checkpoint.pt'}",
+            "bump=continue",
+        )
+    )
     second = torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=True)
     assert second["counters"]["updates"] == 0 and second["config"]["init_from"].endswith("checkpoint.pt")
     assert all(torch.equal(first["actor"][k], second["actor"][k]) for k in first["actor"])
     with pytest.raises(CheckpointError, match=r"checkpoint\.pt: field 'config\.model\.views' is \['depth', 'dirt'\]"):
-        train_d3qn(config(*common, f"out={tmp_path / 'c'}", "episodes=1", "model=depth_only",
-                          f"init_from={tmp_path / 'a' / 'checkpoint.pt'}"))
+        train_d3qn(
+            config(
+                *common,
+                f"out={tmp_path / 'c'}",
+                "episodes=1",
+                "model=depth_only",
+                f"init_from={tmp_path / 'a' / 'checkpoint.pt'}",
+            )
+        )
     assert not (tmp_path / "c").exists()
 
 
 def test_init_from_grows_a_robot_into_one_with_a_new_sensor(tiny_path, tmp_path):
     """A [depth, dirt] robot starts a [depth, dirt, motion] run: the same Q-values whatever the motion flags."""
-    common = ["perception=ground_truth", f"world={tiny_path}", "logger.backend=none", "replay.storage=memory",
-              "eval.every=0", "max_episode_steps=20", "optim.batch_size=4"]
+    common = [
+        "perception=ground_truth",
+        f"world={tiny_path}",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "eval.every=0",
+        "max_episode_steps=20",
+        "optim.batch_size=4",
+    ]
     train_d3qn(config(*common, f"out={tmp_path / 'a'}", "episodes=2", "random_episodes=1"))
-    train_d3qn(config(*common, f"out={tmp_path / 'b'}", "episodes=1", "random_episodes=0", "learn_after_episodes=5",
-                      "model.views=[depth,motion,dirt]", f"init_from={tmp_path / 'a' / 'checkpoint.pt'}"))
+    train_d3qn(
+        config(
+            *common,
+            f"out={tmp_path / 'b'}",
+            "episodes=1",
+            "random_episodes=0",
+            "learn_after_episodes=5",
+            "model.views=[depth,motion,dirt]",
+            f"init_from={tmp_path / 'a' / 'checkpoint.pt'}",
+        )
+    )
     old, new = D3QNI2(["depth", "dirt"]), D3QNI2(["depth", "motion", "dirt"])
     prefix = "module.0.module."
     for net, run in ((old, "a"), (new, "b")):
         actor = torch.load(tmp_path / run / "checkpoint.pt", weights_only=True)["actor"]
-        net.load_state_dict({k[len(prefix):]: v for k, v in actor.items()})
+        net.load_state_dict({k[len(prefix) :]: v for k, v in actor.items()})
     depth = torch.randint(0, 256, (3, 4, 128, 160), dtype=torch.uint8)
     dirt = torch.randint(0, 256, (3, 4, 77, 160), dtype=torch.uint8)
     motion = torch.randint(0, 2, (3, 4, 1, 7), dtype=torch.uint8)
@@ -498,9 +694,9 @@ def test_a_network_grows_new_views_at_zero_weight():
         torch.nn.init.normal_(p)
     new = D3QNI2(["bumper", "dirt", "depth"], image_size=(24, 32))
     new.load_grown(old.state_dict(), ["depth", "dirt"])
-    depth, dirt = torch.rand(2, 4, 24, 32), torch.rand(2, 4, 14, 32)   # floats: the views must not divide them in place
+    depth, dirt = torch.rand(2, 4, 24, 32), torch.rand(2, 4, 14, 32)  # floats: the views must not divide them in place
     assert torch.allclose(old(depth, dirt), new(torch.ones(2, 4, 1, 1), dirt, depth), rtol=1e-4)
-    same = D3QNI2(["dirt", "depth"], image_size=(24, 32))   # the same views in another order: columns follow them
+    same = D3QNI2(["dirt", "depth"], image_size=(24, 32))  # the same views in another order: columns follow them
     same.load_grown(old.state_dict(), ["depth", "dirt"])
     assert torch.allclose(old(depth, dirt), same(dirt, depth), rtol=1e-4)
     with pytest.raises(ValueError, match=r"model.views: a network of views \['depth', 'bumper'\] cannot grow"):
@@ -510,12 +706,13 @@ def test_a_network_grows_new_views_at_zero_weight():
 def test_init_from_needs_only_the_q_network(trained_run, tiny_path, tmp_path):
     """A training checkpoint whose FCRNO2 file has gone still starts a run: init_from reads the Q-network alone."""
     from cleannav.d3qn.training import init_weights
+
     state = torch.load(trained_run / "d3qn" / "checkpoint.pt", weights_only=True)
     state["config"]["perception"]["checkpoint"] = str(tmp_path / "gone.pt")
     moved = save_checkpoint(tmp_path / "moved.pt", state)
     cfg = config("perception=ground_truth", f"world={tiny_path}", f"init_from={moved}")
     OmegaConf.set_struct(cfg, False)
-    cfg.device_resolved = "cpu"   # as train_d3qn sets it
+    cfg.device_resolved = "cpu"  # as train_d3qn sets it
     env = make_env(cfg, None)
     actor = make_model(cfg, env)
     init_weights(cfg, actor)
@@ -527,10 +724,22 @@ def test_init_from_needs_only_the_q_network(trained_run, tiny_path, tmp_path):
 def test_episodes_that_end_in_one_batch_each_record_its_updates_loss(write_world, tiny_raw, tmp_path):
     """With 16 frames a batch and 5-step episodes, three episodes end in each batch: each records the mean
     loss of the updates since the last episode ended (its batch's), not NaN; NaN only before the first update."""
-    result = train_d3qn(config("perception=ground_truth", f"world={write_world(tiny_raw)}", "replay.capacity=400",
-                               "random_episodes=0", "eval.every=0", "checkpoint.every=100", "max_episode_steps=5",
-                               "collector.frames_per_batch=16", "optim.batch_size=4", "logger.backend=csv",
-                               "episodes=7", f"out={tmp_path}"))
+    result = train_d3qn(
+        config(
+            "perception=ground_truth",
+            f"world={write_world(tiny_raw)}",
+            "replay.capacity=400",
+            "random_episodes=0",
+            "eval.every=0",
+            "checkpoint.every=100",
+            "max_episode_steps=5",
+            "collector.frames_per_batch=16",
+            "optim.batch_size=4",
+            "logger.backend=csv",
+            "episodes=7",
+            f"out={tmp_path}",
+        )
+    )
     history = result["history"]
     assert len(history) == 7 and len({h["frames"] for h in history}) < 7  # some share a batch
     assert all(torch.isfinite(torch.tensor(h["loss"])) for h in history if h["updates"] > 0)

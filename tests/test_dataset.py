@@ -12,8 +12,21 @@ from cleannav.fcrno2 import dataset as ds
 from cleannav.fcrno2.dataset import CollectConfig, DatasetError, collect, load_split
 from cleannav.files import DiskFullError
 
-TINY = dict(frames=12, width=32, height=24, label_width=32, label_height=24, trajectory_steps=6, every=2, val_fraction=0.25, test_fraction=0.25,
-            random_layouts=0.5, procedural_rooms=0.0, unseen_rooms=1, seed=0)
+TINY = dict(
+    frames=12,
+    width=32,
+    height=24,
+    label_width=32,
+    label_height=24,
+    trajectory_steps=6,
+    every=2,
+    val_fraction=0.25,
+    test_fraction=0.25,
+    random_layouts=0.5,
+    procedural_rooms=0.0,
+    unseen_rooms=1,
+    seed=0,
+)
 
 
 @pytest.fixture
@@ -98,8 +111,11 @@ def test_bad_dataset_folders_are_clear(cfg, tmp_path):
 
 
 def test_bad_collection_settings(cfg, tmp_path):
-    with pytest.raises(ValueError, match=r"collect_dataset\.yaml \(with its overrides\): val_fraction must be a number "
-                                         r"in \[0, 0\.45\], got 1\.5"):
+    with pytest.raises(
+        ValueError,
+        match=r"collect_dataset\.yaml \(with its overrides\): val_fraction must be a number "
+        r"in \[0, 0\.45\], got 1\.5",
+    ):
         collect(CollectConfig(**{**cfg.__dict__, "val_fraction": 1.5}), tmp_path / "data")
     with pytest.raises(ValueError, match="frames must be an integer >= 3, got 1"):
         collect(CollectConfig(**{**cfg.__dict__, "frames": 1}), tmp_path / "data")
@@ -115,6 +131,7 @@ def fresh_equal(cfg, tmp_path, root) -> bool:
 
 def test_a_bad_world_is_refused_before_anything_is_written(cfg, tmp_path):
     from envs import WorldError
+
     with pytest.raises(WorldError, match="nowhere"):
         collect(CollectConfig(**{**cfg.__dict__, "test_world": str(tmp_path / "nowhere.yaml")}), tmp_path / "data")
     assert list(tmp_path.glob("data*")) == []
@@ -133,6 +150,7 @@ def test_a_kill_while_a_split_is_created(cfg, tmp_path, monkeypatch):
         if len(calls) == 6:  # the second split's memmaps, half made
             raise KeyboardInterrupt
         return real(fd, offset, length)
+
     monkeypatch.setattr(os, "posix_fallocate", dying)
     with pytest.raises(KeyboardInterrupt):
         collect(cfg, tmp_path / "data", progress=False)
@@ -160,8 +178,11 @@ def test_frames_recorded_for_a_split_that_is_gone_say_what_to_delete(cfg, tmp_pa
     progress["frames"]["train"] = 2
     (partial / "progress.json").write_text(json.dumps(progress))
     import shutil
+
     shutil.rmtree(partial / "train")
-    with pytest.raises(DatasetError, match=rf"train/meta.json: missing, but .*records 2 frames of it; delete {partial}"):
+    with pytest.raises(
+        DatasetError, match=rf"train/meta.json: missing, but .*records 2 frames of it; delete {partial}"
+    ):
         collect(cfg, tmp_path / "data", progress=False)
 
 
@@ -177,8 +198,9 @@ def test_a_kill_while_the_finished_dataset_is_renamed(cfg, tmp_path, monkeypatch
 
 def test_a_full_disk_is_refused_before_collection_with_the_size_needed(cfg, small_disk, tmp_path, monkeypatch):
     folder = small_disk or tmp_path
-    big = CollectConfig(**{**cfg.__dict__, "frames": 400, "width": 64, "height": 48,
-                                          "label_width": 64, "label_height": 48})  # 7.4 MB
+    big = CollectConfig(
+        **{**cfg.__dict__, "frames": 400, "width": 64, "height": 48, "label_width": 64, "label_height": 48}
+    )  # 7.4 MB
     if small_disk is None:
         monkeypatch.setattr(ds, "free_bytes", lambda path: 256 * 1024)
     with pytest.raises(DiskFullError, match=r"data: the disk is full \([\d.,]+ MiB free; it needs 7\.0 MiB\)"):
@@ -191,8 +213,9 @@ def test_space_is_reserved_not_sparse(cfg, small_disk, tmp_path, monkeypatch):
     with the same clear error instead of a SIGBUS later."""
     if small_disk is None:
         pytest.skip("needs a small tmpfs to fill (root)")
-    big = CollectConfig(**{**cfg.__dict__, "frames": 400, "width": 64, "height": 48,
-                                          "label_width": 64, "label_height": 48})
+    big = CollectConfig(
+        **{**cfg.__dict__, "frames": 400, "width": 64, "height": 48, "label_width": 64, "label_height": 48}
+    )
     monkeypatch.setattr(ds, "free_bytes", lambda path: 1 << 40)
     with pytest.raises(DiskFullError, match=r"train: the disk is full .* it needs"):
         collect(big, small_disk / "data", progress=False)
@@ -203,8 +226,10 @@ def test_frames_from_procedural_training_rooms_and_unseen_test_rooms(cfg, tmp_pa
     """procedural_rooms=1: every train and val trajectory in a new procedural training room; test_world=unseen:
     the test trajectories in the unseen suite's rooms, in turn (their seeds recorded in meta.json)."""
     from envs.layouts import TRAINING_ROOM_SEEDS
-    rooms = CollectConfig(**{**cfg.__dict__, "frames": 24, "procedural_rooms": 1.0, "test_world": "unseen",
-                             "unseen_rooms": 2})
+
+    rooms = CollectConfig(
+        **{**cfg.__dict__, "frames": 24, "procedural_rooms": 1.0, "test_world": "unseen", "unseen_rooms": 2}
+    )
     data = collect(rooms, tmp_path / "rooms", progress=False)
     meta = json.loads((data / "meta.json").read_text())
     assert all(seed is not None and seed < TRAINING_ROOM_SEEDS for s in ("train", "val") for seed in meta["rooms"][s])

@@ -11,21 +11,44 @@ from pathlib import Path
 import pytest
 import torch
 
-from cleannav.d3qn.factories import make_collector, make_env, make_exploration, make_model, make_replay, store, \
-    update_weights
+from cleannav.d3qn.factories import (
+    make_collector,
+    make_env,
+    make_exploration,
+    make_model,
+    make_replay,
+    store,
+    update_weights,
+)
 from cleannav.d3qn.training import train_d3qn
 from tests.test_throughput import config
 
 ROOT = Path(__file__).resolve().parents[1]
-TINY_RUN = ["perception=ground_truth", "image.width=32", "image.height=24", "logger.backend=csv",
-            "replay.storage=memory", "replay.capacity=400", "random_episodes=1", "eval.every=0",
-            "max_episode_steps=20", "optim.batch_size=4", "threads=1"]
-RAY = ["collector.backend=ray", "collector.workers=2", "collector.frames_per_batch=4", "ray.num_cpus=2",
-       "ray.memory_gb=0.5"]
+TINY_RUN = [
+    "perception=ground_truth",
+    "image.width=32",
+    "image.height=24",
+    "logger.backend=csv",
+    "replay.storage=memory",
+    "replay.capacity=400",
+    "random_episodes=1",
+    "eval.every=0",
+    "max_episode_steps=20",
+    "optim.batch_size=4",
+    "threads=1",
+]
+RAY = [
+    "collector.backend=ray",
+    "collector.workers=2",
+    "collector.frames_per_batch=4",
+    "ray.num_cpus=2",
+    "ray.memory_gb=0.5",
+]
 
 
 def remote_weights(collector) -> dict[str, torch.Tensor]:
     import ray
+
     state = ray.get(collector.remote_collectors[0].state_dict.remote())["policy_state_dict"]
     return {k: v.clone() for k, v in state.items()}
 
@@ -85,14 +108,33 @@ def test_without_ray_the_error_names_the_extra(tiny_path, tmp_path, monkeypatch)
 
 def test_a_two_by_two_sweep_gets_a_folder_per_job_and_aggregates(tiny_path, tmp_path):
     sweep = tmp_path / "sweep"
-    done = subprocess.run([sys.executable, "recipes/train_d3qn.py", "-m", *TINY_RUN, f"world={tiny_path}",
-                           "episodes=2", "seed=0,1", "reward.k_a=-1,-2", f"hydra.sweep.dir={sweep}"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "recipes/train_d3qn.py",
+            "-m",
+            *TINY_RUN,
+            f"world={tiny_path}",
+            "episodes=2",
+            "seed=0,1",
+            "reward.k_a=-1,-2",
+            f"hydra.sweep.dir={sweep}",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     jobs = sorted(p.parent.name for p in sweep.glob("*/checkpoint.pt"))
     assert len(jobs) == 4 and all("reward.k_a=" in j and "__seed=" in j for j in jobs)  # named by overrides
-    done = subprocess.run([sys.executable, "recipes/aggregate.py", f"sweep={sweep}", f"world={tiny_path}", "runs=2",
-                           "max_steps=30"], cwd=ROOT, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [sys.executable, "recipes/aggregate.py", f"sweep={sweep}", f"world={tiny_path}", "runs=2", "max_steps=30"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     summary = json.loads((sweep / "aggregate" / "aggregate.json").read_text())
     stats = summary["configurations"]
@@ -107,6 +149,7 @@ def test_a_two_by_two_sweep_gets_a_folder_per_job_and_aggregates(tiny_path, tmp_
 
 def test_aggregating_a_folder_with_no_runs_is_clear(tmp_path):
     from cleannav.evaluation.aggregate import sweep_jobs
+
     with pytest.raises(ValueError, match=r"sweep: .*empty holds no training run"):
         sweep_jobs(tmp_path / "empty" if (tmp_path / "empty").mkdir() is None else None)
     with pytest.raises(ValueError, match=r"sweep: .*missing is not a folder"):
@@ -118,10 +161,16 @@ def test_a_cluster_launcher_is_a_config_choice():
     still in its own folder under the sweep's."""
     pytest.importorskip("hydra_plugins.hydra_submitit_launcher", reason="the distributed extra")
     from hydra import compose, initialize_config_dir
+
     from tests.test_d3qn import CONFIG_DIR
+
     with initialize_config_dir(config_dir=CONFIG_DIR, version_base=None):
-        cfg = compose("train_d3qn", overrides=["hydra/launcher=submitit_slurm", "hydra.launcher.partition=gpu"],
-                      return_hydra_config=True)
+        cfg = compose(
+            "train_d3qn",
+            overrides=["hydra/launcher=submitit_slurm", "hydra.launcher.partition=gpu"],
+            return_hydra_config=True,
+        )
     assert cfg.hydra.launcher._target_.endswith("SlurmLauncher") and cfg.hydra.launcher.partition == "gpu"
     import cleannav.sweeps  # noqa: F401  (registers the folder_name resolver, as the recipes do)
+
     assert cfg.hydra.sweep.subdir == "defaults"  # the job's overrides name its folder; hydra's own do not

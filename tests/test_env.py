@@ -96,7 +96,7 @@ def test_a_bump_is_the_start_of_a_contact(tiny_path, monkeypatch):
     assert [s["bumps"].item() for s in steps] == [0, 0, 0, 1, 1, 1, 1, 1, 1, 1, 1, 1, 2, 2, 2]
     assert steps[-1]["contact_steps"].item() == 7
     assert [s["reward"].item() == -10 for s in steps] == contacts
-    assert [s["contact"].item() for s in steps] == contacts   # the bumper: each contact step, as it happens
+    assert [s["contact"].item() for s in steps] == contacts  # the bumper: each contact step, as it happens
 
 
 def test_bump_events_of_a_real_route_along_a_wall(tiny_path):
@@ -119,7 +119,7 @@ def test_the_contact_model_of_an_oblique_press_into_a_wall(write_world, tiny_raw
     first = contact_at[0]
     assert contact_at == list(range(first, 40)) and steps[-1]["bumps"].item() == 1
     xs = np.array([s["pose"][0].item() for s in steps[first:]])
-    ys = np.array([s["pose"][1].item() for s in steps[first - 1:]])
+    ys = np.array([s["pose"][1].item() for s in steps[first - 1 :]])
     if contact == "stop":
         np.testing.assert_allclose(ys, ys[0], atol=1e-6)
         np.testing.assert_allclose(xs, xs[0], atol=1e-6)
@@ -144,6 +144,7 @@ def test_a_training_episode_that_circles_ends_stuck_with_minus_ten(write_world, 
     """Slow and hard left: a 0.76 m circle; the stuck rule (50 steps within 1 m, no dirt) ends the episode on
     its 50th step with the collision's -10, terminated; without the rule, or in eval mode, it goes on."""
     from envs.stuck import StuckRule
+
     tiny_raw["obstacles"] = []
     world = write_world(tiny_raw)
     circle = [SLOW, LEFT] + [LEFT] * 200
@@ -157,13 +158,16 @@ def test_a_training_episode_that_circles_ends_stuck_with_minus_ten(write_world, 
 def test_random_starts_are_free_and_reachable(tiny_path):
     from envs.geometry import FreeSpace
     from envs.world import ROBOT_RADIUS
+
     env = make(tiny_path, rgb=False, random_starts=1.0, seed=3)
     space = FreeSpace(env.base_world, ROBOT_RADIUS)
     poses = [env.reset()["pose"].double().numpy() for _ in range(20)]
     assert len({(round(p[0], 3), round(p[1], 3)) for p in poses}) > 10
     assert all(space.can_reach(p[0], p[1]) and not env.scene.collides(p[0], p[1]) for p in poses)
-    assert all(make(tiny_path, rgb=False, random_starts=1.0, mode="eval").reset()["pose"][:2].tolist() == [0, 0]
-               for _ in range(2))  # evaluation runs start at the world's start
+    assert all(
+        make(tiny_path, rgb=False, random_starts=1.0, mode="eval").reset()["pose"][:2].tolist() == [0, 0]
+        for _ in range(2)
+    )  # evaluation runs start at the world's start
 
 
 def test_a_robot_pressed_to_a_wall_can_turn_free(tiny_path):
@@ -266,6 +270,7 @@ def test_close_disconnects(tiny_path):
 
 def test_a_dropped_env_frees_its_client(tiny_path):
     import gc
+
     clients = []
     for _ in range(5):
         env = make(tiny_path)
@@ -286,6 +291,7 @@ def test_bad_arguments_are_clear(tiny_path):
 def test_pybullet_and_floor_plan_agree_on_collisions(tiny_path):
     from envs.geometry import clearance
     from envs.world import ROBOT_RADIUS
+
     world = load_world(tiny_path)
     env = make(world, rgb=False)
     rng = np.random.default_rng(0)

@@ -16,9 +16,9 @@ import torch
 
 from cleannav.checkpoints import CheckpointError
 from cleannav.device import describe_cpu
-from cleannav.evaluation.protocol import averages, evaluate, run_episode
-from cleannav.evaluation.oracle import Planner, plan_tour, tour_length
 from cleannav.evaluation.policies import BlindPolicy, make_policy
+from cleannav.evaluation.protocol import averages, evaluate, run_episode
+from cleannav.navigation.planner import Planner, plan_tour, tour_length
 from envs import CleaningEnv, load_world, parse_world
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -50,6 +50,7 @@ def test_scripted_run_that_does_not_finish(tiny_path):
 
 def test_the_stuck_rule_ends_a_frozen_run(tiny_path):
     from cleannav.evaluation.protocol import StuckRule
+
     env = CleaningEnv(tiny_path, mode="eval", rgb=False)
     row = run_episode(env, Straight(), 5000, StuckRule(steps=50, distance=0.3))
     # it stops moving at step 22 (x = 1.76); 50 steps later it has stayed within 0.3 m and visited nothing
@@ -66,9 +67,10 @@ class Circler(BlindPolicy):
 
 def test_the_stuck_rule_ends_a_robot_circling_on_the_spot(tiny_path):
     from cleannav.evaluation.protocol import StuckRule
+
     env = CleaningEnv(tiny_path, mode="eval", rgb=False)
     row = run_episode(env, Circler(), 1000, StuckRule(steps=100, distance=1.0))
-    assert row["outcome"] == "stuck" and row["steps"] == 100 and row["bumps"] == 0   # never 1 m from its start
+    assert row["outcome"] == "stuck" and row["steps"] == 100 and row["bumps"] == 0  # never 1 m from its start
     # the 0.76 m circle does not fit within 0.3 m of one point: the run goes to the cap
     assert run_episode(env, Circler(), 1000, StuckRule(steps=100, distance=0.3))["outcome"] == "did not finish"
 
@@ -84,6 +86,7 @@ def test_the_stuck_rule_ends_a_wider_circle_within_its_distance_of_one_point(wri
     """A trained robot seen circling 1.1 m across: within 1 m of the circle's middle, though never of one of its
     own earlier positions for long."""
     from cleannav.evaluation.protocol import StuckRule
+
     tiny_raw["obstacles"] = []
     env = CleaningEnv(write_world(tiny_raw), mode="eval", rgb=False)
     row = run_episode(env, WideCircler(), 1000, StuckRule(steps=100, distance=1.0))
@@ -99,7 +102,7 @@ def test_results_schema_and_files(tiny_path, tmp_path):
         assert len(result["runs"]) == 2 and all(RUN_KEYS <= set(run) for run in result["runs"])
         assert {"steps", "bumps", "finished", "sim_seconds"} <= set(result["averages"])
         assert all(Path(run["route_map"]).exists() for run in result["runs"])
-        assert result["machine"] == describe_cpu()   # the machine of the wall times
+        assert result["machine"] == describe_cpu()  # the machine of the wall times
     assert "| oracle |" in (tmp_path / "table.md").read_text()
     assert (tmp_path / "coverage.png").stat().st_size > 0
     assert results["oracle"]["averages"]["finished"] == 2
@@ -111,13 +114,20 @@ def test_the_contact_model_reaches_every_run(tiny_path, tmp_path):
     stop = evaluate(world, ["bump_turn"], 2, tmp_path / "stop", max_steps=3000)["bump_turn"]
     slide = evaluate(world, ["bump_turn"], 2, tmp_path / "slide", max_steps=3000, contact="slide")["bump_turn"]
     assert (stop["contact"], slide["contact"]) == ("stop", "slide")
-    assert [(r["steps"], r["contact_steps"]) for r in stop["runs"]] != [(r["steps"], r["contact_steps"])
-                                                                         for r in slide["runs"]]
+    assert [(r["steps"], r["contact_steps"]) for r in stop["runs"]] != [
+        (r["steps"], r["contact_steps"]) for r in slide["runs"]
+    ]
 
 
 def test_oracle_tour_against_a_hand_computed_shortest_tour():
-    world = parse_world({"size": 6.0, "start": {"x": 0.0, "y": 0.0, "yaw": 0.0}, "obstacles": [],
-                         "dirt": [[0.75, 0.25], [-1.25, 0.25], [1.75, 0.25]]})
+    world = parse_world(
+        {
+            "size": 6.0,
+            "start": {"x": 0.0, "y": 0.0, "yaw": 0.0},
+            "obstacles": [],
+            "dirt": [[0.75, 0.25], [-1.25, 0.25], [1.75, 0.25]],
+        }
+    )
     points = np.concatenate([[[0.0, 0.0]], world.dirt_centers])
     matrix = Planner(world).distance_matrix(points)
     order = plan_tour(matrix)
@@ -133,9 +143,22 @@ def test_oracle_tour_against_a_hand_computed_shortest_tour():
 
 
 def test_evaluate_recipe_takes_a_world_by_path(tiny_path, tmp_path):
-    out = subprocess.run([sys.executable, "recipes/evaluate.py", f"world={tiny_path}", "policies=[random,oracle]",
-                          "runs=1", "max_steps=2000", f"out={tmp_path}", "logger.backend=csv"], cwd=ROOT,
-                         capture_output=True, text=True, timeout=300)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "recipes/evaluate.py",
+            f"world={tiny_path}",
+            "policies=[random,oracle]",
+            "runs=1",
+            "max_steps=2000",
+            f"out={tmp_path}",
+            "logger.backend=csv",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     assert "| random |" in out.stdout and (tmp_path / "routes" / "oracle_run1.png").exists()
     assert list((tmp_path / "csv").rglob("*.csv")) and list((tmp_path / "logged" / "images").glob("*coverage*"))
@@ -150,29 +173,50 @@ def test_unknown_policy_and_missing_checkpoint_are_clear(tmp_path):
 
 def test_a_trained_checkpoint_acts_through_its_perception_stack(tiny_path, tmp_path):
     from hydra import compose, initialize_config_dir
+
     from cleannav.d3qn.training import train_d3qn
+
     with initialize_config_dir(config_dir=str(ROOT / "recipes" / "config"), version_base=None):
-        cfg = compose("train_d3qn", overrides=["perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}",
-                                               "logger.backend=none", "replay.storage=memory", "episodes=2",
-                                               "random_episodes=1", "eval.every=0", "checkpoint.every=1",
-                                               "model.views=[dirt]", "max_episode_steps=30"])
+        cfg = compose(
+            "train_d3qn",
+            overrides=[
+                "perception=ground_truth",
+                f"world={tiny_path}",
+                f"out={tmp_path}",
+                "logger.backend=none",
+                "replay.storage=memory",
+                "episodes=2",
+                "random_episodes=1",
+                "eval.every=0",
+                "checkpoint.every=1",
+                "model.views=[dirt]",
+                "max_episode_steps=30",
+            ],
+        )
     train_d3qn(cfg)
     torch.manual_seed(0)
     results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], 1, tmp_path / "eval", max_steps=25)
     run = results[tmp_path.name]["runs"][0]
     assert run["steps"] <= 25 and run["dirt_total"] == 2
     import shutil
+
     (tmp_path / "a").mkdir()
     for name in ("x.pt", "y.pt"):  # two checkpoints in one folder: one row each
         shutil.copy(tmp_path / "checkpoint.pt", tmp_path / "a" / name)
-    both = evaluate(load_world(tiny_path), [str(tmp_path / "a" / "x.pt"), str(tmp_path / "a" / "y.pt")], 1,
-                    tmp_path / "eval2", max_steps=5)
+    both = evaluate(
+        load_world(tiny_path),
+        [str(tmp_path / "a" / "x.pt"), str(tmp_path / "a" / "y.pt")],
+        1,
+        tmp_path / "eval2",
+        max_steps=5,
+    )
     assert list(both) == ["x", "y"]
 
 
 def test_oracle_planner_in_a_crowded_or_impossible_room():
     from envs import World
     from envs.world import Start
+
     snug = World("snug", 0.5, 0.5, Start(0.0, 0.0, 0.0), (), ())  # no cell keeps the margin, some fit the robot
     planner = Planner(snug)
     assert planner.space.free.any()
@@ -183,18 +227,33 @@ def test_oracle_planner_in_a_crowded_or_impossible_room():
 
 def test_row_names_are_unique():
     from cleannav.evaluation.protocol import row_names
-    assert row_names(["a/x.pt", "a/y.pt", "runs/t2/checkpoint.pt", "other/t2/checkpoint.pt", "random", "random"]) == \
-        ["x", "y", "t2", "t2-2", "random", "random-2"]
+
+    assert row_names(["a/x.pt", "a/y.pt", "runs/t2/checkpoint.pt", "other/t2/checkpoint.pt", "random", "random"]) == [
+        "x",
+        "y",
+        "t2",
+        "t2-2",
+        "random",
+        "random-2",
+    ]
 
 
 def test_bad_runs_and_unbracketed_policies_in_the_recipe(tiny_path, tmp_path):
     def run(*args):
-        return subprocess.run([sys.executable, "recipes/evaluate.py", f"world={tiny_path}", f"out={tmp_path}",
-                               "max_steps=50", *args], cwd=ROOT, capture_output=True, text=True, timeout=300)
+        return subprocess.run(
+            [sys.executable, "recipes/evaluate.py", f"world={tiny_path}", f"out={tmp_path}", "max_steps=50", *args],
+            cwd=ROOT,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
+
     for runs in ("0", "-1"):
         bad = run(f"runs={runs}")
-        assert bad.returncode != 0 and f"evaluate.yaml (with its overrides): runs must be an integer >= 1, got {runs}" \
-            in bad.stderr
+        assert (
+            bad.returncode != 0
+            and f"evaluate.yaml (with its overrides): runs must be an integer >= 1, got {runs}" in bad.stderr
+        )
         assert not (tmp_path / "results.json").exists()
     one = run("policies=random", "runs=1")
     assert one.returncode == 0, one.stderr[-2000:]
@@ -213,6 +272,7 @@ def test_out_is_checked_before_any_run_and_stale_route_maps_go(tiny_path, tmp_pa
 
 def test_a_checkpoint_with_wrong_content_names_the_field(tmp_path):
     from cleannav.checkpoints import save_checkpoint
+
     path = save_checkpoint(tmp_path / "x.pt", {"kind": "d3qni2", "actor": {}, "config": {"image": {"width": 160}}})
     with pytest.raises(CheckpointError, match=r"x\.pt: field 'config\.perception\.name' is missing"):
         make_policy(str(path))
@@ -223,12 +283,25 @@ def test_the_turn_reflex_frees_a_network_that_presses_on(tiny_path, tmp_path):
     press hands the wheels to bump_turn's turn, after which the network drives again; with `reflex="explore"` its
     action goes through `MapGuard` too (the hook in `CheckpointPolicy`)."""
     from hydra import compose, initialize_config_dir
+
     from cleannav.d3qn.training import train_d3qn
     from cleannav.evaluation.protocol import Variants
+
     with initialize_config_dir(config_dir=str(ROOT / "recipes" / "config"), version_base=None):
-        cfg = compose("train_d3qn", overrides=["perception=ground_truth", f"world={tiny_path}", f"out={tmp_path}",
-                                               "logger.backend=none", "replay.storage=memory", "episodes=1",
-                                               "random_episodes=1", "eval.every=0", "max_episode_steps=10"])
+        cfg = compose(
+            "train_d3qn",
+            overrides=[
+                "perception=ground_truth",
+                f"world={tiny_path}",
+                f"out={tmp_path}",
+                "logger.backend=none",
+                "replay.storage=memory",
+                "episodes=1",
+                "random_episodes=1",
+                "eval.every=0",
+                "max_episode_steps=10",
+            ],
+        )
     train_d3qn(cfg)
     policy = make_policy(str(tmp_path / "checkpoint.pt"))
     env = policy.make_env(load_world(tiny_path), 60)
@@ -245,8 +318,14 @@ def test_the_turn_reflex_frees_a_network_that_presses_on(tiny_path, tmp_path):
     assert (rows["explore"]["bumps"], rows["explore"]["contact_steps"]) == (0, 0)
     with pytest.raises(ValueError, match="reflexes: unknown reflex 'wiggle'"):
         Variants(reflexes=("wiggle",))
-    results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], 1, tmp_path / "eval", max_steps=5,
-                       variants=Variants(reflexes=("none", "turn")))
+    results = evaluate(
+        load_world(tiny_path),
+        [str(tmp_path / "checkpoint.pt")],
+        1,
+        tmp_path / "eval",
+        max_steps=5,
+        variants=Variants(reflexes=("none", "turn")),
+    )
     assert list(results) == [tmp_path.name, f"{tmp_path.name} reflex=turn"]
     assert [r["reflex"] for r in results.values()] == ["none", "turn"]
 
@@ -255,26 +334,33 @@ def test_a_trained_robot_runs_with_ground_truth_in_place_of_its_fcrno2(trained_r
     """`perceptions=[own, ground_truth]`: a row each; the second hands the simulator's depth and dirt to the same
     Q-network, its stacks those a ground-truth robot's chain makes; a camera of another size is a clear error."""
     from torchrl.envs import TransformedEnv
+
     from cleannav.evaluation.protocol import Variants
     from cleannav.perception import FCRNO2Perception, perception_transforms
+
     world, spec = load_world(trained_run / "tiny.yaml"), str(trained_run / "d3qn" / "checkpoint.pt")
     with pytest.raises(ValueError, match="perceptions: unknown perception 'lidar'"):
         Variants(perceptions=("lidar",))
-    results = evaluate(world, [spec], 1, tmp_path / "eval", max_steps=5,
-                       variants=Variants(perceptions=("own", "ground_truth")))
+    results = evaluate(
+        world, [spec], 1, tmp_path / "eval", max_steps=5, variants=Variants(perceptions=("own", "ground_truth"))
+    )
     assert list(results) == ["d3qn", "d3qn perception=ground_truth"]
     assert [r["perception"] for r in results.values()] == ["own", "ground_truth"]
     policy = make_policy(spec)
     env = policy.make_env(world, 5, perception="ground_truth")
     assert not any(isinstance(t, FCRNO2Perception) for t in env.transform)
-    truth = TransformedEnv(CleaningEnv(world, mode="eval", depth_gt=True, dirt_gt=True),
-                           perception_transforms("ground_truth"))
+    truth = TransformedEnv(
+        CleaningEnv(world, mode="eval", depth_gt=True, dirt_gt=True), perception_transforms("ground_truth")
+    )
     seen, expected = env.reset(), truth.reset()
     for key in ("depth_stack", "dirt_stack"):
         assert torch.equal(seen[key], expected[key]), key
     policy.cfg.image.width, policy.cfg.image.height = 96, 64
-    with pytest.raises(ValueError, match=r"perceptions: ground_truth hands on 96 x 64 images \(the camera's\), but "
-                                         r".*checkpoint\.pt's Q-network reads 160 x 128 \(fcrno2's\)"):
+    with pytest.raises(
+        ValueError,
+        match=r"perceptions: ground_truth hands on 96 x 64 images \(the camera's\), but "
+        r".*checkpoint\.pt's Q-network reads 160 x 128 \(fcrno2's\)",
+    ):
         policy.make_env(world, 5, perception="ground_truth")
 
 
@@ -294,6 +380,7 @@ with run_pool(2) as pool:
 def test_pool_workers_busy_with_a_run_exit_when_their_parent_is_killed(tmp_path):
     """A parent killed by SIGKILL (no clean-up) leaves its busy workers; they notice within seconds and exit."""
     import signal
+
     parent = subprocess.Popen([sys.executable, "-c", POOL_SCRIPT], cwd=ROOT, stdout=subprocess.PIPE, text=True)
     try:
         workers = [int(pid) for pid in parent.stdout.readline().split()]
@@ -318,6 +405,7 @@ def test_pool_workers_busy_with_a_run_exit_when_their_parent_is_killed(tmp_path)
 def test_runs_on_a_pool_are_the_runs_of_one_process(tiny_path, tmp_path, trained_run):
     """Two spawned workers run the same runs as this process does, step for step, recording included."""
     from cleannav.evaluation.protocol import Variants, run_pool
+
     checkpoint = str(trained_run / "d3qn" / "checkpoint.pt")
     world = load_world(trained_run / "tiny.yaml")
 
@@ -331,15 +419,23 @@ def test_runs_on_a_pool_are_the_runs_of_one_process(tiny_path, tmp_path, trained
     for workers in (1, 2):
         recorder = Recorder()
         with run_pool(workers) as pool:
-            results[workers] = evaluate(world, [checkpoint, "random", "bump_turn"], 2, tmp_path / str(workers),
-                                        max_steps=40, variants=Variants(reflexes=("none", "walk")),
-                                        recorder=recorder, pool=pool)
+            results[workers] = evaluate(
+                world,
+                [checkpoint, "random", "bump_turn"],
+                2,
+                tmp_path / str(workers),
+                max_steps=40,
+                variants=Variants(reflexes=("none", "walk")),
+                recorder=recorder,
+                pool=pool,
+            )
         assert list(recorder.rollouts) == ["d3qn", "d3qn reflex=walk"]
         assert recorder.rollouts["d3qn"]["next", "pixels"].shape[0] == 5
     keys = ("steps", "bumps", "contact_steps", "outcome", "dirt_visited", "visit_steps")
     for name in results[1]:
-        assert [{k: r[k] for k in keys} for r in results[1][name]["runs"]] == \
-               [{k: r[k] for k in keys} for r in results[2][name]["runs"]]
+        assert [{k: r[k] for k in keys} for r in results[1][name]["runs"]] == [
+            {k: r[k] for k in keys} for r in results[2][name]["runs"]
+        ]
     with pytest.raises(ValueError, match="workers: need at least 1"):
         run_pool(0)
 
@@ -349,6 +445,9 @@ def test_a_reflex_that_reads_depth_is_refused_for_a_network_without_the_depth_vi
     policy = make_policy(str(ROOT / "pretrained" / "table1_2.pt"))
     policy.cfg.model.views = ["dirt"]  # configuration #8's views
     policy.reflex = reflex
-    with pytest.raises(ValueError, match=rf"reflexes: {reflex} reads the depth view, which .*table1_2\.pt's "
-                                         r"Q-network does not see \(its views: dirt\)"):
+    with pytest.raises(
+        ValueError,
+        match=rf"reflexes: {reflex} reads the depth view, which .*table1_2\.pt's "
+        r"Q-network does not see \(its views: dirt\)",
+    ):
         policy.reset(0, None)

@@ -13,9 +13,9 @@ import torch
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
 from cleannav.d3qn.policy_file import export_policy, load_robot
-from cleannav.policy_format import FORMAT_VERSION, INT8_MIN_ELEMENTS, POLICY_KIND, decode, encode
 from cleannav.evaluation.policies import make_policy
 from cleannav.fcrno2.network import load_fcrno2
+from cleannav.policy_format import FORMAT_VERSION, INT8_MIN_ELEMENTS, POLICY_KIND, decode, encode
 from envs import load_world
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -51,9 +51,22 @@ def test_export_then_act_from_another_folder_with_the_training_files_gone(traine
         robot = load_robot(elsewhere / "robot_int8.pt")
         assert robot.training["summary"]["episodes"] == 2 and len(robot.training["rewards"]) == 2
         assert "optimizer" not in torch.load(elsewhere / "robot_int8.pt", weights_only=True)
-        done = subprocess.run([sys.executable, str(ROOT / "recipes" / "evaluate.py"), "world=tiny.yaml",
-                               "policies=[robot_int8.pt,random]", "runs=1", "max_steps=15", "out=eval",
-                               "progress_bars=false"], cwd=elsewhere, capture_output=True, text=True, timeout=300)
+        done = subprocess.run(
+            [
+                sys.executable,
+                str(ROOT / "recipes" / "evaluate.py"),
+                "world=tiny.yaml",
+                "policies=[robot_int8.pt,random]",
+                "runs=1",
+                "max_steps=15",
+                "out=eval",
+                "progress_bars=false",
+            ],
+            cwd=elsewhere,
+            capture_output=True,
+            text=True,
+            timeout=300,
+        )
         assert done.returncode == 0, done.stderr[-2000:]
         assert "| robot_int8 |" in done.stdout and (elsewhere / "eval" / "results.json").exists()
     finally:
@@ -62,12 +75,12 @@ def test_export_then_act_from_another_folder_with_the_training_files_gone(traine
 
 def test_encodings_against_hand_computation():
     weight = torch.zeros(1024, INT8_MIN_ELEMENTS // 1024)
-    weight[0, :3] = torch.tensor([1.27, -0.635, 0.004])   # row scale 1.27 / 127 = 0.01
+    weight[0, :3] = torch.tensor([1.27, -0.635, 0.004])  # row scale 1.27 / 127 = 0.01
     small = torch.tensor([0.1, -0.3])
     weights = {"big": weight, "small": small, "steps": torch.tensor(7)}
     int8 = encode(weights, "int8")
     assert int8["big"]["int8"].dtype == torch.int8 and int8["small"].dtype == torch.float16
-    assert int8["big"]["int8"][0, :3].tolist() == [127, -64, 0]   # -63.5 rounds to even; 0.4 to 0
+    assert int8["big"]["int8"][0, :3].tolist() == [127, -64, 0]  # -63.5 rounds to even; 0.4 to 0
     back = decode(int8)
     assert back["big"][0, :3].tolist() == pytest.approx([1.27, -0.64, 0.0], abs=1e-6)
     assert back["small"].dtype == torch.float32 and back["small"].tolist() == pytest.approx([0.1, -0.3], abs=2e-4)
@@ -76,7 +89,7 @@ def test_encodings_against_hand_computation():
     with pytest.raises(ValueError, match="weights: expected one of fp32, fp16, compact, int8, got 'int4'"):
         encode(weights, "int4")
     compact = encode({"m.head.value.0.weight": weight, "m.head.advantage.0.weight": weight}, "compact")
-    assert compact["m.head.value.0.weight"]["int8"].dtype == torch.int8   # the value stream: never an action
+    assert compact["m.head.value.0.weight"]["int8"].dtype == torch.int8  # the value stream: never an action
     assert compact["m.head.advantage.0.weight"].dtype == torch.float16
 
 
@@ -100,8 +113,13 @@ def test_a_compact_file_acts_as_its_fp16_file(trained_run, tmp_path):
 
 
 def test_export_recipe_writes_a_small_file(trained_run, tmp_path):
-    done = subprocess.run([sys.executable, "recipes/export.py", f"run={trained_run / 'd3qn'}",
-                           f"out={tmp_path / 'robot.pt'}"], cwd=ROOT, capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [sys.executable, "recipes/export.py", f"run={trained_run / 'd3qn'}", f"out={tmp_path / 'robot.pt'}"],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     assert "(compact); trained 2 episodes" in done.stdout
     assert (tmp_path / "robot.pt").stat().st_size < (trained_run / "d3qn" / "checkpoint.pt").stat().st_size / 3
@@ -112,17 +130,24 @@ def policy_state(trained_run, tmp_path) -> dict:
     return torch.load(export_policy(trained_run / "d3qn", tmp_path / "good.pt", "fp16"), weights_only=True)
 
 
-@pytest.mark.parametrize("change, message", [
-    (lambda s: s.update(format_version=FORMAT_VERSION + 1),
-     rf"bad\.pt: field 'format_version' is {FORMAT_VERSION + 1}; this CleanNav reads format {FORMAT_VERSION}"),
-    (lambda s: s.pop("fcrno2"), r"bad\.pt: field 'fcrno2' is missing"),
-    (lambda s: s["config"]["model"].pop("views"), r"bad\.pt: field 'config\.model\.views' is missing"),
-    (lambda s: s.update(encoding="int4"), r"bad\.pt: field 'encoding' is 'int4'"),
-    (lambda s: s.update(fcrno2=None), r"bad\.pt: field 'fcrno2' holds no FCRNO2 weights"),
-    (lambda s: s.update(kind="fcrno2"), r"bad\.pt: kind is 'fcrno2', expected a 'cleannav_policy' or 'd3qni2'"),
-    (lambda s: s["fcrno2"]["model"].pop(next(iter(s["fcrno2"]["model"]))),
-     r"bad\.pt: field 'fcrno2\.model' does not fit its model_config"),
-])
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (
+            lambda s: s.update(format_version=FORMAT_VERSION + 1),
+            rf"bad\.pt: field 'format_version' is {FORMAT_VERSION + 1}; this CleanNav reads format {FORMAT_VERSION}",
+        ),
+        (lambda s: s.pop("fcrno2"), r"bad\.pt: field 'fcrno2' is missing"),
+        (lambda s: s["config"]["model"].pop("views"), r"bad\.pt: field 'config\.model\.views' is missing"),
+        (lambda s: s.update(encoding="int4"), r"bad\.pt: field 'encoding' is 'int4'"),
+        (lambda s: s.update(fcrno2=None), r"bad\.pt: field 'fcrno2' holds no FCRNO2 weights"),
+        (lambda s: s.update(kind="fcrno2"), r"bad\.pt: kind is 'fcrno2', expected a 'cleannav_policy' or 'd3qni2'"),
+        (
+            lambda s: s["fcrno2"]["model"].pop(next(iter(s["fcrno2"]["model"]))),
+            r"bad\.pt: field 'fcrno2\.model' does not fit its model_config",
+        ),
+    ],
+)
 def test_a_bad_policy_file_names_the_file_and_the_field(policy_state, tmp_path, change, message):
     change(policy_state)
     bad = save_checkpoint(tmp_path / "bad.pt", policy_state)

@@ -8,8 +8,21 @@ import torch
 from modules.fcrn import PRESETS, FastUpConv, UpProjection, make_fcrn
 
 
-@pytest.mark.parametrize("preset,L", [("cpu", 0), ("cpu", 1), ("cpu", 2), ("cpu", 3), ("cpu", 10), ("cpu", 13),
-                                      ("paper", 1), ("paper", 2), ("paper", 3), ("paper", 10)])
+@pytest.mark.parametrize(
+    "preset,L",
+    [
+        ("cpu", 0),
+        ("cpu", 1),
+        ("cpu", 2),
+        ("cpu", 3),
+        ("cpu", 10),
+        ("cpu", 13),
+        ("paper", 1),
+        ("paper", 2),
+        ("paper", 3),
+        ("paper", 10),
+    ],
+)
 def test_shapes_for_every_preset_and_L(preset, L):
     model = make_fcrn(preset, L=L).eval()
     h, w = PRESETS[preset].input_size

@@ -3,7 +3,7 @@
 import pytest
 import torch
 
-from cleannav.fcrno2.losses import berhu, dirt_loss, dice, focal
+from cleannav.fcrno2.losses import berhu, dice, dirt_loss, focal
 from cleannav.fcrno2.metrics import DepthMetrics, DirtMetrics
 
 
@@ -46,11 +46,11 @@ def test_depth_metrics_hand_example():
 
 def test_dirt_metrics_hand_example():
     truth = torch.zeros(1, 8, 8, dtype=torch.bool)
-    truth[0, 0:2, 0:2] = True        # spot A
-    truth[0, 5:7, 5:7] = True        # spot B
+    truth[0, 0:2, 0:2] = True  # spot A
+    truth[0, 5:7, 5:7] = True  # spot B
     pred = torch.zeros_like(truth)
-    pred[0, 0:2, 0:2] = True         # finds A
-    pred[0, 0:2, 5:7] = True         # a false spot
+    pred[0, 0:2, 0:2] = True  # finds A
+    pred[0, 0:2, 5:7] = True  # a false spot
     m = DirtMetrics()
     m.update(pred, truth)
     s = m.summary()

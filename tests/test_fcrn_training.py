@@ -27,13 +27,29 @@ def config(**overrides):
 @pytest.fixture(scope="module")
 def data(tmp_path_factory):
     root = tmp_path_factory.mktemp("fcrn") / "data"
-    from tests.conftest import TINY
     import yaml
+
+    from tests.conftest import TINY
+
     world = root.parent / "tiny.yaml"
     world.write_text(yaml.safe_dump(TINY))
-    cfg = CollectConfig(frames=20, width=40, height=32, label_width=40, label_height=32, train_world=str(world), test_world=str(world),
-                        trajectory_steps=8, every=2, val_fraction=0.2, test_fraction=0.2, random_layouts=0.5, procedural_rooms=0.0,
-                        unseen_rooms=1, seed=0)
+    cfg = CollectConfig(
+        frames=20,
+        width=40,
+        height=32,
+        label_width=40,
+        label_height=32,
+        train_world=str(world),
+        test_world=str(world),
+        trajectory_steps=8,
+        every=2,
+        val_fraction=0.2,
+        test_fraction=0.2,
+        random_layouts=0.5,
+        procedural_rooms=0.0,
+        unseen_rooms=1,
+        seed=0,
+    )
     return collect(cfg, root, progress=False)
 
 
@@ -60,9 +76,19 @@ def test_bf16_training_from_the_memmap_follows_fp32_in_ram(data, tmp_path):
     weights and batches: their first epoch's losses agree to a few percent, and neither is NaN."""
     runs = {}
     for precision, in_ram in (("fp32", True), ("bf16", False)):
-        train_fcrno2(config(data=data, out=tmp_path / precision, **{"optim.precision": precision, "data_in_ram": in_ram,
-                                                                    "optim.epochs": 1, "optim.batch_size": 4,
-                                                                    "logger.backend": "none"}))
+        train_fcrno2(
+            config(
+                data=data,
+                out=tmp_path / precision,
+                **{
+                    "optim.precision": precision,
+                    "data_in_ram": in_ram,
+                    "optim.epochs": 1,
+                    "optim.batch_size": 4,
+                    "logger.backend": "none",
+                },
+            )
+        )
         runs[precision] = torch.load(tmp_path / precision / "checkpoint.pt", weights_only=True)["history"][0]
     for key in ("train/depth/loss", "train/dirt/loss"):
         assert runs["bf16"][key] == pytest.approx(runs["fp32"][key], rel=0.05)
@@ -75,8 +101,13 @@ def test_resume_without_checkpoint_is_clear(data, tmp_path):
 
 
 def test_paper_dirt_loss_trains_an_intensity_head(data, tmp_path):
-    result = train_fcrno2(config(data=data, out=tmp_path, **{"dirt_loss": "berhu", "optim.epochs": 1,
-                                                            "optim.batch_size": 8, "logger.backend": "none"}))
+    result = train_fcrno2(
+        config(
+            data=data,
+            out=tmp_path,
+            **{"dirt_loss": "berhu", "optim.epochs": 1, "optim.batch_size": 8, "logger.backend": "none"},
+        )
+    )
     assert load_fcrno2(tmp_path / "checkpoint.pt").config.dirt_activation == "identity"
     assert result["val"]["dirt/loss"] >= 0
 
@@ -92,21 +123,26 @@ def test_bad_checkpoints_are_clear(tmp_path):
     foreign = save_checkpoint(tmp_path / "foreign.pt", {"kind": "d3qn", "model": {}})
     with pytest.raises(CheckpointError, match="foreign.pt: kind is 'd3qn', expected a 'fcrno2'"):
         load_fcrno2(foreign)
-    good = save_checkpoint(tmp_path / "good.pt", {"kind": "fcrno2", "model_config": {"encoder": "resnet18"},
-                                                  "model": {}})
+    good = save_checkpoint(
+        tmp_path / "good.pt", {"kind": "fcrno2", "model_config": {"encoder": "resnet18"}, "model": {}}
+    )
     with pytest.raises(CheckpointError, match="field 'model_config' is not a valid"):
         load_fcrno2(good)
     truncated = tmp_path / "truncated.pt"
-    from modules.fcrn import make_fcrn
     from cleannav.fcrno2.network import model_config_dict
+    from modules.fcrn import make_fcrn
+
     model = make_fcrn("cpu")
-    save_checkpoint(truncated, {"kind": "fcrno2", "model_config": model_config_dict(model),
-                                "model": model.state_dict()})
+    save_checkpoint(
+        truncated, {"kind": "fcrno2", "model_config": model_config_dict(model), "model": model.state_dict()}
+    )
     truncated.write_bytes(truncated.read_bytes()[:1000])
     with pytest.raises(CheckpointError, match="truncated.pt: not a readable checkpoint"):
         load_fcrno2(truncated)
-    wrong = save_checkpoint(tmp_path / "wrong.pt", {"kind": "fcrno2", "model_config": model_config_dict(model),
-                                                    "model": make_fcrn("cpu", L=3).state_dict()})
+    wrong = save_checkpoint(
+        tmp_path / "wrong.pt",
+        {"kind": "fcrno2", "model_config": model_config_dict(model), "model": make_fcrn("cpu", L=3).state_dict()},
+    )
     with pytest.raises(CheckpointError, match="field 'model' does not fit"):
         load_fcrno2(wrong)
 
@@ -114,23 +150,39 @@ def test_bad_checkpoints_are_clear(tmp_path):
 def test_ablation_recipe_writes_table_and_loss_curves(data, tmp_path):
     import subprocess
     import sys
+
     root = Path(__file__).resolve().parents[1]
-    out = subprocess.run([sys.executable, "recipes/ablate_fcrno2.py", f"data={data}", f"out={tmp_path}",
-                          "~variants.L2", "~variants.L3", "~variants.L10", "~variants.depth_only",
-                          "train.optim.epochs=1", "+train.optim.batch_size=8", "+train.logger.backend=none"],
-                         cwd=root, capture_output=True, text=True, timeout=600)
+    out = subprocess.run(
+        [
+            sys.executable,
+            "recipes/ablate_fcrno2.py",
+            f"data={data}",
+            f"out={tmp_path}",
+            "~variants.L2",
+            "~variants.L3",
+            "~variants.L10",
+            "~variants.depth_only",
+            "train.optim.epochs=1",
+            "+train.optim.batch_size=8",
+            "+train.logger.backend=none",
+        ],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert out.returncode == 0, out.stderr[-2000:]
     table = (tmp_path / "table.md").read_text()
     assert "| L1 |" in table and "| dirt_only |" in table
     results = json.loads((tmp_path / "results.json").read_text())
     assert "depth/delta1" in results["L1"]["test"] and "depth/delta1" not in results["dirt_only"]["test"]
     assert (tmp_path / "loss_depth.png").stat().st_size > 0 and (tmp_path / "loss_dirt.png").stat().st_size > 0
-    samples = read_png(tmp_path / "samples.png")   # Fig. 8: columns RGB, truth, L1, dirt_only; 2 rows a frame
+    samples = read_png(tmp_path / "samples.png")  # Fig. 8: columns RGB, truth, L1, dirt_only; 2 rows a frame
     h, w = load_split(data, "test")["depth"].shape[-2:]
     frames = min(3, load_split(data, "test").batch_size[0])
     assert samples.shape == (28 + frames * 2 * h + (frames - 1) * 8, 4 * w, 3)
-    depth_row = samples[28 + h:28 + 2 * h]
-    assert (depth_row[:, 3 * w:] == 255).all() and (depth_row[:, 2 * w:3 * w] < 255).any()  # dirt_only: no depth
+    depth_row = samples[28 + h : 28 + 2 * h]
+    assert (depth_row[:, 3 * w :] == 255).all() and (depth_row[:, 2 * w : 3 * w] < 255).any()  # dirt_only: no depth
 
 
 def test_variant_samples_pick_the_frames_with_the_most_dirt(data):
@@ -139,20 +191,35 @@ def test_variant_samples_pick_the_frames_with_the_most_dirt(data):
     grid = variant_samples({"L2": model}, split, 0.1, count=1)
     dirt = (split["dirt"].float() / 255 > 0.1).sum((1, 2, 3))
     h, w = split["depth"].shape[-2:]
-    truth = (grid[28:28 + h, w:2 * w, 0] == 255).sum()
-    assert dirt.max() > dirt.min() and truth == dirt.max()   # the truth cell shows the frame with the most dirt
+    truth = (grid[28 : 28 + h, w : 2 * w, 0] == 255).sum()
+    assert dirt.max() > dirt.min() and truth == dirt.max()  # the truth cell shows the frame with the most dirt
 
 
 def test_evaluate_fcrno2_gives_the_training_runs_test_metrics(data, tmp_path):
     import subprocess
     import sys
+
     out = tmp_path / "run"
-    trained = train_fcrno2(config(data=data, out=out, **{"logger.backend": "none", "optim.batch_size": 4,
-                                                         "optim.epochs": 1, "log_images": 0}))
+    trained = train_fcrno2(
+        config(
+            data=data, out=out, **{"logger.backend": "none", "optim.batch_size": 4, "optim.epochs": 1, "log_images": 0}
+        )
+    )
     root = Path(__file__).resolve().parents[1]
-    done = subprocess.run([sys.executable, "recipes/evaluate_fcrno2.py", f"checkpoint={out / 'checkpoint.pt'}",
-                           f"data={data}", "precision=fp32", f"out={tmp_path / 'metrics.json'}"],
-                          cwd=root, capture_output=True, text=True, timeout=300)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "recipes/evaluate_fcrno2.py",
+            f"checkpoint={out / 'checkpoint.pt'}",
+            f"data={data}",
+            "precision=fp32",
+            f"out={tmp_path / 'metrics.json'}",
+        ],
+        cwd=root,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     measured = json.loads((tmp_path / "metrics.json").read_text())["test"]
     for key in ("depth/delta1", "depth/abs_rel", "dirt/f1", "dirt/spot_recall"):

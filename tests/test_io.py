@@ -30,6 +30,7 @@ def test_a_killed_writer_leaves_the_old_file_and_the_next_write_cleans_stale_tem
     def killed(tmp):
         tmp.write_bytes(b"half")
         raise KeyboardInterrupt
+
     with pytest.raises(KeyboardInterrupt):
         atomic_write(path, killed)
     assert path.read_bytes() == b"old" and sorted(p.name for p in tmp_path.iterdir()) == ["state.json"]
@@ -56,6 +57,7 @@ def test_a_full_disk_names_the_file_and_keeps_the_old_one(small_disk, tmp_path, 
 def test_a_wandb_run_resumes_as_the_same_run(tmp_path):
     """A checkpoint's logger state reopens the same offline wandb run (a resumed training logs on to it)."""
     from cleannav.loggers import make_logger
+
     first = make_logger("wandb", tmp_path, "resume_me", mode="offline")
     first.log_metrics({"train/reward": 1.0}, step=10)
     state = first.state_dict()

@@ -1,5 +1,6 @@
 """The direction of imports, read from the code: envs and modules at the bottom, the shared pieces of
-cleannav below its stages, no training loop under evaluation, perception or the report, and recipes on top."""
+cleannav below its stages, the navigation package below training and evaluation, no training loop under evaluation,
+perception or the report, and recipes on top."""
 
 from __future__ import annotations
 
@@ -11,8 +12,16 @@ import pytest
 ROOT = Path(__file__).resolve().parents[1]
 PACKAGES = ("cleannav", "envs", "modules")
 TRAINING_LOOPS = {"cleannav.fcrno2.training", "cleannav.d3qn.training"}
-SHARED = ("cleannav.files", "cleannav.checkpoints", "cleannav.loggers", "cleannav.configs", "cleannav.device",
-          "cleannav.seeding", "cleannav.policy_format", "cleannav.sweeps")
+SHARED = (
+    "cleannav.files",
+    "cleannav.checkpoints",
+    "cleannav.loggers",
+    "cleannav.configs",
+    "cleannav.device",
+    "cleannav.seeding",
+    "cleannav.policy_format",
+    "cleannav.sweeps",
+)
 
 
 def module_name(path: Path) -> str:
@@ -72,12 +81,34 @@ def test_no_training_loop_under_evaluation_perception_or_report(stage):
         assert not bad, f"{name} imports the training loop {bad}"
 
 
+NAVIGATION_MAY_USE = (
+    "envs.",
+    "modules.",
+    "cleannav.navigation",
+    "cleannav.perception",
+    "cleannav.fcrno2.network",
+    *SHARED,
+)
+
+
+def test_the_navigation_package_imports_no_stage_above_it():
+    assert "cleannav.navigation.own_map" in reachable("cleannav.navigation.registry")
+    for name in (n for n in MODULES if n.startswith("cleannav.navigation")):
+        bad = sorted(m for m in reachable(name) if m.startswith("cleannav.") and not m.startswith(NAVIGATION_MAY_USE))
+        assert not bad, f"{name} imports {bad}"
+
+
 def test_recipes_and_benches_import_only_the_packages():
     for path in [*(ROOT / "recipes").glob("*.py"), *(ROOT / "bench").glob("*.py")]:
         for node in ast.walk(ast.parse(path.read_text())):
             if isinstance(node, ast.ImportFrom) and node.level:
                 pytest.fail(f"{path.name}: a relative import")
-            names = [a.name for a in node.names] if isinstance(node, ast.Import) else \
-                [node.module] if isinstance(node, ast.ImportFrom) else []
+            names = (
+                [a.name for a in node.names]
+                if isinstance(node, ast.Import)
+                else [node.module]
+                if isinstance(node, ast.ImportFrom)
+                else []
+            )
             for n in names:
                 assert n.split(".")[0] not in ("recipes", "bench", "tests"), f"{path.name} imports {n}"

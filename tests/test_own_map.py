@@ -1,4 +1,5 @@
-"""The robot's own map (`cleannav.own_map`) and the frontier explorer that drives on it, against hand computation."""
+"""The robot's own map (`cleannav.navigation.own_map`) and the frontier explorer that drives on it, against hand
+computation."""
 
 from __future__ import annotations
 
@@ -9,8 +10,9 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from cleannav.own_map import DEPTH_M_PER_BYTE, OwnMap, camera_rays
-from cleannav.reflexes import FrontierExplorer
+from cleannav.navigation.explorer import FrontierExplorer
+from cleannav.navigation.own_map import OwnMap, camera_rays
+from cleannav.perception import DEPTH_M_PER_BYTE
 from envs.robot import ACTIONS, N_ACTIONS
 from envs.scene import CAMERA_HEIGHT
 from tests.test_reflexes import facing_wall
@@ -117,13 +119,19 @@ def test_a_robot_pressed_against_a_wall_plans_its_way_out_and_then_keeps_the_mar
 
 
 def step(depth: torch.Tensor, dirt: torch.Tensor, pose=(0.2, -0.3, 0.0), left: int = 2) -> TensorDict:
-    return TensorDict({"depth": depth, "dirt": dirt, "pose": torch.tensor(pose, dtype=torch.float32),
-                       "velocity": torch.tensor([0.4, 0.0]), "contact_steps": torch.tensor([0]),
-                       "dirt_left": torch.tensor([left])})
+    return TensorDict(
+        {
+            "depth": depth,
+            "dirt": dirt,
+            "pose": torch.tensor(pose, dtype=torch.float32),
+            "velocity": torch.tensor([0.4, 0.0]),
+            "contact_steps": torch.tensor([0]),
+            "dirt_left": torch.tensor([left]),
+        }
+    )
 
 
-def test_the_explorer_takes_the_wheels_after_its_patience_without_dirt_and_gives_them_back_when_dirt_shows(
-        tiny_path):
+def test_the_explorer_takes_the_wheels_after_its_patience_without_dirt_and_gives_them_back_when_dirt_shows(tiny_path):
     depth, clean = facing_wall(tiny_path, 0.2, -0.3), torch.zeros(1, 77, 160, dtype=torch.uint8)
     dirty = clean.clone()
     dirty[0, 60:62, 70:80] = 255  # 20 dirt pixels
@@ -149,8 +157,9 @@ def wall_ahead() -> OwnMap:
 def test_the_map_guard_keeps_an_action_that_stays_clear_and_swaps_one_that_runs_into_the_wall():
     """At 0.4 m/s (0.08 m a step) from (0, 0.05) towards the wall at x = 0.55, no action pair stays out of reach
     (0.25 m) of it for 8 steps: the guard takes the pair that stays clear longest instead of going straight on."""
-    from cleannav.reflexes import MapGuard
+    from cleannav.navigation.guard import MapGuard
     from envs.robot import FAST, STRAIGHT
+
     guard = MapGuard(wall_ahead())
     pose, wall = np.array([0.0, 0.05, 0.0]), guard.map.obstacles_near(0.0, 0.05, 1.0)
     assert len(wall) == 17 and wall[:, 0] == pytest.approx(np.full(17, 0.55))  # |y - 0.05| <= 0.835: 17 rows
@@ -158,7 +167,8 @@ def test_the_map_guard_keeps_an_action_that_stays_clear_and_swaps_one_that_runs_
     assert guard._clear_steps(pose, 0.4, 0.0, FAST, wall) < guard.horizon  # no second action saves it in 8 steps
     swapped = guard.veto(td, STRAIGHT)
     assert swapped != STRAIGHT and guard._clear_steps(pose, 0.4, 0.0, swapped, wall) > guard._clear_steps(
-        pose, 0.4, 0.0, STRAIGHT, wall)
+        pose, 0.4, 0.0, STRAIGHT, wall
+    )
     far = TensorDict({"pose": torch.tensor([-1.0, 0.05, 0.0]), "velocity": torch.tensor([0.4, 0.0])})
     assert guard.veto(far, STRAIGHT) == STRAIGHT  # 1.55 m off: 8 steps (0.64 m) stay clear
     near = np.array([0.25, 0.05, 0.0])  # 0.3 m off: the first step already ends within reach of it
@@ -176,23 +186,32 @@ def test_a_contact_marks_the_side_the_obstacle_held_the_robot_back_on():
     td = TensorDict({"velocity": torch.tensor([0.4, 0.0])})
     assert explorer.touched(slid, td) == pytest.approx([0.0566, 0.21], abs=1e-3)
     assert explorer.touched(explorer.pose, TensorDict({"velocity": torch.tensor([0.0, 0.0])})) == pytest.approx(
-        [0.21 * math.cos(math.pi / 4), 0.21 * math.sin(math.pi / 4)])  # no motion to tell by: straight ahead
+        [0.21 * math.cos(math.pi / 4), 0.21 * math.sin(math.pi / 4)]
+    )  # no motion to tell by: straight ahead
 
 
 def test_the_escape_turn_faces_a_corner_robot_to_the_room_the_shorter_way():
     """Pressed into the corner of walls at x = -2 and y = -2 (their cells' centres at -1.95) from (-1.8, -1.8),
     facing down: the 11 wall cells within 0.4 m lie symmetric about the diagonal, so the way out is +45 degrees, 135
     degrees to the left: a left turn of ceil(135 / 6) = 23 steps, the turn rate first, then the slow speed."""
-    from cleannav.reflexes import EscapeTurn
+    from cleannav.navigation.reflexes import EscapeTurn
     from envs.robot import LEFT, SLOW
+
     explorer = FrontierExplorer(CAMERA, patience=100)
     explorer.map = open_map()
     explorer.map.obstacle[0, :] = explorer.map.obstacle[:, 0] = 5
     escape = EscapeTurn(explorer)
     pose = np.array([-1.8, -1.8, -math.pi / 2])
-    td = lambda contacts, w=0.0: TensorDict({  # noqa: E731
-        "pose": torch.tensor(pose, dtype=torch.float32), "velocity": torch.tensor([0.4, w]),
-        "contact_steps": torch.tensor([contacts])})
+
+    def td(contacts, w=0.0):
+        return TensorDict(
+            {
+                "pose": torch.tensor(pose, dtype=torch.float32),
+                "velocity": torch.tensor([0.4, w]),
+                "contact_steps": torch.tensor([contacts]),
+            }
+        )
+
     assert escape(td(0)) is None
     assert escape._way_out(pose, td(1)) == pytest.approx(math.pi / 4, abs=1e-6)
     assert escape(td(1)) == LEFT and escape.steps == 22

@@ -24,24 +24,63 @@ def config(name: str, *overrides: str):
 
 
 def test_paper_preset_end_to_end_at_tiny_sizes(tiny_path, tmp_path):
-    data = collect(CollectConfig(frames=12, width=76, height=57, label_width=40, label_height=32,
-                                 train_world=str(tiny_path), test_world=str(tiny_path), val_fraction=0.25,
-                                 test_fraction=0.25, trajectory_steps=6, every=2, random_layouts=0.5,
-                                 procedural_rooms=0.0, unseen_rooms=1, seed=0),
-                   tmp_path / "data", progress=False)
+    data = collect(
+        CollectConfig(
+            frames=12,
+            width=76,
+            height=57,
+            label_width=40,
+            label_height=32,
+            train_world=str(tiny_path),
+            test_world=str(tiny_path),
+            val_fraction=0.25,
+            test_fraction=0.25,
+            trajectory_steps=6,
+            every=2,
+            random_layouts=0.5,
+            procedural_rooms=0.0,
+            unseen_rooms=1,
+            seed=0,
+        ),
+        tmp_path / "data",
+        progress=False,
+    )
     train = load_split(data, "train")
     assert train["rgb"].shape[1:] == (57, 76, 3) and train["depth"].shape[1:] == (1, 32, 40)
 
-    train_fcrno2(config("train_fcrno2", "fcrn=paper", "fcrn.input_size=[57,76]", f"data={data}",
-                        f"out={tmp_path / 'fcrno2'}", "optim.epochs=1", "optim.batch_size=4", "logger.backend=none"))
+    train_fcrno2(
+        config(
+            "train_fcrno2",
+            "fcrn=paper",
+            "fcrn.input_size=[57,76]",
+            f"data={data}",
+            f"out={tmp_path / 'fcrno2'}",
+            "optim.epochs=1",
+            "optim.batch_size=4",
+            "logger.backend=none",
+        )
+    )
     fcrno2 = load_fcrno2(tmp_path / "fcrno2" / "checkpoint.pt")
     assert fcrno2.config.encoder == "resnet50" and fcrno2.config.output_size == (32, 40)
 
     d3qn = tmp_path / "d3qn"
-    result = train_d3qn(config("train_d3qn", f"perception.checkpoint={tmp_path / 'fcrno2' / 'checkpoint.pt'}",
-                               "image.width=76", "image.height=57", f"world={tiny_path}", f"out={d3qn}",
-                               "logger.backend=none", "replay.storage=memory", "episodes=2", "random_episodes=1",
-                               "eval.every=2", "max_episode_steps=15", "optim.batch_size=4"))
+    result = train_d3qn(
+        config(
+            "train_d3qn",
+            f"perception.checkpoint={tmp_path / 'fcrno2' / 'checkpoint.pt'}",
+            "image.width=76",
+            "image.height=57",
+            f"world={tiny_path}",
+            f"out={d3qn}",
+            "logger.backend=none",
+            "replay.storage=memory",
+            "episodes=2",
+            "random_episodes=1",
+            "eval.every=2",
+            "max_episode_steps=15",
+            "optim.batch_size=4",
+        )
+    )
     assert result["episodes"] == 2 and result["history"][-1]["updates"] > 0
     actor = torch.load(d3qn / "checkpoint.pt", weights_only=True)["actor"]
     first_convs = [v.shape for k, v in actor.items() if k.endswith("net.0.weight")]

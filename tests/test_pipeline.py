@@ -13,12 +13,29 @@ ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_reproduce_pipeline_end_to_end_and_rerun(tiny_path, tmp_path):
-    args = [sys.executable, "recipes/reproduce_paper.py", f"out={tmp_path}", "dataset.frames=24",
-            f"+dataset.train_world={tiny_path}", f"+dataset.test_world={tiny_path}", "+dataset.trajectory_steps=8",
-            "fcrno2.optim.epochs=1", "+fcrno2.logger.backend=csv", "+fcrno2.optim.batch_size=8",
-            "experiments=[table1_2]", "d3qn.episodes=2", "+d3qn.random_episodes=1", "+d3qn.eval.every=1",
-            "+d3qn.checkpoint.every=1", "+d3qn.logger.backend=csv", "+d3qn.replay.storage=memory",
-            "+d3qn.max_episode_steps=30", f"evaluate.world={tiny_path}", "evaluate.runs=1", "evaluate.max_steps=40"]
+    args = [
+        sys.executable,
+        "recipes/reproduce_paper.py",
+        f"out={tmp_path}",
+        "dataset.frames=24",
+        f"+dataset.train_world={tiny_path}",
+        f"+dataset.test_world={tiny_path}",
+        "+dataset.trajectory_steps=8",
+        "fcrno2.optim.epochs=1",
+        "+fcrno2.logger.backend=csv",
+        "+fcrno2.optim.batch_size=8",
+        "experiments=[table1_2]",
+        "d3qn.episodes=2",
+        "+d3qn.random_episodes=1",
+        "+d3qn.eval.every=1",
+        "+d3qn.checkpoint.every=1",
+        "+d3qn.logger.backend=csv",
+        "+d3qn.replay.storage=memory",
+        "+d3qn.max_episode_steps=30",
+        f"evaluate.world={tiny_path}",
+        "evaluate.runs=1",
+        "evaluate.max_steps=40",
+    ]
     first = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=600)
     assert first.returncode == 0, first.stderr[-3000:]
     report = (tmp_path / "evaluation" / "report.md").read_text()
@@ -32,18 +49,39 @@ def test_reproduce_pipeline_end_to_end_and_rerun(tiny_path, tmp_path):
 
 def test_demo_shows_a_shipped_robot(trained_run, tmp_path):
     policy = export_policy(trained_run / "d3qn", tmp_path / "robot.pt")
-    done = subprocess.run([sys.executable, "recipes/demo.py", f"policy={policy}", f"out={tmp_path / 'demo'}",
-                           f"evaluate.world={trained_run / 'tiny.yaml'}", "evaluate.runs=1", "evaluate.max_steps=30",
-                           "+evaluate.progress_bars=false", "video.steps=6", "unseen.rooms=1", "unseen.max_steps=30"],
-                          cwd=ROOT, capture_output=True, text=True, timeout=600)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "recipes/demo.py",
+            f"policy={policy}",
+            f"out={tmp_path / 'demo'}",
+            f"evaluate.world={trained_run / 'tiny.yaml'}",
+            "evaluate.runs=1",
+            "evaluate.max_steps=30",
+            "+evaluate.progress_bars=false",
+            "video.steps=6",
+            "unseen.rooms=1",
+            "unseen.max_steps=30",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=600,
+    )
     assert done.returncode == 0, done.stderr[-3000:]
     out = tmp_path / "demo"
     for name in ("cleannav reflex=explore", "random", "bump_turn", "oracle"):  # greedy with its map, as demo.yaml
         assert f"| {name} |" in done.stdout
     assert "| slide |" in done.stdout  # the contact model the shipped robot trained under
     page = (out / "report.html").read_text()
-    for picture in ("video.gif", "reward.png", "coverage.png", "routes/cleannav_reflex=explore_run1.png",
-                    "unseen/route_maps_robot_reflex=explore.png", "unseen/route_maps_oracle.png"):
+    for picture in (
+        "video.gif",
+        "reward.png",
+        "coverage.png",
+        "routes/cleannav_reflex=explore_run1.png",
+        "unseen/route_maps_robot_reflex=explore.png",
+        "unseen/route_maps_oracle.png",
+    ):
         assert (out / picture).is_file() and f'src="{picture}"' in page
     report = (out / "report.md").read_text()
     assert "<table>" in page and "2 training episodes" in report
@@ -51,7 +89,8 @@ def test_demo_shows_a_shipped_robot(trained_run, tmp_path):
     assert "every robot under the `slide`" in report
     assert "1 room it has never seen" in page and "(seeds 1000000)" in page  # the unseen suite's first room
     from PIL import Image
-    assert Image.open(out / "video.gif").n_frames == 3   # steps 1, 3, 5 of 6
+
+    assert Image.open(out / "video.gif").n_frames == 3  # steps 1, 3, 5 of 6
     if shutil.which("chromium"):  # .ci/run installs Debian's chromium: the page as a real browser draws it
         shot = screenshot(out / "report.html", tmp_path / "page.png", (1000, 1400))
         image = read_png(shot)

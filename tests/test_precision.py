@@ -20,7 +20,10 @@ def test_auto_is_bf16_only_where_native_and_its_forward_is_that_one(monkeypatch,
     assert [network.resolve_precision(p, "cpu") for p in ("fp32", "bf16")] == ["fp32", "bf16"]
     model, rgb = make_fcrn("cpu", L=2).eval(), torch.rand(2, 3, 128, 160)
     with torch.no_grad():
-        auto, same = network.forward_at(model, rgb, "auto"), network.forward_at(model, rgb, "bf16" if native else "fp32")
+        auto, same = (
+            network.forward_at(model, rgb, "auto"),
+            network.forward_at(model, rgb, "bf16" if native else "fp32"),
+        )
     assert auto.keys() == same.keys() and all(torch.equal(auto[k], same[k]) for k in auto)
 
 

@@ -18,8 +18,17 @@ from envs import CleaningEnv, LayoutSchedule, load_world
 from envs.geometry import FreeSpace, clearance
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import PASSAGE, RoomSpec, generate_room
-from envs.world import FLOOR_COLOR, ROBOT_RADIUS, VISIT_RADIUS, Box, Cylinder, Prism, parse_world, save_world, \
-    world_to_dict
+from envs.world import (
+    FLOOR_COLOR,
+    ROBOT_RADIUS,
+    VISIT_RADIUS,
+    Box,
+    Cylinder,
+    Prism,
+    parse_world,
+    save_world,
+    world_to_dict,
+)
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -32,11 +41,11 @@ def test_every_room_of_200_seeds_is_valid_by_search():
         assert spec.obstacles[0] <= len(room.obstacles) <= spec.obstacles[1]
         assert spec.dirt[0] <= len(room.dirt) <= spec.dirt[1]
         shapes |= {type(o) for o in room.obstacles}
-        wide = FreeSpace(room, PASSAGE / 2)   # through passages PASSAGE wide, from the start
+        wide = FreeSpace(room, PASSAGE / 2)  # through passages PASSAGE wide, from the start
         assert all(wide.can_reach(x, y) for x, y in room.dirt_centers), seed
         robot = FreeSpace(room, ROBOT_RADIUS)
         assert all(robot.can_visit(x, y, VISIT_RADIUS) for x, y in room.dirt_centers), seed
-        parse_world(world_to_dict(room), source=f"room {seed}")   # the world file's own checks
+        parse_world(world_to_dict(room), source=f"room {seed}")  # the world file's own checks
     assert shapes == {Box, Cylinder, Prism}
 
 
@@ -53,7 +62,9 @@ def test_free_space_is_the_clearance_of_every_cell_and_its_flood_is_closed(seed)
         assert reached[space.cell(room.start.x, room.start.y)] and not (reached & ~space.free).any()
         for axis in (0, 1):
             for shift in (1, -1):
-                neighbour = np.roll(reached, shift, axis)   # the wrapped-around edge row is outside the walls: never free
+                neighbour = np.roll(
+                    reached, shift, axis
+                )  # the wrapped-around edge row is outside the walls: never free
                 assert not (neighbour & space.free & ~reached).any()
         for x, y in room.dirt_centers:
             near = np.hypot(space.centers[:, 0] - x, space.centers[:, 1] - y) < VISIT_RADIUS
@@ -86,8 +97,14 @@ def test_a_room_written_as_a_world_file_reads_back_equal(tmp_path):
     room = generate_room(11)
     path = save_world(room, tmp_path / "room.yaml")
     back = load_world(path)
-    assert (back.size, back.obstacles, back.dirt, back.start, back.wall_color, back.floor_color) == \
-        (room.size, room.obstacles, room.dirt, room.start, room.wall_color, room.floor_color)
+    assert (back.size, back.obstacles, back.dirt, back.start, back.wall_color, back.floor_color) == (
+        room.size,
+        room.obstacles,
+        room.dirt,
+        room.start,
+        room.wall_color,
+        room.floor_color,
+    )
 
 
 def test_layout_procedural_trains_in_a_new_room_every_k_episodes_and_resumes_it():
@@ -97,7 +114,7 @@ def test_layout_procedural_trains_in_a_new_room_every_k_episodes_and_resumes_it(
         for _ in range(5):
             td = env.reset()
             names.append(env.world.name)
-            floors.append(td["pixels"][-1, 80].clone())   # the floor just ahead, bottom row
+            floors.append(td["pixels"][-1, 80].clone())  # the floor just ahead, bottom row
         assert names[0] == "train" and names[1] == names[2] != names[3] == names[4]
         assert not np.array_equal(floors[0].numpy(), floors[1].numpy())
         state = env.resume_state()
@@ -112,17 +129,25 @@ def test_layout_procedural_trains_in_a_new_room_every_k_episodes_and_resumes_it(
 
 
 def test_suite_summary_against_hand_computation():
-    def runs(*steps):   # None: did not finish
-        return {"runs": [{"steps": s or 999, "finished": s is not None, "bumps": b, "outcome": "x"}
-                         for s, b in zip(steps, (1, 4))], "averages": {"bumps": 2.5}}
-    rooms = {"a": {"oracle": runs(100, 100), "robot": runs(150, None)},
-             "b": {"oracle": runs(200, 200), "robot": runs(300, 500)}}
+    def runs(*steps):  # None: did not finish
+        return {
+            "runs": [
+                {"steps": s or 999, "finished": s is not None, "bumps": b, "outcome": "x"}
+                for s, b in zip(steps, (1, 4))
+            ],
+            "averages": {"bumps": 2.5},
+        }
+
+    rooms = {
+        "a": {"oracle": runs(100, 100), "robot": runs(150, None)},
+        "b": {"oracle": runs(200, 200), "robot": runs(300, 500)},
+    }
     robot = summarize(rooms)["robot"]
     # ratios 1.5, inf, 1.5, 2.5: the median of four is the mean of 1.5 and 2.5
     assert robot["finished_fraction"] == 0.75 and robot["median_steps_over_oracle"] == 2.0
     assert robot["median_bumps"] == 2.5 and summarize(rooms)["oracle"]["median_steps_over_oracle"] == 1.0
     rooms["b"]["robot"] = runs(None, None)
-    assert summarize(rooms)["robot"]["median_steps_over_oracle"] is None   # the median run did not finish
+    assert summarize(rooms)["robot"]["median_steps_over_oracle"] is None  # the median run did not finish
 
 
 def test_the_unseen_suite_is_fixed_and_disjoint_from_training_rooms(tmp_path):
@@ -137,10 +162,24 @@ def test_the_unseen_suite_is_fixed_and_disjoint_from_training_rooms(tmp_path):
 
 
 def test_evaluate_suite_unseen_writes_the_summary(tmp_path):
-    done = subprocess.run([sys.executable, "recipes/evaluate.py", "suite=unseen", "unseen.rooms=1",
-                           "unseen.with_test=false", "policies=[random]", "runs=1", "max_steps=60",
-                           f"out={tmp_path}", "progress_bars=false"], cwd=ROOT, capture_output=True, text=True,
-                          timeout=300)
+    done = subprocess.run(
+        [
+            sys.executable,
+            "recipes/evaluate.py",
+            "suite=unseen",
+            "unseen.rooms=1",
+            "unseen.with_test=false",
+            "policies=[random]",
+            "runs=1",
+            "max_steps=60",
+            f"out={tmp_path}",
+            "progress_bars=false",
+        ],
+        cwd=ROOT,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     summary = json.loads((tmp_path / "summary.json").read_text())
     assert summary["rooms"] == 1 and set(summary["policies"]) == {"random", "oracle"}
@@ -151,14 +190,15 @@ def test_evaluate_suite_unseen_writes_the_summary(tmp_path):
 
 def test_a_stopped_suite_resumes_the_rooms_it_finished(tmp_path, tiny_path, monkeypatch):
     import cleannav.evaluation.suite as suite
+
     tiny = load_world(tiny_path)
     other = parse_world({**world_to_dict(tiny), "name": "other"})
     first = suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40)
     ran = []
     real = suite.evaluate
     monkeypatch.setattr(suite, "evaluate", lambda world, *a, **k: ran.append(world.name) or real(world, *a, **k))
-    assert suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40) == first and ran == []   # read back
-    (tmp_path / "rooms" / "other" / suite.SETTINGS).unlink()      # stopped before "other" was done
+    assert suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40) == first and ran == []  # read back
+    (tmp_path / "rooms" / "other" / suite.SETTINGS).unlink()  # stopped before "other" was done
     assert suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40) == first and ran == ["other"]
     suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 41)  # another step cap: every room again
     assert ran == ["other", "tiny", "other"]
@@ -166,11 +206,26 @@ def test_a_stopped_suite_resumes_the_rooms_it_finished(tmp_path, tiny_path, monk
 
 def test_training_in_procedural_rooms_smoke(tmp_path):
     from hydra import compose, initialize_config_dir
+
     from cleannav.d3qn.training import train_d3qn
+
     with initialize_config_dir(config_dir=str(ROOT / "recipes" / "config"), version_base=None):
-        cfg = compose("train_d3qn", overrides=["perception=ground_truth", "layout.kind=procedural", "layout.warmup=0",
-                                               "layout.every=1", f"out={tmp_path}", "logger.backend=none",
-                                               "replay.storage=memory", "episodes=3", "random_episodes=1",
-                                               "eval.every=0", "checkpoint.every=1", "max_episode_steps=12"])
+        cfg = compose(
+            "train_d3qn",
+            overrides=[
+                "perception=ground_truth",
+                "layout.kind=procedural",
+                "layout.warmup=0",
+                "layout.every=1",
+                f"out={tmp_path}",
+                "logger.backend=none",
+                "replay.storage=memory",
+                "episodes=3",
+                "random_episodes=1",
+                "eval.every=0",
+                "checkpoint.every=1",
+                "max_episode_steps=12",
+            ],
+        )
     result = train_d3qn(cfg)
     assert result["episodes"] == 3 and all(h["length"] <= 12 for h in result["history"])

@@ -1,4 +1,4 @@
-"""The scripted reflexes (`cleannav.reflexes`) and the bumper turn in training, against hand computation."""
+"""The scripted reflexes (`cleannav.navigation.reflexes`) and the bumper turn in training, against hand computation."""
 
 from __future__ import annotations
 
@@ -9,8 +9,8 @@ import pytest
 import torch
 from tensordict import TensorDict
 
+from cleannav.navigation.reflexes import BumperTurn, DepthShield, Wander
 from cleannav.perception import ToBytes
-from cleannav.reflexes import BumperTurn, DepthShield, Wander
 from envs import load_world
 from envs.robot import ACTIONS, DT, FAST, LEFT, RIGHT, SLOW, STRAIGHT
 from envs.scene import Scene
@@ -45,6 +45,7 @@ def test_the_bumper_turn_acts_for_each_robot_of_a_batch_and_drops_a_turn_when_it
 
 def test_the_bumper_reflex_in_training_overrides_the_policy_only_while_it_turns():
     from cleannav.d3qn.factories import BumperReflex
+
     straight = lambda td: td.set("action", torch.full(td.batch_size, STRAIGHT))  # noqa: E731
     straight.in_keys, straight.out_keys = [], ["action"]
     reflex = BumperReflex(straight, seed=0)

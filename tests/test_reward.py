@@ -7,8 +7,8 @@ import pytest
 from envs import DirtReward, DriveReward, make_reward
 from envs.reward import drive_reward
 
-R_FAST = 0.4 * 1.0 * 0.2 - 0.01                       # v = 0.4, w = 0: 0.07, the paper's maximum
-R_TURN = 0.2 * math.cos(math.pi / 6) * 0.2 - 0.01      # v = 0.2, w = pi/6: 0.024641...
+R_FAST = 0.4 * 1.0 * 0.2 - 0.01  # v = 0.4, w = 0: 0.07, the paper's maximum
+R_TURN = 0.2 * math.cos(math.pi / 6) * 0.2 - 0.01  # v = 0.2, w = pi/6: 0.024641...
 
 
 def test_drive_reward_eq5():

@@ -4,8 +4,7 @@ import numpy as np
 import torch
 
 from cleannav.files import read_png
-from cleannav.report.route_map import (BUMP, DIRT, OBSTACLE, ROUTE, START, route_from_rollout, route_grid,
-                                       save_route_map)
+from cleannav.report.route_map import BUMP, DIRT, OBSTACLE, ROUTE, START, route_from_rollout, route_grid, save_route_map
 from envs import CleaningEnv, load_world
 
 
@@ -24,8 +23,8 @@ def test_route_map_from_an_eval_rollout(tiny_path, tmp_path):
     image = read_png(path)
     side = read_png(save_route_map(tmp_path / "plain.png", world, poses, bumps)).shape[0]
     band = image.shape[0] - side
-    assert image.shape[1] == side and band == 2 * max(24, side // 16)   # the square map under two title lines
-    assert (image[:band] < 128).any() and (image[band // 2 - 2:band // 2 + 2] == 255).all()  # two lines, a gap
+    assert image.shape[1] == side and band == 2 * max(24, side // 16)  # the square map under two title lines
+    assert (image[:band] < 128).any() and (image[band // 2 - 2 : band // 2 + 2] == 255).all()  # two lines, a gap
     for colour in (ROUTE, BUMP, START, DIRT, OBSTACLE):
         assert has_colour(image, colour), colour
     assert not list(path.parent.glob(".*.tmp"))
@@ -39,5 +38,5 @@ def test_route_grid_shows_each_map_under_its_labels_without_the_maps_own_title(t
     tile = read_png(plain).shape[0]
     grid = route_grid([str(titled), str(plain)], [("tiny", "run 1"), ("tiny", "run 1")], tile=tile)
     assert grid.shape == (tile + 40, 2 * tile, 3)
-    np.testing.assert_array_equal(grid[40:, :tile], grid[40:, tile:])   # the title gone, the map the same
-    assert (grid[:40] < 128).any()                                     # the labels drawn above
+    np.testing.assert_array_equal(grid[40:, :tile], grid[40:, tile:])  # the title gone, the map the same
+    assert (grid[:40] < 128).any()  # the labels drawn above

@@ -15,9 +15,20 @@ from cleannav.d3qn.training import env_states, train_d3qn
 from modules.d3qn import D3QNI2, SameConv
 from tests.test_d3qn import CONFIG_DIR
 
-WORKERS = ["perception=ground_truth", "collector.workers=2", "collector.frames_per_batch=4", "image.width=32",
-           "image.height=24", "logger.backend=csv", "eval.every=0", "replay.storage=memory",
-           "replay.capacity=400", "random_episodes=1", "max_episode_steps=20", "optim.batch_size=4"]
+WORKERS = [
+    "perception=ground_truth",
+    "collector.workers=2",
+    "collector.frames_per_batch=4",
+    "image.width=32",
+    "image.height=24",
+    "logger.backend=csv",
+    "eval.every=0",
+    "replay.storage=memory",
+    "replay.capacity=400",
+    "random_episodes=1",
+    "max_episode_steps=20",
+    "optim.batch_size=4",
+]
 
 
 def config(*overrides: str):
@@ -48,8 +59,15 @@ def test_two_workers_have_batched_specs_and_their_own_seeds(random_yaw_world):
 def test_workers_share_the_layout_warmup(tiny_path):
     """A warm-up of 4 episodes over 2 workers is 2 of each worker's own: their third resets draw new layouts
     (4-6 spots; the tiny world has 2), where each counting 4 of its own would still use the world's."""
-    cfg = config(*WORKERS, f"world={tiny_path}", "layout.kind=random", "layout.warmup=4", "layout.every=1",
-                 "layout.n_min=4", "layout.n_max=6")
+    cfg = config(
+        *WORKERS,
+        f"world={tiny_path}",
+        "layout.kind=random",
+        "layout.warmup=4",
+        "layout.every=1",
+        "layout.n_min=4",
+        "layout.n_max=6",
+    )
     env = make_env(cfg, None, workers=2)
     try:
         counts = [env.reset()["dirt_left"].reshape(-1).tolist() for _ in range(3)]
@@ -115,8 +133,14 @@ def _prefer(actor, action: int) -> None:
 
 
 def test_the_async_collector_acts_with_the_learners_weights_and_warmup_flag_a_batch_later(tiny_path, tmp_path):
-    cfg = config(*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "collector.backend=async",
-                 "exploration.eps_init=0", "exploration.eps_end=0")
+    cfg = config(
+        *WORKERS,
+        f"world={tiny_path}",
+        f"out={tmp_path}",
+        "collector.backend=async",
+        "exploration.eps_init=0",
+        "exploration.eps_end=0",
+    )
     specs = make_env(cfg, None)
     actor = make_model(cfg, specs)
     actor(specs.reset())
@@ -130,9 +154,9 @@ def test_the_async_collector_acts_with_the_learners_weights_and_warmup_flag_a_ba
             action = batch["action"]
             actions.append(set((action.argmax(-1) if action.ndim > batch.ndim else action).reshape(-1).tolist()))
             if i == 1:
-                _prefer(actor, 5)     # seen from the batch after next (the next one is under way)
+                _prefer(actor, 5)  # seen from the batch after next (the next one is under way)
             if i == 4:
-                explore.set_active(True)   # the random warm-up: any action
+                explore.set_active(True)  # the random warm-up: any action
             if i == 7:
                 break
     finally:
@@ -142,7 +166,9 @@ def test_the_async_collector_acts_with_the_learners_weights_and_warmup_flag_a_ba
 
 
 def test_frames_per_batch_must_split_over_the_workers(tiny_path, tmp_path):
-    with pytest.raises(ValueError, match=r"collector.frames_per_batch \(3\) must be a multiple of collector.workers \(2\)"):
+    with pytest.raises(
+        ValueError, match=r"collector.frames_per_batch \(3\) must be a multiple of collector.workers \(2\)"
+    ):
         train_d3qn(config(*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "collector.frames_per_batch=3"))
 
 
@@ -151,7 +177,9 @@ def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, t
     every transition re-stacked from single frames equals the one the stacked buffer stored (its next stack
     too, but after a termination, whose next stack no target uses)."""
     from torchrl.collectors import Collector
+
     from cleannav.d3qn.factories import make_replay, replay_keys, store
+
     tiny_raw["start"] = {"x": 1.8, "y": 0.0, "yaw": "random"}  # near a wall: some episodes end on a bump
     world = write_world(tiny_raw)
     common = [*WORKERS, f"world={world}", "max_episode_steps=7", "replay.capacity=40", "collector.frames_per_batch=6"]
@@ -184,9 +212,15 @@ def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, t
     assert sample.shape == (4,) and sample["next", "depth_stack"].shape == (4, 4, 24, 32)
 
 
-@pytest.mark.parametrize("size, kernel, stride", [((128, 160), (10, 14), (8, 8)),   # depth: even totals
-                                                  ((77, 160), (10, 14), (8, 8)),    # dirt: 5 rows, one more below
-                                                  ((10, 20), (4, 4), (2, 2)), ((5, 10), (3, 3), (1, 1))])
+@pytest.mark.parametrize(
+    "size, kernel, stride",
+    [
+        ((128, 160), (10, 14), (8, 8)),  # depth: even totals
+        ((77, 160), (10, 14), (8, 8)),  # dirt: 5 rows, one more below
+        ((10, 20), (4, 4), (2, 2)),
+        ((5, 10), (3, 3), (1, 1)),
+    ],
+)
 def test_same_conv_is_the_padded_conv_forward_and_backward(size, kernel, stride):
     """The faster SAME conv (the conv's own padding, one extra row or column padded only when the total is odd)
     gives the explicitly padded conv's outputs and gradients (TensorFlow: the odd pixel at the bottom/right)."""
@@ -208,8 +242,9 @@ def test_same_conv_is_the_padded_conv_forward_and_backward(size, kernel, stride)
 
 
 def test_a_run_its_frame_budget_ends_writes_its_last_checkpoint(tiny_path, tmp_path):
-    cfg = config(*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "episodes=1000", "max_frames=48",
-                 "checkpoint.every=1000")
+    cfg = config(
+        *WORKERS, f"world={tiny_path}", f"out={tmp_path}", "episodes=1000", "max_frames=48", "checkpoint.every=1000"
+    )
     result = train_d3qn(cfg)
     state = torch.load(tmp_path / "checkpoint.pt", weights_only=True)
     assert result["frames"] == 48 and state["counters"]["frames"] == 48 and len(state["rng"]["env"]) == 2

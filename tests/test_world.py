@@ -43,6 +43,7 @@ def test_obstacle_defaults(tiny_path):
 def edit(raw: dict, path: str, value) -> dict:
     """Set (or, with value=DELETE, remove) a nested key given as 'a.b[2].c'."""
     import re
+
     parts = [int(p) if p.isdigit() else p for p in re.findall(r"[^.\[\]]+", path)]
     node = raw
     for part in parts[:-1]:
@@ -115,17 +116,19 @@ def test_signed_distance_of_each_shape():
     box = Box(0.0, 0.0, (2.0, 1.0))
     assert signed_distance([[0.0, 0.0]], box)[0] == pytest.approx(-0.5)
     assert signed_distance([[2.0, 0.0]], box)[0] == pytest.approx(1.0)
-    assert signed_distance([[2.0, 1.5]], box)[0] == pytest.approx((1.0 ** 2 + 1.0 ** 2) ** 0.5)
+    assert signed_distance([[2.0, 1.5]], box)[0] == pytest.approx((1.0**2 + 1.0**2) ** 0.5)
     assert signed_distance([[0.0, 3.0]], Cylinder(0.0, 0.0, 1.0))[0] == pytest.approx(2.0)
-    prism = Prism(0.0, 0.0, 3 ** 0.5)  # circumradius 1, a corner on +x
+    prism = Prism(0.0, 0.0, 3**0.5)  # circumradius 1, a corner on +x
     assert signed_distance([[2.0, 0.0]], prism)[0] == pytest.approx(1.0)
     assert signed_distance([[0.0, 0.0]], prism)[0] == pytest.approx(-0.5)
 
 
 def test_walled_in_dirt_is_refused(write_world, tiny_raw):
     """A spot in the south-east corner behind two boxes that close it off: no free path comes within 0.5 m."""
-    tiny_raw["obstacles"] += [{"shape": "box", "x": 1.3, "y": -1.56, "size": [0.1, 0.88]},
-                              {"shape": "box", "x": 1.625, "y": -1.1, "size": [0.74, 0.1]}]
+    tiny_raw["obstacles"] += [
+        {"shape": "box", "x": 1.3, "y": -1.56, "size": [0.1, 0.88]},
+        {"shape": "box", "x": 1.625, "y": -1.1, "size": [0.74, 0.1]},
+    ]
     open_world = load_world(write_world(tiny_raw, "open.yaml"))  # the two boxes alone are fine
     assert len(open_world.obstacles) == 5
     tiny_raw["dirt"].append([1.75, -1.75])
@@ -148,17 +151,27 @@ def test_oversized_file_is_refused_before_parsing(tmp_path):
         load_world(path)
 
 
-@pytest.mark.parametrize("key,value,message", [
-    ("size", 1.0e308, "size: 1e+308 m is larger than the largest room"),
-    ("size", 1000000, "size: 1000000.0 m is larger than the largest room"),
-    ("tile", 0.002, "tile: 0.002 m makes 2000 tiles a side; at most 200"),
-    ("obstacles", [{"shape": "cylinder", "x": 0.0, "y": 1.5, "radius": 0.1}] * 101, "obstacles: 101 entries; at most 100"),
-    ("start", {"x": 1.9, "y": 0.0, "yaw": 0.0}, "start: the robot (radius 0.18 m) at (1.9, 0.0) would be touching a wall"),
-])
+@pytest.mark.parametrize(
+    "key,value,message",
+    [
+        ("size", 1.0e308, "size: 1e+308 m is larger than the largest room"),
+        ("size", 1000000, "size: 1000000.0 m is larger than the largest room"),
+        ("tile", 0.002, "tile: 0.002 m makes 2000 tiles a side; at most 200"),
+        (
+            "obstacles",
+            [{"shape": "cylinder", "x": 0.0, "y": 1.5, "radius": 0.1}] * 101,
+            "obstacles: 101 entries; at most 100",
+        ),
+        (
+            "start",
+            {"x": 1.9, "y": 0.0, "yaw": 0.0},
+            "start: the robot (radius 0.18 m) at (1.9, 0.0) would be touching a wall",
+        ),
+    ],
+)
 def test_out_of_bounds_worlds(write_world, tiny_raw, key, value, message):
     tiny_raw[key] = value
     path = write_world(tiny_raw)
     with pytest.raises(WorldError) as err:
         load_world(path)
     assert str(path) in str(err.value) and message in str(err.value)
-

@@ -15,6 +15,7 @@ from omegaconf import MISSING
 from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
 from cleannav.d3qn.factories import BACKENDS
 from cleannav.fcrno2.network import PRECISIONS
+from cleannav.navigation.registry import TRAINING_REFLEXES
 from cleannav.policy_format import ENCODINGS
 from envs.cleaning_env import CONTACT_MODELS
 from modules.d3qn import HEADS, VIEWS
@@ -204,7 +205,7 @@ class TrainD3QNConfig(RunConfig):
     bump: str = one_of("end", "continue")
     random_starts: float = ranged(0, 1)
     contact: str = one_of(*CONTACT_MODELS)
-    reflex: str = one_of("none", "turn")
+    reflex: str = one_of(*TRAINING_REFLEXES)
     stuck: StuckConfig = MISSING
     gamma: float = ranged(0, 1, open_low=True)
     optim: OptimConfig = MISSING
@@ -227,6 +228,7 @@ GROUPS = {
     "target": {"soft": SoftTargetConfig, "hard": HardTargetConfig},
 }
 """Each group's schemas by name; an option's YAML names its schema as `<name>_schema` in its defaults."""
+
 
 @dataclass
 class ExportConfig:

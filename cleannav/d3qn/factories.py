@@ -12,17 +12,22 @@ import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModule, TensorDictModuleBase, TensorDictSequential
-from torchrl.data import (LazyMemmapStorage, LazyTensorStorage, RandomSampler, TensorDictPrioritizedReplayBuffer,
-                          TensorDictReplayBuffer)
 from torchrl.collectors import AsyncCollector, Collector
+from torchrl.data import (
+    LazyMemmapStorage,
+    LazyTensorStorage,
+    RandomSampler,
+    TensorDictPrioritizedReplayBuffer,
+    TensorDictReplayBuffer,
+)
 from torchrl.envs import ExplorationType, ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from cleannav.d3qn.replay import FrameStackReplay, time_major
-from cleannav.perception import FCRNO2Perception, load_perception_model, perception_transforms
-from cleannav.reflexes import BumperTurn
+from cleannav.navigation.reflexes import BumperTurn
+from cleannav.perception import BYTE_SCALES, FCRNO2Perception, load_perception_model, perception_transforms
 from envs import CleaningEnv, LayoutSchedule, make_reward
 from envs.stuck import StuckRule
 from modules.d3qn import D3QNI2, VIEWS
@@ -34,9 +39,17 @@ WORKER_SEED_STRIDE = 1_000_003
 """Worker i's env is seeded `seed + i * WORKER_SEED_STRIDE` (worker 0: `seed`, as one env is)."""
 
 
-def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train",
-             world: str | None = None, max_steps: int | None = None, workers: int = 1,
-             worker: int = 0, contact: str | None = None, layout_workers: int | None = None) -> TransformedEnv:
+def make_env(
+    cfg: DictConfig,
+    fcrno2: torch.nn.Module | None,
+    mode: str = "train",
+    world: str | None = None,
+    max_steps: int | None = None,
+    workers: int = 1,
+    worker: int = 0,
+    contact: str | None = None,
+    layout_workers: int | None = None,
+) -> TransformedEnv:
     """The CleaningEnv of the config with the perception chain on top, then TorchRL's `RewardSum` and
     `StepCounter` for the per-episode reward and length.
 
@@ -47,22 +60,51 @@ def make_env(cfg: DictConfig, fcrno2: torch.nn.Module | None, mode: str = "train
     `layout_workers` (default `workers`): how many training envs share the layout schedule's warm-up
     (`LayoutSchedule.shared_by`; remote collectors' envs are one each of `collector.workers`).
     """
+
     def cleaning_env(worker: int) -> CleaningEnv:
         ground_truth = cfg.perception.name == "ground_truth"
-        train = {"bump": cfg.bump, "random_starts": cfg.random_starts, "stuck": StuckRule(**cfg.stuck),
-                 "layout": LayoutSchedule(**cfg.layout).shared_by(layout_workers or workers)} if mode == "train" else {}
-        return CleaningEnv(world or cfg.world, mode=mode, width=cfg.image.width, height=cfg.image.height,
-                           depth_gt=ground_truth, dirt_gt=ground_truth, reward=make_reward(**cfg.reward),
-                           max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None),
-                           seed=cfg.seed + worker * WORKER_SEED_STRIDE, worker=worker,
-                           contact=contact or cfg.contact, **train)
+        train = (
+            {
+                "bump": cfg.bump,
+                "random_starts": cfg.random_starts,
+                "stuck": StuckRule(**cfg.stuck),
+                "layout": LayoutSchedule(**cfg.layout).shared_by(layout_workers or workers),
+            }
+            if mode == "train"
+            else {}
+        )
+        return CleaningEnv(
+            world or cfg.world,
+            mode=mode,
+            width=cfg.image.width,
+            height=cfg.image.height,
+            depth_gt=ground_truth,
+            dirt_gt=ground_truth,
+            reward=make_reward(**cfg.reward),
+            max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None),
+            seed=cfg.seed + worker * WORKER_SEED_STRIDE,
+            worker=worker,
+            contact=contact or cfg.contact,
+            **train,
+        )
 
     # ParallelEnv would drop this process to max(1, threads - workers) torch threads; FCRNO2 and the gradient
     # step run here, so it keeps its own (8 workers on 2 cores: 36.4 env steps/s against 27.0 at 1 thread)
-    base = cleaning_env(worker) if workers == 1 else ParallelEnv(
-        workers, [functools.partial(cleaning_env, i) for i in range(workers)], num_threads=torch.get_num_threads())
-    chain = perception_transforms(cfg.perception.name, fcrno2, cfg.device_resolved, (cfg.image.height, cfg.image.width),
-                                  cfg.perception.get("precision", "fp32"), tuple(cfg.model.views))
+    base = (
+        cleaning_env(worker)
+        if workers == 1
+        else ParallelEnv(
+            workers, [functools.partial(cleaning_env, i) for i in range(workers)], num_threads=torch.get_num_threads()
+        )
+    )
+    chain = perception_transforms(
+        cfg.perception.name,
+        fcrno2,
+        cfg.device_resolved,
+        (cfg.image.height, cfg.image.width),
+        cfg.perception.get("precision", "fp32"),
+        tuple(cfg.model.views),
+    )
     # per-episode statistics, kept per worker: `episode_reward` and `step_count` (the env counts bumps and dirt)
     chain.append(RewardSum())
     chain.append(StepCounter())
@@ -74,7 +116,7 @@ def make_model(cfg: DictConfig, env: TransformedEnv) -> TensorDictSequential:
     camera's for ground truth), wrapped to write `action_value` and the greedy `action`."""
     first = env.transform[0]
     size = tuple(first.size) if isinstance(first, FCRNO2Perception) else (cfg.image.height, cfg.image.width)
-    qnet = D3QNI2(list(cfg.model.views), cfg.model.head, size)
+    qnet = D3QNI2(list(cfg.model.views), cfg.model.head, size, BYTE_SCALES)
     module = TensorDictModule(qnet, in_keys=qnet.in_keys, out_keys=["action_value"])
     return TensorDictSequential(module, QValueModule(spec=env.action_spec_unbatched, action_space="categorical"))
 
@@ -113,19 +155,27 @@ class BumperReflex(TensorDictModuleBase):
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
         td = self.policy(td)
-        actions = torch.from_numpy(self.turn.actions(td["contact_steps"].reshape(-1).cpu().numpy(),
-                                                     td["velocity"].reshape(-1, 2).cpu().numpy()))
+        actions = torch.from_numpy(
+            self.turn.actions(
+                td["contact_steps"].reshape(-1).cpu().numpy(), td["velocity"].reshape(-1, 2).cpu().numpy()
+            )
+        )
         action = td["action"]
         turning = (actions >= 0).reshape(action.shape).to(action.device)
         return td.set("action", torch.where(turning, actions.reshape(action.shape).to(action), action))
 
 
-def make_exploration(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv
-                     ) -> tuple[RandomWarmup, EGreedyModule]:
+def make_exploration(
+    cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv
+) -> tuple[RandomWarmup, EGreedyModule]:
     """Random warm-up episodes, then epsilon-greedy annealed linearly (Xie: 0.1 -> 0.0001 over 20,000), with
     `reflex: turn` the bumper turn over the epsilon-greedy policy (`BumperReflex`; warm-up stays random)."""
-    greedy = EGreedyModule(env.action_spec_unbatched, eps_init=cfg.exploration.eps_init, eps_end=cfg.exploration.eps_end,
-                           annealing_num_steps=cfg.exploration.annealing_steps)
+    greedy = EGreedyModule(
+        env.action_spec_unbatched,
+        eps_init=cfg.exploration.eps_init,
+        eps_end=cfg.exploration.eps_end,
+        annealing_num_steps=cfg.exploration.annealing_steps,
+    )
     explore = TensorDictSequential(actor, greedy)
     if cfg.get("reflex", "none") == "turn":
         explore = BumperReflex(explore, cfg.seed)
@@ -134,8 +184,13 @@ def make_exploration(cfg: DictConfig, actor: TensorDictSequential, env: Transfor
 
 def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv) -> tuple[DQNLoss, object]:
     """Double DQN loss with a delayed target, and its soft (tau) or hard target updater."""
-    loss = DQNLoss(actor, loss_function=cfg.loss.function, delay_value=True, double_dqn=True,
-                   action_space=env.action_spec_unbatched)
+    loss = DQNLoss(
+        actor,
+        loss_function=cfg.loss.function,
+        delay_value=True,
+        double_dqn=True,
+        action_space=env.action_spec_unbatched,
+    )
     loss.make_value_estimator(gamma=cfg.gamma)
     if cfg.target.name == "soft":
         updater = SoftUpdate(loss, eps=1.0 - cfg.target.tau)
@@ -164,32 +219,51 @@ def make_collector(cfg: DictConfig, env: TransformedEnv | None, policy: TensorDi
     the last one: each batch is collected by the weights of one batch before (`update_at_each_batch`).
     """
     if cfg.collector.backend == "local":
-        return Collector(env, policy, frames_per_batch=cfg.collector.frames_per_batch, total_frames=-1,
-                         device=device, exploration_type=ExplorationType.RANDOM, auto_register_policy_transforms=True)
+        return Collector(
+            env,
+            policy,
+            frames_per_batch=cfg.collector.frames_per_batch,
+            total_frames=-1,
+            device=device,
+            exploration_type=ExplorationType.RANDOM,
+            auto_register_policy_transforms=True,
+        )
     if cfg.collector.backend == "async":
         plain = _portable(OmegaConf.to_container(cfg, resolve=True))
-        return AsyncCollector(functools.partial(async_env, plain), policy, frames_per_batch=cfg.collector.frames_per_batch,
-                              total_frames=-1, device=device, exploration_type=ExplorationType.RANDOM,
-                              update_at_each_batch=True, num_threads=torch.get_num_threads(),
-                              num_sub_threads=cfg.collector.sub_threads,
-                              # atomic: the collector copies whole weights once a batch, never a half-updated mix
-                              weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)})
+        return AsyncCollector(
+            functools.partial(async_env, plain),
+            policy,
+            frames_per_batch=cfg.collector.frames_per_batch,
+            total_frames=-1,
+            device=device,
+            exploration_type=ExplorationType.RANDOM,
+            update_at_each_batch=True,
+            num_threads=torch.get_num_threads(),
+            num_sub_threads=cfg.collector.sub_threads,
+            # atomic: the collector copies whole weights once a batch, never a half-updated mix
+            weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)},
+        )
     if cfg.collector.backend != "ray":
         raise ValueError(f"collector.backend: expected one of {', '.join(BACKENDS)}, got {cfg.collector.backend!r}")
     try:
-        from torchrl.collectors.distributed import RayCollector
         import ray  # noqa: F401  (RayCollector imports it only when it starts)
+        from torchrl.collectors.distributed import RayCollector
     except ImportError as err:
         raise ImportError(f"collector.backend=ray needs Ray: {RAY_EXTRA} ({err})") from err
     plain = _portable(OmegaConf.to_container(cfg, resolve=True))
     init = {"address": cfg.ray.address} if cfg.ray.address else {"num_cpus": cfg.ray.num_cpus}
     envs = [functools.partial(remote_env, plain, i) for i in range(cfg.collector.workers)]
-    collector = RayCollector(envs, policy, frames_per_batch=cfg.collector.frames_per_batch,
-                             total_frames=float("inf"),  # RayCollector has no "-1: endless" as Collector does
-                             sync=True, collector_class=Collector,
-                             collector_kwargs={"exploration_type": ExplorationType.RANDOM},
-                             ray_init_config={**init, "ignore_reinit_error": True, "log_to_driver": False},
-                             remote_configs={"num_cpus": 1, "memory": cfg.ray.memory_gb * 1024 ** 3})
+    collector = RayCollector(
+        envs,
+        policy,
+        frames_per_batch=cfg.collector.frames_per_batch,
+        total_frames=float("inf"),  # RayCollector has no "-1: endless" as Collector does
+        sync=True,
+        collector_class=Collector,
+        collector_kwargs={"exploration_type": ExplorationType.RANDOM},
+        ray_init_config={**init, "ignore_reinit_error": True, "log_to_driver": False},
+        remote_configs={"num_cpus": 1, "memory": cfg.ray.memory_gb * 1024**3},
+    )
     collector.update_policy_weights_(policy)  # weight sync starts from the learner's policy
     return collector
 
@@ -204,8 +278,12 @@ def update_weights(cfg: DictConfig, collector, policy: TensorDictModuleBase, bat
 def remote_env(plain: dict, worker: int) -> TransformedEnv:
     """A remote collector's env: worker `worker` of the config (plain data), its FCRNO2 loaded where it runs."""
     cfg = OmegaConf.create(plain)
-    return make_env(cfg, load_perception_model(cfg.perception, cfg.device_resolved), worker=worker,
-                    layout_workers=cfg.collector.workers)
+    return make_env(
+        cfg,
+        load_perception_model(cfg.perception, cfg.device_resolved),
+        worker=worker,
+        layout_workers=cfg.collector.workers,
+    )
 
 
 def async_env(plain: dict) -> TransformedEnv:
@@ -240,16 +318,27 @@ def make_replay(cfg: DictConfig, out: Path) -> FrameStackReplay | TensorDictRepl
     else:
         raise ValueError(f"replay.storage: expected 'memmap' or 'memory', got {cfg.replay.storage!r}")
     if cfg.replay.name == "prioritized":
-        buffer = TensorDictPrioritizedReplayBuffer(alpha=cfg.replay.alpha, beta=cfg.replay.beta, storage=storage,
-                                                   batch_size=cfg.optim.batch_size, priority_key="td_error")
+        buffer = TensorDictPrioritizedReplayBuffer(
+            alpha=cfg.replay.alpha,
+            beta=cfg.replay.beta,
+            storage=storage,
+            batch_size=cfg.optim.batch_size,
+            priority_key="td_error",
+        )
     elif cfg.replay.name == "uniform":
         buffer = TensorDictReplayBuffer(storage=storage, sampler=RandomSampler(), batch_size=cfg.optim.batch_size)
     else:
         raise ValueError(f"replay.name: expected 'prioritized' or 'uniform', got {cfg.replay.name!r}")
     if cfg.replay.get("store", "stacks") == "stacks":
         return buffer
-    return FrameStackReplay(buffer, [VIEWS[v].key for v in cfg.model.views], cfg.replay.capacity,
-                            cfg.optim.batch_size, cfg.collector.workers, cfg.max_episode_steps)
+    return FrameStackReplay(
+        buffer,
+        [VIEWS[v].key for v in cfg.model.views],
+        cfg.replay.capacity,
+        cfg.optim.batch_size,
+        cfg.collector.workers,
+        cfg.max_episode_steps,
+    )
 
 
 def store(replay: FrameStackReplay | TensorDictReplayBuffer, batch: TensorDictBase, keys: list) -> None:

@@ -4,6 +4,5 @@ robot never imports the training loop (`cleannav.d3qn.policy_file.load_robot` lo
 from __future__ import annotations
 
 CHECKPOINT_KIND = "d3qni2"
-ACTING_FIELDS = ("perception.name", "image.width", "image.height", "reward.name", "model.views", "model.head",
-                 "seed")
+ACTING_FIELDS = ("perception.name", "image.width", "image.height", "reward.name", "model.views", "model.head", "seed")
 """The config fields `make_env` and `make_model` read to rebuild a trained robot for evaluation."""

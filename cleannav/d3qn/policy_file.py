@@ -40,8 +40,10 @@ class Robot:
 def reward_ends(history: list[dict]) -> dict:
     """The reward curve's start and end: the mean reward of the first and of the last 50 episodes."""
     rewards = [float(h["reward"]) for h in history]
-    return {"reward_first_50": float(np.mean(rewards[:50])) if rewards else float("nan"),
-            "reward_last_50": float(np.mean(rewards[-50:])) if rewards else float("nan")}
+    return {
+        "reward_first_50": float(np.mean(rewards[:50])) if rewards else float("nan"),
+        "reward_last_50": float(np.mean(rewards[-50:])) if rewards else float("nan"),
+    }
 
 
 def training_record(history: list[dict], config: dict, machines: list[dict] | None = None) -> dict:
@@ -49,17 +51,31 @@ def training_record(history: list[dict], config: dict, machines: list[dict] | No
     minutes were measured on, seed, preset and the reward's start and end) and every episode's reward (the
     curve). `machine`: None for a run older than the record (before 2026-12-17)."""
     last = history[-1] if history else {}
-    summary = {"episodes": len(history), "frames": int(last.get("frames", 0)), "updates": int(last.get("updates", 0)),
-               "minutes": float(last.get("minutes", float("nan"))),
-               "machine": " + ".join(m["machine"] for m in machines) if machines else None, "seed": config.get("seed"),
-               "experiment": config.get("logger", {}).get("name"), **reward_ends(history)}
+    summary = {
+        "episodes": len(history),
+        "frames": int(last.get("frames", 0)),
+        "updates": int(last.get("updates", 0)),
+        "minutes": float(last.get("minutes", float("nan"))),
+        "machine": " + ".join(m["machine"] for m in machines) if machines else None,
+        "seed": config.get("seed"),
+        "experiment": config.get("logger", {}).get("name"),
+        **reward_ends(history),
+    }
     return {"summary": summary, "rewards": [float(h["reward"]) for h in history]}
 
 
 def _commit() -> str | None:
     try:
-        return subprocess.run(["git", "rev-parse", "--short", "HEAD"], capture_output=True, text=True,
-                              cwd=Path(__file__).parent, check=True).stdout.strip() or None
+        return (
+            subprocess.run(
+                ["git", "rev-parse", "--short", "HEAD"],
+                capture_output=True,
+                text=True,
+                cwd=Path(__file__).parent,
+                check=True,
+            ).stdout.strip()
+            or None
+        )
     except (OSError, subprocess.CalledProcessError):
         return None
 
@@ -70,15 +86,29 @@ def export_policy(run: str | Path, out: str | Path, encoding: str = "compact") -
     in another encoding (its provenance kept under `provenance.source`)."""
     source = Path(run) / "checkpoint.pt" if Path(run).is_dir() else Path(run)
     robot = load_robot(source)
-    fcrno2 = None if robot.fcrno2 is None else {"model_config": model_config_dict(robot.fcrno2),
-                                                "model": encode(robot.fcrno2.state_dict(), encoding)}
-    return save_checkpoint(out, {
-        "kind": POLICY_KIND, "format_version": FORMAT_VERSION, "encoding": encoding, "config": robot.config,
-        "actor": encode(robot.actor, encoding), "fcrno2": fcrno2, "training": robot.training,
-        "provenance": {"exported_from": str(source.resolve()), "commit": _commit(),
-                       "exported_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
-                       **({"source": robot.provenance} if robot.provenance else {})},
-    })
+    fcrno2 = (
+        None
+        if robot.fcrno2 is None
+        else {"model_config": model_config_dict(robot.fcrno2), "model": encode(robot.fcrno2.state_dict(), encoding)}
+    )
+    return save_checkpoint(
+        out,
+        {
+            "kind": POLICY_KIND,
+            "format_version": FORMAT_VERSION,
+            "encoding": encoding,
+            "config": robot.config,
+            "actor": encode(robot.actor, encoding),
+            "fcrno2": fcrno2,
+            "training": robot.training,
+            "provenance": {
+                "exported_from": str(source.resolve()),
+                "commit": _commit(),
+                "exported_at": datetime.datetime.now(datetime.timezone.utc).isoformat(timespec="seconds"),
+                **({"source": robot.provenance} if robot.provenance else {}),
+            },
+        },
+    )
 
 
 def check_policy_file(path: str | Path, state: dict) -> None:

@@ -43,8 +43,15 @@ class FrameStackReplay:
     `batch_size`), re-stacked into `stacks` (each view's stack key) now and next at sampling; `workers` env
     workers; `max_episode_steps` bounds how many truncated episodes a full buffer can hold."""
 
-    def __init__(self, buffer: TensorDictReplayBuffer, stacks: list[str], capacity: int, batch_size: int,
-                 workers: int, max_episode_steps: int) -> None:
+    def __init__(
+        self,
+        buffer: TensorDictReplayBuffer,
+        stacks: list[str],
+        capacity: int,
+        batch_size: int,
+        workers: int,
+        max_episode_steps: int,
+    ) -> None:
         self.buffer, self.stacks, self.capacity, self.workers = buffer, list(stacks), capacity, workers
         self.batch_size = batch_size
         self.written = 0
@@ -70,8 +77,13 @@ class FrameStackReplay:
         for i in cut.nonzero().reshape(-1).tolist():
             end_slot[i] = self._keep_end_frame(steps[i], int(rows[i]))
         data = {key: steps[key][..., -1:, :, :] for key in self.stacks}
-        data.update(action=steps["action"], step_count=steps["step_count"].reshape(-1), row=rows, end_slot=end_slot,
-                    next={key: steps["next", key] for key in ("reward", *FLAGS)})
+        data.update(
+            action=steps["action"],
+            step_count=steps["step_count"].reshape(-1),
+            row=rows,
+            end_slot=end_slot,
+            next={key: steps["next", key] for key in ("reward", *FLAGS)},
+        )
         self.buffer.extend(TensorDict(data, [n]))
         last = batch[:, -1]
         self.pending = {key: last["next", key][..., -1:, :, :].clone() for key in self.stacks}
@@ -118,14 +130,14 @@ class FrameStackReplay:
         done = rows["next", "done"].reshape(-1)
         successor = rows["row"] + self.workers
         for key in self.stacks:
-            stack = frames[key].squeeze(-3)                          # (B, FRAMES, h, w)
-            newest = stack[:, -1].clone()                            # terminated: never used
+            stack = frames[key].squeeze(-3)  # (B, FRAMES, h, w)
+            newest = stack[:, -1].clone()  # terminated: never used
             written = ~done & (successor < self.written)
             if written.any():
                 newest[written] = storage[successor[written] % self.capacity][key].squeeze(-3)
             waiting = ~done & (successor >= self.written)
             if waiting.any():
-                workers = (rows["row"][waiting] % self.workers)
+                workers = rows["row"][waiting] % self.workers
                 newest[waiting] = self.pending[key][workers].squeeze(-3)
             cut = rows["end_slot"] >= 0
             if cut.any():
@@ -141,8 +153,14 @@ class FrameStackReplay:
         self.buffer.update_tensordict_priority(sample)
 
     def state_dict(self) -> dict:
-        return {"written": self.written, "pending": self.pending, "end_frames": self.end_frames,
-                "end_rows": self.end_rows, "ends": self.ends, "workers": self.workers}
+        return {
+            "written": self.written,
+            "pending": self.pending,
+            "end_frames": self.end_frames,
+            "end_rows": self.end_rows,
+            "ends": self.ends,
+            "workers": self.workers,
+        }
 
     def dumps(self, path: str | Path) -> None:
         """The buffer (TorchRL's dump) and what lies beside its rows, in one folder."""

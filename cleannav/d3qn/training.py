@@ -22,20 +22,28 @@ from tqdm import tqdm
 from cleannav.checkpoints import CheckpointError, check_same_config, load_checkpoint, refuse_overwrite, save_checkpoint
 from cleannav.configs import check_config
 from cleannav.d3qn.config import SOURCE
+from cleannav.d3qn.factories import (
+    make_collector,
+    make_env,
+    make_exploration,
+    make_loss,
+    make_model,
+    make_replay,
+    replay_keys,
+    store,
+    update_weights,
+)
 from cleannav.d3qn.network import CHECKPOINT_KIND
 from cleannav.d3qn.policy_file import load_robot, reward_ends
 from cleannav.d3qn.replay import by_worker, time_major
-from cleannav.d3qn.factories import (make_collector, make_env, make_exploration, make_loss, make_model, make_replay,
-                                     replay_keys, store, update_weights)
 from cleannav.device import describe_machine, pick_device, set_threads
-from cleannav.seeding import rng_states, seed_everything, set_rng_states
 from cleannav.files import atomic_write_dir
 from cleannav.loggers import log_image, log_video_file, make_logger
 from cleannav.perception import load_perception_model
 from cleannav.report.route_map import draw_route_map, route_from_rollout
 from cleannav.report.video import episode_video, save_video
+from cleannav.seeding import rng_states, seed_everything, set_rng_states
 from modules.d3qn import D3QNI2
-
 
 EPISODE_KEYS = {"reward": "episode_reward", "length": "step_count", "dirt_visited": "dirt_visited", "bumps": "bumps"}
 """Each episode record's field and the `next` key it is read from on the episode's last step."""
@@ -65,8 +73,10 @@ def env_states(env: TransformedEnv | None) -> list[dict] | None:
 def check_workers(cfg: DictConfig) -> None:
     """Each worker steps frames_per_batch / workers times a batch."""
     if cfg.collector.frames_per_batch % cfg.collector.workers:
-        raise ValueError(f"{SOURCE}: collector.frames_per_batch ({cfg.collector.frames_per_batch}) must be a "
-                         f"multiple of collector.workers ({cfg.collector.workers})")
+        raise ValueError(
+            f"{SOURCE}: collector.frames_per_batch ({cfg.collector.frames_per_batch}) must be a "
+            f"multiple of collector.workers ({cfg.collector.workers})"
+        )
 
 
 @torch.no_grad()
@@ -80,8 +90,11 @@ def _log_evaluation(logger, out: Path, env: TransformedEnv, actor, episode: int,
     rollout = greedy_episode(env, actor)
     poses, bumps = route_from_rollout(rollout)
     last = rollout[-1]["next"]
-    stats = {"eval/reward": float(rollout["next", "reward"].sum()), "eval/length": len(rollout),
-             "eval/dirt_visited": len(env.base_env.world.dirt) - int(last["dirt_left"])}
+    stats = {
+        "eval/reward": float(rollout["next", "reward"].sum()),
+        "eval/length": len(rollout),
+        "eval/dirt_visited": len(env.base_env.world.dirt) - int(last["dirt_left"]),
+    }
     log_image(logger, out, "eval/route", draw_route_map(env.base_env.world, poses, bumps), frames)
     video = save_video(out / "videos" / f"eval_{episode:05d}.mp4", episode_video(rollout))
     if logger is not None:
@@ -104,14 +117,18 @@ def init_weights(cfg: DictConfig, actor: TensorDictSequential) -> None:
     for key in INIT_FIELDS:
         theirs, mine = OmegaConf.select(theirs_all, key), OmegaConf.select(cfg, key)
         if theirs != mine:
-            raise CheckpointError(f"{cfg.init_from}: field 'config.{key}' is {theirs!r}, but this run's {key} is "
-                                  f"{mine!r}: init_from needs a robot of the same Q-network shapes")
+            raise CheckpointError(
+                f"{cfg.init_from}: field 'config.{key}' is {theirs!r}, but this run's {key} is "
+                f"{mine!r}: init_from needs a robot of the same Q-network shapes"
+            )
     views, mine = list(theirs_all.model.views), list(cfg.model.views)
     if not set(views) <= set(mine):
-        raise CheckpointError(f"{cfg.init_from}: field 'config.model.views' is {views}, but this run's model.views "
-                              f"is {mine}: init_from needs a robot whose views this run's include")
+        raise CheckpointError(
+            f"{cfg.init_from}: field 'config.model.views' is {views}, but this run's model.views "
+            f"is {mine}: init_from needs a robot whose views this run's include"
+        )
     name, qnet = next((n, m) for n, m in actor.named_modules() if isinstance(m, D3QNI2))
-    qnet.load_grown({k[len(name) + 1:]: v for k, v in robot.actor.items() if k.startswith(f"{name}.")}, views)
+    qnet.load_grown({k[len(name) + 1 :]: v for k, v in robot.actor.items() if k.startswith(f"{name}.")}, views)
 
 
 def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> float:
@@ -159,8 +176,14 @@ def train_d3qn(cfg: DictConfig) -> dict:
                 opened.close(raise_if_closed=False)
 
 
-def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device, env: TransformedEnv | None,
-           eval_env: TransformedEnv) -> dict:
+def _train(
+    cfg: DictConfig,
+    out: Path,
+    state: dict | None,
+    device: torch.device,
+    env: TransformedEnv | None,
+    eval_env: TransformedEnv,
+) -> dict:
     specs = env if env is not None else eval_env  # remote collectors' envs have the eval env's specs
     actor = make_model(cfg, specs).to(device)
     actor(specs.reset().to(device))
@@ -184,9 +207,16 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
             env.base_env.load_resume_state(state["rng"]["env"])  # a list: each worker takes its own
         eval_env.base_env.load_resume_state(state["rng"]["eval_env"])
         _load_replay(replay, out, out / "checkpoint.pt", state.get("replay"))
-    logger = make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode,
-                         state=logger_state, config=OmegaConf.to_container(cfg, resolve=True),
-                         resume_step=frames if state is not None else None)
+    logger = make_logger(
+        cfg.logger.backend,
+        out,
+        cfg.logger.name,
+        cfg.logger.project,
+        cfg.logger.mode,
+        state=logger_state,
+        config=OmegaConf.to_container(cfg, resolve=True),
+        resume_step=frames if state is not None else None,
+    )
     collector = make_collector(cfg, env, explore, device)  # endless: the loop stops it (episodes, max_frames, minutes)
     if state is not None:  # after the collector's start-up reset, which replays the saved episode start
         set_rng_states(state["rng"])
@@ -198,9 +228,25 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
         return seconds + time.perf_counter() - began
 
     def save() -> None:
-        _checkpoint(cfg, out, actor, loss_module, optimizer, egreedy, (env, eval_env), replay, logger, history,
-                    {"episodes": episodes, "frames": frames, "updates": updates, "seconds": trained_seconds(),
-                     "machines": machines})
+        _checkpoint(
+            cfg,
+            out,
+            actor,
+            loss_module,
+            optimizer,
+            egreedy,
+            (env, eval_env),
+            replay,
+            logger,
+            history,
+            {
+                "episodes": episodes,
+                "frames": frames,
+                "updates": updates,
+                "seconds": trained_seconds(),
+                "machines": machines,
+            },
+        )
 
     explore.set_active(episodes < cfg.random_episodes)
     for batches, batch in enumerate(collector, start=1):
@@ -212,20 +258,31 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
                 losses.append(gradient_step(replay, loss_module, optimizer, target, device))
                 updates += 1
         update_weights(cfg, collector, explore, batches)
-        ended = episode_records(batch)[:cfg.episodes - episodes]
+        ended = episode_records(batch)[: cfg.episodes - episodes]
         for record in ended:  # episodes that end in one batch share its updates' mean loss (NaN: none yet)
             episodes += 1
-            record.update(episode=episodes, frames=frames, epsilon=float(egreedy.eps), updates=updates,
-                          loss=float(np.mean(losses)) if losses else float("nan"),
-                          steps_per_second=(frames - start_frames) / (time.perf_counter() - began),
-                          minutes=trained_seconds() / 60)
+            record.update(
+                episode=episodes,
+                frames=frames,
+                epsilon=float(egreedy.eps),
+                updates=updates,
+                loss=float(np.mean(losses)) if losses else float("nan"),
+                steps_per_second=(frames - start_frames) / (time.perf_counter() - began),
+                minutes=trained_seconds() / 60,
+            )
             history.append(record)
             explore.set_active(episodes < cfg.random_episodes)
             bar.update(1)
             bar.set_postfix(reward=f"{record['reward']:.2f}", dirt=record["dirt_visited"])
             if logger is not None:
-                logger.log_metrics({f"train/{k}": v for k, v in record.items()
-                                    if k != "frames" and not (k == "loss" and math.isnan(v))}, step=frames)
+                logger.log_metrics(
+                    {
+                        f"train/{k}": v
+                        for k, v in record.items()
+                        if k != "frames" and not (k == "loss" and math.isnan(v))
+                    },
+                    step=frames,
+                )
             if cfg.eval.every and episodes % cfg.eval.every == 0:
                 _log_evaluation(logger, out, eval_env, actor, episodes, frames)
             if episodes % cfg.checkpoint.every == 0 or episodes == cfg.episodes:
@@ -243,8 +300,13 @@ def _train(cfg: DictConfig, out: Path, state: dict | None, device: torch.device,
     bar.close()
     if logger is not None:
         logger.close()
-    return {"history": history, "wall_seconds": wall, "total_seconds": seconds + wall, "episodes": episodes,
-            "frames": frames}
+    return {
+        "history": history,
+        "wall_seconds": wall,
+        "total_seconds": seconds + wall,
+        "episodes": episodes,
+        "frames": frames,
+    }
 
 
 def with_machine(machines: list[dict], machine: str, episodes: int) -> list[dict]:
@@ -257,15 +319,45 @@ def with_machine(machines: list[dict], machine: str, episodes: int) -> list[dict
 
 def summarize(result: dict) -> dict:
     """Episodes, frames, wall time and the reward curve's start and end (mean of the first/last 50 episodes)."""
-    return {"episodes": result["episodes"], "frames": result["frames"],
-            "wall_minutes_this_run": result["wall_seconds"] / 60,
-            "training_minutes_total": result["total_seconds"] / 60, **reward_ends(result["history"])}
+    return {
+        "episodes": result["episodes"],
+        "frames": result["frames"],
+        "wall_minutes_this_run": result["wall_seconds"] / 60,
+        "training_minutes_total": result["total_seconds"] / 60,
+        **reward_ends(result["history"]),
+    }
 
 
-REQUIRED = ("config", "loss", "optimizer", "egreedy", "history", "counters.episodes", "counters.frames",
-            "counters.updates", "rng.torch", "rng.numpy", "rng.python", "rng.env", "rng.eval_env")
-MAY_CHANGE = ("episodes", "max_frames", "max_minutes", "eval", "checkpoint.every", "logger", "device",
-              "device_resolved", "resume", "out", "threads", "collector.sub_threads", "ray")
+REQUIRED = (
+    "config",
+    "loss",
+    "optimizer",
+    "egreedy",
+    "history",
+    "counters.episodes",
+    "counters.frames",
+    "counters.updates",
+    "rng.torch",
+    "rng.numpy",
+    "rng.python",
+    "rng.env",
+    "rng.eval_env",
+)
+MAY_CHANGE = (
+    "episodes",
+    "max_frames",
+    "max_minutes",
+    "eval",
+    "checkpoint.every",
+    "logger",
+    "device",
+    "device_resolved",
+    "resume",
+    "out",
+    "threads",
+    "collector.sub_threads",
+    "ray",
+)
 """Settings a resume may set anew; every other one must be the run's own (shapes, rewards, schedules)."""
 ADDED = {"init_from": None, "stuck": {"steps": 0, "distance": 1.0}, "collector": {"sub_threads": 1}}
 """Settings newer than some checkpoints, at the value those runs had (they resume with it)."""
@@ -284,15 +376,19 @@ def _load_replay(replay, out: Path, path: Path, saved: dict | None) -> None:
         return
     folder = out / saved["dir"]
     if not folder.is_dir():
-        raise CheckpointError(f"{path}: field 'replay.dir' names {folder}, which is missing; restore that folder "
-                              f"or start a new run in another out")
+        raise CheckpointError(
+            f"{path}: field 'replay.dir' names {folder}, which is missing; restore that folder "
+            f"or start a new run in another out"
+        )
     try:
         replay.loads(str(folder))
     except Exception as err:
         raise CheckpointError(f"{folder}: cannot load the replay buffer saved with {path} ({err})") from err
     if len(replay) != saved["length"]:
-        raise CheckpointError(f"{folder}: holds {len(replay)} transitions, but {path} field 'replay.length' says "
-                              f"{saved['length']}: the two were not saved together")
+        raise CheckpointError(
+            f"{folder}: holds {len(replay)} transitions, but {path} field 'replay.length' says "
+            f"{saved['length']}: the two were not saved together"
+        )
 
 
 def _save_replay(replay, out: Path) -> dict:
@@ -301,19 +397,29 @@ def _save_replay(replay, out: Path) -> dict:
     return {"dir": folder.name, "length": len(replay)}
 
 
-def _checkpoint(cfg: DictConfig, out: Path, actor, loss_module, optimizer, egreedy, envs, replay, logger, history,
-                counters: dict) -> None:
+def _checkpoint(
+    cfg: DictConfig, out: Path, actor, loss_module, optimizer, egreedy, envs, replay, logger, history, counters: dict
+) -> None:
     """Write the replay buffer (when asked) and then the checkpoint that names it; only then remove the
     older buffers. A kill at any moment leaves a checkpoint and the buffer saved with it."""
     saved = _save_replay(replay, out) if cfg.checkpoint.replay else None
     env, eval_env = envs
-    save_checkpoint(out / "checkpoint.pt", {
-        "kind": CHECKPOINT_KIND, "config": OmegaConf.to_container(cfg, resolve=True),
-        "actor": actor.state_dict(), "loss": loss_module.state_dict(),
-        "optimizer": optimizer.state_dict(), "egreedy": egreedy.state_dict(), "counters": counters,
-        "rng": {**rng_states(), "env": env_states(env), "eval_env": eval_env.base_env.resume_state()},
-        "logger": logger.state_dict() if logger is not None else None, "history": history, "replay": saved,
-    })
+    save_checkpoint(
+        out / "checkpoint.pt",
+        {
+            "kind": CHECKPOINT_KIND,
+            "config": OmegaConf.to_container(cfg, resolve=True),
+            "actor": actor.state_dict(),
+            "loss": loss_module.state_dict(),
+            "optimizer": optimizer.state_dict(),
+            "egreedy": egreedy.state_dict(),
+            "counters": counters,
+            "rng": {**rng_states(), "env": env_states(env), "eval_env": eval_env.base_env.resume_state()},
+            "logger": logger.state_dict() if logger is not None else None,
+            "history": history,
+            "replay": saved,
+        },
+    )
     for old in out.glob("*replay_state*"):
         if saved is None or old.name != saved["dir"]:
             shutil.rmtree(old, ignore_errors=True)

@@ -45,8 +45,14 @@ def sweep_jobs(sweep: Path) -> list[Job]:
     jobs = []
     for checkpoint in sorted(Path(sweep).glob("*/checkpoint.pt")):
         state = load_checkpoint(checkpoint, CHECKPOINT_KIND, ("config.seed", "history"))
-        jobs.append(Job(checkpoint.parent, job_settings(checkpoint.parent.name), int(state["config"]["seed"]),
-                        [float(h["reward"]) for h in state["history"]]))
+        jobs.append(
+            Job(
+                checkpoint.parent,
+                job_settings(checkpoint.parent.name),
+                int(state["config"]["seed"]),
+                [float(h["reward"]) for h in state["history"]],
+            )
+        )
     if not jobs:
         raise ValueError(f"sweep: {sweep} holds no training run (no <job>/checkpoint.pt)")
     return jobs
@@ -59,22 +65,41 @@ def configurations(jobs: list[Job]) -> dict[str, list[Job]]:
         key = tuple(sorted((k, v) for k, v in job.settings.items() if k != "seed"))
         groups.setdefault(key, []).append(job)
     varying = sorted({k for key in groups for k, v in key if any(dict(other).get(k) != v for other in groups)})
-    return {(", ".join(f"{k}={dict(key).get(k, '-')}" for k in varying) or "all"): members
-            for key, members in groups.items()}
+    return {
+        (", ".join(f"{k}={dict(key).get(k, '-')}" for k in varying) or "all"): members
+        for key, members in groups.items()
+    }
 
 
-def evaluate_job(job: Job, world: World, runs: int, max_steps: int, stuck: StuckRule, seed: int = 0,
-                 contact: str = "stop") -> list[dict]:
+def evaluate_job(
+    job: Job, world: World, runs: int, max_steps: int, stuck: StuckRule, seed: int = 0, contact: str = "stop"
+) -> list[dict]:
     """The job's protocol runs in `world`: read from `<job>/eval/results.json` when it holds these settings,
     else run and written there."""
     out = job.folder / "eval"
-    protocol = {"world": world.name, "runs": runs, "max_steps": max_steps, "seed": seed,
-                "stuck_steps": stuck.steps, "stuck_distance": stuck.distance, "contact": contact}
+    protocol = {
+        "world": world.name,
+        "runs": runs,
+        "max_steps": max_steps,
+        "seed": seed,
+        "stuck_steps": stuck.steps,
+        "stuck_distance": stuck.distance,
+        "contact": contact,
+    }
     saved = out / "protocol.json"
     if saved.is_file() and (out / "results.json").is_file() and json.loads(saved.read_text()) == protocol:
         return next(iter(json.loads((out / "results.json").read_text()).values()))["runs"]
-    results = evaluate(world, [str(job.folder / "checkpoint.pt")], runs, out, max_steps, seed, stuck=stuck,
-                       names=[f"seed{job.seed}"], contact=contact)
+    results = evaluate(
+        world,
+        [str(job.folder / "checkpoint.pt")],
+        runs,
+        out,
+        max_steps,
+        seed,
+        stuck=stuck,
+        names=[f"seed{job.seed}"],
+        contact=contact,
+    )
     atomic_write_bytes(saved, json.dumps(protocol, indent=2).encode())
     return next(iter(results.values()))["runs"]
 
@@ -90,19 +115,29 @@ def configuration_stats(jobs: list[Job], runs: dict[str, list[dict]]) -> dict:
     """One configuration's seeds, final 50-episode reward over seeds, and Table II's columns over seeds and runs."""
     pooled = [run for job in jobs for run in runs[str(job.folder)]]
     finished = [run for run in pooled if run["finished"]]
-    columns = {key: mean_std([run[key] for run in (finished if key in ("steps", "sim_seconds") else pooled)])
-               for key in COLUMNS}
-    return {"seeds": [job.seed for job in jobs], "jobs": [job.folder.name for job in jobs],
-            "episodes": [len(job.rewards) for job in jobs],
-            "reward_last_50": mean_std([float(np.mean(job.rewards[-50:])) for job in jobs if job.rewards]),
-            "runs": len(pooled), "finished": len(finished), "stuck": sum(r["outcome"] == "stuck" for r in pooled),
-            **columns}
+    columns = {
+        key: mean_std([run[key] for run in (finished if key in ("steps", "sim_seconds") else pooled)])
+        for key in COLUMNS
+    }
+    return {
+        "seeds": [job.seed for job in jobs],
+        "jobs": [job.folder.name for job in jobs],
+        "episodes": [len(job.rewards) for job in jobs],
+        "reward_last_50": mean_std([float(np.mean(job.rewards[-50:])) for job in jobs if job.rewards]),
+        "runs": len(pooled),
+        "finished": len(finished),
+        "stuck": sum(r["outcome"] == "stuck" for r in pooled),
+        **columns,
+    }
 
 
 def reward_picture(groups: dict[str, list[Job]], window: int) -> np.ndarray:
     """Every configuration's reward curve, mean over seeds with a +- std band."""
-    return seeds_chart({name: [job.rewards for job in jobs] for name, jobs in groups.items()}, window,
-                       f"Episode reward, {window}-episode mean over seeds (band: +- std)")
+    return seeds_chart(
+        {name: [job.rewards for job in jobs] for name, jobs in groups.items()},
+        window,
+        f"Episode reward, {window}-episode mean over seeds (band: +- std)",
+    )
 
 
 def _cell(stat: dict, digits: int = 0) -> str:
@@ -111,26 +146,48 @@ def _cell(stat: dict, digits: int = 0) -> str:
 
 def aggregate_table(stats: dict[str, dict]) -> str:
     """Markdown: a row per configuration, mean +- std over seeds (reward) and over seeds and runs (the rest)."""
-    lines = ["| configuration | seeds | final 50-ep. reward | finished | stuck | steps (finished) | bumps "
-             "| contact steps | dirt visited |", "|---" * 9 + "|"]
+    lines = [
+        "| configuration | seeds | final 50-ep. reward | finished | stuck | steps (finished) | bumps "
+        "| contact steps | dirt visited |",
+        "|---" * 9 + "|",
+    ]
     for name, s in stats.items():
-        lines.append(f"| {name} | {len(s['seeds'])} | {_cell(s['reward_last_50'], 2)} | {s['finished']}/{s['runs']} | "
-                     f"{s['stuck']} | {_cell(s['steps'])} | {_cell(s['bumps'], 1)} | {_cell(s['contact_steps'])} | "
-                     f"{_cell(s['dirt_visited'], 1)} |")
+        lines.append(
+            f"| {name} | {len(s['seeds'])} | {_cell(s['reward_last_50'], 2)} | {s['finished']}/{s['runs']} | "
+            f"{s['stuck']} | {_cell(s['steps'])} | {_cell(s['bumps'], 1)} | {_cell(s['contact_steps'])} | "
+            f"{_cell(s['dirt_visited'], 1)} |"
+        )
     return "\n".join(lines) + "\n"
 
 
-def aggregate_sweep(sweep: Path, world: World, runs: int, max_steps: int, stuck: StuckRule, out: Path,
-                    seed: int = 0, window: int = 50, contact: str = "stop") -> dict:
+def aggregate_sweep(
+    sweep: Path,
+    world: World,
+    runs: int,
+    max_steps: int,
+    stuck: StuckRule,
+    out: Path,
+    seed: int = 0,
+    window: int = 50,
+    contact: str = "stop",
+) -> dict:
     """Evaluate every job of `sweep` (or reuse its evaluation) and write aggregate.json, aggregate.md and
     rewards.png under `out`; returns the per-configuration statistics."""
     groups = configurations(sweep_jobs(sweep))
     out.mkdir(parents=True, exist_ok=True)
-    runs_of = {str(job.folder): evaluate_job(job, world, runs, max_steps, stuck, seed, contact)
-               for jobs in groups.values() for job in jobs}
+    runs_of = {
+        str(job.folder): evaluate_job(job, world, runs, max_steps, stuck, seed, contact)
+        for jobs in groups.values()
+        for job in jobs
+    }
     stats = {name: configuration_stats(jobs, runs_of) for name, jobs in groups.items()}
-    summary = {"sweep": str(sweep), "world": world.name, "runs_per_job": runs, "max_steps": max_steps,
-               "configurations": stats}
+    summary = {
+        "sweep": str(sweep),
+        "world": world.name,
+        "runs_per_job": runs,
+        "max_steps": max_steps,
+        "configurations": stats,
+    }
     atomic_write_bytes(out / "aggregate.json", json.dumps(summary, indent=2).encode())
     atomic_write_bytes(out / "aggregate.md", aggregate_table(stats).encode())
     save_png(out / "rewards.png", reward_picture(groups, window))

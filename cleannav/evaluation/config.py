@@ -9,7 +9,7 @@ from omegaconf import MISSING
 
 from cleannav.configs import COUNT, LoggerConfig, one_of, ranged, register
 from cleannav.evaluation.policies import PERCEPTION_VARIANTS
-from cleannav.reflexes import REFLEXES
+from cleannav.navigation.registry import REFLEXES
 from envs.cleaning_env import CONTACT_MODELS
 
 SOURCE = "recipes/config/evaluate.yaml (with its overrides)"

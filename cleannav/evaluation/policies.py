@@ -16,8 +16,11 @@ from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 from cleannav.checkpoints import CheckpointError
 from cleannav.d3qn.factories import make_env, make_model
 from cleannav.d3qn.policy_file import load_robot
-from cleannav.evaluation.oracle import Planner, plan_tour
-from cleannav.reflexes import BumperTurn, _same, make_reflexes, pursue, wrap_angle
+from cleannav.navigation.contract import ReflexSet
+from cleannav.navigation.motion import follow, same, wrap_angle
+from cleannav.navigation.planner import Planner, plan_tour
+from cleannav.navigation.reflexes import BumperTurn
+from cleannav.navigation.registry import check_views, make_reflexes
 from cleannav.perception import perception_size
 from envs import VISIT_RADIUS, CleaningEnv, World
 from envs.robot import ACTIONS, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, apply_action, integrate
@@ -73,7 +76,7 @@ class BumpTurnPolicy(BlindPolicy):
         turn = self.turn(td)
         if turn is not None:
             return self._set(td, turn)
-        if not _same(float(td["velocity"][1]), 0.0):
+        if not same(float(td["velocity"][1]), 0.0):
             return self._set(td, STRAIGHT)
         return self._set(td, FAST)
 
@@ -121,13 +124,8 @@ class OraclePolicy(BlindPolicy):
         self.contacts = contacts
         if self.target < 0 or len(self.path) == 0:
             return self._set(td, self._unblocked(pose, v, w, STRAIGHT, pose[2]))
-        ahead = np.hypot(*(self.path[self.index:] - pose[:2]).T)
-        self.index += int(ahead.argmin())
-        beyond = np.flatnonzero(ahead[ahead.argmin():] >= self.lookahead)
-        carrot = self.path[min(self.index + int(beyond[0]), len(self.path) - 1)] if len(beyond) else self.path[-1]
-        dx, dy = carrot - pose[:2]
-        heading = math.atan2(dy, dx)
-        return self._set(td, self._unblocked(pose, v, w, pursue(v, w, wrap_angle(heading - pose[2])), heading))
+        self.index, action, heading = follow(self.path, pose, v, w, self.lookahead, self.index)
+        return self._set(td, self._unblocked(pose, v, w, action, heading))
 
     def _free(self, pose: np.ndarray, v: float, w: float, action: int) -> np.ndarray | None:
         """The pose after `action`, or None when that step would touch an obstacle (the env's own test)."""
@@ -139,11 +137,14 @@ class OraclePolicy(BlindPolicy):
         with none free, the turn (left or right) towards the nearer heading whose straight step is free."""
         if self._free(pose, v, w, action) is not None:
             return action
-        free = [(abs(wrap_angle(after[2] - heading)), a) for a in range(N_ACTIONS)
-                if (after := self._free(pose, v, w, a)) is not None]
+        free = [
+            (abs(wrap_angle(after[2] - heading)), a)
+            for a in range(N_ACTIONS)
+            if (after := self._free(pose, v, w, a)) is not None
+        ]
         if free:
             return min(free)[1]
-        for k in range(1, 31):            # 6-degree steps, up to 180 degrees either way
+        for k in range(1, 31):  # 6-degree steps, up to 180 degrees either way
             for turn, sign in ((LEFT, 1.0), (RIGHT, -1.0)):
                 yaw = pose[2] + sign * k * math.pi / 30
                 if self._free(np.array([pose[0], pose[1], yaw]), max(v, ACTIONS[SLOW]), 0.0, STRAIGHT) is not None:
@@ -158,9 +159,9 @@ class CheckpointPolicy:
     is done, with `reflex="walk"` also to `Wander` after a while without dirt, with `reflex="shield"` also to
     `DepthShield` when its own depth shows an obstacle close ahead, with `reflex="explore"` to `EscapeTurn` on a
     press and `FrontierExplorer` when no dirt shows, with `MapGuard` over every other action, all on the robot's own
-    map (scripted aids beside the network, not learned). A robot trained with bf16 perception runs it at `auto` precision (bf16 only where the
-    hardware has it): the two agree within 0.001 on the test metrics, so bf16 was a speed choice, and emulated it
-    is slower than fp32."""
+    map (scripted aids beside the network, not learned; `cleannav.navigation.registry.REFLEXES`). A robot trained
+    with bf16 perception runs it at `auto` precision (bf16 only where the hardware has it): the two agree within
+    0.001 on the test metrics, so bf16 was a speed choice, and emulated it is slower than fp32."""
 
     looks = True
     epsilon = 0.0
@@ -174,13 +175,14 @@ class CheckpointPolicy:
         if self.cfg.perception.get("precision") == "bf16":
             self.cfg.perception.precision = "auto"
         self.fcrno2, self.training = robot.fcrno2, robot.training
-        self.path, self.actor, self.reflexes = Path(path), None, []  # `reset` builds the reflexes of a run
+        self.path, self.actor, self.reflexes = Path(path), None, ReflexSet()  # `reset` builds a run's reflexes
 
     def make_env(self, world: World, max_steps: int, contact: str = "stop", perception: str = "own") -> EnvBase:
         """Its env and perception chain; `perception="ground_truth"` swaps the simulator's depth and dirt in for
         the perception it was trained with (`PERCEPTION_VARIANTS`), at the size its Q-network reads."""
-        env = make_env(self._config(perception), self.fcrno2, mode="eval", world=world, max_steps=max_steps,
-                       contact=contact)
+        env = make_env(
+            self._config(perception), self.fcrno2, mode="eval", world=world, max_steps=max_steps, contact=contact
+        )
         if self.actor is None:
             self.actor = make_model(self.cfg, env)
             self.actor(env.reset())
@@ -197,8 +199,10 @@ class CheckpointPolicy:
         camera = (self.cfg.image.height, self.cfg.image.width)
         own, new = (perception_size(p, self.fcrno2, camera) for p in (self.cfg.perception.name, perception))
         if own != new:
-            raise ValueError(f"perceptions: {perception} hands on {new[1]} x {new[0]} images (the camera's), but "
-                             f"{self.path}'s Q-network reads {own[1]} x {own[0]} ({self.cfg.perception.name}'s)")
+            raise ValueError(
+                f"perceptions: {perception} hands on {new[1]} x {new[0]} images (the camera's), but "
+                f"{self.path}'s Q-network reads {own[1]} x {own[0]} ({self.cfg.perception.name}'s)"
+            )
         cfg = self.cfg.copy()
         cfg.perception.name = perception
         return cfg
@@ -210,14 +214,11 @@ class CheckpointPolicy:
     def reset(self, seed: int, env: EnvBase) -> None:
         torch.manual_seed(seed)
         self.rng = np.random.default_rng(seed)
-        if self.reflex in ("shield", "explore") and "depth" not in self.cfg.model.views:
-            raise ValueError(f"reflexes: {self.reflex} reads the depth view, which {self.path}'s Q-network does not see "
-                             f"(its views: {', '.join(self.cfg.model.views)})")
+        check_views(self.reflex, list(self.cfg.model.views), str(self.path))
         self.reflexes = make_reflexes(self.reflex, self.rng, (self.cfg.image.height, self.cfg.image.width))
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
-        scripted = [reflex(td) for reflex in self.reflexes]  # each sees every step; the first that acts wins
-        scripted = next((action for action in scripted if action is not None), None)
+        scripted = self.reflexes.act(td)
         if scripted is not None:
             td.set("action", torch.tensor(scripted))
         else:
@@ -225,9 +226,7 @@ class CheckpointPolicy:
                 td = self.actor(td)
             if self.epsilon and self.rng.random() < self.epsilon:
                 td.set("action", torch.tensor(int(self.rng.integers(N_ACTIONS))))
-        for guard in (reflex for reflex in self.reflexes if hasattr(reflex, "veto")):  # the last say: MapGuard
-            td.set("action", torch.tensor(guard.veto(td, int(td["action"]))))
-        return td
+        return td.set("action", torch.tensor(self.reflexes.guard(td, int(td["action"]))))
 
 
 BUILTIN = {"random": RandomPolicy, "bump_turn": BumpTurnPolicy, "oracle": OraclePolicy}
@@ -239,5 +238,7 @@ def make_policy(spec: str, index: int = 0):
         return BUILTIN[spec]()
     if spec.endswith(".pt") or Path(spec).exists():
         return CheckpointPolicy(spec)
-    raise ValueError(f"policies[{index}]: unknown policy {spec!r} (known: {', '.join(BUILTIN)}, "
-                     f"or the path of a policy file or D3QNI2 checkpoint ending in .pt)")
+    raise ValueError(
+        f"policies[{index}]: unknown policy {spec!r} (known: {', '.join(BUILTIN)}, "
+        f"or the path of a policy file or D3QNI2 checkpoint ending in .pt)"
+    )

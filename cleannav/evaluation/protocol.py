@@ -20,11 +20,11 @@ import torch
 from tqdm import tqdm
 
 from cleannav.device import describe_cpu
+from cleannav.evaluation.policies import PERCEPTION_VARIANTS, check_known, make_policy
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
+from cleannav.navigation.registry import REFLEXES
 from cleannav.report.charts import line_chart
-from cleannav.evaluation.policies import PERCEPTION_VARIANTS, check_known, make_policy
-from cleannav.reflexes import REFLEXES
 from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
 from envs import World
@@ -54,8 +54,8 @@ OUTCOMES = ("finished", "stuck", "did not finish")
 @dataclass(frozen=True)
 class Variants:
     """How each trained robot runs, every combination side by side as its own row: exploration rates
-    (`epsilons`; 0 greedy, the DQN convention 0.05), scripted reflexes (`reflexes`: none, turn, walk or shield;
-    `cleannav.reflexes.REFLEXES`) and what it sees (`perceptions`: own or ground_truth;
+    (`epsilons`; 0 greedy, the DQN convention 0.05), scripted reflexes (`reflexes`: none, turn, walk, shield or
+    explore; `cleannav.navigation.registry.REFLEXES`) and what it sees (`perceptions`: own or ground_truth;
     `PERCEPTION_VARIANTS`)."""
 
     epsilons: tuple[float, ...] = (0.0,)
@@ -63,17 +63,28 @@ class Variants:
     perceptions: tuple[str, ...] = ("own",)
 
     def __post_init__(self) -> None:
-        for field, noun, known in (("reflexes", "reflex", REFLEXES), ("perceptions", "perception", PERCEPTION_VARIANTS)):
+        for field, noun, known in (
+            ("reflexes", "reflex", REFLEXES),
+            ("perceptions", "perception", PERCEPTION_VARIANTS),
+        ):
             check_known(field, noun, getattr(self, field), known)
 
 
-RECORDED = ("pose", "bumps", ("next", "pose"), ("next", "bumps"), ("next", "pixels"), ("next", "depth"),
-            ("next", "dirt"))
+RECORDED = (
+    "pose",
+    "bumps",
+    ("next", "pose"),
+    ("next", "bumps"),
+    ("next", "pixels"),
+    ("next", "depth"),
+    ("next", "dirt"),
+)
 """What a recorded run keeps of each step for its video (`cleannav.report.video`)."""
 
 
-def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), bar: tqdm | None = None,
-                record: int = 0) -> dict:
+def run_episode(
+    env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), bar: tqdm | None = None, record: int = 0
+) -> dict:
     """One evaluation run; keeps only the route, bump positions and the steps of each dirt visit.
 
     `bumps` are bump events (the first step of each contact), `contact_steps` every step in contact;
@@ -109,21 +120,38 @@ def run_episode(env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), ba
         if is_stuck:
             outcome = "stuck"
             break
-    return {"steps": steps, "bumps": last_bumps, "contact_steps": int(td["contact_steps"]),
-            "finished": outcome == "finished", "outcome": outcome, "sim_seconds": steps * DT,
-            "wall_seconds": time.perf_counter() - began, "dirt_visited": total - left, "dirt_total": total,
-            "visit_steps": visits, "route": np.array(poses), "bump_xy": np.array(bumps).reshape(-1, 2),
-            **({"recording": torch.stack(kept)} if kept else {})}
+    return {
+        "steps": steps,
+        "bumps": last_bumps,
+        "contact_steps": int(td["contact_steps"]),
+        "finished": outcome == "finished",
+        "outcome": outcome,
+        "sim_seconds": steps * DT,
+        "wall_seconds": time.perf_counter() - began,
+        "dirt_visited": total - left,
+        "dirt_total": total,
+        "visit_steps": visits,
+        "route": np.array(poses),
+        "bump_xy": np.array(bumps).reshape(-1, 2),
+        **({"recording": torch.stack(kept)} if kept else {}),
+    }
 
 
 def averages(runs: list[dict]) -> dict:
     """Table II's averages; steps and times over the finished runs only (the paper's #6 had none)."""
     done = [r for r in runs if r["finished"]]
     mean = lambda key, rows: float(np.mean([r[key] for r in rows])) if rows else None  # noqa: E731
-    return {"runs": len(runs), "finished": len(done), "stuck": sum(r["outcome"] == "stuck" for r in runs),
-            "steps": mean("steps", done), "bumps": mean("bumps", runs), "contact_steps": mean("contact_steps", runs),
-            "sim_seconds": mean("sim_seconds", done), "wall_seconds": mean("wall_seconds", runs),
-            "dirt_visited": mean("dirt_visited", runs)}
+    return {
+        "runs": len(runs),
+        "finished": len(done),
+        "stuck": sum(r["outcome"] == "stuck" for r in runs),
+        "steps": mean("steps", done),
+        "bumps": mean("bumps", runs),
+        "contact_steps": mean("contact_steps", runs),
+        "sim_seconds": mean("sim_seconds", done),
+        "wall_seconds": mean("wall_seconds", runs),
+        "dirt_visited": mean("dirt_visited", runs),
+    }
 
 
 def row_names(specs: list[str]) -> list[str]:
@@ -231,14 +259,30 @@ def run_pool(workers: int) -> ProcessPoolExecutor | contextlib.nullcontext:
     if workers == 1:
         return contextlib.nullcontext()
     threads = max(1, torch.get_num_threads() // workers)
-    return ProcessPoolExecutor(workers, mp_context=multiprocessing.get_context("spawn"), initializer=_start_worker,
-                               initargs=(threads, os.getpid()))
+    return ProcessPoolExecutor(
+        workers,
+        mp_context=multiprocessing.get_context("spawn"),
+        initializer=_start_worker,
+        initargs=(threads, os.getpid()),
+    )
 
 
-def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: int = 100_000, seed: int = 0,
-             progress=None, stuck: StuckRule = StuckRule(0), variants: Variants = Variants(),
-             bars: bool = False, names: list[str] | None = None, recorder=None,
-             pool: ProcessPoolExecutor | None = None, contact: str = "stop") -> dict:
+def evaluate(
+    world: World,
+    specs: list[str],
+    runs: int,
+    out: Path,
+    max_steps: int = 100_000,
+    seed: int = 0,
+    progress=None,
+    stuck: StuckRule = StuckRule(0),
+    variants: Variants = Variants(),
+    bars: bool = False,
+    names: list[str] | None = None,
+    recorder=None,
+    pool: ProcessPoolExecutor | None = None,
+    contact: str = "stop",
+) -> dict:
     """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure.
 
     A trained checkpoint is run once per combination of `variants` (rows `x`, `x eps=0.05`,
@@ -254,26 +298,59 @@ def evaluate(world: World, specs: list[str], runs: int, out: Path, max_steps: in
     policies = [make_policy(spec, i) for i, spec in enumerate(specs)]
     prepare_out(out)
     rows = list(_variants(names or row_names(specs), specs, policies, variants))
-    jobs = [(name, k, Job(spec, world, max_steps, seed + k, stuck, epsilon, reflex,
-                          recorder.steps if recorder is not None and looks and k == 0 else 0, contact, perception))
-            for name, spec, looks, epsilon, reflex, perception in rows for k in range(runs)]
+    jobs = [
+        (
+            name,
+            k,
+            Job(
+                spec,
+                world,
+                max_steps,
+                seed + k,
+                stuck,
+                epsilon,
+                reflex,
+                recorder.steps if recorder is not None and looks and k == 0 else 0,
+                contact,
+                perception,
+            ),
+        )
+        for name, spec, looks, epsilon, reflex, perception in rows
+        for k in range(runs)
+    ]
     done: dict[str, list[dict]] = {name: [] for name, *_ in rows}
-    ran = _run_jobs([job for *_, job in jobs], dict(zip(specs, policies)), pool, bars,
-                    [f"{name} run {k + 1}" for name, k, _ in jobs])
+    ran = _run_jobs(
+        [job for *_, job in jobs],
+        dict(zip(specs, policies)),
+        pool,
+        bars,
+        [f"{name} run {k + 1}" for name, k, _ in jobs],
+    )
     for (name, k, job), row in zip(jobs, ran):
         if job.record:
             recorder(name, row.pop("recording"))
         picture = out / "routes" / f"{file_stem(name)}_run{k + 1}.png"
-        save_route_map(picture, world, row.pop("route"), row.pop("bump_xy"),
-                       title=f"{name} run {k + 1}:\n{run_caption(row)}")
+        save_route_map(
+            picture, world, row.pop("route"), row.pop("bump_xy"), title=f"{name} run {k + 1}:\n{run_caption(row)}"
+        )
         done[name].append({**row, "route_map": str(picture)})
         if progress:
             progress(name, k, row)
-    machine = describe_cpu()   # the wall times' machine (evaluation runs on the CPU)
-    results = {name: {"policy": spec, "epsilon": epsilon, "reflex": reflex if looks else "-", "contact": contact,
-                      "perception": perception if looks else "-", **policies[specs.index(spec)].describe(),
-                      "machine": machine, "runs": done[name], "averages": averages(done[name])}
-               for name, spec, looks, epsilon, reflex, perception in rows}
+    machine = describe_cpu()  # the wall times' machine (evaluation runs on the CPU)
+    results = {
+        name: {
+            "policy": spec,
+            "epsilon": epsilon,
+            "reflex": reflex if looks else "-",
+            "contact": contact,
+            "perception": perception if looks else "-",
+            **policies[specs.index(spec)].describe(),
+            "machine": machine,
+            "runs": done[name],
+            "averages": averages(done[name]),
+        }
+        for name, spec, looks, epsilon, reflex, perception in rows
+    }
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
     atomic_write_bytes(out / "table.md", table(results).encode())
     save_png(out / "coverage.png", coverage_chart(results))
@@ -303,10 +380,14 @@ def _variants(names: list[str], specs: list[str], policies: list, variants: Vari
         if not policy.looks:
             yield name, spec, False, 0.0, "none", "own"
             continue
-        for epsilon, reflex, perception in itertools.product(variants.epsilons, variants.reflexes,
-                                                             variants.perceptions):
-            suffix = ((f" eps={epsilon:g}" if epsilon else "") + (f" reflex={reflex}" if reflex != "none" else "")
-                      + (f" perception={perception}" if perception != "own" else ""))
+        for epsilon, reflex, perception in itertools.product(
+            variants.epsilons, variants.reflexes, variants.perceptions
+        ):
+            suffix = (
+                (f" eps={epsilon:g}" if epsilon else "")
+                + (f" reflex={reflex}" if reflex != "none" else "")
+                + (f" perception={perception}" if perception != "own" else "")
+            )
             yield name + suffix, spec, True, float(epsilon), reflex, perception
 
 

@@ -38,8 +38,10 @@ class UnseenSuite:
 
     def worlds(self) -> list[World]:
         if self.first_seed < TRAINING_ROOM_SEEDS:
-            raise ValueError(f"unseen.first_seed: {self.first_seed} is a training room's seed; the unseen suite "
-                             f"starts at {TRAINING_ROOM_SEEDS} or above")
+            raise ValueError(
+                f"unseen.first_seed: {self.first_seed} is a training room's seed; the unseen suite "
+                f"starts at {TRAINING_ROOM_SEEDS} or above"
+            )
         rooms = [generate_room(self.first_seed + k, name=f"unseen_{self.first_seed + k}") for k in range(self.rooms)]
         return rooms + ([load_world("test")] if self.with_test else [])
 
@@ -51,43 +53,79 @@ def suite_worlds(suite: str, unseen: UnseenSuite) -> list[World]:
     folder = Path(suite).expanduser()
     files = sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")]) if folder.is_dir() else []
     if not files:
-        raise ValueError(f"suite: expected 'unseen' or a folder of world files, got {suite!r} "
-                         f"({'no .yaml files in it' if folder.is_dir() else 'not a folder'})")
+        raise ValueError(
+            f"suite: expected 'unseen' or a folder of world files, got {suite!r} "
+            f"({'no .yaml files in it' if folder.is_dir() else 'not a folder'})"
+        )
     return [load_world(f) for f in files]
 
 
-def evaluate_suite(worlds: list[World], specs: list[str], runs: int, out: Path, max_steps: int, seed: int = 0,
-                   stuck: StuckRule = StuckRule(), variants: Variants = Variants(), bars: bool = False,
-                   progress=None, pool=None, contact: str = "stop") -> dict:
+def evaluate_suite(
+    worlds: list[World],
+    specs: list[str],
+    runs: int,
+    out: Path,
+    max_steps: int,
+    seed: int = 0,
+    stuck: StuckRule = StuckRule(),
+    variants: Variants = Variants(),
+    bars: bool = False,
+    progress=None,
+    pool=None,
+    contact: str = "stop",
+) -> dict:
     """Every policy (and the oracle) `runs` times in every room; returns and writes the summary. On `pool`
     (`run_pool`) every room's runs go to the workers at once (a thread here per room collects them)."""
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
 
     def room(world: World) -> dict:
-        folder, stamp = out / "rooms" / world.name, settings(world, specs, runs, max_steps, seed, stuck, variants, contact)
+        folder, stamp = (
+            out / "rooms" / world.name,
+            settings(world, specs, runs, max_steps, seed, stuck, variants, contact),
+        )
         done = read_room(folder, stamp)
         if done is not None:
             return done
         report = (lambda name, k, row: progress(f"{world.name}: {name}", k, row)) if progress else None
-        result = evaluate(world, specs, runs, folder, max_steps, seed, report, stuck, variants, bars and pool is None,
-                          pool=pool, contact=contact)
+        result = evaluate(
+            world,
+            specs,
+            runs,
+            folder,
+            max_steps,
+            seed,
+            report,
+            stuck,
+            variants,
+            bars and pool is None,
+            pool=pool,
+            contact=contact,
+        )
         atomic_write_bytes(folder / SETTINGS, json.dumps(stamp, indent=2).encode())
         return result
+
     if pool is None:
         rooms = {world.name: room(world) for world in worlds}
     else:
         with ThreadPoolExecutor(len(worlds)) as threads:
             rooms = dict(zip([w.name for w in worlds], threads.map(room, worlds)))
     table = room_rows(rooms)
-    summary = {"rooms": len(worlds), "runs_per_room": runs, "max_steps": max_steps,
-               "policies": summarize(rooms), "worlds": [w.name for w in worlds]}
+    summary = {
+        "rooms": len(worlds),
+        "runs_per_room": runs,
+        "max_steps": max_steps,
+        "policies": summarize(rooms),
+        "worlds": [w.name for w in worlds],
+    }
     atomic_write_bytes(out / "rooms.json", json.dumps(table, indent=2).encode())
     atomic_write_bytes(out / "summary.json", json.dumps(summary, indent=2).encode())
     atomic_write_bytes(out / "summary.md", summary_table(summary).encode())
     for policy in summary["policies"]:
         first = [rooms[w.name][policy]["runs"][0] for w in worlds]
-        save_png(out / f"route_maps_{file_stem(policy)}.png", route_grid(
-            [r["route_map"] for r in first], [(w.name, _run_label(r)) for w, r in zip(worlds, first)]))
+        save_png(
+            out / f"route_maps_{file_stem(policy)}.png",
+            route_grid([r["route_map"] for r in first], [(w.name, _run_label(r)) for w, r in zip(worlds, first)]),
+        )
     return summary
 
 
@@ -100,12 +138,28 @@ SETTINGS = "suite_settings.json"
 """A finished room's settings, beside its results.json, to resume a stopped suite."""
 
 
-def settings(world: World, specs: list[str], runs: int, max_steps: int, seed: int, stuck: StuckRule,
-             variants: Variants, contact: str = "stop") -> dict:
+def settings(
+    world: World,
+    specs: list[str],
+    runs: int,
+    max_steps: int,
+    seed: int,
+    stuck: StuckRule,
+    variants: Variants,
+    contact: str = "stop",
+) -> dict:
     """What a room's results depend on: the policies, the protocol and the room itself (a digest of its file)."""
     room = hashlib.sha256(json.dumps(world_to_dict(world), sort_keys=True).encode()).hexdigest()
-    return {"policies": list(specs), "runs": runs, "max_steps": max_steps, "seed": seed, "stuck": asdict(stuck),
-            "variants": {k: list(v) for k, v in asdict(variants).items()}, "contact": contact, "room": room}
+    return {
+        "policies": list(specs),
+        "runs": runs,
+        "max_steps": max_steps,
+        "seed": seed,
+        "stuck": asdict(stuck),
+        "variants": {k: list(v) for k, v in asdict(variants).items()},
+        "contact": contact,
+        "room": room,
+    }
 
 
 def read_room(folder: Path, stamp: dict) -> dict | None:
@@ -131,9 +185,17 @@ def room_rows(rooms: dict[str, dict]) -> list[dict]:
         for policy, result in room.items():
             done = [r["steps"] for r in result["runs"] if r["finished"]]
             steps = float(np.mean(done)) if done else None
-            rows.append({"room": name, "policy": policy, "steps": steps, "bumps": result["averages"]["bumps"],
-                         "outcomes": [r["outcome"] for r in result["runs"]], "oracle_steps": oracle,
-                         "steps_over_oracle": steps / oracle if steps is not None else None})
+            rows.append(
+                {
+                    "room": name,
+                    "policy": policy,
+                    "steps": steps,
+                    "bumps": result["averages"]["bumps"],
+                    "outcomes": [r["outcome"] for r in result["runs"]],
+                    "oracle_steps": oracle,
+                    "steps_over_oracle": steps / oracle if steps is not None else None,
+                }
+            )
     return rows
 
 
@@ -151,19 +213,28 @@ def summarize(rooms: dict[str, dict]) -> dict:
                 bumps.append(run["bumps"])
                 finished.append(run["finished"])
         median = float(np.median(ratios))
-        out[policy] = {"finished_fraction": float(np.mean(finished)), "runs": len(finished),
-                       "median_steps_over_oracle": median if math.isfinite(median) else None,
-                       "median_bumps": float(np.median(bumps))}
+        out[policy] = {
+            "finished_fraction": float(np.mean(finished)),
+            "runs": len(finished),
+            "median_steps_over_oracle": median if math.isfinite(median) else None,
+            "median_bumps": float(np.median(bumps)),
+        }
     return out
 
 
 def summary_table(summary: dict) -> str:
     """The suite's summary as Markdown."""
     rooms, runs = summary["rooms"], summary["runs_per_room"]
-    lines = [f"{rooms} room{'s' * (rooms != 1)}, {runs} run{'s' * (runs != 1)} each, capped at {summary['max_steps']:,} "
-             f"steps.", "", "| policy | finished | median steps / oracle | median bump events a run |",
-             "|---|---|---|---|"]
+    lines = [
+        f"{rooms} room{'s' * (rooms != 1)}, {runs} run{'s' * (runs != 1)} each, capped at {summary['max_steps']:,} "
+        f"steps.",
+        "",
+        "| policy | finished | median steps / oracle | median bump events a run |",
+        "|---|---|---|---|",
+    ]
     for policy, s in summary["policies"].items():
-        ratio = f"{s['median_steps_over_oracle']:.2f}" if s["median_steps_over_oracle"] is not None else "did not finish"
+        ratio = (
+            f"{s['median_steps_over_oracle']:.2f}" if s["median_steps_over_oracle"] is not None else "did not finish"
+        )
         lines.append(f"| {policy} | {s['finished_fraction']:.0%} of {s['runs']} | {ratio} | {s['median_bumps']:g} |")
     return "\n".join(lines) + "\n"

@@ -88,6 +88,8 @@ SOURCE = "recipes/config/collect_dataset.yaml (with its overrides)"
 def dataset_settings(cfg) -> CollectConfig:
     """The `CollectConfig` part of a composed collect_dataset config."""
     return CollectConfig(**{f.name: cfg[f.name] for f in dataclasses.fields(CollectConfig)})
+
+
 register(CollectRecipeConfig, "collect_dataset_schema")
 
 
@@ -100,14 +102,16 @@ def _layout_envs(world: World, cfg: CollectConfig, random_layouts: bool = True) 
     `random_layouts`, the one env twice: a procedural room's layout is already random)."""
     kwargs = dict(mode="eval", width=cfg.width, height=cfg.height, depth_gt=True, dirt_gt=True)
     own = CleaningEnv(world, **kwargs)
-    return [own, CleaningEnv(world, layout=LayoutSchedule("random", warmup=0, every=1), **kwargs) if random_layouts
-            else own]
+    return [
+        own,
+        CleaningEnv(world, layout=LayoutSchedule("random", warmup=0, every=1), **kwargs) if random_layouts else own,
+    ]
 
 
 def _wander(depth: np.ndarray, rng: np.random.Generator, turning: int) -> tuple[int, int]:
     """A scripted cover-the-room motion: straight ahead, turning away while something is close."""
     h, w = depth.shape
-    ahead = depth[h // 2:, w // 3: 2 * w // 3]
+    ahead = depth[h // 2 :, w // 3 : 2 * w // 3]
     valid = ahead[ahead > 0]
     near = valid.size > 0 and float(valid.min()) < 0.9
     if near:
@@ -118,11 +122,12 @@ def _wander(depth: np.ndarray, rng: np.random.Generator, turning: int) -> tuple[
     return STRAIGHT, 0
 
 
-def _trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, rng: np.random.Generator
-                ) -> Iterator[TensorDict]:
+def _trajectory(
+    envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, rng: np.random.Generator
+) -> Iterator[TensorDict]:
     """One seeded trajectory from a random free pose; yields every `every`-th observation."""
     env = envs[int(rng.random() < cfg.random_layouts)]
-    env.set_seed(int(rng.integers(2 ** 31)))
+    env.set_seed(int(rng.integers(2**31)))
     start = torch.tensor(space.random_pose(rng), dtype=torch.float64)
     td = env.reset(TensorDict({"start_pose": start}, []))
     scripted, turning = rng.random() < 0.6, 0
@@ -155,18 +160,22 @@ def _empty_split(path: Path, n: int, cfg: CollectConfig) -> TensorDict:
     """A split's memmaps with their disk blocks reserved (no sparse files: a full disk fails here, not with a
     SIGBUS mid-collection), built under a temp name and renamed, so a split folder is always whole."""
     h, w, lh, lw = cfg.height, cfg.width, cfg.label_height, cfg.label_width
-    template = TensorDict({
-        "rgb": torch.zeros(1, h, w, 3, dtype=torch.uint8).expand(n, h, w, 3),
-        "depth": torch.zeros(1, 1, lh, lw, dtype=torch.float16).expand(n, 1, lh, lw),
-        "dirt": torch.zeros(1, 1, lh, lw, dtype=torch.uint8).expand(n, 1, lh, lw),
-        "trajectory": torch.zeros(1, dtype=torch.int32).expand(n),
-    }, [n])
+    template = TensorDict(
+        {
+            "rgb": torch.zeros(1, h, w, 3, dtype=torch.uint8).expand(n, h, w, 3),
+            "depth": torch.zeros(1, 1, lh, lw, dtype=torch.float16).expand(n, 1, lh, lw),
+            "dirt": torch.zeros(1, 1, lh, lw, dtype=torch.uint8).expand(n, 1, lh, lw),
+            "trajectory": torch.zeros(1, dtype=torch.int32).expand(n),
+        },
+        [n],
+    )
 
     def reserve(tmp: Path) -> None:
         template.memmap_like(tmp)
         for file in tmp.rglob("*.memmap"):
             with open(file, "r+b") as f:
                 os.posix_fallocate(f.fileno(), 0, file.stat().st_size)
+
     atomic_write_dir(path, reserve, needed=n * frame_bytes(cfg))
     return TensorDict.load_memmap(path)
 
@@ -191,8 +200,10 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
     partial = out.with_name(out.name + ".partial")
     if out.exists():
         raise FileExistsError(f"{out}: a finished dataset is already there; choose another `out` or delete it")
-    worlds = {"train": load_world(cfg.train_world),
-              "test": None if cfg.test_world == UNSEEN else load_world(cfg.test_world)}
+    worlds = {
+        "train": load_world(cfg.train_world),
+        "test": None if cfg.test_world == UNSEEN else load_world(cfg.test_world),
+    }
     if (partial / "meta.json").exists():  # killed while it was being renamed: it is complete
         return _finish(partial, out)
     _check_room(out, partial, cfg)
@@ -200,8 +211,9 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
     counts = cfg.counts()
     splits = {s: _open_split(partial, s, counts[s], state, cfg) for s in SPLITS}
     began, new_frames = time.perf_counter(), 0
-    bar = tqdm(total=cfg.frames, initial=sum(state["frames"].values()), desc="collect", unit="frame",
-               disable=not progress)
+    bar = tqdm(
+        total=cfg.frames, initial=sum(state["frames"].values()), desc="collect", unit="frame", disable=not progress
+    )
     for split_id, split in enumerate(SPLITS):
         world = worlds["test" if split == "test" else "train"]  # None: every trajectory in its own unseen room
         envs, space = (_layout_envs(world, cfg), FreeSpace(world, ROBOT_RADIUS)) if world else ([], None)
@@ -214,9 +226,14 @@ def collect(cfg: CollectConfig, out: str | Path, progress: bool = True) -> Path:
                 env.close()
     bar.close()
     elapsed = time.perf_counter() - began
-    meta = {"format": FORMAT, "config": dataclasses.asdict(cfg), "counts": counts,
-            "trajectories": state["trajectories"], "rooms": state.get("rooms"),
-            "frames_per_second": new_frames / max(elapsed, 1e-9)}
+    meta = {
+        "format": FORMAT,
+        "config": dataclasses.asdict(cfg),
+        "counts": counts,
+        "trajectories": state["trajectories"],
+        "rooms": state.get("rooms"),
+        "frames_per_second": new_frames / max(elapsed, 1e-9),
+    }
     _write_json(partial / "meta.json", meta)
     return _finish(partial, out)
 
@@ -236,8 +253,16 @@ def _room_of(cfg: CollectConfig, split: str, k: int, rng: np.random.Generator) -
     return None
 
 
-def _collect_trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, data: TensorDict,
-                        state: dict, split: str, split_id: int, bar) -> int:
+def _collect_trajectory(
+    envs: list[CleaningEnv],
+    space: FreeSpace,
+    cfg: CollectConfig,
+    data: TensorDict,
+    state: dict,
+    split: str,
+    split_id: int,
+    bar,
+) -> int:
     """Write the next trajectory of `split` into `data`; returns its number of frames."""
     k = state["trajectories"][split]
     rng = np.random.default_rng([cfg.seed, split_id, k])
@@ -255,8 +280,17 @@ def _collect_trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectC
     return written
 
 
-def _write_trajectory(envs: list[CleaningEnv], space: FreeSpace, cfg: CollectConfig, data: TensorDict, state: dict,
-                      split: str, k: int, rng: np.random.Generator, bar) -> int:
+def _write_trajectory(
+    envs: list[CleaningEnv],
+    space: FreeSpace,
+    cfg: CollectConfig,
+    data: TensorDict,
+    state: dict,
+    split: str,
+    k: int,
+    rng: np.random.Generator,
+    bar,
+) -> int:
     """Write trajectory k's frames into `data` until the split is full; returns their number."""
     count, written = data.batch_size[0], 0
     for td in _trajectory(envs, space, cfg, rng):
@@ -283,17 +317,25 @@ def _open_split(partial: Path, split: str, n: int, state: dict, cfg: CollectConf
         try:
             data = TensorDict.load_memmap(path)
         except Exception as err:
-            raise DatasetError(f"{path}: cannot load the split being collected ({err}); delete {partial} to "
-                               f"start the collection again") from err
-        if data.batch_size[0] == n and data["rgb"].shape[1:] == (cfg.height, cfg.width, 3) and \
-                data["depth"].shape[2:] == (cfg.label_height, cfg.label_width):
+            raise DatasetError(
+                f"{path}: cannot load the split being collected ({err}); delete {partial} to start the collection again"
+            ) from err
+        if (
+            data.batch_size[0] == n
+            and data["rgb"].shape[1:] == (cfg.height, cfg.width, 3)
+            and data["depth"].shape[2:] == (cfg.label_height, cfg.label_width)
+        ):
             return data
         if state["frames"][split] > 0:
-            raise DatasetError(f"{path}: holds {tuple(data['rgb'].shape)} images, not {n} of {cfg.height} x "
-                               f"{cfg.width}; delete {partial} to start the collection again")
+            raise DatasetError(
+                f"{path}: holds {tuple(data['rgb'].shape)} images, not {n} of {cfg.height} x "
+                f"{cfg.width}; delete {partial} to start the collection again"
+            )
     elif state["frames"][split] > 0:
-        raise DatasetError(f"{path / 'meta.json'}: missing, but {partial / 'progress.json'} records "
-                           f"{state['frames'][split]} frames of it; delete {partial} to start the collection again")
+        raise DatasetError(
+            f"{path / 'meta.json'}: missing, but {partial / 'progress.json'} records "
+            f"{state['frames'][split]} frames of it; delete {partial} to start the collection again"
+        )
     shutil.rmtree(path, ignore_errors=True)
     return _empty_split(path, n, cfg)
 
@@ -311,8 +353,10 @@ def _open_progress(partial: Path, cfg: CollectConfig) -> dict:
     state = _read_json(path)
     for key, value in wanted.items():
         if state.get("config", {}).get(key) != value:
-            raise DatasetError(f"{path}: config.{key} is {state.get('config', {}).get(key)!r} on disk but "
-                               f"{value!r} now; resume with the same settings or delete {partial}")
+            raise DatasetError(
+                f"{path}: config.{key} is {state.get('config', {}).get(key)!r} on disk but "
+                f"{value!r} now; resume with the same settings or delete {partial}"
+            )
     return state
 
 
@@ -343,6 +387,8 @@ def load_split(root: str | Path, split: str) -> TensorDict:
         raise DatasetError(f"{root / split}: cannot load the memmap split ({err})") from err
     missing = {"rgb", "depth", "dirt"} - set(td.keys())
     if missing or td.batch_size[0] != meta["counts"][split]:
-        raise DatasetError(f"{root / split}: expected {meta['counts'][split]} frames with rgb, depth, dirt; "
-                           f"found {td.batch_size[0]} frames, missing {sorted(missing)}")
+        raise DatasetError(
+            f"{root / split}: expected {meta['counts'][split]} frames with rgb, depth, dirt; "
+            f"found {td.batch_size[0]} frames, missing {sorted(missing)}"
+        )
     return td

@@ -18,7 +18,7 @@ def berhu(pred: torch.Tensor, target: torch.Tensor, mask: torch.Tensor | None = 
     c = 0.2 * err.max().detach()
     if c <= 0:
         return err.mean()
-    return torch.where(err <= c, err, (err ** 2 + c ** 2) / (2 * c)).mean()
+    return torch.where(err <= c, err, (err**2 + c**2) / (2 * c)).mean()
 
 
 def bce(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
@@ -46,8 +46,13 @@ def bce_dice(logits: torch.Tensor, target: torch.Tensor) -> torch.Tensor:
     return bce(logits, target) + dice(logits, target)
 
 
-DIRT_LOSSES = {"berhu": lambda pred, target: berhu(pred, target), "bce": bce, "focal": focal, "dice": dice,
-               "bce_dice": bce_dice}
+DIRT_LOSSES = {
+    "berhu": lambda pred, target: berhu(pred, target),
+    "bce": bce,
+    "focal": focal,
+    "dice": dice,
+    "bce_dice": bce_dice,
+}
 """`berhu` is the paper's choice (the same loss as depth, on the raw output); the others take logits."""
 
 

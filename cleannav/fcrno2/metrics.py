@@ -31,7 +31,7 @@ class DepthMetrics:
         self.sums["abs_rel"] += float(((p - t).abs() / t).sum())
         self.sums["sq"] += float(((p - t) ** 2).sum())
         for k in (1, 2, 3):
-            self.sums[f"delta{k}"] += int((ratio < 1.25 ** k).sum())
+            self.sums[f"delta{k}"] += int((ratio < 1.25**k).sum())
 
     def summary(self) -> dict[str, float]:
         n = max(self.sums["n"], 1)
@@ -76,7 +76,8 @@ class DirtMetrics:
         precision = s["tp"] / max(s["tp"] + s["fp"], 1)
         recall = s["tp"] / max(s["tp"] + s["fn"], 1)
         return {
-            "precision": precision, "recall": recall,
+            "precision": precision,
+            "recall": recall,
             "f1": 2 * precision * recall / max(precision + recall, 1e-12),
             "iou": s["tp"] / max(s["tp"] + s["fp"] + s["fn"], 1),
             "spot_recall": s["found"] / max(s["spots"], 1),

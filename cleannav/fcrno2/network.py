@@ -60,8 +60,10 @@ def policy_fcrno2(path: str | Path, state: dict) -> FCRNO2:
     """The FCRNO2 held in a loaded policy file's `fcrno2` field, in fp32."""
     held = state.get("fcrno2")
     if not isinstance(held, dict) or "model" not in held or "model_config" not in held:
-        raise CheckpointError(f"{path}: field 'fcrno2' holds no FCRNO2 weights (a robot with "
-                              f"{state.get('config', {}).get('perception', {}).get('name')!r} perception)")
+        raise CheckpointError(
+            f"{path}: field 'fcrno2' holds no FCRNO2 weights (a robot with "
+            f"{state.get('config', {}).get('perception', {}).get('name')!r} perception)"
+        )
     return build_fcrno2(held["model_config"], decode(held["model"]), path, "fcrno2.")
 
 

@@ -16,9 +16,16 @@ from matplotlib.ticker import MaxNLocator  # noqa: E402
 Series = Mapping[str, tuple[Sequence[float], Sequence[float]]]
 
 
-def line_chart(series: Series, title: str, xlabel: str, ylabel: str, size: tuple[int, int] = (640, 420),
-               integer_y: bool = False, bands: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None,
-               faint: Sequence[str] = ()) -> np.ndarray:
+def line_chart(
+    series: Series,
+    title: str,
+    xlabel: str,
+    ylabel: str,
+    size: tuple[int, int] = (640, 420),
+    integer_y: bool = False,
+    bands: Mapping[str, tuple[Sequence[float], Sequence[float]]] | None = None,
+    faint: Sequence[str] = (),
+) -> np.ndarray:
     """An RGB uint8 chart (`size` in pixels) of named (x, y) series with a legend; `integer_y` puts y ticks
     on whole numbers only (counts), `bands` shades a (low, high) range under a series of the same name, the
     series named in `faint` are drawn thin and pale (raw values under their moving mean)."""
@@ -26,9 +33,14 @@ def line_chart(series: Series, title: str, xlabel: str, ylabel: str, size: tuple
     figure, axes = plt.subplots(figsize=(size[0] / dpi, size[1] / dpi), dpi=dpi)
     try:
         for name, (x, y) in series.items():
-            line, = axes.plot(np.asarray(x, float), np.asarray(y, float), label=name,
-                              linewidth=0.8 if name in faint else 1.8, alpha=0.35 if name in faint else 1.0,
-                              marker="o" if len(x) == 1 else None)
+            (line,) = axes.plot(
+                np.asarray(x, float),
+                np.asarray(y, float),
+                label=name,
+                linewidth=0.8 if name in faint else 1.8,
+                alpha=0.35 if name in faint else 1.0,
+                marker="o" if len(x) == 1 else None,
+            )
             if bands and name in bands:
                 low, high = bands[name]
                 axes.fill_between(np.asarray(x, float), low, high, color=line.get_color(), alpha=0.2, linewidth=0)
@@ -60,9 +72,13 @@ def moving_average(values: Sequence[float], window: int) -> np.ndarray:
 def reward_chart(rewards: Sequence[float], title: str, window: int = 50) -> np.ndarray:
     """A training reward curve: each episode's reward and its moving mean over `window` episodes (Fig. 10)."""
     episodes = np.arange(1, len(rewards) + 1)
-    return line_chart({"episode reward": (episodes, rewards),
-                       f"mean of {window}": (episodes, moving_average(rewards, window))},
-                      title, "episode", "reward", faint=("episode reward",))
+    return line_chart(
+        {"episode reward": (episodes, rewards), f"mean of {window}": (episodes, moving_average(rewards, window))},
+        title,
+        "episode",
+        "reward",
+        faint=("episode reward",),
+    )
 
 
 def seeds_chart(groups: Mapping[str, Sequence[Sequence[float]]], window: int, title: str) -> np.ndarray:

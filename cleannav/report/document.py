@@ -22,7 +22,8 @@ th, td { border: 1px solid #d0d0d0; padding: 0.3em 0.6em; text-align: right; }
 th { background: #f3f4f6; } td:nth-child(2), th:nth-child(2) { text-align: left; }
 tbody tr:nth-child(odd) { background: #fafafa; }
 img { max-width: 100%; margin: 0.3em 0.3em 0.3em 0; vertical-align: top; border: 1px solid #eee; }
-p img { width: 31%; min-width: 240px; } p img.wide, img[alt~="chart"], img[alt~="video"], img[alt~="grid"] { width: auto; }
+p img { width: 31%; min-width: 240px; }
+p img.wide, img[alt~="chart"], img[alt~="video"], img[alt~="grid"] { width: auto; }
 code { background: #f3f4f6; padding: 0.1em 0.3em; border-radius: 3px; }
 """
 
@@ -31,15 +32,25 @@ def write_report(out: Path, text: str, title: str) -> tuple[Path, Path]:
     """Write `out/report.md` (`text`) and `out/report.html` (the same, rendered), atomically."""
     md = atomic_write_bytes(out / "report.md", text.encode())
     body = markdown.markdown(text, extensions=["tables"])
-    page = (f"<!doctype html>\n<html lang=\"en\"><head><meta charset=\"utf-8\">"
-            f"<meta name=\"viewport\" content=\"width=device-width, initial-scale=1\">"
-            f"<title>{html.escape(title)}</title><style>{STYLE}</style></head>\n<body>\n{body}\n</body></html>\n")
+    page = (
+        f'<!doctype html>\n<html lang="en"><head><meta charset="utf-8">'
+        f'<meta name="viewport" content="width=device-width, initial-scale=1">'
+        f"<title>{html.escape(title)}</title><style>{STYLE}</style></head>\n<body>\n{body}\n</body></html>\n"
+    )
     return md, atomic_write_bytes(out / "report.html", page.encode())
 
 
-CHROMIUM_FLAGS = ("--headless", "--no-sandbox", "--disable-gpu", "--disable-quic", "--no-first-run",
-                  "--disable-background-networking", "--disable-component-update", "--disable-sync",
-                  "--hide-scrollbars")
+CHROMIUM_FLAGS = (
+    "--headless",
+    "--no-sandbox",
+    "--disable-gpu",
+    "--disable-quic",
+    "--no-first-run",
+    "--disable-background-networking",
+    "--disable-component-update",
+    "--disable-sync",
+    "--hide-scrollbars",
+)
 """Headless Chromium without its background connections (refused on a machine with no network)."""
 
 
@@ -49,7 +60,17 @@ def screenshot(page: Path, png: Path, size: tuple[int, int] = (1280, 2400), brow
         raise FileNotFoundError(f"{browser}: not installed (Debian: apt-get install chromium)")
     png.parent.mkdir(parents=True, exist_ok=True)
     with tempfile.TemporaryDirectory() as profile:
-        subprocess.run([browser, *CHROMIUM_FLAGS, f"--user-data-dir={profile}", f"--window-size={size[0]},{size[1]}",
-                        f"--screenshot={png.resolve()}", page.resolve().as_uri()],
-                       check=True, capture_output=True, timeout=120)
+        subprocess.run(
+            [
+                browser,
+                *CHROMIUM_FLAGS,
+                f"--user-data-dir={profile}",
+                f"--window-size={size[0]},{size[1]}",
+                f"--screenshot={png.resolve()}",
+                page.resolve().as_uri(),
+            ],
+            check=True,
+            capture_output=True,
+            timeout=120,
+        )
     return png

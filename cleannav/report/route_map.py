@@ -15,7 +15,14 @@ from envs.geometry import polygon
 from envs.world import VISIT_RADIUS, Cylinder, World
 
 # RGB colours
-ROUTE, BUMP, START, DIRT, OBSTACLE, WALL = (220, 40, 40), (20, 90, 200), (255, 150, 0), (130, 70, 30), (150, 150, 150), (60, 60, 60)
+ROUTE, BUMP, START, DIRT, OBSTACLE, WALL = (
+    (220, 40, 40),
+    (20, 90, 200),
+    (255, 150, 0),
+    (130, 70, 30),
+    (150, 150, 150),
+    (60, 60, 60),
+)
 MARGIN = 20
 
 
@@ -27,8 +34,9 @@ def route_from_rollout(rollout: TensorDictBase) -> tuple[np.ndarray, np.ndarray]
     return poses.astype(np.float64), poses[hit + 1, :2].astype(np.float64)
 
 
-def draw_route_map(world: World, poses: np.ndarray, bumps: np.ndarray, px_per_m: float = 60.0,
-                   title: str | None = None) -> np.ndarray:
+def draw_route_map(
+    world: World, poses: np.ndarray, bumps: np.ndarray, px_per_m: float = 60.0, title: str | None = None
+) -> np.ndarray:
     """The picture as an RGB uint8 image, the map square under its title band (if titled); a spot counts as
     visited when the route came within 0.5 m."""
     side = int(round(world.size * px_per_m)) + 2 * MARGIN
@@ -71,13 +79,22 @@ def title_band(title: str, width: int) -> np.ndarray:
     for k, line in enumerate(lines):
         size = height / 40
         size *= min(1.0, (width - 2 * MARGIN) / cv2.getTextSize(line, cv2.FONT_HERSHEY_SIMPLEX, size, 1)[0][0])
-        cv2.putText(band, line, (MARGIN, int(height * (k + 0.75))), cv2.FONT_HERSHEY_SIMPLEX, size, (0, 0, 0),
-                    2 if size >= 0.6 else 1, cv2.LINE_AA)
+        cv2.putText(
+            band,
+            line,
+            (MARGIN, int(height * (k + 0.75))),
+            cv2.FONT_HERSHEY_SIMPLEX,
+            size,
+            (0, 0, 0),
+            2 if size >= 0.6 else 1,
+            cv2.LINE_AA,
+        )
     return band
 
 
-def save_route_map(path: str | Path, world: World, poses: np.ndarray, bumps: np.ndarray,
-                   title: str | None = None) -> Path:
+def save_route_map(
+    path: str | Path, world: World, poses: np.ndarray, bumps: np.ndarray, title: str | None = None
+) -> Path:
     """Draw the picture and write it as a PNG, atomically."""
     return save_png(path, draw_route_map(world, poses, bumps, title=title))
 
@@ -97,7 +114,8 @@ def route_grid(pictures: list[str], labels: list[tuple[str, str]], tile: int = 2
             size *= min(1.0, (tile - 24) / width)
             cv2.putText(grid, text, (left + 6, top + y), cv2.FONT_HERSHEY_SIMPLEX, size, colour, 1, cv2.LINE_AA)
         image = read_png(picture)
-        image = image[image.shape[0] - image.shape[1]:]
-        grid[top + band:top + band + tile, left:left + tile] = cv2.resize(image, (tile, tile),
-                                                                          interpolation=cv2.INTER_AREA)
+        image = image[image.shape[0] - image.shape[1] :]
+        grid[top + band : top + band + tile, left : left + tile] = cv2.resize(
+            image, (tile, tile), interpolation=cv2.INTER_AREA
+        )
     return grid

@@ -4,17 +4,23 @@ ablation's test metrics, and the unseen-room benchmark's policies."""
 from __future__ import annotations
 
 PAPER_TABLE_II = {
-    "random": (8410, 211, "28m 35s"), "table1_2": (9891, 190, "29m 24s"), "table1_3": (15245, 293, "49m 26s"),
-    "table1_4": (32533, 615, "1h 42m 52s"), "table1_5": (14685, 461, "44m 37s"),
+    "random": (8410, 211, "28m 35s"),
+    "table1_2": (9891, 190, "29m 24s"),
+    "table1_3": (15245, 293, "49m 26s"),
+    "table1_4": (32533, 615, "1h 42m 52s"),
+    "table1_5": (14685, 461, "44m 37s"),
     "table1_6": ("did not finish (circled for hours, Section IV-G)", None, None),
-    "table1_7": (66768, 455, "3h 01m 15s"), "table1_8": (12085, 160, "29m 31s"),
+    "table1_7": (66768, 455, "3h 01m 15s"),
+    "table1_8": (12085, 160, "29m 31s"),
 }
 """The paper's Table II (avg. steps, bumps, test time; #6 never finished, its bumps and time omitted)."""
 
 
-BUMP_DEFINITION = ("Bumps: ours are bump events, the first step of each contact with a wall or an obstacle (a "
-                   "bumper press), as the paper's \"about 32 steps between bumps\" of its random robot reads; the "
-                   "steps spent pressed against something are `contact_steps` in results.json.")
+BUMP_DEFINITION = (
+    "Bumps: ours are bump events, the first step of each contact with a wall or an obstacle (a "
+    'bumper press), as the paper\'s "about 32 steps between bumps" of its random robot reads; the '
+    "steps spent pressed against something are `contact_steps` in results.json."
+)
 
 
 def format_steps(steps: float | None) -> str:
@@ -34,33 +40,56 @@ def table(results: dict[str, dict]) -> str:
     """Table II's columns (layout and k_a as the paper's, steps to visit all dirt, bump events, simulated
     testing time), with the contact model, how many runs finished or got stuck, contact steps and dirt visited
     (averages); a row from before the contact model was a setting ran with `stop`."""
-    lines = ["| # | policy | layout | k_a | contact | finished | stuck | Avg. steps | Avg. bumps | Avg. contact steps "
-             "| Avg. testing time (simulated) | Avg. dirt visited | Avg. wall time |", "|---" * 13 + "|"]
+    lines = [
+        "| # | policy | layout | k_a | contact | finished | stuck | Avg. steps | Avg. bumps | Avg. contact steps "
+        "| Avg. testing time (simulated) | Avg. dirt visited | Avg. wall time |",
+        "|---" * 13 + "|",
+    ]
     for i, (name, result) in enumerate(results.items(), 1):
         a = result["averages"]
-        lines.append(f"| {i} | {name} | {result.get('layout', '-')} | {result.get('k_a', '-')} | "
-                     f"{result.get('contact', 'stop')} | "
-                     f"{a['finished']}/{a['runs']} | {a.get('stuck', 0)} | {format_steps(a['steps'])} | "
-                     f"{a['bumps']:,.0f} | {a.get('contact_steps', 0):,.0f} | {format_time(a['sim_seconds'])} | "
-                     f"{a['dirt_visited']:.1f} / {result['runs'][0]['dirt_total']} | {a['wall_seconds']:.1f} s |")
+        lines.append(
+            f"| {i} | {name} | {result.get('layout', '-')} | {result.get('k_a', '-')} | "
+            f"{result.get('contact', 'stop')} | "
+            f"{a['finished']}/{a['runs']} | {a.get('stuck', 0)} | {format_steps(a['steps'])} | "
+            f"{a['bumps']:,.0f} | {a.get('contact_steps', 0):,.0f} | {format_time(a['sim_seconds'])} | "
+            f"{a['dirt_visited']:.1f} / {result['runs'][0]['dirt_total']} | {a['wall_seconds']:.1f} s |"
+        )
     return "\n".join(lines) + "\n"
 
 
 def paper_table(results: dict[str, dict], paper_rows: dict[str, str] | None = None) -> str:
     """Our averages beside the paper's Table II, row by row, with the bump definition stated: the paper's row of
     the same name, or the one `paper_rows` names for it (e.g. a run folder `t1_3_s0` -> `table1_3`)."""
-    lines = [BUMP_DEFINITION, "", "| policy | paper avg. steps | paper avg. bumps | paper test time | ours finished "
-             "| ours avg. steps (finished runs) | ours avg. bumps |", "|---|---|---|---|---|---|---|"]
+    lines = [
+        BUMP_DEFINITION,
+        "",
+        "| policy | paper avg. steps | paper avg. bumps | paper test time | ours finished "
+        "| ours avg. steps (finished runs) | ours avg. bumps |",
+        "|---|---|---|---|---|---|---|",
+    ]
     for name, result in results.items():
         steps, bumps, time_ = PAPER_TABLE_II.get((paper_rows or {}).get(name, name), (None, None, None))
         a = result["averages"]
-        lines.append(f"| {name} | {steps if steps else '-'} | {bumps if bumps else '-'} | {time_ or '-'} | "
-                     f"{a['finished']}/{a['runs']} | {format_steps(a['steps'])} | {a['bumps']:,.0f} |")
+        lines.append(
+            f"| {name} | {steps if steps else '-'} | {bumps if bumps else '-'} | {time_ or '-'} | "
+            f"{a['finished']}/{a['runs']} | {format_steps(a['steps'])} | {a['bumps']:,.0f} |"
+        )
     return "\n".join(lines) + "\n"
 
 
-ABLATION_COLUMNS = ["depth/abs_rel", "depth/rmse", "depth/delta1", "depth/delta2", "depth/delta3", "dirt/precision",
-                    "dirt/recall", "dirt/f1", "dirt/iou", "dirt/spot_recall", "dirt/spot_fp_rate"]
+ABLATION_COLUMNS = [
+    "depth/abs_rel",
+    "depth/rmse",
+    "depth/delta1",
+    "depth/delta2",
+    "depth/delta3",
+    "dirt/precision",
+    "dirt/recall",
+    "dirt/f1",
+    "dirt/iou",
+    "dirt/spot_recall",
+    "dirt/spot_fp_rate",
+]
 """The test metrics of the FCRNO2 ablation's table (a single-task variant has its task's only)."""
 
 
@@ -70,8 +99,10 @@ def ablation_table(results: dict[str, dict]) -> str:
     lines = ["| variant | " + " | ".join(columns) + " |", "|---" * (len(columns) + 1) + "|"]
     for name, result in results.items():
         cells = [f"{result['test'][c]:.3f}" if c in result["test"] else "-" for c in ABLATION_COLUMNS]
-        cells += [f"{result['epochs']}" if "epochs" in result else "-",
-                  f"{result['train_minutes']:.1f}" if "train_minutes" in result else "-"]
+        cells += [
+            f"{result['epochs']}" if "epochs" in result else "-",
+            f"{result['train_minutes']:.1f}" if "train_minutes" in result else "-",
+        ]
         lines.append(f"| {name} | " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
@@ -79,13 +110,18 @@ def ablation_table(results: dict[str, dict]) -> str:
 def suite_table(rows: dict[str, dict]) -> str:
     """The unseen-room benchmark's policies side by side (finished fraction, median steps / oracle, median bump
     events a run) and each one's runs in the shipped test world (finished, mean steps of the finished runs)."""
-    lines = ["| policy | contact | finished | median steps / oracle | median bump events a run | test world: finished "
-             "| test world: avg. steps (finished runs) |", "|---" * 7 + "|"]
+    lines = [
+        "| policy | contact | finished | median steps / oracle | median bump events a run | test world: finished "
+        "| test world: avg. steps (finished runs) |",
+        "|---" * 7 + "|",
+    ]
     for name, row in rows.items():
         ratio = row["median_steps_over_oracle"]
         test = row["test_world"]
         done = f"{test['outcomes'].count('finished')}/{len(test['outcomes'])}" if test else "-"
-        lines.append(f"| {name} | {row['contact']} | {row['finished_fraction']:.0%} of {row['runs']} | "
-                     f"{f'{ratio:.2f}' if ratio is not None else 'did not finish'} | {row['median_bumps']:g} | {done} | "
-                     f"{format_steps(test['steps']) if test else '-'} |")
+        lines.append(
+            f"| {name} | {row['contact']} | {row['finished_fraction']:.0%} of {row['runs']} | "
+            f"{f'{ratio:.2f}' if ratio is not None else 'did not finish'} | {row['median_bumps']:g} | {done} | "
+            f"{format_steps(test['steps']) if test else '-'} |"
+        )
     return "\n".join(lines) + "\n"

@@ -12,10 +12,10 @@ from PIL import Image
 from tensordict import TensorDictBase
 
 from cleannav.files import atomic_write
+from cleannav.perception import DEPTH_M_PER_BYTE
 from cleannav.report.images import colour_depth
 from cleannav.report.route_map import draw_route_map, route_from_rollout
 from envs import World
-from modules.d3qn import DEPTH_SCALE_M, VIEWS
 
 
 def episode_video(rollout: TensorDictBase) -> np.ndarray:
@@ -26,16 +26,17 @@ def episode_video(rollout: TensorDictBase) -> np.ndarray:
     depth, dirt = np.zeros((t, h, w, 3), np.uint8), np.zeros((t, h, w, 3), np.uint8)
     keys = rollout["next"].keys()
     if "depth" in keys:
-        metres = rollout["next", "depth"][:, 0].numpy() / VIEWS["depth"].scale * DEPTH_SCALE_M
+        metres = rollout["next", "depth"][:, 0].numpy() * DEPTH_M_PER_BYTE
         depth = np.stack([cv2.resize(colour_depth(d), (w, h), interpolation=cv2.INTER_NEAREST) for d in metres])
     if "dirt" in keys:
         crop = rollout["next", "dirt"][:, 0].numpy()
-        dirt[:, h - crop.shape[1]:, :, :] = np.stack([cv2.resize(c, (w, crop.shape[1])) for c in crop])[..., None]
+        dirt[:, h - crop.shape[1] :, :, :] = np.stack([cv2.resize(c, (w, crop.shape[1])) for c in crop])[..., None]
     return np.concatenate([rgb, depth, dirt], axis=2)
 
 
 def save_video(path: Path, frames: np.ndarray, fps: int = 5) -> Path:
     """Write RGB frames as an MP4 (OpenCV's mp4v), atomically."""
+
     def write(tmp: Path) -> None:
         target = tmp.with_name(tmp.name + ".mp4")  # OpenCV picks the container by the extension
         writer = cv2.VideoWriter(str(target), cv2.VideoWriter_fourcc(*"mp4v"), fps, frames.shape[2:0:-1])
@@ -43,6 +44,7 @@ def save_video(path: Path, frames: np.ndarray, fps: int = 5) -> Path:
             writer.write(np.ascontiguousarray(frame[..., ::-1]))
         writer.release()
         target.replace(tmp)
+
     return atomic_write(path, write)
 
 
@@ -53,8 +55,10 @@ def with_route(frames: np.ndarray, rollout: TensorDictBase, world: World) -> np.
     counts = rollout["next", "bumps"].reshape(-1)
     bumped_by = np.cumsum((counts - torch.cat([rollout["bumps"][:1].reshape(-1), counts[:-1]]) > 0).numpy())
     h = frames.shape[1]
-    panels = [cv2.resize(draw_route_map(world, poses[:t + 2], bumps[:bumped_by[t]]), (h, h), interpolation=cv2.INTER_AREA)
-              for t in range(len(frames))]
+    panels = [
+        cv2.resize(draw_route_map(world, poses[: t + 2], bumps[: bumped_by[t]]), (h, h), interpolation=cv2.INTER_AREA)
+        for t in range(len(frames))
+    ]
     return np.concatenate([frames, np.stack(panels)], axis=2)
 
 
@@ -66,4 +70,5 @@ def save_gif(path: Path, frames: np.ndarray, fps: int = 10, scale: float = 1.0) 
 
     def write(tmp: Path) -> None:
         images[0].save(tmp, format="GIF", save_all=True, append_images=images[1:], duration=int(1000 / fps), loop=0)
+
     return atomic_write(path, write)

@@ -32,8 +32,10 @@ class Planner:
         if not self.space.free.any():
             self.space = FreeSpace(world, ROBOT_RADIUS, resolution)
         if not self.space.free.any():
-            raise ValueError(f"world {world.name!r} ({world.path}): the oracle finds no free floor where the "
-                             f"robot (radius {ROBOT_RADIUS} m) fits on a {resolution} m grid")
+            raise ValueError(
+                f"world {world.name!r} ({world.path}): the oracle finds no free floor where the "
+                f"robot (radius {ROBOT_RADIUS} m) fits on a {resolution} m grid"
+            )
 
     def _nearest_free(self, x: float, y: float) -> tuple[int, int]:
         cell = self.space.cell(x, y)
@@ -99,9 +101,9 @@ def _neighbours(order: list[int]):
     """Every 2-opt reversal and every single-spot relocation of an open tour."""
     for i in range(len(order) - 1):
         for j in range(i + 1, len(order)):
-            yield order[:i] + order[i:j + 1][::-1] + order[j + 1:]
+            yield order[:i] + order[i : j + 1][::-1] + order[j + 1 :]
     for i in range(len(order)):
-        rest = order[:i] + order[i + 1:]
+        rest = order[:i] + order[i + 1 :]
         for j in range(len(order)):
             if j != i:
                 yield rest[:j] + [order[i]] + rest[j:]

@@ -13,13 +13,10 @@ import math
 import numpy as np
 import torch
 
+from cleannav.perception import DEPTH_M_PER_BYTE
 from envs import VISIT_RADIUS
 from envs.scene import CAMERA_HEIGHT, CAMERA_HFOV
 from envs.world import ROBOT_RADIUS
-from modules.d3qn import DEPTH_SCALE_M, VIEWS
-
-DEPTH_M_PER_BYTE = DEPTH_SCALE_M / VIEWS["depth"].scale
-"""Metres per byte of the depth view (Xie et al.'s metres / 5, scaled to uint8 by 85)."""
 
 
 def camera_rays(h: int, w: int, camera: tuple[int, int]) -> tuple[torch.Tensor, torch.Tensor]:
@@ -43,7 +40,7 @@ def _dilate(mask: np.ndarray, offsets: list[tuple[int, int]]) -> np.ndarray:
     out = np.zeros_like(mask)
     n, m = mask.shape
     for dr, dc in offsets:
-        out |= padded[r + dr:r + dr + n, r + dc:r + dc + m]
+        out |= padded[r + dr : r + dr + n, r + dc : r + dc + m]
     return out
 
 
@@ -64,12 +61,21 @@ class OwnMap:
     would show in the dirt view), and so is the floor the robot passed within `VISIT_RADIUS` (it cleaned it). Dirt
     pixels on the floor mark remembered spots until the robot passes within `VISIT_RADIUS`. A cell is an obstacle
     with 2 obstacle points out to `obstacle_range` m and more of them than floor points (FCRNO2's depth is noisy,
-    more so far off); a contact step marks the cell it touched, and the floor under the robot counts `BODY_WEIGHT` points
-    a step. Paths keep the robot's radius plus `margin` from obstacles, over floor it has seen."""
+    more so far off); a contact step marks the cell it touched, and the floor under the robot counts `BODY_WEIGHT`
+    points a step. Paths keep the robot's radius plus `margin` from obstacles, over floor it has seen."""
 
-    def __init__(self, camera: tuple[int, int], resolution: float = 0.1, size: float = 32.0, rise: float = 0.06,
-                 map_range: float = 4.0, obstacle_range: float = 2.5, see_range: float = 2.5, margin: float = 0.12,
-                 tile: float = 0.5) -> None:
+    def __init__(
+        self,
+        camera: tuple[int, int],
+        resolution: float = 0.1,
+        size: float = 32.0,
+        rise: float = 0.06,
+        map_range: float = 4.0,
+        obstacle_range: float = 2.5,
+        see_range: float = 2.5,
+        margin: float = 0.12,
+        tile: float = 0.5,
+    ) -> None:
         self.camera, self.res, self.n, self.tile = camera, resolution, int(round(size / resolution)), tile
         self.rise, self.map_range, self.obstacle_range, self.see_range = rise, map_range, obstacle_range, see_range
         self.clearance = _disk((ROBOT_RADIUS + margin) / resolution)
@@ -103,10 +109,16 @@ class OwnMap:
         rows, cols = slice(max(r - k, 0), min(r + k + 1, self.n)), slice(max(c - k, 0), min(c + k + 1, self.n))
         cy = self.origin[1] + (np.arange(rows.start, rows.stop)[:, None] + 0.5) * self.res
         cx = self.origin[0] + (np.arange(cols.start, cols.stop)[None, :] + 0.5) * self.res
-        return (rows, cols), (cx - x) ** 2 + (cy - y) ** 2 <= radius ** 2
+        return (rows, cols), (cx - x) ** 2 + (cy - y) ** 2 <= radius**2
 
-    def update(self, pose: np.ndarray, depth: torch.Tensor, dirt: torch.Tensor | None = None,
-               touched: np.ndarray | None = None, cleaned: bool = False) -> None:
+    def update(
+        self,
+        pose: np.ndarray,
+        depth: torch.Tensor,
+        dirt: torch.Tensor | None = None,
+        touched: np.ndarray | None = None,
+        cleaned: bool = False,
+    ) -> None:
         """Add one step: the pose (x, y, yaw), the newest uint8 depth frame (…, H, W), the newest uint8 dirt frame
         (…, R, W: the image's bottom R rows), the (x, y) where the robot touched an obstacle on this step, if it did,
         and whether it cleaned a spot (the spot's whole tile, up to `tile` m, is then forgotten)."""
@@ -130,7 +142,7 @@ class OwnMap:
         if dirt is not None:
             frame = dirt.reshape(dirt.shape[-2:])
             spotted = torch.zeros_like(floor)
-            spotted[-frame.shape[0]:] = frame > 127
+            spotted[-frame.shape[0] :] = frame > 127
             self._add(self.dirt, points[(spotted & floor).numpy()])
         if touched is not None:
             self.obstacle[self.cell(*touched)] += 10
@@ -144,8 +156,10 @@ class OwnMap:
     def _box(self, pad: int = 4) -> tuple[slice, slice]:
         """The cells anything was seen in, and `pad` around them: outside it the map holds nothing."""
         rows, cols = np.nonzero(self.floor | self.obstacle)
-        return (slice(max(rows.min() - pad, 0), rows.max() + pad + 1),
-                slice(max(cols.min() - pad, 0), cols.max() + pad + 1))
+        return (
+            slice(max(rows.min() - pad, 0), rows.max() + pad + 1),
+            slice(max(cols.min() - pad, 0), cols.max() + pad + 1),
+        )
 
     def blocked(self, box: tuple[slice, slice] = (slice(None), slice(None))) -> np.ndarray:
         """Obstacle cells: 2 obstacle points or more, and more than floor points."""
@@ -162,15 +176,16 @@ class OwnMap:
         """Seen floor at least the robot's radius plus the margin from every obstacle cell."""
         return (self.floor[box] > 0) & ~_dilate(self.blocked(box), self.clearance)
 
-    def frontier(self, box: tuple[slice, slice] = (slice(None), slice(None)), window: int = 2,
-                 min_unexplored: int = 5) -> np.ndarray:
+    def frontier(
+        self, box: tuple[slice, slice] = (slice(None), slice(None)), window: int = 2, min_unexplored: int = 5
+    ) -> np.ndarray:
         """Traversable cells with at least `min_unexplored` unexplored, unblocked cells in the (2 window + 1)^2
         square around them: where the robot has not looked yet."""
-        unknown = np.pad((~self.explored[box] & ~self.blocked(box)).astype(np.int32), ((window + 1, window), ) * 2)
+        unknown = np.pad((~self.explored[box] & ~self.blocked(box)).astype(np.int32), ((window + 1, window),) * 2)
         total = unknown.cumsum(0).cumsum(1)
         k = 2 * window + 1
         n, m = unknown.shape[0] - k, unknown.shape[1] - k
-        box_sum = total[k:k + n, k:k + m] - total[:n, k:k + m] - total[k:k + n, :m] + total[:n, :m]
+        box_sum = total[k : k + n, k : k + m] - total[:n, k : k + m] - total[k : k + n, :m] + total[:n, :m]
         return self.traversable(box) & (box_sum >= min_unexplored)
 
     def spots(self, box: tuple[slice, slice] = (slice(None), slice(None))) -> np.ndarray:
@@ -229,7 +244,13 @@ def _backtrack(dist: np.ndarray, goal: tuple[int, int]) -> list[np.ndarray]:
     cells, (r, c) = [goal], goal
     n, m = dist.shape
     while dist[r, c] > 0:
-        r, c = min(((r + dr, c + dc) for dr, dc in _RING if 0 <= r + dr < n and 0 <= c + dc < m
-                    and dist[r + dr, c + dc] == dist[r, c] - 1), key=lambda rc: abs(rc[0] - r) + abs(rc[1] - c))
+        r, c = min(
+            (
+                (r + dr, c + dc)
+                for dr, dc in _RING
+                if 0 <= r + dr < n and 0 <= c + dc < m and dist[r + dr, c + dc] == dist[r, c] - 1
+            ),
+            key=lambda rc: abs(rc[0] - r) + abs(rc[1] - c),
+        )
         cells.append((r, c))
     return [np.array(rc) for rc in reversed(cells)]

@@ -1,0 +1,42 @@
+"""The navigation contract. An `ActionSource` sees every step's tensordict and returns an action while it holds the
+wheels, else None; a `Guard` sees the action chosen for the step and returns it or one in its place. A `ReflexSet`
+is one robot's scripted aids: its sources, in the order they take the wheels, and its guards, which have the last
+say over whatever chose the action (a source or the network)."""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Protocol
+
+from tensordict import TensorDictBase
+
+
+class ActionSource(Protocol):
+    """Takes the wheels or passes: an action (0-6) while it drives, None otherwise; it keeps its own state."""
+
+    def __call__(self, td: TensorDictBase) -> int | None: ...
+
+
+class Guard(Protocol):
+    """May replace the step's action: `action`, or another in its place."""
+
+    def veto(self, td: TensorDictBase, action: int) -> int: ...
+
+
+@dataclass
+class ReflexSet:
+    """A robot's scripted sources and guards, as `cleannav.navigation.registry.make_reflexes` builds them."""
+
+    sources: list[ActionSource] = field(default_factory=list)
+    guards: list[Guard] = field(default_factory=list)
+
+    def act(self, td: TensorDictBase) -> int | None:
+        """The first source's action that acts, or None; every source sees the step (each keeps its own state)."""
+        actions = [source(td) for source in self.sources]
+        return next((action for action in actions if action is not None), None)
+
+    def guard(self, td: TensorDictBase, action: int) -> int:
+        """`action` after every guard's say, in order."""
+        for guard in self.guards:
+            action = guard.veto(td, action)
+        return action

@@ -1,0 +1,82 @@
+"""The navigation contract (`cleannav.navigation`): action sources, guards, the reflex table, the path follower."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import numpy as np
+import pytest
+
+from cleannav.evaluation.policies import make_policy
+from cleannav.evaluation.protocol import Variants
+from cleannav.navigation import registry
+from cleannav.navigation.contract import ReflexSet
+from cleannav.navigation.motion import carrot, follow
+from envs import load_world
+from envs.robot import FAST, LEFT, RIGHT, STRAIGHT
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+class Says:
+    """A source that acts with `action` (None: passes) and counts the steps it saw."""
+
+    def __init__(self, action):
+        self.action, self.seen = action, 0
+
+    def __call__(self, td):
+        self.seen += 1
+        return self.action
+
+
+class Replaces:
+    def veto(self, td, action):
+        return RIGHT if action == STRAIGHT else action
+
+
+def test_the_first_source_that_acts_wins_every_source_sees_the_step_and_guards_have_the_last_say():
+    passes, turns, walks = Says(None), Says(LEFT), Says(FAST)
+    reflexes = ReflexSet([passes, turns, walks], [Replaces()])
+    assert reflexes.act({}) == LEFT and (passes.seen, turns.seen, walks.seen) == (1, 1, 1)
+    assert ReflexSet([passes]).act({}) is None
+    assert reflexes.guard({}, STRAIGHT) == RIGHT and reflexes.guard({}, LEFT) == LEFT
+    assert ReflexSet().guard({}, STRAIGHT) == STRAIGHT
+
+
+def test_a_reflex_registered_in_the_table_runs_by_name_and_its_views_are_checked(monkeypatch, tiny_path):
+    """One table entry is all a new reflex needs: the protocol's variants accept its name, a trained robot builds it
+    for each run, its guard has the last say over the network, and the views it reads are checked."""
+    entry = registry.Reflex(
+        "turns left, and never drives straight", lambda rng, camera: ReflexSet([Says(LEFT)], [Replaces()]), ("depth",)
+    )
+    monkeypatch.setitem(registry.REFLEXES, "spin", entry)
+    Variants(reflexes=("none", "spin"))
+    policy = make_policy(str(ROOT / "pretrained" / "table1_2.pt"))
+    env = policy.make_env(load_world(tiny_path), 5)
+    policy.reflex = "spin"
+    policy.reset(0, env)
+    assert int(policy(env.reset())["action"]) == LEFT
+    policy.reflexes.sources.clear()  # the network drives; the guard still has its say
+    policy.actor = lambda td: td.set("action", __import__("torch").tensor(STRAIGHT))
+    assert int(policy(env.reset())["action"]) == RIGHT
+    policy.cfg.model.views = ["dirt"]
+    with pytest.raises(ValueError, match=r"reflexes: spin reads the depth view, which .*table1_2\.pt's Q-network"):
+        policy.reset(0, env)
+    env.close()
+
+
+def test_the_training_reflexes_are_those_the_table_marks():
+    assert registry.TRAINING_REFLEXES == ("none", "turn")
+    assert set(registry.REFLEXES) == {"none", "turn", "walk", "shield", "explore"}
+
+
+def test_the_carrot_is_the_first_waypoint_past_the_lookahead_after_the_nearest():
+    path = np.array([[0.0, 0.0], [0.2, 0.0], [0.4, 0.0], [0.6, 0.0], [0.8, 0.0], [1.0, 0.0]])
+    index, point = carrot(path, np.array([0.21, 0.1]), 0.5)
+    assert index == 1 and point.tolist() == [0.8, 0.0]  # 0.6 is 0.40 m away, 0.8 is 0.60 m
+    index, point = carrot(path, np.array([0.21, 0.1]), 0.5, start=3)  # the oracle never steps back on its path
+    assert index == 3 and point.tolist() == [0.8, 0.0]
+    assert carrot(path, np.array([0.9, 0.0]), 0.5)[1].tolist() == [1.0, 0.0]  # none that far: the path's end
+    index, action, heading = follow(path, np.array([0.21, 0.1, 0.0]), 0.4, 0.0, 0.5)
+    # 0.17 rad right of the carrot at full speed: the turn rate nearest 2 x that, -pi/12 (action 5)
+    assert index == 1 and heading == pytest.approx(np.arctan2(-0.1, 0.59)) and action == 5
