@@ -17,7 +17,7 @@ import time
 import numpy as np
 import torch
 
-from envs import CleaningEnv
+from envs import Camera, CleaningEnv, Rules
 from envs.robot import INITIAL_VELOCITY, apply_action, integrate
 
 
@@ -55,7 +55,7 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=5)
     args = parser.parse_args()
     torch.set_num_threads(1)
-    env = CleaningEnv(args.world, mode="eval", width=160, height=128)
+    env = CleaningEnv(args.world, Camera(160, 128), Rules(mode="eval"))
     env_rollouts(env, 100, 0)
     bare, ours = [], []
     for k in range(args.repeats):

@@ -20,9 +20,9 @@ from omegaconf import MISSING, DictConfig, OmegaConf
 
 from cleannav.configs import COUNT, POSITIVE, check_config, ranged, register
 from cleannav.d3qn.config import SOURCE as D3QN_SOURCE
-from cleannav.d3qn.training import summarize, train_d3qn
+from cleannav.d3qn.training import train_d3qn, training_summary
 from cleannav.evaluation.config import SOURCE as EVALUATE_SOURCE
-from cleannav.evaluation.protocol import StuckRule, Variants, evaluate
+from cleannav.evaluation.protocol import Protocol, Variants, evaluate
 from cleannav.fcrno2.config import SOURCE as FCRNO2_SOURCE
 from cleannav.fcrno2.dataset import SOURCE as DATASET_SOURCE
 from cleannav.fcrno2.dataset import collect, dataset_settings
@@ -150,7 +150,7 @@ def ensure_d3qn(settings: dict | DictConfig, **extra: Any) -> Path:
     done = out / "training.json"
     if not done.exists():
         cfg.resume = (out / "checkpoint.pt").exists()
-        summary = summarize(train_d3qn(cfg))
+        summary = training_summary(train_d3qn(cfg))
         atomic_write_bytes(done, json.dumps(summary, indent=2).encode())
     return out / "checkpoint.pt"
 
@@ -174,17 +174,13 @@ def evaluate_and_report(
     results = evaluate(
         load_world(cfg.world),
         list(policies.values()),
-        cfg.runs,
         out,
-        cfg.max_steps,
-        cfg.seed,
-        stuck=StuckRule(cfg.stuck_steps, cfg.stuck_distance),
-        variants=Variants(tuple(cfg.epsilons), tuple(cfg.reflexes)),
-        bars=cfg.progress_bars,
+        Protocol.from_config(cfg),
+        Variants.from_config(cfg),
         names=list(policies),
+        bars=cfg.progress_bars,
         recorder=recorder,
         pool=pool,
-        contact=cfg.contact,
     )
     lines = [f"# {title}", "", notes, "", "## Test protocol (Table II columns)", "", table(results).rstrip(), ""]
     lines += (

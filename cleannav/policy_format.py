@@ -14,7 +14,7 @@ from pathlib import Path
 
 import torch
 
-from cleannav.checkpoints import CheckpointError
+from cleannav.checkpoints import CheckpointError, load_checkpoint
 
 POLICY_KIND = "cleannav_policy"
 FORMAT_VERSION = 1
@@ -53,6 +53,15 @@ def decode(weights: dict) -> dict[str, torch.Tensor]:
             value = value["int8"].float() * value["scale"].float()[:, None]
         out[name] = value.float() if value.is_floating_point() else value
     return out
+
+
+def read_policy_file(path: str | Path, kinds: tuple[str, ...]) -> dict:
+    """A policy file or checkpoint read once: its kind one of `kinds`, and a policy file's format version and weight
+    encoding checked once; each part then decodes its own section (errors name the file and the field)."""
+    state = load_checkpoint(path, kinds)
+    if state["kind"] == POLICY_KIND:
+        check_format(path, state)
+    return state
 
 
 def check_format(path: str | Path, state: dict) -> None:

@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -15,7 +16,7 @@ from torchrl.envs import EnvBase
 
 from envs.geometry import FreeSpace
 from envs.layouts import LayoutSchedule
-from envs.reward import DirtReward, DriveReward
+from envs.reward import DirtReward, StepRecord
 from envs.robot import DT, INITIAL_VELOCITY, N_ACTIONS, apply_action, integrate
 from envs.scene import Scene
 from envs.stuck import StuckRule, StuckWatch
@@ -65,8 +66,56 @@ class Episode:
         return new
 
 
+@dataclasses.dataclass(frozen=True)
+class Camera:
+    """What the robot's camera renders each step: `width` x `height` RGB (`rgb`), and the simulator's depth and dirt
+    truth (`depth_gt`, `dirt_gt`; each costs renders)."""
+
+    width: int = 160
+    height: int = 128
+    rgb: bool = True
+    depth_gt: bool = False
+    dirt_gt: bool = False
+
+    def __post_init__(self) -> None:
+        if self.width < 8 or self.height < 8:
+            raise ValueError(f"width, height: images need at least 8 x 8 pixels, got {self.width} x {self.height}")
+
+
+@dataclasses.dataclass(frozen=True)
+class Rules:
+    """How an episode runs: `mode` (train or eval), its step cap (`max_steps`; None: 500 in train, 100,000 in
+    eval), what a contact does in training (`bump`: end the episode, the paper's, or continue) and where it leaves
+    the robot (`contact`: stop or slide), the share of training episodes from a random free pose (`random_starts`)
+    and the stuck rule that ends a training episode (`stuck`; never by default)."""
+
+    mode: str = "train"
+    max_steps: int | None = None
+    bump: str = "end"
+    contact: str = "stop"
+    random_starts: float = 0.0
+    stuck: StuckRule = StuckRule(0)
+
+    def __post_init__(self) -> None:
+        if self.mode not in MODES:
+            raise ValueError(f"mode: expected one of {MODES}, got {self.mode!r}")
+        if self.bump not in BUMP_RULES:
+            raise ValueError(f"bump: expected one of {BUMP_RULES}, got {self.bump!r}")
+        if self.contact not in CONTACT_MODELS:
+            raise ValueError(f"contact: expected one of {CONTACT_MODELS}, got {self.contact!r}")
+        if not 0.0 <= self.random_starts <= 1.0:
+            raise ValueError(f"random_starts: expected a share in [0, 1], got {self.random_starts}")
+        if self.steps() < 1:
+            raise ValueError(f"max_steps: must be at least 1, got {self.max_steps}")
+
+    def steps(self) -> int:
+        """The step cap in force."""
+        return DEFAULT_MAX_STEPS[self.mode] if self.max_steps is None else int(self.max_steps)
+
+
 class CleaningEnv(EnvBase):
-    """A TurtleBot-like robot with one forward RGB camera looking for floor dirt in a pybullet room.
+    """A TurtleBot-like robot with one forward RGB camera looking for floor dirt in a pybullet room; what it renders
+    is `camera` (`Camera`), how an episode runs is `rules` (`Rules`).
 
     Observations: `pixels` (H, W, 3) uint8 when `rgb`; `depth_gt` (1, H, W) metres and `dirt_gt`
     (1, H, W) in 0..1 (the frame with dirt minus the frame without it, top 40 % blank) when enabled;
@@ -101,52 +150,35 @@ class CleaningEnv(EnvBase):
     def __init__(
         self,
         world: str | Path | World = "train",
-        mode: str = "train",
-        width: int = 160,
-        height: int = 128,
-        rgb: bool = True,
-        depth_gt: bool = False,
-        dirt_gt: bool = False,
-        max_steps: int | None = None,
-        reward: DirtReward | DriveReward | None = None,
+        camera: Camera = Camera(),
+        rules: Rules = Rules(),
+        reward: Callable[[StepRecord], float] | None = None,
         layout: LayoutSchedule | None = None,
         seed: int | None = None,
         device: str = "cpu",
-        bump: str = "end",
-        random_starts: float = 0.0,
-        stuck: StuckRule = StuckRule(0),
         worker: int = 0,
-        contact: str = "stop",
     ) -> None:
-        if mode not in MODES:
-            raise ValueError(f"mode: expected one of {MODES}, got {mode!r}")
-        if bump not in BUMP_RULES:
-            raise ValueError(f"bump: expected one of {BUMP_RULES}, got {bump!r}")
-        if contact not in CONTACT_MODELS:
-            raise ValueError(f"contact: expected one of {CONTACT_MODELS}, got {contact!r}")
-        if not 0.0 <= random_starts <= 1.0:
-            raise ValueError(f"random_starts: expected a share in [0, 1], got {random_starts}")
-        if width < 8 or height < 8:
-            raise ValueError(f"width, height: images need at least 8 x 8 pixels, got {width} x {height}")
-        max_steps = DEFAULT_MAX_STEPS[mode] if max_steps is None else int(max_steps)
-        if max_steps < 1:
-            raise ValueError(f"max_steps: must be at least 1, got {max_steps}")
         super().__init__(device=device, batch_size=torch.Size([]))
         self.base_world = world if isinstance(world, World) else load_world(world)
-        self.mode, self.max_steps, self.bump, self.random_starts = mode, max_steps, bump, random_starts
-        self.stuck = stuck if mode == "train" else StuckRule(0)
-        self.contact = contact
+        self.mode, self.max_steps, self.bump, self.random_starts = (
+            rules.mode,
+            rules.steps(),
+            rules.bump,
+            rules.random_starts,
+        )
+        self.stuck = rules.stuck if rules.mode == "train" else StuckRule(0)
+        self.contact = rules.contact
         self.worker = worker
         self._free: dict[str, FreeSpace] = {}
-        self.rgb, self.depth_gt, self.dirt_gt = rgb, depth_gt, dirt_gt
+        self.rgb, self.depth_gt, self.dirt_gt = camera.rgb, camera.depth_gt, camera.dirt_gt
         self.reward_fn = reward if reward is not None else DirtReward()
         self.layout = layout if layout is not None else LayoutSchedule()
-        self.scene = Scene(self.base_world, width, height)
+        self.scene = Scene(self.base_world, camera.width, camera.height)
         self.world = self.base_world
         self._episode = 0
         self._rng = np.random.default_rng(seed)
         self._before_reset: dict | None = None
-        self._make_specs(width, height)
+        self._make_specs(camera.width, camera.height)
 
     def _make_specs(self, width: int, height: int) -> None:
         obs = {
@@ -212,6 +244,7 @@ class CleaningEnv(EnvBase):
 
     def _step(self, tensordict: TensorDictBase) -> TensorDictBase:
         ep = self._ep
+        before = ep.pose
         ep.v, ep.w = apply_action(int(tensordict["action"]), ep.v, ep.w)
         new_pose = integrate(ep.pose, ep.v, ep.w)
         bumped = self.scene.collides(new_pose[0], new_pose[1])
@@ -226,11 +259,9 @@ class CleaningEnv(EnvBase):
         ep.steps += 1
         visited = self._visit()
         distance = ep.closest()
-        reward = self.reward_fn(ep.v, ep.w, ep.distance, distance, visited, bumped)
-        ep.distance = distance
         stuck = self._watch.update(ep.pose[:2], visited > 0)
-        if stuck:
-            reward = self.reward_fn.collision
+        reward = self.reward_fn(StepRecord(before, ep.pose, ep.v, ep.w, ep.distance, distance, visited, bumped, stuck))
+        ep.distance = distance
         terminated = bool(ep.visited.all()) or (bumped and self.mode == "train" and self.bump == "end") or stuck
         truncated = not terminated and ep.steps >= self.max_steps
         out = self._observation()

@@ -4,6 +4,7 @@ nothing: `make reproduce` does."""
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import time
 from concurrent.futures import ThreadPoolExecutor
@@ -13,7 +14,7 @@ import hydra
 from omegaconf import DictConfig
 
 from cleannav.d3qn.policy_file import load_robot
-from cleannav.evaluation.protocol import StuckRule, Variants, file_stem, run_pool
+from cleannav.evaluation.protocol import Protocol, Variants, file_stem, run_pool
 from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, summary_table
 from cleannav.files import save_png
 from cleannav.navigation.registry import REFLEXES
@@ -44,17 +45,11 @@ class GifRecorder:
 def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Path, pool) -> str:
     """The robot in the first rooms of the unseen suite beside random, bump_turn and the oracle, as Markdown."""
     rooms = UnseenSuite(rooms=cfg.unseen.rooms, with_test=False).worlds()
+    protocol = dataclasses.replace(
+        Protocol.from_config(evaluation), runs=cfg.unseen.runs, max_steps=cfg.unseen.max_steps
+    )
     summary = evaluate_suite(
-        rooms,
-        [policy, "random", "bump_turn"],
-        cfg.unseen.runs,
-        out / "unseen",
-        cfg.unseen.max_steps,
-        evaluation.seed,
-        StuckRule(evaluation.stuck_steps, evaluation.stuck_distance),
-        Variants(tuple(evaluation.epsilons), tuple(evaluation.reflexes)),
-        pool=pool,
-        contact=evaluation.contact,
+        rooms, [policy, "random", "bump_turn"], out / "unseen", protocol, Variants.from_config(evaluation), pool=pool
     )
     print(summary_table(summary))
     grids = "\n\n".join(

@@ -10,7 +10,7 @@ from omegaconf import DictConfig
 
 from cleannav.configs import check_config
 from cleannav.evaluation.config import SOURCE
-from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, log_results, run_caption, run_pool
+from cleannav.evaluation.protocol import Protocol, Variants, evaluate, log_results, run_caption, run_pool
 from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, suite_worlds, summary_table
 from cleannav.loggers import make_logger
 from cleannav.report.tables import table
@@ -31,24 +31,12 @@ def main(cfg: DictConfig) -> None:
             flush=True,
         )
 
-    stuck = StuckRule(cfg.stuck_steps, cfg.stuck_distance)
-    variants = Variants(tuple(cfg.epsilons), tuple(cfg.reflexes), tuple(cfg.perceptions))
+    protocol, variants = Protocol.from_config(cfg), Variants.from_config(cfg)
     if cfg.suite:
         worlds = suite_worlds(cfg.suite, UnseenSuite(**cfg.unseen))
         with run_pool(cfg.workers) as pool:
             summary = evaluate_suite(
-                worlds,
-                policies,
-                cfg.runs,
-                out,
-                cfg.max_steps,
-                cfg.seed,
-                stuck,
-                variants,
-                cfg.progress_bars,
-                progress,
-                pool,
-                cfg.contact,
+                worlds, policies, out, protocol, variants, bars=cfg.progress_bars, progress=progress, pool=pool
             )
         print(summary_table(summary))
         print(f"written: {out / 'summary.json'}, {out / 'rooms.json'}, {out}/route_maps_*.png, {out / 'rooms'}/")
@@ -57,16 +45,12 @@ def main(cfg: DictConfig) -> None:
         results = evaluate(
             load_world(cfg.world),
             policies,
-            cfg.runs,
             out,
-            cfg.max_steps,
-            cfg.seed,
-            progress,
-            stuck,
+            protocol,
             variants,
-            cfg.progress_bars,
+            progress=progress,
+            bars=cfg.progress_bars,
             pool=pool,
-            contact=cfg.contact,
         )
     log_results(
         make_logger(cfg.logger.backend, out, cfg.logger.name, cfg.logger.project, cfg.logger.mode), results, out

@@ -12,14 +12,14 @@ from omegaconf import DictConfig
 from cleannav.configs import check_config
 from cleannav.evaluation.config import RANDOM_EPISODE_SOURCE
 from cleannav.report.route_map import route_from_rollout, save_route_map
-from envs import CleaningEnv
+from envs import Camera, CleaningEnv, Rules
 
 
 @hydra.main(config_path="config", config_name="random_episode", version_base=None)
 def main(cfg: DictConfig) -> None:
     check_config(cfg, RANDOM_EPISODE_SOURCE)
     torch.manual_seed(cfg.seed)
-    env = CleaningEnv(cfg.world, mode="eval", rgb=False, max_steps=cfg.max_steps, seed=cfg.seed)
+    env = CleaningEnv(cfg.world, Camera(rgb=False), Rules(mode="eval", max_steps=cfg.max_steps), seed=cfg.seed)
     began = time.perf_counter()
     rollout = env.rollout(cfg.max_steps)
     wall = time.perf_counter() - began

@@ -19,11 +19,11 @@ from torchrl.envs.utils import check_env_specs
 from cleannav.checkpoints import CheckpointError, save_checkpoint
 from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys, store
 from cleannav.d3qn.policy_file import load_robot, training_record
-from cleannav.d3qn.training import summarize, train_d3qn, with_machine
+from cleannav.d3qn.training import train_d3qn, training_summary, with_machine
 from cleannav.device import describe_machine
 from cleannav.fcrno2.network import load_fcrno2, model_config_dict
 from cleannav.perception import perception_transforms
-from envs import CleaningEnv
+from envs import Camera, CleaningEnv, Rules
 from modules.d3qn import D3QNI2
 from modules.fcrn import make_fcrn
 
@@ -37,7 +37,9 @@ def config(*overrides: str):
 
 
 def gt_env(world) -> TransformedEnv:
-    return TransformedEnv(CleaningEnv(world, depth_gt=True, dirt_gt=True), perception_transforms("ground_truth"))
+    return TransformedEnv(
+        CleaningEnv(world, Camera(depth_gt=True, dirt_gt=True)), perception_transforms("ground_truth")
+    )
 
 
 @pytest.fixture(scope="module")
@@ -137,7 +139,7 @@ def test_each_view_preset(views, flat):
 
 def test_the_bumper_view_is_the_last_4_contact_flags_fed_to_the_head(tiny_path):
     env = TransformedEnv(
-        CleaningEnv(tiny_path, mode="eval", depth_gt=True, dirt_gt=True),
+        CleaningEnv(tiny_path, Camera(depth_gt=True, dirt_gt=True), Rules(mode="eval")),
         perception_transforms("ground_truth", views=("depth", "bumper")),
     )
     td = env.reset()
@@ -156,7 +158,7 @@ def test_the_bumper_view_is_the_last_4_contact_flags_fed_to_the_head(tiny_path):
 
 def test_the_motion_view_is_the_last_4_wheel_commands_as_action_flags(tiny_path):
     env = TransformedEnv(
-        CleaningEnv(tiny_path, mode="eval", depth_gt=True, dirt_gt=True),
+        CleaningEnv(tiny_path, Camera(depth_gt=True, dirt_gt=True), Rules(mode="eval")),
         perception_transforms("ground_truth", views=("depth", "motion")),
     )
     td = env.reset()
@@ -262,7 +264,7 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
     assert second["history"][3]["updates"] > first["history"][-1]["updates"]
     assert second["total_seconds"] > first["total_seconds"] > 0
     assert second["history"][3]["minutes"] * 60 > saved_seconds > 0  # the clock goes on from the checkpoint's
-    assert summarize(second)["training_minutes_total"] == pytest.approx(second["total_seconds"] / 60)
+    assert training_summary(second)["training_minutes_total"] == pytest.approx(second["total_seconds"] / 60)
     machine = describe_machine(torch.device("cpu"))  # the same machine twice: named once, from episode 0
     assert load_robot(tmp_path / "checkpoint.pt", with_fcrno2=False).training["summary"]["machine"] == machine
 
@@ -426,7 +428,9 @@ def test_episode_records_are_per_worker(tiny_path):
 
     from cleannav.d3qn.training import episode_records
 
-    makers = [functools.partial(CleaningEnv, tiny_path, rgb=False, mode="eval", max_steps=n) for n in (3, 5)]
+    makers = [
+        functools.partial(CleaningEnv, tiny_path, Camera(rgb=False), Rules(mode="eval", max_steps=n)) for n in (3, 5)
+    ]
     env = TransformedEnv(ParallelEnv(2, makers), RewardSum())
     env.append_transform(StepCounter())
     try:

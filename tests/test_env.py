@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import math
 
@@ -12,14 +13,17 @@ import torch
 from torchrl.envs import ParallelEnv
 from torchrl.envs.utils import check_env_specs
 
-from envs import CleaningEnv, LayoutSchedule, load_world, parse_world
+from envs import Camera, CleaningEnv, LayoutSchedule, Rules, load_world, parse_world
 
 W, H = 32, 24
 STRAIGHT, SLOW, LEFT = 4, 1, 2
 
 
 def make(world, **kwargs) -> CleaningEnv:
-    return CleaningEnv(world, width=W, height=H, **kwargs)
+    """The env at the tests' small size, its `Camera` and `Rules` fields given by keyword, the rest as they are."""
+    camera = {k: kwargs.pop(k) for k in ("rgb", "depth_gt", "dirt_gt") if k in kwargs}
+    rules = {f.name: kwargs.pop(f.name) for f in dataclasses.fields(Rules) if f.name in kwargs}
+    return CleaningEnv(world, Camera(W, H, **camera), Rules(**rules), **kwargs)
 
 
 def drive(env: CleaningEnv, actions: list[int]):
@@ -130,7 +134,7 @@ def test_the_contact_model_of_an_oblique_press_into_a_wall(write_world, tiny_raw
 
 def test_contact_model_is_checked():
     with pytest.raises(ValueError, match="contact: expected one of"):
-        CleaningEnv("tiny-does-not-matter", contact="bounce")
+        CleaningEnv("tiny-does-not-matter", rules=Rules(contact="bounce"))
 
 
 def test_bump_continue_goes_on_after_a_contact(tiny_path):
@@ -202,7 +206,7 @@ def test_depth_truth_is_metric(tiny_path):
 
 def test_dirt_truth_shows_dirt_below_the_crop_and_nothing_above(write_world, tiny_raw):
     tiny_raw["dirt"] = [[1.25, 0.25]]
-    env = CleaningEnv(write_world(tiny_raw), width=64, height=48, dirt_gt=True)
+    env = CleaningEnv(write_world(tiny_raw), Camera(64, 48, dirt_gt=True))
     td = env.reset()
     dirt = td["dirt_gt"][0]
     assert dirt[: int(0.4 * 48)].abs().sum().item() == 0.0
@@ -213,7 +217,7 @@ def test_dirt_truth_shows_dirt_below_the_crop_and_nothing_above(write_world, tin
 
 def test_visited_dirt_disappears_from_the_camera(write_world, tiny_raw):
     tiny_raw["dirt"] = [[1.25, 0.25]]
-    env = CleaningEnv(write_world(tiny_raw), width=64, height=48)
+    env = CleaningEnv(write_world(tiny_raw), Camera(64, 48))
     env.reset()
     pose = np.array([0.0, 0.0, 0.0])
     before, _ = env.scene.render(pose, depth=False)
@@ -251,7 +255,7 @@ def test_env_draws_layouts_from_its_schedule(tiny_path):
 
 
 def test_parallel_env_workers(tiny_path):
-    env = ParallelEnv(2, functools.partial(CleaningEnv, tiny_path, width=W, height=H))
+    env = ParallelEnv(2, functools.partial(CleaningEnv, tiny_path, Camera(W, H)))
     try:
         env.set_seed(0)
         out = env.rollout(5, break_when_any_done=False)

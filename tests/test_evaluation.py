@@ -17,9 +17,9 @@ import torch
 from cleannav.checkpoints import CheckpointError
 from cleannav.device import describe_cpu
 from cleannav.evaluation.policies import BlindPolicy, make_policy
-from cleannav.evaluation.protocol import averages, evaluate, run_episode
+from cleannav.evaluation.protocol import Protocol, averages, evaluate, run_episode
 from cleannav.navigation.planner import Planner, plan_tour, tour_length
-from envs import CleaningEnv, load_world, parse_world
+from envs import Camera, CleaningEnv, Rules, load_world, parse_world
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_KEYS = {"steps", "bumps", "finished", "sim_seconds", "wall_seconds", "dirt_visited", "dirt_total"}
@@ -32,14 +32,14 @@ class Straight(BlindPolicy):
 
 def test_scripted_run_that_finishes(write_world, tiny_raw):
     tiny_raw["dirt"] = [[0.75, 0.25]]
-    env = CleaningEnv(write_world(tiny_raw), mode="eval", rgb=False)
+    env = CleaningEnv(write_world(tiny_raw), Camera(rgb=False), Rules(mode="eval"))
     row = run_episode(env, Straight(), 1000)
     assert (row["steps"], row["bumps"], row["finished"], row["dirt_visited"]) == (4, 0, True, 1)
     assert row["sim_seconds"] == pytest.approx(0.8) and row["visit_steps"] == [4]
 
 
 def test_scripted_run_that_does_not_finish(tiny_path):
-    env = CleaningEnv(tiny_path, mode="eval", rgb=False)
+    env = CleaningEnv(tiny_path, Camera(rgb=False), Rules(mode="eval"))
     row = run_episode(env, Straight(), 30)
     # 22 free steps, then 8 pressed against the wall: one bump event, 8 contact steps
     assert (row["steps"], row["bumps"], row["contact_steps"], row["outcome"]) == (30, 1, 8, "did not finish")
@@ -51,7 +51,7 @@ def test_scripted_run_that_does_not_finish(tiny_path):
 def test_the_stuck_rule_ends_a_frozen_run(tiny_path):
     from cleannav.evaluation.protocol import StuckRule
 
-    env = CleaningEnv(tiny_path, mode="eval", rgb=False)
+    env = CleaningEnv(tiny_path, Camera(rgb=False), Rules(mode="eval"))
     row = run_episode(env, Straight(), 5000, StuckRule(steps=50, distance=0.3))
     # it stops moving at step 22 (x = 1.76); 50 steps later it has stayed within 0.3 m and visited nothing
     assert (row["outcome"], row["finished"]) == ("stuck", False) and 50 <= row["steps"] <= 22 + 50
@@ -68,7 +68,7 @@ class Circler(BlindPolicy):
 def test_the_stuck_rule_ends_a_robot_circling_on_the_spot(tiny_path):
     from cleannav.evaluation.protocol import StuckRule
 
-    env = CleaningEnv(tiny_path, mode="eval", rgb=False)
+    env = CleaningEnv(tiny_path, Camera(rgb=False), Rules(mode="eval"))
     row = run_episode(env, Circler(), 1000, StuckRule(steps=100, distance=1.0))
     assert row["outcome"] == "stuck" and row["steps"] == 100 and row["bumps"] == 0  # never 1 m from its start
     # the 0.76 m circle does not fit within 0.3 m of one point: the run goes to the cap
@@ -88,14 +88,14 @@ def test_the_stuck_rule_ends_a_wider_circle_within_its_distance_of_one_point(wri
     from cleannav.evaluation.protocol import StuckRule
 
     tiny_raw["obstacles"] = []
-    env = CleaningEnv(write_world(tiny_raw), mode="eval", rgb=False)
+    env = CleaningEnv(write_world(tiny_raw), Camera(rgb=False), Rules(mode="eval"))
     row = run_episode(env, WideCircler(), 1000, StuckRule(steps=100, distance=1.0))
     assert row["outcome"] == "stuck" and row["bumps"] == 0 and row["steps"] == 100
     assert run_episode(env, WideCircler(), 400, StuckRule(steps=100, distance=0.7))["outcome"] == "did not finish"
 
 
 def test_results_schema_and_files(tiny_path, tmp_path):
-    results = evaluate(load_world(tiny_path), ["random", "bump_turn", "oracle"], 2, tmp_path, max_steps=3000)
+    results = evaluate(load_world(tiny_path), ["random", "bump_turn", "oracle"], tmp_path, Protocol(2, 3000))
     on_disk = json.loads((tmp_path / "results.json").read_text())
     assert set(on_disk) == {"random", "bump_turn", "oracle"}
     for result in on_disk.values():
@@ -111,8 +111,8 @@ def test_results_schema_and_files(tiny_path, tmp_path):
 def test_the_contact_model_reaches_every_run(tiny_path, tmp_path):
     """`contact=slide` changes where bump_turn's presses leave it, so its runs; results.json names the model."""
     world = load_world(tiny_path)
-    stop = evaluate(world, ["bump_turn"], 2, tmp_path / "stop", max_steps=3000)["bump_turn"]
-    slide = evaluate(world, ["bump_turn"], 2, tmp_path / "slide", max_steps=3000, contact="slide")["bump_turn"]
+    stop = evaluate(world, ["bump_turn"], tmp_path / "stop", Protocol(2, 3000))["bump_turn"]
+    slide = evaluate(world, ["bump_turn"], tmp_path / "slide", Protocol(2, 3000, contact="slide"))["bump_turn"]
     assert (stop["contact"], slide["contact"]) == ("stop", "slide")
     assert [(r["steps"], r["contact_steps"]) for r in stop["runs"]] != [
         (r["steps"], r["contact_steps"]) for r in slide["runs"]
@@ -135,7 +135,7 @@ def test_oracle_tour_against_a_hand_computed_shortest_tour():
     assert order == [2, 1, 3]
     hand = np.hypot(1.25, 0.25) + 2.0 + 1.0
     assert tour_length(order, matrix) == pytest.approx(hand, rel=0.05)
-    env = CleaningEnv(world, mode="eval", rgb=False)
+    env = CleaningEnv(world, Camera(rgb=False), Rules(mode="eval"))
     policy = make_policy("oracle")
     policy.reset(0, env)
     row = run_episode(env, policy, 2000)
@@ -195,7 +195,7 @@ def test_a_trained_checkpoint_acts_through_its_perception_stack(tiny_path, tmp_p
         )
     train_d3qn(cfg)
     torch.manual_seed(0)
-    results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], 1, tmp_path / "eval", max_steps=25)
+    results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], tmp_path / "eval", Protocol(1, 25))
     run = results[tmp_path.name]["runs"][0]
     assert run["steps"] <= 25 and run["dirt_total"] == 2
     import shutil
@@ -206,9 +206,8 @@ def test_a_trained_checkpoint_acts_through_its_perception_stack(tiny_path, tmp_p
     both = evaluate(
         load_world(tiny_path),
         [str(tmp_path / "a" / "x.pt"), str(tmp_path / "a" / "y.pt")],
-        1,
         tmp_path / "eval2",
-        max_steps=5,
+        Protocol(1, 5),
     )
     assert list(both) == ["x", "y"]
 
@@ -263,10 +262,10 @@ def test_bad_runs_and_unbracketed_policies_in_the_recipe(tiny_path, tmp_path):
 def test_out_is_checked_before_any_run_and_stale_route_maps_go(tiny_path, tmp_path, read_only_dir):
     world = load_world(tiny_path)
     with pytest.raises(ValueError, match=rf"out: cannot write into {read_only_dir}/eval"):
-        evaluate(world, ["random"], 1, read_only_dir / "eval", max_steps=20)
+        evaluate(world, ["random"], read_only_dir / "eval", Protocol(1, 20))
     (tmp_path / "routes").mkdir()
     (tmp_path / "routes" / "old_policy_run3.png").write_bytes(b"from an earlier evaluation")
-    evaluate(world, ["random"], 1, tmp_path, max_steps=20)
+    evaluate(world, ["random"], tmp_path, Protocol(1, 20))
     assert sorted(p.name for p in (tmp_path / "routes").iterdir()) == ["random_run1.png"]
 
 
@@ -321,10 +320,9 @@ def test_the_turn_reflex_frees_a_network_that_presses_on(tiny_path, tmp_path):
     results = evaluate(
         load_world(tiny_path),
         [str(tmp_path / "checkpoint.pt")],
-        1,
         tmp_path / "eval",
-        max_steps=5,
-        variants=Variants(reflexes=("none", "turn")),
+        Protocol(1, 5),
+        Variants(reflexes=("none", "turn")),
     )
     assert list(results) == [tmp_path.name, f"{tmp_path.name} reflex=turn"]
     assert [r["reflex"] for r in results.values()] == ["none", "turn"]
@@ -341,16 +339,15 @@ def test_a_trained_robot_runs_with_ground_truth_in_place_of_its_fcrno2(trained_r
     world, spec = load_world(trained_run / "tiny.yaml"), str(trained_run / "d3qn" / "checkpoint.pt")
     with pytest.raises(ValueError, match="perceptions: unknown perception 'lidar'"):
         Variants(perceptions=("lidar",))
-    results = evaluate(
-        world, [spec], 1, tmp_path / "eval", max_steps=5, variants=Variants(perceptions=("own", "ground_truth"))
-    )
+    results = evaluate(world, [spec], tmp_path / "eval", Protocol(1, 5), Variants(perceptions=("own", "ground_truth")))
     assert list(results) == ["d3qn", "d3qn perception=ground_truth"]
     assert [r["perception"] for r in results.values()] == ["own", "ground_truth"]
     policy = make_policy(spec)
     env = policy.make_env(world, 5, perception="ground_truth")
     assert not any(isinstance(t, FCRNO2Perception) for t in env.transform)
     truth = TransformedEnv(
-        CleaningEnv(world, mode="eval", depth_gt=True, dirt_gt=True), perception_transforms("ground_truth")
+        CleaningEnv(world, Camera(depth_gt=True, dirt_gt=True), Rules(mode="eval")),
+        perception_transforms("ground_truth"),
     )
     seen, expected = env.reset(), truth.reset()
     for key in ("depth_stack", "dirt_stack"):
@@ -422,10 +419,9 @@ def test_runs_on_a_pool_are_the_runs_of_one_process(tiny_path, tmp_path, trained
             results[workers] = evaluate(
                 world,
                 [checkpoint, "random", "bump_turn"],
-                2,
                 tmp_path / str(workers),
-                max_steps=40,
-                variants=Variants(reflexes=("none", "walk")),
+                Protocol(2, 40),
+                Variants(reflexes=("none", "walk")),
                 recorder=recorder,
                 pool=pool,
             )

@@ -9,7 +9,7 @@ import torch
 from hydra import compose, initialize_config_dir
 
 from cleannav.d3qn.training import train_d3qn
-from cleannav.evaluation.protocol import evaluate
+from cleannav.evaluation.protocol import Protocol, evaluate
 from cleannav.fcrno2.dataset import CollectConfig, collect, load_split
 from cleannav.fcrno2.network import load_fcrno2
 from cleannav.fcrno2.training import train_fcrno2
@@ -87,5 +87,5 @@ def test_paper_preset_end_to_end_at_tiny_sizes(tiny_path, tmp_path):
     assert first_convs == [torch.Size([32, 4, 10, 14])] * 2
     # depth (4, 32, 40) and the dirt crop's bottom 19 rows (4, 19, 40) both give 2 x 3 x 64 features
     assert next(v for k, v in actor.items() if k.endswith("head.value.0.weight")).shape[1] == 2 * 384
-    runs = evaluate(load_world(tiny_path), [str(d3qn / "checkpoint.pt")], 1, tmp_path / "eval", max_steps=10)
+    runs = evaluate(load_world(tiny_path), [str(d3qn / "checkpoint.pt")], tmp_path / "eval", Protocol(1, 10))
     assert runs["d3qn"]["runs"][0]["steps"] <= 10

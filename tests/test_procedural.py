@@ -3,6 +3,7 @@ sample, world files written and read back, `layout=procedural` training rooms, a
 
 from __future__ import annotations
 
+import dataclasses
 import json
 import math
 import subprocess
@@ -12,9 +13,9 @@ from pathlib import Path
 import numpy as np
 import pytest
 
-from cleannav.evaluation.protocol import StuckRule, evaluate
+from cleannav.evaluation.protocol import Protocol, StuckRule, evaluate
 from cleannav.evaluation.suite import UnseenSuite, suite_worlds, summarize
-from envs import CleaningEnv, LayoutSchedule, load_world
+from envs import CleaningEnv, LayoutSchedule, Rules, load_world
 from envs.geometry import FreeSpace, clearance
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import PASSAGE, RoomSpec, generate_room
@@ -81,7 +82,7 @@ def test_one_room_per_seed_and_rooms_differ():
 @pytest.mark.parametrize("seed", [0, 1, 2])
 def test_the_oracle_finishes_a_generated_room(seed, tmp_path):
     room = generate_room(seed)
-    run = evaluate(room, ["oracle"], 1, tmp_path, max_steps=20_000, stuck=StuckRule())["oracle"]["runs"][0]
+    run = evaluate(room, ["oracle"], tmp_path, Protocol(1, 20_000, stuck=StuckRule()))["oracle"]["runs"][0]
     assert run["finished"] and run["dirt_visited"] == len(room.dirt)
 
 
@@ -89,7 +90,7 @@ def test_the_oracle_finishes_every_room_of_the_unseen_suite(tmp_path):
     """With the suite's stuck rule: before the oracle looked ahead for obstacles, it pressed on against one
     in 4 of these 20 rooms (1,000,007, 1,000,014, 1,000,016, 1,000,019) until the rule ended every run."""
     for room in UnseenSuite(with_test=False).worlds():
-        run = evaluate(room, ["oracle"], 1, tmp_path / room.name, max_steps=10_000, stuck=StuckRule())["oracle"]
+        run = evaluate(room, ["oracle"], tmp_path / room.name, Protocol(1, 10_000, stuck=StuckRule()))["oracle"]
         assert run["runs"][0]["finished"], room.name
 
 
@@ -108,7 +109,9 @@ def test_a_room_written_as_a_world_file_reads_back_equal(tmp_path):
 
 
 def test_layout_procedural_trains_in_a_new_room_every_k_episodes_and_resumes_it():
-    env = CleaningEnv("train", layout=LayoutSchedule(kind="procedural", warmup=1, every=2), seed=3, max_steps=5)
+    env = CleaningEnv(
+        "train", layout=LayoutSchedule(kind="procedural", warmup=1, every=2), seed=3, rules=Rules(max_steps=5)
+    )
     try:
         names, floors = [], []
         for _ in range(5):
@@ -118,7 +121,9 @@ def test_layout_procedural_trains_in_a_new_room_every_k_episodes_and_resumes_it(
         assert names[0] == "train" and names[1] == names[2] != names[3] == names[4]
         assert not np.array_equal(floors[0].numpy(), floors[1].numpy())
         state = env.resume_state()
-        again = CleaningEnv("train", layout=LayoutSchedule(kind="procedural", warmup=1, every=2), seed=99, max_steps=5)
+        again = CleaningEnv(
+            "train", layout=LayoutSchedule(kind="procedural", warmup=1, every=2), seed=99, rules=Rules(max_steps=5)
+        )
         again.load_resume_state(state)
         again.reset()
         assert again.world.name == names[4] and again.world.dirt == env.world.dirt
@@ -193,14 +198,17 @@ def test_a_stopped_suite_resumes_the_rooms_it_finished(tmp_path, tiny_path, monk
 
     tiny = load_world(tiny_path)
     other = parse_world({**world_to_dict(tiny), "name": "other"})
-    first = suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40)
+    protocol = Protocol(1, 40, stuck=StuckRule())
+    first = suite.evaluate_suite([tiny, other], ["random"], tmp_path, protocol)
     ran = []
     real = suite.evaluate
     monkeypatch.setattr(suite, "evaluate", lambda world, *a, **k: ran.append(world.name) or real(world, *a, **k))
-    assert suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40) == first and ran == []  # read back
+    assert suite.evaluate_suite([tiny, other], ["random"], tmp_path, protocol) == first and ran == []  # read back
     (tmp_path / "rooms" / "other" / suite.SETTINGS).unlink()  # stopped before "other" was done
-    assert suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 40) == first and ran == ["other"]
-    suite.evaluate_suite([tiny, other], ["random"], 1, tmp_path, 41)  # another step cap: every room again
+    assert suite.evaluate_suite([tiny, other], ["random"], tmp_path, protocol) == first and ran == ["other"]
+    suite.evaluate_suite(
+        [tiny, other], ["random"], tmp_path, dataclasses.replace(protocol, max_steps=41)
+    )  # another step cap: every room again
     assert ran == ["other", "tiny", "other"]
 
 

@@ -288,12 +288,16 @@ def test_a_picture_draws_the_seeds_that_kept_their_curves_and_says_so(tmp_path, 
 
 def _suite(folder: Path, tiny_path: Path, policies: list[str], contact: str = "stop", max_steps: int = 400) -> Path:
     """A real suite of two rooms (the tiny world, and the same room named `test`), one run each."""
+    from cleannav.evaluation.protocol import Protocol, StuckRule
     from cleannav.evaluation.suite import evaluate_suite
     from envs.world import load_world, parse_world, world_to_dict
 
     tiny = load_world(tiny_path)
     evaluate_suite(
-        [tiny, parse_world({**world_to_dict(tiny), "name": "test"})], policies, 1, folder, max_steps, contact=contact
+        [tiny, parse_world({**world_to_dict(tiny), "name": "test"})],
+        policies,
+        folder,
+        Protocol(1, max_steps, stuck=StuckRule(), contact=contact),
     )
     return folder
 

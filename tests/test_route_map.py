@@ -5,7 +5,7 @@ import torch
 
 from cleannav.files import read_png
 from cleannav.report.route_map import BUMP, DIRT, OBSTACLE, ROUTE, START, route_from_rollout, route_grid, save_route_map
-from envs import CleaningEnv, load_world
+from envs import Camera, CleaningEnv, Rules, load_world
 
 
 def has_colour(image: np.ndarray, rgb) -> bool:
@@ -13,7 +13,7 @@ def has_colour(image: np.ndarray, rgb) -> bool:
 
 
 def test_route_map_from_an_eval_rollout(tiny_path, tmp_path):
-    env = CleaningEnv(tiny_path, mode="eval", rgb=False)
+    env = CleaningEnv(tiny_path, Camera(rgb=False), Rules(mode="eval"))
     rollout = env.rollout(30, policy=lambda td: td.set("action", torch.tensor(4)))
     poses, bumps = route_from_rollout(rollout)
     assert poses.shape == (31, 3)

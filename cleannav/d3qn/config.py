@@ -7,6 +7,7 @@ The values are in the YAML files; here are their types and allowed ranges (`clea
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass
 from typing import Any, Optional
 
@@ -18,6 +19,7 @@ from cleannav.fcrno2.network import PRECISIONS
 from cleannav.navigation.registry import TRAINING_REFLEXES
 from cleannav.policy_format import ENCODINGS
 from envs.cleaning_env import CONTACT_MODELS
+from envs.reward import REWARDS
 from modules.d3qn import HEADS, VIEWS
 
 SOURCE = "recipes/config/train_d3qn.yaml (with its overrides)"
@@ -25,23 +27,20 @@ EXPORT_SOURCE = "recipes/config/export.yaml (with its overrides)"
 FRACTION = dict(low=0, high=1)
 
 
-@dataclass
-class PaperRewardConfig:
-    """`reward=paper`: the CleanNav reward, Eq. 5-10 (`envs.DirtReward`)."""
+def reward_schema(name: str, reward: type) -> type:
+    """`reward=<name>`'s schema, read off the reward's own dataclass (`envs.reward.REWARDS`): its name, then each of
+    its parameters as a float with the range its field's `range` metadata gives (values in the option's YAML)."""
+    fields = [("name", str, one_of(name))]
+    for f in dataclasses.fields(reward):
+        check = ranged(**f.metadata["range"]) if "range" in f.metadata else dataclasses.field(default=MISSING)
+        fields.append((f.name, float, check))
+    schema = dataclasses.make_dataclass(f"{reward.__name__}Config", fields)
+    schema.__module__, schema.__doc__ = __name__, f"`reward={name}`: {reward.__doc__.splitlines()[0]}"
+    globals()[schema.__name__] = schema  # importable by name, as pickling a config's type needs
+    return schema
 
-    name: str = one_of("paper")
-    k_c: float = ranged(0)
-    k_f: float = MISSING
-    k_a: float = MISSING
-    collision: float = ranged(high=0)
 
-
-@dataclass
-class DriveRewardConfig:
-    """`reward=drive`: Xie et al.'s obstacle-avoidance reward, Eq. 5 and the collision (`envs.DriveReward`)."""
-
-    name: str = one_of("drive")
-    collision: float = ranged(high=0)
+REWARD_SCHEMAS = {name: reward_schema(name, reward) for name, reward in REWARDS.items()}
 
 
 @dataclass
@@ -221,7 +220,7 @@ class TrainD3QNConfig(RunConfig):
 
 
 GROUPS = {
-    "reward": {"paper": PaperRewardConfig, "drive": DriveRewardConfig},
+    "reward": REWARD_SCHEMAS,
     "model": {"qnet": QNetConfig},
     "perception": {"fcrno2": FCRNO2PerceptionConfig, "ground_truth": GroundTruthPerceptionConfig},
     "replay": {"prioritized": PrioritizedReplayConfig, "uniform": UniformReplayConfig},

@@ -3,6 +3,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import functools
 import shutil
 from pathlib import Path
@@ -28,7 +29,7 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.navigation.reflexes import BumperTurn
 from cleannav.perception import BYTE_SCALES, FCRNO2Perception, load_perception_model, perception_transforms
-from envs import CleaningEnv, LayoutSchedule, make_reward
+from envs import Camera, CleaningEnv, LayoutSchedule, Rules, make_reward
 from envs.stuck import StuckRule
 from modules.d3qn import D3QNI2, VIEWS
 
@@ -63,33 +64,25 @@ def make_env(
 
     def cleaning_env(worker: int) -> CleaningEnv:
         ground_truth = cfg.perception.name == "ground_truth"
-        train = (
-            {
-                "bump": cfg.bump,
-                "random_starts": cfg.random_starts,
-                "stuck": StuckRule(**cfg.stuck),
-                "layout": LayoutSchedule(**cfg.layout).shared_by(layout_workers or workers),
-            }
-            if mode == "train"
-            else {}
+        rules = Rules(
+            mode, max_steps or (cfg.max_episode_steps if mode == "train" else None), contact=contact or cfg.contact
         )
+        if mode == "train":
+            rules = dataclasses.replace(
+                rules, bump=cfg.bump, random_starts=cfg.random_starts, stuck=StuckRule(**cfg.stuck)
+            )
         return CleaningEnv(
             world or cfg.world,
-            mode=mode,
-            width=cfg.image.width,
-            height=cfg.image.height,
-            depth_gt=ground_truth,
-            dirt_gt=ground_truth,
+            Camera(cfg.image.width, cfg.image.height, depth_gt=ground_truth, dirt_gt=ground_truth),
+            rules,
             reward=make_reward(**cfg.reward),
-            max_steps=max_steps or (cfg.max_episode_steps if mode == "train" else None),
+            layout=LayoutSchedule(**cfg.layout).shared_by(layout_workers or workers) if mode == "train" else None,
             seed=cfg.seed + worker * WORKER_SEED_STRIDE,
             worker=worker,
-            contact=contact or cfg.contact,
-            **train,
         )
 
     # ParallelEnv would drop this process to max(1, threads - workers) torch threads; FCRNO2 and the gradient
-    # step run here, so it keeps its own (8 workers on 2 cores: 36.4 env steps/s against 27.0 at 1 thread)
+    # step run here, so it keeps its own
     base = (
         cleaning_env(worker)
         if workers == 1

@@ -16,12 +16,20 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cleannav.checkpoints import load_checkpoint, require, save_checkpoint
-from cleannav.d3qn.network import ACTING_FIELDS, CHECKPOINT_KIND
+from cleannav.checkpoints import require, save_checkpoint
 from cleannav.fcrno2.network import load_fcrno2, model_config_dict, policy_fcrno2
-from cleannav.policy_format import FORMAT_VERSION, POLICY_KIND, check_format, decode, encode
+from cleannav.policy_format import FORMAT_VERSION, POLICY_KIND, decode, encode, read_policy_file
 
-REQUIRED = ("format_version", "encoding", "config", "actor", "fcrno2", "training.summary", "training.rewards")
+CHECKPOINT_KIND = "d3qni2"
+"""A D3QNI2 training checkpoint's kind (`cleannav.d3qn.training` writes them)."""
+ACTING_FIELDS = ("perception.name", "image.width", "image.height", "reward.name", "model.views", "model.head", "seed")
+"""The config fields `make_env` and `make_model` read to rebuild a trained robot for evaluation."""
+_ACTING = tuple(f"config.{k}" for k in ACTING_FIELDS)
+REQUIRED = {
+    POLICY_KIND: ("config", "actor", "fcrno2", "training.summary", "training.rewards", *_ACTING),
+    CHECKPOINT_KIND: ("actor", *_ACTING, "history"),
+}
+"""The fields each kind of robot file must hold, in the order they are checked."""
 
 
 @dataclass
@@ -111,23 +119,15 @@ def export_policy(run: str | Path, out: str | Path, encoding: str = "compact") -
     )
 
 
-def check_policy_file(path: str | Path, state: dict) -> None:
-    """A loaded policy file's format version, encoding and fields (errors name the file and the field)."""
-    check_format(path, state)
-    require(path, state, REQUIRED + tuple(f"config.{k}" for k in ACTING_FIELDS))
-
-
 def load_robot(path: str | Path, device: str | torch.device = "cpu", with_fcrno2: bool = True) -> Robot:
     """A robot from a policy file (everything inside) or a D3QNI2 training checkpoint (its FCRNO2 read from
     the path its config names); `with_fcrno2=False` leaves the FCRNO2 out (None), for the Q-network alone."""
-    state = load_checkpoint(path, (POLICY_KIND, CHECKPOINT_KIND))
-    acting = tuple(f"config.{k}" for k in ACTING_FIELDS)
-    perceives = with_fcrno2 and state.get("config", {}).get("perception", {}).get("name") == "fcrno2"
+    state = read_policy_file(path, (POLICY_KIND, CHECKPOINT_KIND))
+    require(path, state, REQUIRED[state["kind"]])
+    perceives = with_fcrno2 and state["config"]["perception"]["name"] == "fcrno2"
     if state["kind"] == CHECKPOINT_KIND:
-        require(path, state, ("actor", *acting, "history"))
         fcrno2 = load_fcrno2(state["config"]["perception"]["checkpoint"], device) if perceives else None
         record = training_record(state["history"], state["config"], state.get("counters", {}).get("machines"))
         return Robot(state["config"], state["actor"], fcrno2, record)
-    check_policy_file(path, state)
     fcrno2 = policy_fcrno2(path, state).to(device) if perceives else None
     return Robot(state["config"], decode(state["actor"]), fcrno2, state["training"], state.get("provenance"))

@@ -9,6 +9,7 @@ import math
 import secrets
 import shutil
 import time
+from dataclasses import dataclass, field
 from pathlib import Path
 
 import numpy as np
@@ -33,8 +34,7 @@ from cleannav.d3qn.factories import (
     store,
     update_weights,
 )
-from cleannav.d3qn.network import CHECKPOINT_KIND
-from cleannav.d3qn.policy_file import load_robot, reward_ends
+from cleannav.d3qn.policy_file import CHECKPOINT_KIND, load_robot, reward_ends
 from cleannav.d3qn.replay import by_worker, time_major
 from cleannav.device import describe_machine, pick_device, set_threads
 from cleannav.files import atomic_write_dir
@@ -184,6 +184,7 @@ def _train(
     env: TransformedEnv | None,
     eval_env: TransformedEnv,
 ) -> dict:
+    # --- components: the Q-network, exploration, loss, target updates, optimizer
     specs = env if env is not None else eval_env  # remote collectors' envs have the eval env's specs
     actor = make_model(cfg, specs).to(device)
     actor(specs.reset().to(device))
@@ -192,28 +193,24 @@ def _train(
     explore, egreedy = make_exploration(cfg, actor, specs)
     loss_module, target = make_loss(cfg, actor, specs)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)
+
+    # --- replay, and a resumed run's state restored into all of the above
     replay = make_replay(cfg, out)
     keys = replay_keys(cfg)
-    episodes, frames, updates, seconds, history, logger_state, machines = 0, 0, 0, 0.0, [], None, []
+    progress = Progress()
     if state is not None:
-        loss_module.load_state_dict(state["loss"])
-        optimizer.load_state_dict(state["optimizer"])
-        egreedy.load_state_dict(state["egreedy"])
-        episodes, frames, updates = (state["counters"][k] for k in ("episodes", "frames", "updates"))
-        seconds = state["counters"].get("seconds", 0.0)
-        machines = list(state["counters"].get("machines", []))
-        history, logger_state = list(state["history"]), state.get("logger")
-        if env is not None:
-            env.base_env.load_resume_state(state["rng"]["env"])  # a list: each worker takes its own
-        eval_env.base_env.load_resume_state(state["rng"]["eval_env"])
-        _load_replay(replay, out, out / "checkpoint.pt", state.get("replay"))
+        progress = _restore(state, out, loss_module, optimizer, egreedy, (env, eval_env), replay)
+    episodes, frames, updates, seconds = progress.episodes, progress.frames, progress.updates, progress.seconds
+    history, machines = progress.history, progress.machines
+
+    # --- logger and collector
     logger = make_logger(
         cfg.logger.backend,
         out,
         cfg.logger.name,
         cfg.logger.project,
         cfg.logger.mode,
-        state=logger_state,
+        state=progress.logger_state,
         config=OmegaConf.to_container(cfg, resolve=True),
         resume_step=frames if state is not None else None,
     )
@@ -223,6 +220,8 @@ def _train(
     machines = with_machine(machines, describe_machine(device), episodes)
     bar = tqdm(total=cfg.episodes, initial=episodes, desc="episodes", unit="ep")
     began, start_frames, losses = time.perf_counter(), frames, []
+
+    # --- checkpoints: everything a resume needs, atomically
 
     def trained_seconds() -> float:
         return seconds + time.perf_counter() - began
@@ -248,6 +247,7 @@ def _train(
             },
         )
 
+    # --- the loop: collect, store, learn, record each ended episode, evaluate and checkpoint on schedule
     explore.set_active(episodes < cfg.random_episodes)
     for batches, batch in enumerate(collector, start=1):
         store(replay, batch, keys)
@@ -309,6 +309,42 @@ def _train(
     }
 
 
+@dataclass
+class Progress:
+    """A run's counters and records so far: none for a new run, a checkpoint's for a resumed one."""
+
+    episodes: int = 0
+    frames: int = 0
+    updates: int = 0
+    seconds: float = 0.0
+    history: list = field(default_factory=list)
+    logger_state: dict | None = None
+    machines: list = field(default_factory=list)
+
+
+def _restore(state: dict, out: Path, loss_module, optimizer, egreedy, envs: tuple, replay) -> Progress:
+    """Load a resumed run's checkpoint `state` into its loss (online and target networks), optimizer, exploration,
+    envs (training, a list of every worker's, and evaluation) and replay; its counters and records."""
+    loss_module.load_state_dict(state["loss"])
+    optimizer.load_state_dict(state["optimizer"])
+    egreedy.load_state_dict(state["egreedy"])
+    env, eval_env = envs
+    if env is not None:
+        env.base_env.load_resume_state(state["rng"]["env"])  # a list: each worker takes its own
+    eval_env.base_env.load_resume_state(state["rng"]["eval_env"])
+    _load_replay(replay, out, out / "checkpoint.pt", state.get("replay"))
+    counters = state["counters"]
+    return Progress(
+        counters["episodes"],
+        counters["frames"],
+        counters["updates"],
+        counters.get("seconds", 0.0),
+        list(state["history"]),
+        state.get("logger"),
+        list(counters.get("machines", [])),
+    )
+
+
 def with_machine(machines: list[dict], machine: str, episodes: int) -> list[dict]:
     """The machines a run trained on, each with the episode count it started from: this start's appended
     unless the run was last on the same machine (a resume elsewhere adds one, so mixed minutes are named)."""
@@ -317,7 +353,7 @@ def with_machine(machines: list[dict], machine: str, episodes: int) -> list[dict
     return [*machines, {"machine": machine, "from_episode": episodes}]
 
 
-def summarize(result: dict) -> dict:
+def training_summary(result: dict) -> dict:
     """Episodes, frames, wall time and the reward curve's start and end (mean of the first/last 50 episodes)."""
     return {
         "episodes": result["episodes"],

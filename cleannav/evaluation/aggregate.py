@@ -17,19 +17,17 @@ from pathlib import Path
 import numpy as np
 
 from cleannav.checkpoints import load_checkpoint
-from cleannav.d3qn.network import CHECKPOINT_KIND
-from cleannav.evaluation.protocol import StuckRule, evaluate
+from cleannav.d3qn.policy_file import CHECKPOINT_KIND
+from cleannav.evaluation.measures import numeric_measures, table_measures
+from cleannav.evaluation.protocol import Protocol, StuckRule, evaluate
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.report.charts import seeds_chart
 from cleannav.sweeps import job_settings
 from envs import World
 
-COLUMNS = ("steps", "bumps", "contact_steps", "dirt_visited", "sim_seconds")
-"""Table II's per-run columns that are averaged (steps and simulated time over finished runs only)."""
-
 
 @dataclass
-class Job:
+class SweepJob:
     """One training run of a sweep: its folder, its overrides, its seed and its episodes' rewards."""
 
     folder: Path
@@ -38,7 +36,7 @@ class Job:
     rewards: list[float]
 
 
-def sweep_jobs(sweep: Path) -> list[Job]:
+def sweep_jobs(sweep: Path) -> list[SweepJob]:
     """The sweep's training runs, in folder order; an error names the sweep when it holds none."""
     if not Path(sweep).is_dir():
         raise ValueError(f"sweep: {sweep} is not a folder (a hydra multirun's hydra.sweep.dir)")
@@ -46,7 +44,7 @@ def sweep_jobs(sweep: Path) -> list[Job]:
     for checkpoint in sorted(Path(sweep).glob("*/checkpoint.pt")):
         state = load_checkpoint(checkpoint, CHECKPOINT_KIND, ("config.seed", "history"))
         jobs.append(
-            Job(
+            SweepJob(
                 checkpoint.parent,
                 job_settings(checkpoint.parent.name),
                 int(state["config"]["seed"]),
@@ -58,9 +56,9 @@ def sweep_jobs(sweep: Path) -> list[Job]:
     return jobs
 
 
-def configurations(jobs: list[Job]) -> dict[str, list[Job]]:
+def configurations(jobs: list[SweepJob]) -> dict[str, list[SweepJob]]:
     """Jobs grouped by their settings less `seed`, each group named by the settings that vary between groups."""
-    groups: dict[tuple, list[Job]] = {}
+    groups: dict[tuple, list[SweepJob]] = {}
     for job in jobs:
         key = tuple(sorted((k, v) for k, v in job.settings.items() if k != "seed"))
         groups.setdefault(key, []).append(job)
@@ -72,7 +70,7 @@ def configurations(jobs: list[Job]) -> dict[str, list[Job]]:
 
 
 def evaluate_job(
-    job: Job, world: World, runs: int, max_steps: int, stuck: StuckRule, seed: int = 0, contact: str = "stop"
+    job: SweepJob, world: World, runs: int, max_steps: int, stuck: StuckRule, seed: int = 0, contact: str = "stop"
 ) -> list[dict]:
     """The job's protocol runs in `world`: read from `<job>/eval/results.json` when it holds these settings,
     else run and written there."""
@@ -92,13 +90,9 @@ def evaluate_job(
     results = evaluate(
         world,
         [str(job.folder / "checkpoint.pt")],
-        runs,
         out,
-        max_steps,
-        seed,
-        stuck=stuck,
+        Protocol(runs, max_steps, seed, stuck, contact),
         names=[f"seed{job.seed}"],
-        contact=contact,
     )
     atomic_write_bytes(saved, json.dumps(protocol, indent=2).encode())
     return next(iter(results.values()))["runs"]
@@ -111,13 +105,13 @@ def mean_std(values: list[float]) -> dict:
     return {"mean": float(np.mean(values)), "std": float(np.std(values)), "n": len(values)}
 
 
-def configuration_stats(jobs: list[Job], runs: dict[str, list[dict]]) -> dict:
+def configuration_stats(jobs: list[SweepJob], runs: dict[str, list[dict]]) -> dict:
     """One configuration's seeds, final 50-episode reward over seeds, and Table II's columns over seeds and runs."""
     pooled = [run for job in jobs for run in runs[str(job.folder)]]
     finished = [run for run in pooled if run["finished"]]
     columns = {
-        key: mean_std([run[key] for run in (finished if key in ("steps", "sim_seconds") else pooled)])
-        for key in COLUMNS
+        m.key: mean_std([run[m.key] for run in (finished if m.over_finished else pooled) if m.key in run])
+        for m in numeric_measures()
     }
     return {
         "seeds": [job.seed for job in jobs],
@@ -131,7 +125,7 @@ def configuration_stats(jobs: list[Job], runs: dict[str, list[dict]]) -> dict:
     }
 
 
-def reward_picture(groups: dict[str, list[Job]], window: int) -> np.ndarray:
+def reward_picture(groups: dict[str, list[SweepJob]], window: int) -> np.ndarray:
     """Every configuration's reward curve, mean over seeds with a +- std band."""
     return seeds_chart(
         {name: [job.rewards for job in jobs] for name, jobs in groups.items()},
@@ -145,18 +139,27 @@ def _cell(stat: dict, digits: int = 0) -> str:
 
 
 def aggregate_table(stats: dict[str, dict]) -> str:
-    """Markdown: a row per configuration, mean +- std over seeds (reward) and over seeds and runs (the rest)."""
-    lines = [
-        "| configuration | seeds | final 50-ep. reward | finished | stuck | steps (finished) | bumps "
-        "| contact steps | dirt visited |",
-        "|---" * 9 + "|",
+    """Markdown: a row per configuration, mean +- std over seeds (reward) and over seeds and runs (each measure with a
+    Table II column, `table_measures`)."""
+    headings = [
+        "configuration",
+        "seeds",
+        "final 50-ep. reward",
+        "finished",
+        "stuck",
+        *(m.heading for m in table_measures()),
     ]
+    lines = ["| " + " | ".join(headings) + " |", "|---" * len(headings) + "|"]
     for name, s in stats.items():
-        lines.append(
-            f"| {name} | {len(s['seeds'])} | {_cell(s['reward_last_50'], 2)} | {s['finished']}/{s['runs']} | "
-            f"{s['stuck']} | {_cell(s['steps'])} | {_cell(s['bumps'], 1)} | {_cell(s['contact_steps'])} | "
-            f"{_cell(s['dirt_visited'], 1)} |"
-        )
+        cells = [
+            name,
+            str(len(s["seeds"])),
+            _cell(s["reward_last_50"], 2),
+            f"{s['finished']}/{s['runs']}",
+            str(s["stuck"]),
+        ]
+        cells += [_cell(s[m.key], m.digits) for m in table_measures()]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -22,7 +22,7 @@ from cleannav.navigation.planner import Planner, plan_tour
 from cleannav.navigation.reflexes import BumperTurn
 from cleannav.navigation.registry import check_views, make_reflexes
 from cleannav.perception import perception_size
-from envs import VISIT_RADIUS, CleaningEnv, World
+from envs import VISIT_RADIUS, Camera, CleaningEnv, Rules, World
 from envs.robot import ACTIONS, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, apply_action, integrate
 
 PERCEPTION_VARIANTS = ("own", "ground_truth")
@@ -42,10 +42,11 @@ def check_known(field: str, noun: str, values: tuple[str, ...] | list[str], know
 class BlindPolicy:
     """A policy that needs no camera: its env renders nothing."""
 
-    looks = False
+    runs_variants = False
+    """Whether it runs once per variant (`Variants`: exploration rate, reflexes, perception): trained robots do."""
 
     def make_env(self, world: World, max_steps: int, contact: str = "stop", perception: str = "own") -> EnvBase:
-        return CleaningEnv(world, mode="eval", rgb=False, max_steps=max_steps, contact=contact)
+        return CleaningEnv(world, Camera(rgb=False), Rules(mode="eval", max_steps=max_steps, contact=contact))
 
     def describe(self) -> dict:
         """Table II's layout and k_a columns: a scripted policy was trained with neither."""
@@ -61,12 +62,16 @@ class BlindPolicy:
 class RandomPolicy(BlindPolicy):
     """A uniformly random action each step (the paper's configuration #1)."""
 
+    driver = "random"
+
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
         return self._set(td, int(self.rng.integers(N_ACTIONS)))
 
 
 class BumpTurnPolicy(BlindPolicy):
     """The cheap cleaning robot's walk: straight at full speed; when the bumper is pressed, turn a random angle."""
+
+    driver = "bump_turn"
 
     def reset(self, seed: int, env: EnvBase) -> None:
         super().reset(seed, env)
@@ -89,6 +94,7 @@ class OraclePolicy(BlindPolicy):
     turns in place), so the oracle never presses on. Its steps are the floor that no camera-based policy
     can beat."""
 
+    driver = "oracle"
     lookahead = 0.5
     """Pure-pursuit carrot distance (m), beyond the 0.38 m turning radius at 0.2 m/s and pi/6 rad/s."""
 
@@ -160,12 +166,14 @@ class CheckpointPolicy:
     `DepthShield` when its own depth shows an obstacle close ahead, with `reflex="explore"` to `EscapeTurn` on a
     press and `FrontierExplorer` when no dirt shows, with `MapGuard` over every other action, all on the robot's own
     map (scripted aids beside the network, not learned; `cleannav.navigation.registry.REFLEXES`). A robot trained
-    with bf16 perception runs it at `auto` precision (bf16 only where the hardware has it): the two agree within
-    0.001 on the test metrics, so bf16 was a speed choice, and emulated it is slower than fp32."""
+    with bf16 perception runs it at `auto` precision: bf16 only where the hardware has it, since emulated bf16 is
+    slower than fp32."""
 
-    looks = True
+    runs_variants = True
     epsilon = 0.0
     reflex = "none"
+    driver = "network"
+    """Who chose the last action: `network`, `epsilon` (a random action), a reflex or a guard (its class name)."""
 
     def __init__(self, path: str | Path, device: str = "cpu") -> None:
         robot = load_robot(path, device)
@@ -219,6 +227,7 @@ class CheckpointPolicy:
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
         scripted = self.reflexes.act(td)
+        self.driver = self.reflexes.driver or "network"
         if scripted is not None:
             td.set("action", torch.tensor(scripted))
         else:
@@ -226,7 +235,10 @@ class CheckpointPolicy:
                 td = self.actor(td)
             if self.epsilon and self.rng.random() < self.epsilon:
                 td.set("action", torch.tensor(int(self.rng.integers(N_ACTIONS))))
-        return td.set("action", torch.tensor(self.reflexes.guard(td, int(td["action"]))))
+                self.driver = "epsilon"
+        td.set("action", torch.tensor(self.reflexes.guard(td, int(td["action"]))))
+        self.driver = self.reflexes.driver or self.driver
+        return td
 
 
 BUILTIN = {"random": RandomPolicy, "bump_turn": BumpTurnPolicy, "oracle": OraclePolicy}

@@ -20,6 +20,7 @@ import torch
 from tqdm import tqdm
 
 from cleannav.device import describe_cpu
+from cleannav.evaluation.measures import averages, run_measures
 from cleannav.evaluation.policies import PERCEPTION_VARIANTS, check_known, make_policy
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
@@ -28,7 +29,6 @@ from cleannav.report.charts import line_chart
 from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
 from envs import World
-from envs.robot import DT
 from envs.stuck import StuckRule, StuckWatch
 
 
@@ -52,6 +52,28 @@ OUTCOMES = ("finished", "stuck", "did not finish")
 
 
 @dataclass(frozen=True)
+class Protocol:
+    """How every run of an evaluation goes: `runs` a row, each capped at `max_steps` ("did not finish"), run k
+    seeded `seed + k` (its start orientation and any randomness of the policy), ended early by the `stuck` rule, under
+    the env's `contact` model (`CleaningEnv`: stop or slide)."""
+
+    runs: int = 3
+    max_steps: int = 100_000
+    seed: int = 0
+    stuck: StuckRule = StuckRule(0)
+    contact: str = "stop"
+
+    def __post_init__(self) -> None:
+        if self.runs < 1 or self.max_steps < 1:
+            raise ValueError(f"runs, max_steps: need at least 1 each, got {self.runs}, {self.max_steps}")
+
+    @classmethod
+    def from_config(cls, cfg) -> Protocol:
+        """The protocol of an evaluate config (`cleannav.evaluation.config.ProtocolConfig`'s fields)."""
+        return cls(cfg.runs, cfg.max_steps, cfg.seed, StuckRule(cfg.stuck_steps, cfg.stuck_distance), cfg.contact)
+
+
+@dataclass(frozen=True)
 class Variants:
     """How each trained robot runs, every combination side by side as its own row: exploration rates
     (`epsilons`; 0 greedy, the DQN convention 0.05), scripted reflexes (`reflexes`: none, turn, walk, shield or
@@ -61,6 +83,11 @@ class Variants:
     epsilons: tuple[float, ...] = (0.0,)
     reflexes: tuple[str, ...] = ("none",)
     perceptions: tuple[str, ...] = ("own",)
+
+    @classmethod
+    def from_config(cls, cfg) -> Variants:
+        """The variants of an evaluate config (`epsilons`, `reflexes`, `perceptions`: own where it names none)."""
+        return cls(tuple(cfg.epsilons), tuple(cfg.reflexes), tuple(cfg.get("perceptions", ["own"])))
 
     def __post_init__(self) -> None:
         for field, noun, known in (
@@ -85,32 +112,32 @@ RECORDED = (
 def run_episode(
     env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), bar: tqdm | None = None, record: int = 0
 ) -> dict:
-    """One evaluation run; keeps only the route, bump positions and the steps of each dirt visit.
-
-    `bumps` are bump events (the first step of each contact), `contact_steps` every step in contact;
-    `outcome` is finished, stuck (`stuck`) or did not finish (the step cap). `record` > 0 also keeps the
+    """One evaluation run: every measure of `cleannav.evaluation.measures.MEASURES` (steps, bump events, contact
+    steps, simulated and wall time, dirt visited and the step of each visit, who drove), the route and the bump
+    positions; `outcome` is finished, stuck (`stuck`) or did not finish (the step cap). `record` > 0 also keeps the
     first `record` steps' pictures as a TorchRL rollout (`recording`), for a video of the run itself.
     """
     td = env.reset()
-    total = len(_base(env).world.dirt)
-    poses, bumps, visits = [td["pose"].double().numpy()], [], []
+    measures = run_measures()
+    for measure in measures:
+        measure.reset(td, _base(env).world)
+    poses, bumps = [td["pose"].double().numpy()], []
     last_bumps, left = 0, int(td["dirt_left"])
-    visits += [0] * (total - left)
     watch, outcome = StuckWatch(stuck, poses[0][:2]), "did not finish"
-    began = time.perf_counter()
     steps, kept = 0, []
     for steps in range(1, max_steps + 1):
         td = env.step(policy(td))
         if steps <= record:
             kept.append(td.select(*RECORDED, strict=False).clone())
         td = td["next"]
+        for measure in measures:
+            measure.update(td, steps, policy)
         pose = td["pose"].double().numpy()
         poses.append(pose)
         if int(td["bumps"]) > last_bumps:
             last_bumps = int(td["bumps"])
             bumps.append(pose[:2])
         now = int(td["dirt_left"])
-        visits += [steps] * (left - now)
         is_stuck, left = watch.update(pose[:2], now < left), now
         if bar is not None and steps % 100 == 0:
             bar.update(100)
@@ -120,37 +147,14 @@ def run_episode(
         if is_stuck:
             outcome = "stuck"
             break
+    run = {"finished": outcome == "finished", "outcome": outcome}
+    for measure in measures:
+        run.update(measure.record())
     return {
-        "steps": steps,
-        "bumps": last_bumps,
-        "contact_steps": int(td["contact_steps"]),
-        "finished": outcome == "finished",
-        "outcome": outcome,
-        "sim_seconds": steps * DT,
-        "wall_seconds": time.perf_counter() - began,
-        "dirt_visited": total - left,
-        "dirt_total": total,
-        "visit_steps": visits,
+        **run,
         "route": np.array(poses),
         "bump_xy": np.array(bumps).reshape(-1, 2),
         **({"recording": torch.stack(kept)} if kept else {}),
-    }
-
-
-def averages(runs: list[dict]) -> dict:
-    """Table II's averages; steps and times over the finished runs only (the paper's #6 had none)."""
-    done = [r for r in runs if r["finished"]]
-    mean = lambda key, rows: float(np.mean([r[key] for r in rows])) if rows else None  # noqa: E731
-    return {
-        "runs": len(runs),
-        "finished": len(done),
-        "stuck": sum(r["outcome"] == "stuck" for r in runs),
-        "steps": mean("steps", done),
-        "bumps": mean("bumps", runs),
-        "contact_steps": mean("contact_steps", runs),
-        "sim_seconds": mean("sim_seconds", done),
-        "wall_seconds": mean("wall_seconds", runs),
-        "dirt_visited": mean("dirt_visited", runs),
     }
 
 
@@ -214,7 +218,7 @@ class Runner:
                 env.close()
             env = policy.make_env(job.world, job.max_steps, job.contact, job.perception)
             self.envs[job.spec] = ((job.world, job.max_steps, job.contact, job.perception), env)
-        if policy.looks:
+        if policy.runs_variants:
             policy.epsilon, policy.reflex = job.epsilon, job.reflex
         env.set_seed(job.seed)
         policy.reset(job.seed, _base(env))
@@ -270,31 +274,33 @@ def run_pool(workers: int) -> ProcessPoolExecutor | contextlib.nullcontext:
 def evaluate(
     world: World,
     specs: list[str],
-    runs: int,
     out: Path,
-    max_steps: int = 100_000,
-    seed: int = 0,
-    progress=None,
-    stuck: StuckRule = StuckRule(0),
+    protocol: Protocol = Protocol(),
     variants: Variants = Variants(),
-    bars: bool = False,
+    *,
     names: list[str] | None = None,
+    progress=None,
+    bars: bool = False,
     recorder=None,
     pool: ProcessPoolExecutor | None = None,
-    contact: str = "stop",
 ) -> dict:
-    """Run every policy `runs` times; write results.json, table.md, route maps and the coverage figure.
+    """Run every policy `protocol.runs` times; write results.json, table.md, route maps and the coverage figure.
 
-    A trained checkpoint is run once per combination of `variants` (rows `x`, `x eps=0.05`,
-    `x reflex=turn`, ...); `stuck` ends frozen runs; `bars` shows a progress bar over each run's steps; `names` names
-    the rows (default: `row_names`); `recorder` (with `steps`), when given, is called with the name and the
-    recorded rollout of the first run of each row of a trained robot; `pool` (`run_pool`) runs the runs side
-    by side, each the same as run here; `contact`: the env's contact model (`CleaningEnv`: stop or slide).
+    A trained checkpoint is run once per combination of `variants` (rows `x`, `x eps=0.05`, `x reflex=turn`, ...);
+    `names` names the rows (default: `row_names`); `progress`, when given, is called with each row's name, run index
+    and run; `bars` shows a progress bar over each run's steps; `recorder` (with `steps`), when given, is called with
+    the name and the recorded rollout of the first run of each row of a trained robot; `pool` (`run_pool`) runs the
+    runs side by side, each the same as run here.
     """
     if isinstance(specs, str) or not specs:
         raise ValueError(f"policies: expected a non-empty list of policies, got {specs!r}")
-    if runs < 1 or max_steps < 1:
-        raise ValueError(f"runs, max_steps: need at least 1 each, got {runs}, {max_steps}")
+    runs, max_steps, seed, stuck, contact = (
+        protocol.runs,
+        protocol.max_steps,
+        protocol.seed,
+        protocol.stuck,
+        protocol.contact,
+    )
     policies = [make_policy(spec, i) for i, spec in enumerate(specs)]
     prepare_out(out)
     rows = list(_variants(names or row_names(specs), specs, policies, variants))
@@ -310,12 +316,12 @@ def evaluate(
                 stuck,
                 epsilon,
                 reflex,
-                recorder.steps if recorder is not None and looks and k == 0 else 0,
+                recorder.steps if recorder is not None and runs_variants and k == 0 else 0,
                 contact,
                 perception,
             ),
         )
-        for name, spec, looks, epsilon, reflex, perception in rows
+        for name, spec, runs_variants, epsilon, reflex, perception in rows
         for k in range(runs)
     ]
     done: dict[str, list[dict]] = {name: [] for name, *_ in rows}
@@ -341,15 +347,15 @@ def evaluate(
         name: {
             "policy": spec,
             "epsilon": epsilon,
-            "reflex": reflex if looks else "-",
+            "reflex": reflex if runs_variants else "-",
             "contact": contact,
-            "perception": perception if looks else "-",
+            "perception": perception if runs_variants else "-",
             **policies[specs.index(spec)].describe(),
             "machine": machine,
             "runs": done[name],
             "averages": averages(done[name]),
         }
-        for name, spec, looks, epsilon, reflex, perception in rows
+        for name, spec, runs_variants, epsilon, reflex, perception in rows
     }
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
     atomic_write_bytes(out / "table.md", table(results).encode())
@@ -374,10 +380,10 @@ def _run_jobs(jobs: list[Job], policies: dict, pool: ProcessPoolExecutor | None,
 
 
 def _variants(names: list[str], specs: list[str], policies: list, variants: Variants):
-    """(row name, spec, looks, epsilon, reflex, perception) for each row: a trained checkpoint once per epsilon,
+    """(row name, spec, runs_variants, epsilon, reflex, perception) for each row: a trained checkpoint once per epsilon,
     reflex and perception."""
     for name, spec, policy in zip(names, specs, policies):
-        if not policy.looks:
+        if not policy.runs_variants:
             yield name, spec, False, 0.0, "none", "own"
             continue
         for epsilon, reflex, perception in itertools.product(
@@ -396,11 +402,22 @@ def log_results(logger, results: dict[str, dict], out: Path) -> None:
     if logger is None:
         return
     for name, result in results.items():
-        logger.log_metrics({f"eval/{name}/{k}": v for k, v in result["averages"].items() if v is not None}, step=0)
+        logger.log_metrics(_scalars(f"eval/{name}", result["averages"]), step=0)
         for k, run in enumerate(result["runs"]):
             log_image(logger, out / "logged", f"eval/{name}_route_run{k + 1}", read_png(run["route_map"]), 0)
     log_image(logger, out / "logged", "eval/coverage", read_png(out / "coverage.png"), 0)
     logger.close()
+
+
+def _scalars(prefix: str, values: dict) -> dict[str, float]:
+    """`values` as flat scalars for a logger (`prefix/key`, a dict's entries as `prefix/key/part`), None left out."""
+    out = {}
+    for key, value in values.items():
+        if isinstance(value, dict):
+            out.update(_scalars(f"{prefix}/{key}", value))
+        elif value is not None:
+            out[f"{prefix}/{key}"] = value
+    return out
 
 
 def coverage_chart(results: dict[str, dict]) -> np.ndarray:

@@ -18,7 +18,8 @@ from pathlib import Path
 
 import numpy as np
 
-from cleannav.evaluation.protocol import StuckRule, Variants, evaluate, file_stem, run_caption
+from cleannav.evaluation import measures
+from cleannav.evaluation.protocol import Protocol, Variants, evaluate, file_stem, run_caption
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.report.route_map import route_grid
 from envs import World, load_world
@@ -63,43 +64,26 @@ def suite_worlds(suite: str, unseen: UnseenSuite) -> list[World]:
 def evaluate_suite(
     worlds: list[World],
     specs: list[str],
-    runs: int,
     out: Path,
-    max_steps: int,
-    seed: int = 0,
-    stuck: StuckRule = StuckRule(),
+    protocol: Protocol,
     variants: Variants = Variants(),
+    *,
     bars: bool = False,
     progress=None,
     pool=None,
-    contact: str = "stop",
 ) -> dict:
-    """Every policy (and the oracle) `runs` times in every room; returns and writes the summary. On `pool`
+    """Every policy (and the oracle) `protocol.runs` times in every room; returns and writes the summary. On `pool`
     (`run_pool`) every room's runs go to the workers at once (a thread here per room collects them)."""
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
 
     def room(world: World) -> dict:
-        folder, stamp = (
-            out / "rooms" / world.name,
-            settings(world, specs, runs, max_steps, seed, stuck, variants, contact),
-        )
+        folder, stamp = out / "rooms" / world.name, settings(world, specs, protocol, variants)
         done = read_room(folder, stamp)
         if done is not None:
             return done
         report = (lambda name, k, row: progress(f"{world.name}: {name}", k, row)) if progress else None
         result = evaluate(
-            world,
-            specs,
-            runs,
-            folder,
-            max_steps,
-            seed,
-            report,
-            stuck,
-            variants,
-            bars and pool is None,
-            pool=pool,
-            contact=contact,
+            world, specs, folder, protocol, variants, progress=report, bars=bars and pool is None, pool=pool
         )
         atomic_write_bytes(folder / SETTINGS, json.dumps(stamp, indent=2).encode())
         return result
@@ -112,8 +96,8 @@ def evaluate_suite(
     table = room_rows(rooms)
     summary = {
         "rooms": len(worlds),
-        "runs_per_room": runs,
-        "max_steps": max_steps,
+        "runs_per_room": protocol.runs,
+        "max_steps": protocol.max_steps,
         "policies": summarize(rooms),
         "worlds": [w.name for w in worlds],
     }
@@ -138,26 +122,17 @@ SETTINGS = "suite_settings.json"
 """A finished room's settings, beside its results.json, to resume a stopped suite."""
 
 
-def settings(
-    world: World,
-    specs: list[str],
-    runs: int,
-    max_steps: int,
-    seed: int,
-    stuck: StuckRule,
-    variants: Variants,
-    contact: str = "stop",
-) -> dict:
+def settings(world: World, specs: list[str], protocol: Protocol, variants: Variants) -> dict:
     """What a room's results depend on: the policies, the protocol and the room itself (a digest of its file)."""
     room = hashlib.sha256(json.dumps(world_to_dict(world), sort_keys=True).encode()).hexdigest()
     return {
         "policies": list(specs),
-        "runs": runs,
-        "max_steps": max_steps,
-        "seed": seed,
-        "stuck": asdict(stuck),
+        "runs": protocol.runs,
+        "max_steps": protocol.max_steps,
+        "seed": protocol.seed,
+        "stuck": asdict(protocol.stuck),
         "variants": {k: list(v) for k, v in asdict(variants).items()},
-        "contact": contact,
+        "contact": protocol.contact,
         "room": room,
     }
 
@@ -177,64 +152,55 @@ def _oracle_steps(room: dict) -> float:
 
 
 def room_rows(rooms: dict[str, dict]) -> list[dict]:
-    """One row per room and policy: mean steps of its finished runs, mean bump events, outcomes, the oracle's
-    steps in that room and the ratio."""
+    """One row per room and policy: every measure's average (`measures.MEASURES`; steps over the finished runs),
+    the runs' outcomes, the oracle's mean steps in that room and the ratio of the two."""
     rows = []
     for name, room in rooms.items():
         oracle = _oracle_steps(room)
         for policy, result in room.items():
-            done = [r["steps"] for r in result["runs"] if r["finished"]]
-            steps = float(np.mean(done)) if done else None
+            averages = {m.key: result["averages"].get(m.key) for m in measures.MEASURES}
             rows.append(
                 {
                     "room": name,
                     "policy": policy,
-                    "steps": steps,
-                    "bumps": result["averages"]["bumps"],
+                    **averages,
                     "outcomes": [r["outcome"] for r in result["runs"]],
                     "oracle_steps": oracle,
-                    "steps_over_oracle": steps / oracle if steps is not None else None,
+                    "steps_over_oracle": averages["steps"] / oracle if averages["steps"] is not None else None,
                 }
             )
     return rows
 
 
 def summarize(rooms: dict[str, dict]) -> dict:
-    """Per policy over all rooms and runs: the finished fraction, the median of steps / oracle steps (a run
-    that did not finish counts as infinitely long; None when the median run did not finish) and the median
-    bump events per run."""
+    """Per policy over all rooms and runs: the finished fraction, then the median of each suite measure's run
+    values (`measures.suite_measures`: steps / the oracle's steps, a run that did not finish counting as infinitely
+    long, so None when the median run did not finish; bump events a run), and who drove (each part's mean share of
+    the steps)."""
     out = {}
     for policy in next(iter(rooms.values())):
-        ratios, bumps, finished = [], [], []
-        for room in rooms.values():
-            oracle = _oracle_steps(room)
-            for run in room[policy]["runs"]:
-                ratios.append(run["steps"] / oracle if run["finished"] else math.inf)
-                bumps.append(run["bumps"])
-                finished.append(run["finished"])
-        median = float(np.median(ratios))
-        out[policy] = {
-            "finished_fraction": float(np.mean(finished)),
-            "runs": len(finished),
-            "median_steps_over_oracle": median if math.isfinite(median) else None,
-            "median_bumps": float(np.median(bumps)),
-        }
+        runs = [(run, _oracle_steps(room)) for room in rooms.values() for run in room[policy]["runs"]]
+        out[policy] = {"finished_fraction": float(np.mean([run["finished"] for run, _ in runs])), "runs": len(runs)}
+        for measure in measures.suite_measures():
+            median = float(np.median([measure.suite_value(run, oracle) for run, oracle in runs]))
+            out[policy][measure.suite_key] = median if math.isfinite(median) else None
+        out[policy]["who_drove"] = measures.WhoDrove.average([run.get("who_drove", {}) for run, _ in runs])
     return out
 
 
 def summary_table(summary: dict) -> str:
-    """The suite's summary as Markdown."""
+    """The suite's summary as Markdown: the finished fraction and each suite measure's median."""
     rooms, runs = summary["rooms"], summary["runs_per_room"]
+    headings = ["policy", "finished", *(m.suite_heading for m in measures.suite_measures())]
     lines = [
         f"{rooms} room{'s' * (rooms != 1)}, {runs} run{'s' * (runs != 1)} each, capped at {summary['max_steps']:,} "
         f"steps.",
         "",
-        "| policy | finished | median steps / oracle | median bump events a run |",
-        "|---|---|---|---|",
+        "| " + " | ".join(headings) + " |",
+        "|---" * len(headings) + "|",
     ]
     for policy, s in summary["policies"].items():
-        ratio = (
-            f"{s['median_steps_over_oracle']:.2f}" if s["median_steps_over_oracle"] is not None else "did not finish"
-        )
-        lines.append(f"| {policy} | {s['finished_fraction']:.0%} of {s['runs']} | {ratio} | {s['median_bumps']:g} |")
+        cells = [policy, f"{s['finished_fraction']:.0%} of {s['runs']}"]
+        cells += [m.suite_cell(s[m.suite_key]) for m in measures.suite_measures()]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"

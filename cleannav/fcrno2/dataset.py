@@ -29,7 +29,7 @@ from tqdm import tqdm
 
 from cleannav.configs import COUNT, check_config, ranged, register
 from cleannav.files import atomic_write_bytes, atomic_write_dir, disk_full, free_bytes
-from envs import CleaningEnv, LayoutSchedule, load_world
+from envs import Camera, CleaningEnv, LayoutSchedule, Rules, load_world
 from envs.geometry import FreeSpace
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import generate_room
@@ -100,12 +100,10 @@ class DatasetError(ValueError):
 def _layout_envs(world: World, cfg: CollectConfig, random_layouts: bool = True) -> list[CleaningEnv]:
     """The world with its own dirt layout, and the same world with a new random layout each episode (or, without
     `random_layouts`, the one env twice: a procedural room's layout is already random)."""
-    kwargs = dict(mode="eval", width=cfg.width, height=cfg.height, depth_gt=True, dirt_gt=True)
-    own = CleaningEnv(world, **kwargs)
-    return [
-        own,
-        CleaningEnv(world, layout=LayoutSchedule("random", warmup=0, every=1), **kwargs) if random_layouts else own,
-    ]
+    camera, rules = Camera(cfg.width, cfg.height, depth_gt=True, dirt_gt=True), Rules(mode="eval")
+    own = CleaningEnv(world, camera, rules)
+    shuffled = CleaningEnv(world, camera, rules, layout=LayoutSchedule("random", warmup=0, every=1))
+    return [own, shuffled if random_layouts else own]
 
 
 def _wander(depth: np.ndarray, rng: np.random.Generator, turning: int) -> tuple[int, int]:

@@ -9,8 +9,8 @@ from pathlib import Path
 
 import torch
 
-from cleannav.checkpoints import CheckpointError, load_checkpoint, require
-from cleannav.policy_format import POLICY_KIND, check_format, decode
+from cleannav.checkpoints import CheckpointError, require
+from cleannav.policy_format import POLICY_KIND, decode, read_policy_file
 from modules.fcrn import FCRNO2, FCRNConfig
 
 CHECKPOINT_KIND = "fcrno2"
@@ -48,9 +48,8 @@ def load_fcrno2(path: str | Path, device: str | torch.device = "cpu") -> FCRNO2:
     """A trained FCRNO2, in eval mode, from its checkpoint or from a policy file (the FCRNO2 that robot
     perceives with, so a new robot can be trained on a shipped one's perception); its preset and L come from
     the file."""
-    state = load_checkpoint(path, (CHECKPOINT_KIND, POLICY_KIND))
+    state = read_policy_file(path, (CHECKPOINT_KIND, POLICY_KIND))
     if state["kind"] == POLICY_KIND:
-        check_format(path, state)
         return policy_fcrno2(path, state).to(device)
     require(path, state, ("model_config", "model"))
     return build_fcrno2(state["model_config"], state["model"], path).to(device).eval()

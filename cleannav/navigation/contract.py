@@ -29,14 +29,21 @@ class ReflexSet:
 
     sources: list[ActionSource] = field(default_factory=list)
     guards: list[Guard] = field(default_factory=list)
+    driver: str | None = None
+    """The class name of the source that acted on the last `act`, or of the guard that replaced the action on the
+    last `guard`; None where none did."""
 
     def act(self, td: TensorDictBase) -> int | None:
         """The first source's action that acts, or None; every source sees the step (each keeps its own state)."""
         actions = [source(td) for source in self.sources]
-        return next((action for action in actions if action is not None), None)
+        acted = next((i for i, action in enumerate(actions) if action is not None), None)
+        self.driver = None if acted is None else type(self.sources[acted]).__name__
+        return None if acted is None else actions[acted]
 
     def guard(self, td: TensorDictBase, action: int) -> int:
         """`action` after every guard's say, in order."""
+        self.driver = None
         for guard in self.guards:
-            action = guard.veto(td, action)
+            chosen, action = action, guard.veto(td, action)
+            self.driver = type(guard).__name__ if action != chosen else self.driver
         return action

@@ -3,6 +3,8 @@ ablation's test metrics, and the unseen-room benchmark's policies."""
 
 from __future__ import annotations
 
+from cleannav.evaluation.measures import format_steps, table_measures
+
 PAPER_TABLE_II = {
     "random": (8410, 211, "28m 35s"),
     "table1_2": (9891, 190, "29m 24s"),
@@ -23,37 +25,26 @@ BUMP_DEFINITION = (
 )
 
 
-def format_steps(steps: float | None) -> str:
-    """Average steps to visit all dirt, or "did not finish" when no run did."""
-    return f"{steps:,.0f}" if steps is not None else "did not finish"
-
-
-def format_time(seconds: float | None) -> str:
-    """A simulated duration as the paper writes it ("1h 42m 52s", "28m 35s"); "-" when unknown."""
-    if seconds is None:
-        return "-"
-    h, rest = divmod(int(round(seconds)), 3600)
-    return f"{h}h {rest // 60:02d}m {rest % 60:02d}s" if h else f"{rest // 60}m {rest % 60:02d}s"
-
-
 def table(results: dict[str, dict]) -> str:
-    """Table II's columns (layout and k_a as the paper's, steps to visit all dirt, bump events, simulated
-    testing time), with the contact model, how many runs finished or got stuck, contact steps and dirt visited
-    (averages); a row from before the contact model was a setting ran with `stop`."""
-    lines = [
-        "| # | policy | layout | k_a | contact | finished | stuck | Avg. steps | Avg. bumps | Avg. contact steps "
-        "| Avg. testing time (simulated) | Avg. dirt visited | Avg. wall time |",
-        "|---" * 13 + "|",
-    ]
+    """Table II's columns (layout and k_a as the paper's), the contact model, how many runs finished or got stuck,
+    then every measure's average that has a column (`cleannav.evaluation.measures.table_measures`: steps to visit
+    all dirt, bump events, contact steps, simulated testing time, dirt visited, wall time); a row without a contact
+    model ran with `stop`, and one without a measure shows the measure's `missing`."""
+    headings = ["#", "policy", "layout", "k_a", "contact", "finished", "stuck", *(m.heading for m in table_measures())]
+    lines = ["| " + " | ".join(headings) + " |", "|---" * len(headings) + "|"]
     for i, (name, result) in enumerate(results.items(), 1):
         a = result["averages"]
-        lines.append(
-            f"| {i} | {name} | {result.get('layout', '-')} | {result.get('k_a', '-')} | "
-            f"{result.get('contact', 'stop')} | "
-            f"{a['finished']}/{a['runs']} | {a.get('stuck', 0)} | {format_steps(a['steps'])} | "
-            f"{a['bumps']:,.0f} | {a.get('contact_steps', 0):,.0f} | {format_time(a['sim_seconds'])} | "
-            f"{a['dirt_visited']:.1f} / {result['runs'][0]['dirt_total']} | {a['wall_seconds']:.1f} s |"
-        )
+        cells = [
+            str(i),
+            name,
+            f"{result.get('layout', '-')}",
+            f"{result.get('k_a', '-')}",
+            result.get("contact", "stop"),
+            f"{a['finished']}/{a['runs']}",
+            f"{a.get('stuck', 0)}",
+        ]
+        cells += [m.cell(a.get(m.key, m.missing), result) for m in table_measures()]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 

@@ -19,7 +19,7 @@ evaluate:                                  # recipes/config/evaluate.yaml
   contact: slide                           # the contact model the generalist trained under (every robot and baseline here)
   epsilons: [0.0]                          # greedy; [0.0, 0.05] adds a random action one step in 20 (the DQN
                                            #   evaluation convention), which breaks the loops a greedy robot can drive
-  reflexes: [explore]                      # its own map beside the network (cleannav/reflexes.py; scripted, not
+  reflexes: [explore]                      # its own map beside the network (cleannav/navigation/; scripted, not
                                            #   learned); [none, explore] shows the network alone too
 video: {steps: 600, every: 2, fps: 10, scale: 2.0}   # the first run: RGB | depth | dirt | route from above
 unseen: {rooms: 3, runs: 1, max_steps: 2000}       # the first rooms of the unseen suite (seeds 1,000,000 up; 0: none)

@@ -31,23 +31,12 @@ captions:
     (`experiment=generalist_turn`): cleannav_2's seed-1 robot fine-tuned in procedural rooms with the bumper turn
     in the loop, seed 1 twice by the same command: on an Intel Xeon (`gen_turn`) and on an AMD EPYC (`gen_turn2`,
     shipped as `pretrained/generalist.pt`); seeded, but not the same network across CPUs. Frames: at the end of each run's
-    last finished episode. Minutes: training wall time on the machine
-    named, as the run recorded it (`not recorded`: a run of before 2026-12-17, on the earlier 2-core CPU, whose
-    model was not kept; table1_3's includes about 7 minutes when tests shared the cores; table1_2's, run on the
-    AVX2-only EPYC with fp32 perception, was stopped at its episode-200 checkpoint and resumed, and shared the
-    cores with niced unit tests for about 12 of its minutes; table1_5's, on the same machine, with niced unit
-    tests and profiles for about 35 of its minutes, some 3 CPU minutes in all; table1_6's, on the same machine,
-    was stopped by hand at its episode-75 and -350 checkpoints and resumed in a later session, and shared the
-    cores with niced unit tests and a niced diagnostic script for about 25 of its last 66.6 minutes; the
-    generalist's, on the same machine, was stopped at its episode-525 and -750 checkpoints and resumed (the last
-    time in a later session), and its last 72.8 minutes shared the cores with niced unit tests for about 25 and a
-    niced evaluation for about 47 of them; table1_7's, on an Intel Xeon with AMX, where `perception.precision=auto`
-    runs FCRNO2 in bf16, shared the cores with niced unit tests for about 4 of its minutes; table1_2_uniform's, on
-    the same Xeon, had the machine to itself, as the seed-1 runs of table1_3, table1_4 and table1_8 there).
+    last finished episode. Minutes: training wall time on the machine named, as the run recorded it (`not
+    recorded`: a run older than that record); some runs shared the cores with other jobs for part of their minutes,
+    which `docs/notebook.md` gives run by run.
     `table1_3`, `table1_4` and `table1_8`: seeds 0 and 1 (seed 1 with `seed=1`). `table1_2_uniform`: #2 by the
     same recipe with the paper's uniform replay (`replay=uniform`). Replay `-`: a run whose digest was recovered
-    from a table that had no replay column (prioritized, the recipe's default, as every run of before
-    2026-12-18).
+    from a table that had no replay column (prioritized, the recipe's default).
   table2: >-
     Table II: the test world, 3 runs each, the full protocol (100,000-step cap). The trained robots run greedy
     (a row named `eps=0.05`: a random action with probability 0.05 a step, the DQN evaluation convention) with
