@@ -30,7 +30,7 @@ from omegaconf import OmegaConf
 
 import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
 from cleannav.checkpoints import save_checkpoint
-from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys, store
+from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, model_image_size, replay_keys, store
 from cleannav.d3qn.training import gradient_step, train_d3qn
 from cleannav.fcrno2.network import model_config_dict, resolve_precision
 from cleannav.perception import load_perception_model
@@ -56,10 +56,10 @@ def parts_ms(cfg, repeats: int) -> dict[str, float]:
     fcrno2 = load_perception_model(cfg.perception, "cpu")
     env = make_env(cfg, fcrno2, workers=workers)
     try:
-        actor = make_model(cfg, env)
+        actor = make_model(env, cfg.model.views, cfg.model.head, model_image_size(cfg, fcrno2))
         td = env.reset()
         actor(td)
-        loss_module, target = make_loss(cfg, actor, env)
+        loss_module, target = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target)
         optimizer = torch.optim.Adam(loss_module.parameters(), lr=1e-4, fused=True)
         with tempfile.TemporaryDirectory() as tmp:
             replay = make_replay(cfg, Path(tmp))

@@ -18,6 +18,7 @@ from cleannav.evaluation.protocol import Protocol, Variants, file_stem, run_pool
 from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, summary_table
 from cleannav.files import save_png
 from cleannav.navigation.registry import REFLEXES
+from cleannav.perception import DEPTH_M_PER_BYTE
 from cleannav.pipeline import check_stages, evaluate_and_report, stage_config
 from cleannav.report.charts import reward_chart
 from cleannav.report.video import episode_video, save_gif, with_route
@@ -37,7 +38,10 @@ class GifRecorder:
         if not self.written:
             rollout = rollout[:: self.video.every]
             save_gif(
-                self.path, with_route(episode_video(rollout), rollout, self.world), self.video.fps, self.video.scale
+                self.path,
+                with_route(episode_video(rollout, DEPTH_M_PER_BYTE), rollout, self.world),
+                self.video.fps,
+                self.video.scale,
             )
             self.written = True
 

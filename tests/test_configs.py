@@ -4,8 +4,6 @@ field; every swappable component is chosen by name."""
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -16,6 +14,7 @@ from omegaconf import OmegaConf
 import cleannav.pipeline  # noqa: F401  (registers every recipe's schema)
 import cleannav.results  # noqa: F401  (registers report_results's schema)
 from cleannav.configs import check_config
+from tests.recipe_runner import run_recipes
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG = ROOT / "recipes" / "config"
@@ -89,19 +88,32 @@ RANGE_ERRORS = [
 ]
 
 
-@pytest.mark.parametrize("recipe, override, message", RANGE_ERRORS, ids=[f"{r}:{o}" for r, o, _ in RANGE_ERRORS])
-def test_each_recipe_refuses_an_out_of_range_value_before_writing(recipe, override, message, tmp_path):
-    data = ["data=/nonexistent"] if recipe in ("train_fcrno2", "ablate_fcrno2") else []
-    out = subprocess.run(
-        [sys.executable, f"recipes/{recipe}.py", *override.split(), f"out={tmp_path / 'out'}", *data],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
-    assert out.returncode != 0
-    assert message in out.stderr, out.stderr[-1500:]
-    assert not (tmp_path / "out").exists()
+@pytest.fixture(scope="module")
+def range_error_runs(tmp_path_factory) -> tuple[list[dict], list[Path]]:
+    """Every command line of `RANGE_ERRORS` run once, all in one process (`tests/recipe_runner.py`), each with an
+    `out` of its own."""
+    outs = [tmp_path_factory.mktemp("range") / "out" for _ in RANGE_ERRORS]
+    cases = [
+        [
+            recipe,
+            [
+                *override.split(),
+                f"out={out}",
+                *(["data=/nonexistent"] if recipe in ("train_fcrno2", "ablate_fcrno2") else []),
+            ],
+        ]
+        for (recipe, override, _), out in zip(RANGE_ERRORS, outs)
+    ]
+    return run_recipes(cases), outs
+
+
+@pytest.mark.parametrize("case", range(len(RANGE_ERRORS)), ids=[f"{r}:{o}" for r, o, _ in RANGE_ERRORS])
+def test_each_recipe_refuses_an_out_of_range_value_before_writing(case, range_error_runs):
+    runs, outs = range_error_runs
+    message = RANGE_ERRORS[case][2]
+    assert runs[case]["returncode"] != 0
+    assert message in runs[case]["stderr"], runs[case]["stderr"][-1500:]
+    assert not outs[case].exists()
 
 
 def test_reward_drive_carries_no_paper_parameters():

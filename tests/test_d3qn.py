@@ -17,7 +17,7 @@ from torchrl.envs import StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
-from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, replay_keys, store
+from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, model_image_size, replay_keys, store
 from cleannav.d3qn.policy_file import load_robot, training_record
 from cleannav.d3qn.training import train_d3qn, training_summary, with_machine
 from cleannav.device import describe_machine
@@ -29,6 +29,10 @@ from modules.fcrn import make_fcrn
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_DIR = str(ROOT / "recipes" / "config")
+
+
+SMALL_IMAGES = ("image.width=32", "image.height=24")
+"""A camera of 32 x 24 pixels: what a test of the training loop's bookkeeping needs, at a fraction of the renders."""
 
 
 def config(*overrides: str):
@@ -190,9 +194,9 @@ def tiny_batch(env: TransformedEnv) -> TensorDict:
 def test_double_dqn_target_by_hand(tiny_path):
     cfg = config("perception=ground_truth", "model.views=[depth]")
     env = gt_env(tiny_path)
-    actor = make_model(cfg, env)
+    actor = make_model(env, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
     actor(env.reset())
-    loss_module, _ = make_loss(cfg, actor, env)
+    loss_module, _ = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target)
     with torch.no_grad():
         for p in loss_module.target_value_network_params.values(True, True):
             p.add_(torch.randn_like(p) * 0.05)
@@ -223,9 +227,9 @@ def test_priorities_are_updated_after_a_step(tiny_path, tmp_path, store_as):
     )
     env = gt_env(tiny_path)
     env.append_transform(StepCounter())
-    actor = make_model(cfg, env)
+    actor = make_model(env, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
     actor(env.reset())
-    loss_module, _ = make_loss(cfg, actor, env)
+    loss_module, _ = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target)
     replay = make_replay(cfg, tmp_path)
     store(replay, tiny_batch(env), replay_keys(cfg))
     buffer = replay.buffer if store_as == "frames" else replay
@@ -241,6 +245,7 @@ def test_priorities_are_updated_after_a_step(tiny_path, tmp_path, store_as):
 def test_training_smoke_run_and_resume(tiny_path, tmp_path):
     common = [
         "perception=ground_truth",
+        *SMALL_IMAGES,
         f"world={tiny_path}",
         f"out={tmp_path}",
         "logger.backend=csv",
@@ -356,6 +361,7 @@ def test_bump_continue_and_random_starts_train(tiny_path, tmp_path):
     result = train_d3qn(
         config(
             "perception=ground_truth",
+            *SMALL_IMAGES,
             f"world={tiny_path}",
             f"out={tmp_path}",
             "bump=continue",
@@ -380,6 +386,7 @@ def test_the_stuck_rule_ends_training_episodes(tiny_path, tmp_path):
     to the 100-step cap, and `stuck.steps=20` ends each of them early."""
     common = (
         "perception=ground_truth",
+        *SMALL_IMAGES,
         f"world={tiny_path}",
         "bump=continue",
         "logger.backend=none",
@@ -402,6 +409,7 @@ def test_the_stuck_rule_ends_training_episodes(tiny_path, tmp_path):
 def test_a_robot_with_a_bumper_trains_and_resumes(tiny_path, tmp_path):
     base = (
         "perception=ground_truth",
+        *SMALL_IMAGES,
         f"world={tiny_path}",
         f"out={tmp_path}",
         "bump=continue",
@@ -465,6 +473,7 @@ def test_bad_preset_name_is_clear():
 
 RESUME = [
     "perception=ground_truth",
+    *SMALL_IMAGES,
     "replay.storage=memmap",
     "replay.capacity=400",
     "random_episodes=1",
@@ -619,6 +628,7 @@ def test_a_dirt_only_fcrn_is_the_perception_of_configuration_8(tiny_path, tmp_pa
 def test_init_from_starts_from_another_robots_weights_and_refuses_other_shapes(tiny_path, tmp_path):
     common = [
         "perception=ground_truth",
+        *SMALL_IMAGES,
         f"world={tiny_path}",
         "logger.backend=none",
         "replay.storage=memory",
@@ -718,7 +728,7 @@ def test_init_from_needs_only_the_q_network(trained_run, tiny_path, tmp_path):
     OmegaConf.set_struct(cfg, False)
     cfg.device_resolved = "cpu"  # as train_d3qn sets it
     env = make_env(cfg, None)
-    actor = make_model(cfg, env)
+    actor = make_model(env, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
     init_weights(cfg, actor)
     env.close()
     weights = actor.state_dict()

@@ -17,6 +17,7 @@ from cleannav.d3qn.factories import (
     make_exploration,
     make_model,
     make_replay,
+    model_image_size,
     store,
     update_weights,
 )
@@ -57,9 +58,17 @@ def test_ray_collectors_feed_the_replay_and_act_with_the_weights_sent(tiny_path,
     pytest.importorskip("ray", reason="the distributed extra: pip install -e '.[distributed]'")
     cfg = config(*TINY_RUN, *RAY, f"world={tiny_path}", f"out={tmp_path / 'run'}")
     specs = make_env(cfg, None, world=cfg.world)
-    actor = make_model(cfg, specs)
+    actor = make_model(specs, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
     actor(specs.reset())
-    explore, _ = make_exploration(cfg, actor, specs)
+    explore, _ = make_exploration(
+        actor,
+        specs,
+        cfg.exploration.eps_init,
+        cfg.exploration.eps_end,
+        cfg.exploration.annealing_steps,
+        cfg.get("reflex", "none"),
+        cfg.seed,
+    )
     collector = make_collector(cfg, None, explore, torch.device("cpu"))
     try:
         replay = make_replay(cfg, tmp_path / "run")

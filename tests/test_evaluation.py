@@ -20,6 +20,7 @@ from cleannav.evaluation.policies import BlindPolicy, make_policy
 from cleannav.evaluation.protocol import Protocol, averages, evaluate, run_episode
 from cleannav.navigation.planner import Planner, plan_tour, tour_length
 from envs import Camera, CleaningEnv, Rules, load_world, parse_world
+from tests.recipe_runner import run_recipes
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_KEYS = {"steps", "bumps", "finished", "sim_seconds", "wall_seconds", "dirt_visited", "dirt_total"}
@@ -238,25 +239,15 @@ def test_row_names_are_unique():
 
 
 def test_bad_runs_and_unbracketed_policies_in_the_recipe(tiny_path, tmp_path):
-    def run(*args):
-        return subprocess.run(
-            [sys.executable, "recipes/evaluate.py", f"world={tiny_path}", f"out={tmp_path}", "max_steps=50", *args],
-            cwd=ROOT,
-            capture_output=True,
-            text=True,
-            timeout=300,
-        )
-
-    for runs in ("0", "-1"):
-        bad = run(f"runs={runs}")
-        assert (
-            bad.returncode != 0
-            and f"evaluate.yaml (with its overrides): runs must be an integer >= 1, got {runs}" in bad.stderr
-        )
-        assert not (tmp_path / "results.json").exists()
-    one = run("policies=random", "runs=1")
-    assert one.returncode == 0, one.stderr[-2000:]
-    assert list(json.loads((tmp_path / "results.json").read_text())) == ["random"]
+    common = [f"world={tiny_path}", "max_steps=50"]
+    cases = [("evaluate", [*common, f"out={tmp_path / runs}", f"runs={runs}"]) for runs in ("0", "-1")]
+    *bad, one = run_recipes([*cases, ("evaluate", [*common, f"out={tmp_path / 'one'}", "policies=random", "runs=1"])])
+    for runs, run in zip(("0", "-1"), bad):
+        assert run["returncode"] != 0
+        assert f"evaluate.yaml (with its overrides): runs must be an integer >= 1, got {runs}" in run["stderr"]
+        assert not (tmp_path / runs).exists()
+    assert one["returncode"] == 0, one["stderr"][-2000:]
+    assert list(json.loads((tmp_path / "one" / "results.json").read_text())) == ["random"]
 
 
 def test_out_is_checked_before_any_run_and_stale_route_maps_go(tiny_path, tmp_path, read_only_dir):

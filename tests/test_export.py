@@ -172,3 +172,19 @@ def test_a_policy_file_is_the_perception_of_a_new_training(trained_run, tmp_path
     state["fcrno2"] = None
     with pytest.raises(CheckpointError, match=r"blind\.pt: field 'fcrno2' holds no FCRNO2 weights"):
         load_fcrno2(save_checkpoint(tmp_path / "blind.pt", state))
+
+
+def test_a_robot_loads_in_one_pass_reading_its_file_once(trained_run, tmp_path, monkeypatch):
+    """`load_robot` reads a policy file once and checks its kind and format once; the FCRNO2 and the actor then
+    decode their own sections of it."""
+    import cleannav.policy_format as policy_format
+
+    path = export_policy(trained_run / "d3qn", tmp_path / "robot.pt", "compact")
+    reads, checks, real_load, real_check = [], [], torch.load, policy_format.check_format
+    monkeypatch.setattr(torch, "load", lambda *a, **k: reads.append(a[0]) or real_load(*a, **k))
+    monkeypatch.setattr(policy_format, "check_format", lambda *a: checks.append(a[0]) or real_check(*a))
+    robot = load_robot(path)
+    assert reads == [path] and checks == [path]
+    assert robot.fcrno2 is not None and all(
+        not v.is_floating_point() or v.dtype == torch.float32 for v in robot.actor.values()
+    )

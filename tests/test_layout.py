@@ -21,6 +21,7 @@ SHARED = (
     "cleannav.seeding",
     "cleannav.policy_format",
     "cleannav.sweeps",
+    "cleannav.measures",
 )
 
 

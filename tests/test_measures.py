@@ -1,4 +1,4 @@
-"""The protocol's measures (`cleannav.evaluation.measures`) against a hand-computed run, and a new measure as one
+"""The protocol's measures (`cleannav.measures`) against a hand-computed run, and a new measure as one
 class that reaches the runs, the averages, Table II and a suite's summary."""
 
 from __future__ import annotations
@@ -11,10 +11,10 @@ import pytest
 import torch
 from tensordict import TensorDict
 
-from cleannav.evaluation import measures
-from cleannav.evaluation.measures import Measure, averages, run_measures
+from cleannav import measures
 from cleannav.evaluation.protocol import Protocol, evaluate
 from cleannav.evaluation.suite import summarize, summary_table
+from cleannav.measures import Measure, averages, run_measures
 from envs import load_world
 
 

@@ -286,7 +286,7 @@ def test_a_picture_draws_the_seeds_that_kept_their_curves_and_says_so(tmp_path, 
     assert json.loads((out / "table1.json").read_text())["#8"]["minutes"] == {"mean": 40.85, "min": 31.7, "max": 50.0}
 
 
-def _suite(folder: Path, tiny_path: Path, policies: list[str], contact: str = "stop", max_steps: int = 400) -> Path:
+def _suite(folder: Path, tiny_path: Path, policies: list[str], contact: str = "stop", max_steps: int = 120) -> Path:
     """A real suite of two rooms (the tiny world, and the same room named `test`), one run each."""
     from cleannav.evaluation.protocol import Protocol, StuckRule
     from cleannav.evaluation.suite import evaluate_suite
@@ -330,7 +330,7 @@ def test_suites_side_by_side_with_the_oracle_once_and_the_test_world_then_from_t
 
 
 def test_a_suite_of_another_step_cap_is_a_clear_error_before_anything_is_written(tmp_path, tiny_path):
-    a, c = _suite(tmp_path / "a", tiny_path, ["random"]), _suite(tmp_path / "c", tiny_path, ["random"], max_steps=401)
+    a, c = _suite(tmp_path / "a", tiny_path, ["random"]), _suite(tmp_path / "c", tiny_path, ["random"], max_steps=121)
     out = tmp_path / "results"
     with pytest.raises(ValueError, match=r"suites\[1\]: .*c ran other rooms, runs or step cap than .*a;"):
         write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(a), str(c)])
@@ -341,7 +341,7 @@ def test_a_suite_of_another_step_cap_is_a_clear_error_before_anything_is_written
 
 def test_a_heldout_suite_of_other_rooms_gets_its_own_table_and_maps_folder(tmp_path, tiny_path, trained_run):
     a = _suite(tmp_path / "a", tiny_path, ["random"])
-    h = _suite(tmp_path / "h", tiny_path, [str(trained_run / "d3qn" / "checkpoint.pt")], max_steps=401)
+    h = _suite(tmp_path / "h", tiny_path, [str(trained_run / "d3qn" / "checkpoint.pt")], max_steps=121)
     out = tmp_path / "results"
     with pytest.raises(ValueError, match=r"suites, heldout_suites: both hold a folder of the digest name 'a'"):
         write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(a)], heldout_suites=[str(a)])

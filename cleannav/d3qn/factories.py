@@ -28,10 +28,10 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.navigation.reflexes import BumperTurn
-from cleannav.perception import BYTE_SCALES, FCRNO2Perception, load_perception_model, perception_transforms
+from cleannav.perception import BYTE_SCALES, load_perception_model, perception_size, perception_transforms
 from envs import Camera, CleaningEnv, LayoutSchedule, Rules, make_reward
 from envs.stuck import StuckRule
-from modules.d3qn import D3QNI2, VIEWS
+from modules.d3qn import D3QNI2, IMAGE_SIZE, VIEWS
 
 REPLAY_KEYS = ["action", ("next", "reward"), ("next", "done"), ("next", "terminated"), ("next", "truncated")]
 
@@ -104,12 +104,17 @@ def make_env(
     return TransformedEnv(base, chain)
 
 
-def make_model(cfg: DictConfig, env: TransformedEnv) -> TensorDictSequential:
-    """D3QNI2 for the config's views at the size the env's perception hands on (FCRNO2's output size, or the
-    camera's for ground truth), wrapped to write `action_value` and the greedy `action`."""
-    first = env.transform[0]
-    size = tuple(first.size) if isinstance(first, FCRNO2Perception) else (cfg.image.height, cfg.image.width)
-    qnet = D3QNI2(list(cfg.model.views), cfg.model.head, size, BYTE_SCALES)
+def model_image_size(cfg: DictConfig, fcrno2: torch.nn.Module | None) -> tuple[int, int]:
+    """(H, W) of the images the config's perception hands the Q-network: FCRNO2's output size, or the camera's."""
+    return perception_size(cfg.perception.name, fcrno2, (cfg.image.height, cfg.image.width))
+
+
+def make_model(
+    env: TransformedEnv, views: list[str], head: str = "dueling", image_size: tuple[int, int] = IMAGE_SIZE
+) -> TensorDictSequential:
+    """D3QNI2 for `views` and `head` over perception images of (H, W) `image_size` (`model_image_size`), reading
+    the views' bytes as perception encodes them, wrapped to write `action_value` and the greedy `action`."""
+    qnet = D3QNI2(list(views), head, tuple(image_size), BYTE_SCALES)
     module = TensorDictModule(qnet, in_keys=qnet.in_keys, out_keys=["action_value"])
     return TensorDictSequential(module, QValueModule(spec=env.action_spec_unbatched, action_space="categorical"))
 
@@ -159,38 +164,41 @@ class BumperReflex(TensorDictModuleBase):
 
 
 def make_exploration(
-    cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv
+    actor: TensorDictSequential,
+    env: TransformedEnv,
+    eps_init: float,
+    eps_end: float,
+    annealing_steps: int,
+    reflex: str = "none",
+    seed: int = 0,
 ) -> tuple[RandomWarmup, EGreedyModule]:
-    """Random warm-up episodes, then epsilon-greedy annealed linearly (Xie: 0.1 -> 0.0001 over 20,000), with
-    `reflex: turn` the bumper turn over the epsilon-greedy policy (`BumperReflex`; warm-up stays random)."""
+    """Random warm-up episodes, then epsilon-greedy annealed linearly from `eps_init` to `eps_end` over
+    `annealing_steps` (Xie: 0.1 -> 0.0001 over 20,000), with `reflex="turn"` the bumper turn over the epsilon-greedy
+    policy (`BumperReflex`, its turns drawn from `seed`; warm-up stays random)."""
     greedy = EGreedyModule(
-        env.action_spec_unbatched,
-        eps_init=cfg.exploration.eps_init,
-        eps_end=cfg.exploration.eps_end,
-        annealing_num_steps=cfg.exploration.annealing_steps,
+        env.action_spec_unbatched, eps_init=eps_init, eps_end=eps_end, annealing_num_steps=annealing_steps
     )
     explore = TensorDictSequential(actor, greedy)
-    if cfg.get("reflex", "none") == "turn":
-        explore = BumperReflex(explore, cfg.seed)
+    if reflex == "turn":
+        explore = BumperReflex(explore, seed)
     return RandomWarmup(explore, env.action_spec_unbatched), greedy
 
 
-def make_loss(cfg: DictConfig, actor: TensorDictSequential, env: TransformedEnv) -> tuple[DQNLoss, object]:
-    """Double DQN loss with a delayed target, and its soft (tau) or hard target updater."""
+def make_loss(
+    actor: TensorDictSequential, env: TransformedEnv, gamma: float, loss_function: str, target: DictConfig
+) -> tuple[DQNLoss, object]:
+    """Double DQN loss (`loss_function`, discount `gamma`) with a delayed target, and the `target` group's updater:
+    soft (its `tau`) or hard (every `interval` updates)."""
     loss = DQNLoss(
-        actor,
-        loss_function=cfg.loss.function,
-        delay_value=True,
-        double_dqn=True,
-        action_space=env.action_spec_unbatched,
+        actor, loss_function=loss_function, delay_value=True, double_dqn=True, action_space=env.action_spec_unbatched
     )
-    loss.make_value_estimator(gamma=cfg.gamma)
-    if cfg.target.name == "soft":
-        updater = SoftUpdate(loss, eps=1.0 - cfg.target.tau)
-    elif cfg.target.name == "hard":
-        updater = HardUpdate(loss, value_network_update_interval=cfg.target.interval)
+    loss.make_value_estimator(gamma=gamma)
+    if target.name == "soft":
+        updater = SoftUpdate(loss, eps=1.0 - target.tau)
+    elif target.name == "hard":
+        updater = HardUpdate(loss, value_network_update_interval=target.interval)
     else:
-        raise ValueError(f"target.name: expected 'soft' or 'hard', got {cfg.target.name!r}")
+        raise ValueError(f"target.name: expected 'soft' or 'hard', got {target.name!r}")
     return loss, updater
 
 

@@ -30,6 +30,7 @@ from cleannav.d3qn.factories import (
     make_loss,
     make_model,
     make_replay,
+    model_image_size,
     replay_keys,
     store,
     update_weights,
@@ -39,7 +40,7 @@ from cleannav.d3qn.replay import by_worker, time_major
 from cleannav.device import describe_machine, pick_device, set_threads
 from cleannav.files import atomic_write_dir
 from cleannav.loggers import log_image, log_video_file, make_logger
-from cleannav.perception import load_perception_model
+from cleannav.perception import DEPTH_M_PER_BYTE, load_perception_model
 from cleannav.report.route_map import draw_route_map, route_from_rollout
 from cleannav.report.video import episode_video, save_video
 from cleannav.seeding import rng_states, seed_everything, set_rng_states
@@ -96,7 +97,7 @@ def _log_evaluation(logger, out: Path, env: TransformedEnv, actor, episode: int,
         "eval/dirt_visited": len(env.base_env.world.dirt) - int(last["dirt_left"]),
     }
     log_image(logger, out, "eval/route", draw_route_map(env.base_env.world, poses, bumps), frames)
-    video = save_video(out / "videos" / f"eval_{episode:05d}.mp4", episode_video(rollout))
+    video = save_video(out / "videos" / f"eval_{episode:05d}.mp4", episode_video(rollout, DEPTH_M_PER_BYTE))
     if logger is not None:
         logger.log_metrics(stats, step=frames)
     log_video_file(logger, "eval/video", video, frames)
@@ -169,7 +170,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     env = make_env(cfg, fcrno2, workers=cfg.collector.workers) if cfg.collector.backend == "local" else None
     eval_env = make_env(cfg, fcrno2, world=cfg.world)
     try:
-        return _train(cfg, out, state, device, env, eval_env)
+        return _train(cfg, out, state, device, env, eval_env, model_image_size(cfg, fcrno2))
     finally:
         for opened in (env, eval_env):
             if opened is not None:
@@ -183,15 +184,19 @@ def _train(
     device: torch.device,
     env: TransformedEnv | None,
     eval_env: TransformedEnv,
+    image_size: tuple[int, int],
 ) -> dict:
     # --- components: the Q-network, exploration, loss, target updates, optimizer
     specs = env if env is not None else eval_env  # remote collectors' envs have the eval env's specs
-    actor = make_model(cfg, specs).to(device)
+    actor = make_model(specs, cfg.model.views, cfg.model.head, image_size).to(device)
     actor(specs.reset().to(device))
     if cfg.init_from and state is None:
         init_weights(cfg, actor)  # before make_loss: the target network starts as a copy
-    explore, egreedy = make_exploration(cfg, actor, specs)
-    loss_module, target = make_loss(cfg, actor, specs)
+    e = cfg.exploration
+    explore, egreedy = make_exploration(
+        actor, specs, e.eps_init, e.eps_end, e.annealing_steps, cfg.get("reflex", "none"), cfg.seed
+    )
+    loss_module, target = make_loss(actor, specs, cfg.gamma, cfg.loss.function, cfg.target)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)
 
     # --- replay, and a resumed run's state restored into all of the above

@@ -1,1 +1,2 @@
-"""Stage 5, the test protocol (Sections IV-E to IV-H): runs and averages, the policies, the oracle's planner."""
+"""Stage 5, the test protocol (Sections IV-E to IV-H): runs, the policies, the unseen-room suite, a sweep's
+aggregate."""

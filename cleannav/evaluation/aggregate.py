@@ -18,9 +18,9 @@ import numpy as np
 
 from cleannav.checkpoints import load_checkpoint
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND
-from cleannav.evaluation.measures import numeric_measures, table_measures
 from cleannav.evaluation.protocol import Protocol, StuckRule, evaluate
 from cleannav.files import atomic_write_bytes, save_png
+from cleannav.measures import numeric_measures, table_measures
 from cleannav.report.charts import seeds_chart
 from cleannav.sweeps import job_settings
 from envs import World

@@ -14,7 +14,7 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from cleannav.checkpoints import CheckpointError
-from cleannav.d3qn.factories import make_env, make_model
+from cleannav.d3qn.factories import make_env, make_model, model_image_size
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.navigation.contract import ReflexSet
 from cleannav.navigation.motion import follow, same, wrap_angle
@@ -192,7 +192,9 @@ class CheckpointPolicy:
             self._config(perception), self.fcrno2, mode="eval", world=world, max_steps=max_steps, contact=contact
         )
         if self.actor is None:
-            self.actor = make_model(self.cfg, env)
+            self.actor = make_model(
+                env, self.cfg.model.views, self.cfg.model.head, model_image_size(self.cfg, self.fcrno2)
+            )
             self.actor(env.reset())
             try:
                 self.actor.load_state_dict(self.weights)

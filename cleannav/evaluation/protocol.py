@@ -20,10 +20,10 @@ import torch
 from tqdm import tqdm
 
 from cleannav.device import describe_cpu
-from cleannav.evaluation.measures import averages, run_measures
 from cleannav.evaluation.policies import PERCEPTION_VARIANTS, check_known, make_policy
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
+from cleannav.measures import averages, run_measures
 from cleannav.navigation.registry import REFLEXES
 from cleannav.report.charts import line_chart
 from cleannav.report.route_map import save_route_map
@@ -112,7 +112,7 @@ RECORDED = (
 def run_episode(
     env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), bar: tqdm | None = None, record: int = 0
 ) -> dict:
-    """One evaluation run: every measure of `cleannav.evaluation.measures.MEASURES` (steps, bump events, contact
+    """One evaluation run: every measure of `cleannav.measures.MEASURES` (steps, bump events, contact
     steps, simulated and wall time, dirt visited and the step of each visit, who drove), the route and the bump
     positions; `outcome` is finished, stuck (`stuck`) or did not finish (the step cap). `record` > 0 also keeps the
     first `record` steps' pictures as a TorchRL rollout (`recording`), for a video of the run itself.

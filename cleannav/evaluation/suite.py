@@ -18,7 +18,7 @@ from pathlib import Path
 
 import numpy as np
 
-from cleannav.evaluation import measures
+from cleannav import measures
 from cleannav.evaluation.protocol import Protocol, Variants, evaluate, file_stem, run_caption
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.report.route_map import route_grid

@@ -3,7 +3,7 @@ ablation's test metrics, and the unseen-room benchmark's policies."""
 
 from __future__ import annotations
 
-from cleannav.evaluation.measures import format_steps, table_measures
+from cleannav.measures import format_steps, table_measures
 
 PAPER_TABLE_II = {
     "random": (8410, 211, "28m 35s"),
@@ -27,7 +27,7 @@ BUMP_DEFINITION = (
 
 def table(results: dict[str, dict]) -> str:
     """Table II's columns (layout and k_a as the paper's), the contact model, how many runs finished or got stuck,
-    then every measure's average that has a column (`cleannav.evaluation.measures.table_measures`: steps to visit
+    then every measure's average that has a column (`cleannav.measures.table_measures`: steps to visit
     all dirt, bump events, contact steps, simulated testing time, dirt visited, wall time); a row without a contact
     model ran with `stop`, and one without a measure shows the measure's `missing`."""
     headings = ["#", "policy", "layout", "k_a", "contact", "finished", "stuck", *(m.heading for m in table_measures())]

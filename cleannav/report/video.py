@@ -12,21 +12,21 @@ from PIL import Image
 from tensordict import TensorDictBase
 
 from cleannav.files import atomic_write
-from cleannav.perception import DEPTH_M_PER_BYTE
 from cleannav.report.images import colour_depth
 from cleannav.report.route_map import draw_route_map, route_from_rollout
 from envs import World
 
 
-def episode_video(rollout: TensorDictBase) -> np.ndarray:
-    """Frames (T, H, 3W, 3) uint8 of RGB | depth | dirt (the dirt crop sits at the bottom, as seen); a view the
+def episode_video(rollout: TensorDictBase, depth_m_per_byte: float) -> np.ndarray:
+    """Frames (T, H, 3W, 3) uint8 of RGB | depth (its bytes at `depth_m_per_byte` metres each, as perception wrote
+    them: `cleannav.perception.DEPTH_M_PER_BYTE`) | dirt (the dirt crop sits at the bottom, as seen); a view the
     robot does not perceive (a single-view Q-network) stays black."""
     rgb = rollout["next", "pixels"].numpy()
     t, h, w, _ = rgb.shape
     depth, dirt = np.zeros((t, h, w, 3), np.uint8), np.zeros((t, h, w, 3), np.uint8)
     keys = rollout["next"].keys()
     if "depth" in keys:
-        metres = rollout["next", "depth"][:, 0].numpy() * DEPTH_M_PER_BYTE
+        metres = rollout["next", "depth"][:, 0].numpy() * depth_m_per_byte
         depth = np.stack([cv2.resize(colour_depth(d), (w, h), interpolation=cv2.INTER_NEAREST) for d in metres])
     if "dirt" in keys:
         crop = rollout["next", "dirt"][:, 0].numpy()
