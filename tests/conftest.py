@@ -125,3 +125,18 @@ def trained_run(tmp_path_factory) -> Path:
         )
     train_d3qn(cfg)
     return root
+
+
+def model_of(cfg, env):
+    """The config's Q-network for `env` as `train_d3qn` builds it (no FCRNO2: images at the camera's size)."""
+    from cleannav.d3qn.factories import make_model, model_image_size
+
+    return make_model(env, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
+
+
+def exploration_of(cfg, actor, env):
+    """The config's exploration over `actor`, as `train_d3qn` builds it."""
+    from cleannav.d3qn.factories import make_exploration
+
+    e = cfg.exploration
+    return make_exploration(actor, env, e.eps_init, e.eps_end, e.annealing_steps, cfg.get("reflex", "none"), cfg.seed)

@@ -17,7 +17,7 @@ from torchrl.envs import StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
-from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, model_image_size, replay_keys, store
+from cleannav.d3qn.factories import make_env, make_loss, make_replay, replay_keys, store
 from cleannav.d3qn.policy_file import load_robot, training_record
 from cleannav.d3qn.training import train_d3qn, training_summary, with_machine
 from cleannav.device import describe_machine
@@ -26,6 +26,7 @@ from cleannav.perception import perception_transforms
 from envs import Camera, CleaningEnv, Rules
 from modules.d3qn import D3QNI2
 from modules.fcrn import make_fcrn
+from tests.conftest import model_of
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_DIR = str(ROOT / "recipes" / "config")
@@ -194,7 +195,7 @@ def tiny_batch(env: TransformedEnv) -> TensorDict:
 def test_double_dqn_target_by_hand(tiny_path):
     cfg = config("perception=ground_truth", "model.views=[depth]")
     env = gt_env(tiny_path)
-    actor = make_model(env, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
+    actor = model_of(cfg, env)
     actor(env.reset())
     loss_module, _ = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target)
     with torch.no_grad():
@@ -227,7 +228,7 @@ def test_priorities_are_updated_after_a_step(tiny_path, tmp_path, store_as):
     )
     env = gt_env(tiny_path)
     env.append_transform(StepCounter())
-    actor = make_model(env, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
+    actor = model_of(cfg, env)
     actor(env.reset())
     loss_module, _ = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target)
     replay = make_replay(cfg, tmp_path)
@@ -728,7 +729,7 @@ def test_init_from_needs_only_the_q_network(trained_run, tiny_path, tmp_path):
     OmegaConf.set_struct(cfg, False)
     cfg.device_resolved = "cpu"  # as train_d3qn sets it
     env = make_env(cfg, None)
-    actor = make_model(env, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
+    actor = model_of(cfg, env)
     init_weights(cfg, actor)
     env.close()
     weights = actor.state_dict()

@@ -14,14 +14,12 @@ import torch
 from cleannav.d3qn.factories import (
     make_collector,
     make_env,
-    make_exploration,
-    make_model,
     make_replay,
-    model_image_size,
     store,
     update_weights,
 )
 from cleannav.d3qn.training import train_d3qn
+from tests.conftest import exploration_of, model_of
 from tests.test_throughput import config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -58,17 +56,9 @@ def test_ray_collectors_feed_the_replay_and_act_with_the_weights_sent(tiny_path,
     pytest.importorskip("ray", reason="the distributed extra: pip install -e '.[distributed]'")
     cfg = config(*TINY_RUN, *RAY, f"world={tiny_path}", f"out={tmp_path / 'run'}")
     specs = make_env(cfg, None, world=cfg.world)
-    actor = make_model(specs, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
+    actor = model_of(cfg, specs)
     actor(specs.reset())
-    explore, _ = make_exploration(
-        actor,
-        specs,
-        cfg.exploration.eps_init,
-        cfg.exploration.eps_end,
-        cfg.exploration.annealing_steps,
-        cfg.get("reflex", "none"),
-        cfg.seed,
-    )
+    explore, _ = exploration_of(cfg, actor, specs)
     collector = make_collector(cfg, None, explore, torch.device("cpu"))
     try:
         replay = make_replay(cfg, tmp_path / "run")

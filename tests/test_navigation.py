@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 
 import numpy as np
@@ -80,3 +81,27 @@ def test_the_carrot_is_the_first_waypoint_past_the_lookahead_after_the_nearest()
     index, action, heading = follow(path, np.array([0.21, 0.1, 0.0]), 0.4, 0.0, 0.5)
     # 0.17 rad right of the carrot at full speed: the turn rate nearest 2 x that, -pi/12 (action 5)
     assert index == 1 and heading == pytest.approx(np.arctan2(-0.1, 0.59)) and action == 5
+
+
+def test_the_grid_planner_gives_octile_distances_in_an_open_room_and_paths_that_follow_its_tree():
+    """In a room with nothing in it, every shortest grid path is octile: |dr - dc| straight steps and min(dr, dc)
+    diagonal ones of 0.1 m cells."""
+    from cleannav.navigation.planner import Planner
+    from envs import parse_world
+
+    world = parse_world({"size": 4.0, "start": {"x": 0.0, "y": 0.0, "yaw": 0.0}, "obstacles": [], "dirt": [[1.0, 1.0]]})
+    planner = Planner(world)
+    space = planner.space
+    source = space.cell(0.05, 0.05)
+    dist, parent = planner.dijkstra(0.05, 0.05)
+    for target in [(0.05, 1.05), (1.05, 0.55), (-0.95, -1.25)]:
+        r, c = space.cell(*target)
+        dr, dc = abs(r - source[0]), abs(c - source[1])
+        assert dist[r, c] == pytest.approx(0.1 * (abs(dr - dc) + math.sqrt(2) * min(dr, dc)))
+    path = planner.path((0.05, 0.05), (1.05, 0.55))
+    assert np.allclose(path[0], space.centers.reshape(space.n, space.n, 2)[source]) and path[-1].tolist() == [
+        1.05,
+        0.55,
+    ]
+    assert np.hypot(*np.diff(path[:-1], axis=0).T).sum() == pytest.approx(dist[space.cell(1.05, 0.55)])
+    assert parent[source] is None

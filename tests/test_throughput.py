@@ -10,9 +10,10 @@ from omegaconf import OmegaConf
 from torchrl.envs.utils import check_env_specs
 
 import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
-from cleannav.d3qn.factories import make_collector, make_env, make_exploration, make_model, model_image_size
+from cleannav.d3qn.factories import make_collector, make_env
 from cleannav.d3qn.training import env_states, train_d3qn
 from modules.d3qn import D3QNI2, SameConv
+from tests.conftest import exploration_of, model_of
 from tests.test_d3qn import CONFIG_DIR
 
 WORKERS = [
@@ -142,17 +143,9 @@ def test_the_async_collector_acts_with_the_learners_weights_and_warmup_flag_a_ba
         "exploration.eps_end=0",
     )
     specs = make_env(cfg, None)
-    actor = make_model(specs, cfg.model.views, cfg.model.head, model_image_size(cfg, None))
+    actor = model_of(cfg, specs)
     actor(specs.reset())
-    explore, _ = make_exploration(
-        actor,
-        specs,
-        cfg.exploration.eps_init,
-        cfg.exploration.eps_end,
-        cfg.exploration.annealing_steps,
-        cfg.get("reflex", "none"),
-        cfg.seed,
-    )
+    explore, _ = exploration_of(cfg, actor, specs)
     explore.set_active(False)
     _prefer(actor, 3)
     collector = make_collector(cfg, None, explore, torch.device("cpu"))

@@ -45,28 +45,33 @@ class Planner:
         return tuple(free[np.abs(free - np.array(cell)).sum(axis=1).argmin()])
 
     def dijkstra(self, x: float, y: float) -> tuple[np.ndarray, dict]:
-        """Distances (m) from a point to every free cell, and each cell's predecessor."""
-        n, free = self.space.n, self.space.free
-        dist = np.full((n, n), np.inf)
+        """Distances (m) from a point to every free cell, and each cell's predecessor. The grid is walked as flat
+        Python lists (a cell's index r * n + c, which orders ties as its (row, col) would): numpy's per-element
+        indexing would cost most of the time."""
+        n, free = self.space.n, self.space.free.ravel().tolist()
+        steps = [(dr, dc, dr * n + dc, cost * self.space.resolution) for dr, dc, cost in _MOVES]
+        dist = [math.inf] * (n * n)
         source = self._nearest_free(x, y)
-        dist[source] = 0.0
+        start = int(source[0]) * n + int(source[1])
+        dist[start] = 0.0
         parent: dict = {source: None}
-        heap = [(0.0, source)]
+        heap = [(0.0, start)]
         while heap:
-            d, (r, c) = heapq.heappop(heap)
-            if d > dist[r, c]:
+            d, i = heapq.heappop(heap)
+            if d > dist[i]:
                 continue
-            for dr, dc, cost in _MOVES:
-                nr, nc = r + dr, c + dc
-                if not (0 <= nr < n and 0 <= nc < n and free[nr, nc]):
+            r, c = divmod(i, n)
+            for dr, dc, di, step in steps:
+                nr, nc, j = r + dr, c + dc, i + di
+                if not (0 <= nr < n and 0 <= nc < n and free[j]):
                     continue
-                if dr and dc and not (free[r + dr, c] and free[r, c + dc]):
+                if dr and dc and not (free[i + dr * n] and free[i + dc]):
                     continue
-                nd = d + cost * self.space.resolution
-                if nd < dist[nr, nc]:
-                    dist[nr, nc], parent[(nr, nc)] = nd, (r, c)
-                    heapq.heappush(heap, (nd, (nr, nc)))
-        return dist, parent
+                nd = d + step
+                if nd < dist[j]:
+                    dist[j], parent[(nr, nc)] = nd, (r, c)
+                    heapq.heappush(heap, (nd, j))
+        return np.array(dist).reshape(n, n), parent
 
     def path(self, start: tuple[float, float], goal: tuple[float, float]) -> np.ndarray:
         """(K, 2) waypoints from start to goal through free space (empty if unreachable)."""
