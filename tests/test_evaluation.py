@@ -21,6 +21,7 @@ from cleannav.evaluation.protocol import Protocol, averages, evaluate, run_episo
 from cleannav.navigation.planner import Planner, plan_tour, tour_length
 from envs import Camera, CleaningEnv, Rules, load_world, parse_world
 from tests.recipe_runner import run_recipes
+from tests.test_d3qn import config
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_KEYS = {"steps", "bumps", "finished", "sim_seconds", "wall_seconds", "dirt_visited", "dirt_total"}
@@ -173,27 +174,21 @@ def test_unknown_policy_and_missing_checkpoint_are_clear(tmp_path):
 
 
 def test_a_trained_checkpoint_acts_through_its_perception_stack(tiny_path, tmp_path):
-    from hydra import compose, initialize_config_dir
-
     from cleannav.d3qn.training import train_d3qn
 
-    with initialize_config_dir(config_dir=str(ROOT / "recipes" / "config"), version_base=None):
-        cfg = compose(
-            "train_d3qn",
-            overrides=[
-                "perception=ground_truth",
-                f"world={tiny_path}",
-                f"out={tmp_path}",
-                "logger.backend=none",
-                "replay.storage=memory",
-                "episodes=2",
-                "random_episodes=1",
-                "eval.every=0",
-                "checkpoint.every=1",
-                "model.views=[dirt]",
-                "max_episode_steps=30",
-            ],
-        )
+    cfg = config(
+        "perception=ground_truth",
+        f"world={tiny_path}",
+        f"out={tmp_path}",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "episodes=2",
+        "random_episodes=1",
+        "eval.every=0",
+        "checkpoint.every=1",
+        "model.views=[dirt]",
+        "max_episode_steps=30",
+    )
     train_d3qn(cfg)
     torch.manual_seed(0)
     results = evaluate(load_world(tiny_path), [str(tmp_path / "checkpoint.pt")], tmp_path / "eval", Protocol(1, 25))
@@ -272,26 +267,20 @@ def test_the_turn_reflex_frees_a_network_that_presses_on(tiny_path, tmp_path):
     """A network that always drives straight presses on at the wall (step 22); with `reflex="turn"` each bumper
     press hands the wheels to bump_turn's turn, after which the network drives again; with `reflex="explore"` its
     action goes through `MapGuard` too (the hook in `CheckpointPolicy`)."""
-    from hydra import compose, initialize_config_dir
-
     from cleannav.d3qn.training import train_d3qn
     from cleannav.evaluation.protocol import Variants
 
-    with initialize_config_dir(config_dir=str(ROOT / "recipes" / "config"), version_base=None):
-        cfg = compose(
-            "train_d3qn",
-            overrides=[
-                "perception=ground_truth",
-                f"world={tiny_path}",
-                f"out={tmp_path}",
-                "logger.backend=none",
-                "replay.storage=memory",
-                "episodes=1",
-                "random_episodes=1",
-                "eval.every=0",
-                "max_episode_steps=10",
-            ],
-        )
+    cfg = config(
+        "perception=ground_truth",
+        f"world={tiny_path}",
+        f"out={tmp_path}",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "episodes=1",
+        "random_episodes=1",
+        "eval.every=0",
+        "max_episode_steps=10",
+    )
     train_d3qn(cfg)
     policy = make_policy(str(tmp_path / "checkpoint.pt"))
     env = policy.make_env(load_world(tiny_path), 60)
