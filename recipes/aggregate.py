@@ -11,7 +11,7 @@ from omegaconf import DictConfig
 from cleannav.configs import check_config
 from cleannav.evaluation.aggregate import aggregate_sweep, aggregate_table
 from cleannav.evaluation.config import AGGREGATE_SOURCE
-from cleannav.evaluation.protocol import StuckRule
+from cleannav.evaluation.protocol import Protocol
 from envs import load_world
 
 
@@ -19,17 +19,7 @@ from envs import load_world
 def main(cfg: DictConfig) -> None:
     check_config(cfg, AGGREGATE_SOURCE)
     out = Path(cfg.out) if cfg.out else Path(cfg.sweep) / "aggregate"
-    stats = aggregate_sweep(
-        Path(cfg.sweep),
-        load_world(cfg.world),
-        cfg.runs,
-        cfg.max_steps,
-        StuckRule(cfg.stuck_steps, cfg.stuck_distance),
-        out,
-        cfg.seed,
-        cfg.window,
-        cfg.contact,
-    )
+    stats = aggregate_sweep(Path(cfg.sweep), load_world(cfg.world), Protocol.from_config(cfg), out, cfg.window)
     print(aggregate_table(stats))
     print(f"written: {out / 'aggregate.json'}, {out / 'aggregate.md'}, {out / 'rewards.png'}")
 

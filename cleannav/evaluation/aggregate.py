@@ -18,7 +18,7 @@ import numpy as np
 
 from cleannav.checkpoints import load_checkpoint
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND
-from cleannav.evaluation.protocol import Protocol, StuckRule, evaluate
+from cleannav.evaluation.protocol import Protocol, evaluate
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.measures import numeric_measures, table_measures
 from cleannav.report.charts import seeds_chart
@@ -69,32 +69,24 @@ def configurations(jobs: list[SweepJob]) -> dict[str, list[SweepJob]]:
     }
 
 
-def evaluate_job(
-    job: SweepJob, world: World, runs: int, max_steps: int, stuck: StuckRule, seed: int = 0, contact: str = "stop"
-) -> list[dict]:
+def evaluate_job(job: SweepJob, world: World, protocol: Protocol) -> list[dict]:
     """The job's protocol runs in `world`: read from `<job>/eval/results.json` when it holds these settings,
     else run and written there."""
     out = job.folder / "eval"
-    protocol = {
+    stamp = {
         "world": world.name,
-        "runs": runs,
-        "max_steps": max_steps,
-        "seed": seed,
-        "stuck_steps": stuck.steps,
-        "stuck_distance": stuck.distance,
-        "contact": contact,
+        "runs": protocol.runs,
+        "max_steps": protocol.max_steps,
+        "seed": protocol.seed,
+        "stuck_steps": protocol.stuck.steps,
+        "stuck_distance": protocol.stuck.distance,
+        "contact": protocol.contact,
     }
     saved = out / "protocol.json"
-    if saved.is_file() and (out / "results.json").is_file() and json.loads(saved.read_text()) == protocol:
+    if saved.is_file() and (out / "results.json").is_file() and json.loads(saved.read_text()) == stamp:
         return next(iter(json.loads((out / "results.json").read_text()).values()))["runs"]
-    results = evaluate(
-        world,
-        [str(job.folder / "checkpoint.pt")],
-        out,
-        Protocol(runs, max_steps, seed, stuck, contact),
-        names=[f"seed{job.seed}"],
-    )
-    atomic_write_bytes(saved, json.dumps(protocol, indent=2).encode())
+    results = evaluate(world, [str(job.folder / "checkpoint.pt")], out, protocol, names=[f"seed{job.seed}"])
+    atomic_write_bytes(saved, json.dumps(stamp, indent=2).encode())
     return next(iter(results.values()))["runs"]
 
 
@@ -163,32 +155,18 @@ def aggregate_table(stats: dict[str, dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def aggregate_sweep(
-    sweep: Path,
-    world: World,
-    runs: int,
-    max_steps: int,
-    stuck: StuckRule,
-    out: Path,
-    seed: int = 0,
-    window: int = 50,
-    contact: str = "stop",
-) -> dict:
+def aggregate_sweep(sweep: Path, world: World, protocol: Protocol, out: Path, window: int = 50) -> dict:
     """Evaluate every job of `sweep` (or reuse its evaluation) and write aggregate.json, aggregate.md and
     rewards.png under `out`; returns the per-configuration statistics."""
     groups = configurations(sweep_jobs(sweep))
     out.mkdir(parents=True, exist_ok=True)
-    runs_of = {
-        str(job.folder): evaluate_job(job, world, runs, max_steps, stuck, seed, contact)
-        for jobs in groups.values()
-        for job in jobs
-    }
+    runs_of = {str(job.folder): evaluate_job(job, world, protocol) for jobs in groups.values() for job in jobs}
     stats = {name: configuration_stats(jobs, runs_of) for name, jobs in groups.items()}
     summary = {
         "sweep": str(sweep),
         "world": world.name,
-        "runs_per_job": runs,
-        "max_steps": max_steps,
+        "runs_per_job": protocol.runs,
+        "max_steps": protocol.max_steps,
         "configurations": stats,
     }
     atomic_write_bytes(out / "aggregate.json", json.dumps(summary, indent=2).encode())

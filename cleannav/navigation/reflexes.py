@@ -104,6 +104,7 @@ class DepthShield:
 
     def obstacle_range(self, depth: torch.Tensor) -> tuple[torch.Tensor, torch.Tensor]:
         """(z of each obstacle pixel ahead, inf elsewhere; each column's nearest obstacle z) from a uint8 frame."""
+        # bytes / 85 * 5 in that order: * DEPTH_M_PER_BYTE rounds differently, and the shield was tuned on this one
         z = depth.reshape(depth.shape[-2:]).float() / BYTE_SCALES["depth"] * DEPTH_SCALE_M
         z = torch.where(z > 0, z, torch.full_like(z, 0.4))
         ray_x, ray_y = self._rays(*z.shape)

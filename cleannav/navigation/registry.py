@@ -13,7 +13,7 @@ from cleannav.navigation.explorer import FrontierExplorer
 from cleannav.navigation.guard import MapGuard
 from cleannav.navigation.reflexes import BumperTurn, DepthShield, EscapeTurn, Wander
 
-Camera = tuple[int, int]
+CameraSize = tuple[int, int]
 """The camera's (H, W)."""
 
 
@@ -24,12 +24,12 @@ class Reflex:
     batched bumper turn, `BumperTurn.actions`)."""
 
     words: str
-    build: Callable[[np.random.Generator, Camera], ReflexSet]
+    build: Callable[[np.random.Generator, CameraSize], ReflexSet]
     views: tuple[str, ...] = ()
     trains: bool = False
 
 
-def _explore(rng: np.random.Generator, camera: Camera) -> ReflexSet:
+def _explore(rng: np.random.Generator, camera: CameraSize) -> ReflexSet:
     explorer = FrontierExplorer(camera)
     escape = EscapeTurn(explorer)
     return ReflexSet([escape, explorer], [MapGuard(explorer.map, escape)])
@@ -64,7 +64,7 @@ REFLEXES = {
 TRAINING_REFLEXES = tuple(name for name, reflex in REFLEXES.items() if reflex.trains)
 
 
-def make_reflexes(name: str, rng: np.random.Generator, camera: Camera) -> ReflexSet:
+def make_reflexes(name: str, rng: np.random.Generator, camera: CameraSize) -> ReflexSet:
     """The sources and guards of reflex setting `name` (one of `REFLEXES`) for one run."""
     return REFLEXES[name].build(rng, camera)
 
