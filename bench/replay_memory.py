@@ -22,7 +22,7 @@ from hydra import compose, initialize_config_dir
 from tensordict import TensorDict
 
 import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
-from cleannav.d3qn.factories import make_replay, replay_keys, store
+from cleannav.d3qn.factories import replay_from_config, replay_keys, store
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[1] / "recipes" / "config")
 WORKERS, STEPS = 8, 50
@@ -81,9 +81,9 @@ def main() -> None:
         )
         batch = collector_batch()
         before = status_mb("RssAnon")
-        replay = make_replay(cfg, Path(tmp))
+        replay = replay_from_config(cfg, Path(tmp))
         for _ in range(0, args.capacity + WORKERS * STEPS, WORKERS * STEPS):
-            store(replay, batch, replay_keys(cfg))
+            store(replay, batch, replay_keys(cfg.model.views))
         replay.sample()
         disk = sum(f.stat().st_size for f in Path(tmp).rglob("*") if f.is_file()) / 2**20
         result = {

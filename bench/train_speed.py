@@ -30,7 +30,15 @@ from omegaconf import OmegaConf
 
 import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
 from cleannav.checkpoints import save_checkpoint
-from cleannav.d3qn.factories import make_env, make_loss, make_model, make_replay, model_image_size, replay_keys, store
+from cleannav.d3qn.factories import (
+    env_from_config,
+    make_loss,
+    make_model,
+    model_image_size,
+    replay_from_config,
+    replay_keys,
+    store,
+)
 from cleannav.d3qn.training import gradient_step, train_d3qn
 from cleannav.fcrno2.network import model_config_dict, resolve_precision
 from cleannav.perception import load_perception_model
@@ -54,7 +62,7 @@ def parts_ms(cfg, repeats: int) -> dict[str, float]:
     """ms per env step of each part, in this process, for the config's workers and settings."""
     workers = cfg.collector.workers
     fcrno2 = load_perception_model(cfg.perception, "cpu")
-    env = make_env(cfg, fcrno2, workers=workers)
+    env = env_from_config(cfg, fcrno2, workers=workers)
     try:
         actor = make_model(env, cfg.model.views, cfg.model.head, model_image_size(cfg, fcrno2))
         td = env.reset()
@@ -62,10 +70,12 @@ def parts_ms(cfg, repeats: int) -> dict[str, float]:
         loss_module, target = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target)
         optimizer = torch.optim.Adam(loss_module.parameters(), lr=1e-4, fused=True)
         with tempfile.TemporaryDirectory() as tmp:
-            replay = make_replay(cfg, Path(tmp))
+            replay = replay_from_config(cfg, Path(tmp))
             for _ in range(4):
-                store(replay, env.rollout(64 // workers, actor, break_when_any_done=False), replay_keys(cfg))
-            render = make_env(cfg, fcrno2).base_env
+                store(
+                    replay, env.rollout(64 // workers, actor, break_when_any_done=False), replay_keys(cfg.model.views)
+                )
+            render = env_from_config(cfg, fcrno2).base_env
             render.reset()
             perception = env.transform[0]
             result = {

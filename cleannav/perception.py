@@ -9,6 +9,8 @@ frame; `motion`, its wheel command as 1 x 7 flags.
 
 from __future__ import annotations
 
+import dataclasses
+
 import torch
 from tensordict import TensorDictBase
 from torchrl.data import Bounded, Composite, Unbounded
@@ -190,6 +192,23 @@ def perception_transforms(
     views += sensors
     chain += [CatFrames(N=FRAMES, dim=-3, in_keys=[v], out_keys=[VIEWS[v].key]) for v in views]
     return Compose(*chain)
+
+
+@dataclasses.dataclass(frozen=True)
+class Perception:
+    """What turns the env's observations into the Q-network's stacks: the perception's `name` (fcrno2 or
+    ground_truth), its FCRNO2 `model` (None for ground truth), where and at what `precision` it runs, and the
+    `views` to stack (`perception_transforms`)."""
+
+    name: str = "ground_truth"
+    model: torch.nn.Module | None = None
+    device: str | torch.device = "cpu"
+    precision: str = "fp32"
+    views: tuple[str, ...] = ("depth", "dirt")
+
+    def transforms(self, camera_size: tuple[int, int]) -> Compose:
+        """The chain for a camera of (H, W) `camera_size`."""
+        return perception_transforms(self.name, self.model, self.device, camera_size, self.precision, self.views)
 
 
 def load_perception_model(perception, device: str | torch.device):

@@ -7,13 +7,17 @@ import math
 
 import numpy as np
 
+from envs.apartments import generate_apartment
 from envs.geometry import FreeSpace
 from envs.procedural import generate_room
 from envs.world import ROBOT_RADIUS, VISIT_RADIUS, World
 
 TRAINING_ROOM_SEEDS = 1_000_000
-"""`layout=procedural` trains in the rooms of seeds 0 .. 999,999; the unseen-room suite's seeds lie above."""
-KINDS = ("static", "random", "procedural")
+"""`layout=procedural` (and `apartments`, `mixed`) trains in the rooms and apartments of seeds 0 .. 999,999; the
+unseen-room suite's seeds lie above, the apartments suite's from 2,000,000."""
+KINDS = ("static", "random", "procedural", "apartments", "mixed")
+FAMILIES = {"procedural": generate_room, "apartments": generate_apartment}
+"""The generated room families, by the name a layout's state gives them."""
 
 
 def free_dirt_tiles(world: World) -> list[tuple[int, int]]:
@@ -50,6 +54,8 @@ class LayoutSchedule:
     `warmup` episodes, then a new random layout every `every` episodes (the paper: 100 and 5).
     `procedural`: the world for the first `warmup` episodes, then a new procedural room
     (`envs.procedural`, a seed below `TRAINING_ROOM_SEEDS`) every `every` episodes, its own dirt included.
+    `apartments`: the same with apartments (`envs.apartments`); `mixed`: each new room a procedural room or an
+    apartment, even odds.
     """
 
     kind: str = "static"
@@ -66,6 +72,7 @@ class LayoutSchedule:
         self._tiles: dict[str, list[tuple[int, int]]] = {}
         self._current: World | None = None
         self._room: int | None = None
+        self._family = "procedural"
 
     def shared_by(self, workers: int) -> LayoutSchedule:
         """The schedule of each of `workers` envs that train side by side. Each counts only its own episodes, so
@@ -82,27 +89,33 @@ class LayoutSchedule:
         if self.kind == "static" or episode < self.warmup:
             return base
         if self._current is None or (episode - self.warmup) % self.every == 0:
-            if self.kind == "procedural":
-                self._room = int(rng.integers(TRAINING_ROOM_SEEDS))
-                self._current = generate_room(self._room)
+            if self.kind in ("procedural", "apartments", "mixed"):
+                family = self.kind if self.kind != "mixed" else ("procedural", "apartments")[int(rng.integers(2))]
+                self._family, self._room = family, int(rng.integers(TRAINING_ROOM_SEEDS))
+                self._current = FAMILIES[family](self._room)
                 return self._current
             if base.name not in self._tiles:
                 self._tiles[base.name] = free_dirt_tiles(base)
             self._current = random_dirt_layout(base, rng, self.n_min, self.n_max, self._tiles[base.name])
         return self._current
 
-    def state(self) -> list[list[float]] | int | None:
+    def state(self) -> list[list[float]] | int | dict | None:
         """The layout now in use as plain data for a checkpoint: a random layout's dirt spots, a procedural
-        room's seed, or None."""
+        room's seed, an apartment's (`{"family": "apartments", "seed": n}`), or None."""
         if self._current is None:
             return None
-        return self._room if self.kind == "procedural" else [list(spot) for spot in self._current.dirt]
+        if self._room is None:
+            return [list(spot) for spot in self._current.dirt]
+        return self._room if self._family == "procedural" else {"family": self._family, "seed": self._room}
 
-    def load_state(self, base: World, state: list[list[float]] | int | None) -> None:
+    def load_state(self, base: World, state: list[list[float]] | int | dict | None) -> None:
         """Use again the layout `state()` described (a random one in the room of `base`)."""
         if state is None:
             self._current = None
         elif isinstance(state, int):
-            self._room, self._current = state, generate_room(state)
+            self._family, self._room, self._current = "procedural", state, generate_room(state)
+        elif isinstance(state, dict):
+            self._family, self._room = state["family"], int(state["seed"])
+            self._current = FAMILIES[self._family](self._room)
         else:
             self._current = base.with_dirt([tuple(spot) for spot in state])

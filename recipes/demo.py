@@ -1,5 +1,5 @@
-"""The main job (`make demo`): the shipped robot cleaning the test world, beside random, bump_turn and the
-oracle, then in rooms it has never seen, as tables and a report page (`outputs/demo/report.html`). Trains
+"""The main job (`make demo`): the shipped robot cleaning the test world, beside dirt_seeker, random, bump_turn and
+the oracle, then in rooms it has never seen, as tables and a report page (`outputs/demo/report.html`). Trains
 nothing: `make reproduce` does."""
 
 from __future__ import annotations
@@ -47,13 +47,19 @@ class GifRecorder:
 
 
 def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Path, pool) -> str:
-    """The robot in the first rooms of the unseen suite beside random, bump_turn and the oracle, as Markdown."""
+    """The robot in the first rooms of the unseen suite beside dirt_seeker, random, bump_turn and the oracle, as
+    Markdown."""
     rooms = UnseenSuite(rooms=cfg.unseen.rooms, with_test=False).worlds()
     protocol = dataclasses.replace(
         Protocol.from_config(evaluation), runs=cfg.unseen.runs, max_steps=cfg.unseen.max_steps
     )
     summary = evaluate_suite(
-        rooms, [policy, "random", "bump_turn"], out / "unseen", protocol, Variants.from_config(evaluation), pool=pool
+        rooms,
+        [policy, "dirt_seeker", "random reflex=none", "bump_turn"],
+        out / "unseen",
+        protocol,
+        Variants.from_config(evaluation),
+        pool=pool,
     )
     print(summary_table(summary))
     grids = "\n\n".join(
@@ -108,7 +114,13 @@ def main(cfg: DictConfig) -> None:
             unseen = functools.partial(unseen_section, cfg, policy, evaluation, out, None)
         page = evaluate_and_report(
             cfg.evaluate,
-            {"cleannav": policy, "random": "random", "bump_turn": "bump_turn", "oracle": "oracle"},
+            {
+                "cleannav": policy,
+                "dirt_seeker": "dirt_seeker",
+                "random": "random reflex=none",
+                "bump_turn": "bump_turn",
+                "oracle": "oracle",
+            },
             out,
             "CleanNav demo",
             notes,

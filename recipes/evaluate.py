@@ -11,7 +11,7 @@ from omegaconf import DictConfig
 from cleannav.configs import check_config
 from cleannav.evaluation.config import SOURCE
 from cleannav.evaluation.protocol import Protocol, Variants, evaluate, log_results, run_caption, run_pool
-from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, suite_worlds, summary_table
+from cleannav.evaluation.suite import ApartmentSuite, UnseenSuite, evaluate_suite, suite_worlds, summary_table
 from cleannav.loggers import make_logger
 from cleannav.report.tables import table
 from envs import load_world
@@ -33,7 +33,7 @@ def main(cfg: DictConfig) -> None:
 
     protocol, variants = Protocol.from_config(cfg), Variants.from_config(cfg)
     if cfg.suite:
-        worlds = suite_worlds(cfg.suite, UnseenSuite(**cfg.unseen))
+        worlds = suite_worlds(cfg.suite, UnseenSuite(**cfg.unseen), ApartmentSuite(**cfg.apartments))
         with run_pool(cfg.workers) as pool:
             summary = evaluate_suite(
                 worlds, policies, out, protocol, variants, bars=cfg.progress_bars, progress=progress, pool=pool

@@ -17,7 +17,7 @@ from torchrl.envs import StepCounter, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from cleannav.checkpoints import CheckpointError, save_checkpoint
-from cleannav.d3qn.factories import make_env, make_loss, make_replay, replay_keys, store
+from cleannav.d3qn.factories import env_from_config, make_loss, replay_from_config, replay_keys, store
 from cleannav.d3qn.policy_file import load_robot, training_record
 from cleannav.d3qn.training import train_d3qn, training_summary, with_machine
 from cleannav.device import describe_machine
@@ -231,8 +231,8 @@ def test_priorities_are_updated_after_a_step(tiny_path, tmp_path, store_as):
     actor = model_of(cfg, env)
     actor(env.reset())
     loss_module, _ = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target)
-    replay = make_replay(cfg, tmp_path)
-    store(replay, tiny_batch(env), replay_keys(cfg))
+    replay = replay_from_config(cfg, tmp_path)
+    store(replay, tiny_batch(env), replay_keys(cfg.model.views))
     buffer = replay.buffer if store_as == "frames" else replay
     sample = replay.sample()
     before = [buffer.sampler._sum_tree[int(i)] for i in sample["index"]]
@@ -728,7 +728,7 @@ def test_init_from_needs_only_the_q_network(trained_run, tiny_path, tmp_path):
     cfg = config("perception=ground_truth", f"world={tiny_path}", f"init_from={moved}")
     OmegaConf.set_struct(cfg, False)
     cfg.device_resolved = "cpu"  # as train_d3qn sets it
-    env = make_env(cfg, None)
+    env = env_from_config(cfg, None)
     actor = model_of(cfg, env)
     init_weights(cfg, actor)
     env.close()

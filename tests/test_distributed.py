@@ -12,9 +12,9 @@ import pytest
 import torch
 
 from cleannav.d3qn.factories import (
-    make_collector,
-    make_env,
-    make_replay,
+    collector_from_config,
+    env_from_config,
+    replay_from_config,
     store,
     update_weights,
 )
@@ -55,13 +55,13 @@ def remote_weights(collector) -> dict[str, torch.Tensor]:
 def test_ray_collectors_feed_the_replay_and_act_with_the_weights_sent(tiny_path, tmp_path):
     pytest.importorskip("ray", reason="the distributed extra: pip install -e '.[distributed]'")
     cfg = config(*TINY_RUN, *RAY, f"world={tiny_path}", f"out={tmp_path / 'run'}")
-    specs = make_env(cfg, None, world=cfg.world)
+    specs = env_from_config(cfg, None, world=cfg.world)
     actor = model_of(cfg, specs)
     actor(specs.reset())
     explore, _ = exploration_of(cfg, actor, specs)
-    collector = make_collector(cfg, None, explore, torch.device("cpu"))
+    collector = collector_from_config(cfg, None, explore, torch.device("cpu"))
     try:
-        replay = make_replay(cfg, tmp_path / "run")
+        replay = replay_from_config(cfg, tmp_path / "run")
         batches = iter(collector)
         for _ in range(3):
             batch = next(batches)
@@ -77,7 +77,7 @@ def test_ray_collectors_feed_the_replay_and_act_with_the_weights_sent(tiny_path,
             for p in actor.parameters():
                 p.add_(0.5)
         explore.set_active(False)
-        update_weights(cfg, collector, explore, batches=1)
+        update_weights(collector, explore, 1, cfg.collector.backend, cfg.collector.weight_update_interval)
         after = remote_weights(collector)
         local = explore.state_dict()
         changed = [k for k in after if not torch.equal(after[k], before[k])]
@@ -98,11 +98,12 @@ def test_training_with_ray_collectors(tiny_path, tmp_path):
     assert state["counters"]["frames"] == result["frames"] and state["counters"]["updates"] > 0
 
 
-def test_without_ray_the_error_names_the_extra(tiny_path, tmp_path, monkeypatch):
+def test_without_ray_training_names_the_extra_before_it_builds_or_writes_anything(tiny_path, tmp_path, monkeypatch):
     monkeypatch.setitem(sys.modules, "ray", None)  # import ray fails
     cfg = config(*TINY_RUN, *RAY, f"world={tiny_path}", f"out={tmp_path / 'run'}")
     with pytest.raises(ImportError, match=r"collector.backend=ray needs Ray: pip install -e '\.\[distributed\]'"):
-        make_collector(cfg, None, None, torch.device("cpu"))
+        train_d3qn(cfg)
+    assert not (tmp_path / "run").exists()
 
 
 def test_a_two_by_two_sweep_gets_a_folder_per_job_and_aggregates(tiny_path, tmp_path):

@@ -16,7 +16,7 @@ import torch
 
 from cleannav.checkpoints import CheckpointError
 from cleannav.device import describe_cpu
-from cleannav.evaluation.policies import BlindPolicy, make_policy
+from cleannav.evaluation.policies import ScriptedPolicy, make_policy
 from cleannav.evaluation.protocol import Protocol, averages, evaluate, run_episode
 from cleannav.navigation.planner import Planner, plan_tour, tour_length
 from envs import Camera, CleaningEnv, Rules, load_world, parse_world
@@ -27,7 +27,7 @@ ROOT = Path(__file__).resolve().parents[1]
 RUN_KEYS = {"steps", "bumps", "finished", "sim_seconds", "wall_seconds", "dirt_visited", "dirt_total"}
 
 
-class Straight(BlindPolicy):
+class Straight(ScriptedPolicy):
     def __call__(self, td):
         return self._set(td, 4)
 
@@ -60,7 +60,7 @@ def test_the_stuck_rule_ends_a_frozen_run(tiny_path):
     assert run_episode(env, Straight(), 300, StuckRule(steps=0))["outcome"] == "did not finish"
 
 
-class Circler(BlindPolicy):
+class Circler(ScriptedPolicy):
     """Slow and hard left: a circle of v / w = 0.2 / (pi / 6) = 0.38 m radius, 0.76 m across."""
 
     def __call__(self, td):
@@ -77,7 +77,7 @@ def test_the_stuck_rule_ends_a_robot_circling_on_the_spot(tiny_path):
     assert run_episode(env, Circler(), 1000, StuckRule(steps=100, distance=0.3))["outcome"] == "did not finish"
 
 
-class WideCircler(BlindPolicy):
+class WideCircler(ScriptedPolicy):
     """Fast and hard left: a circle of 0.4 / (pi / 6) = 0.76 m radius, 1.53 m across."""
 
     def __call__(self, td):
@@ -427,3 +427,95 @@ def test_a_reflex_that_reads_depth_is_refused_for_a_network_without_the_depth_vi
         r"Q-network does not see \(its views: dirt\)",
     ):
         policy.reset(0, None)
+
+
+GENERALIST = str(ROOT / "pretrained" / "generalist.pt")
+
+
+def test_each_policy_runs_the_variants_it_takes_and_a_spec_may_pin_its_own():
+    from cleannav.evaluation.protocol import Variants, policy_rows
+
+    rows = policy_rows(
+        [GENERALIST, "random reflex=explore", "dirt_seeker", "bump_turn", "oracle", f"{GENERALIST} eps=0.05"],
+        Variants(reflexes=("none", "explore"), perceptions=("own", "ground_truth")),
+    )
+    assert [row.name for row in rows] == [
+        "generalist",
+        "generalist perception=ground_truth",
+        "generalist reflex=explore",
+        "generalist reflex=explore perception=ground_truth",
+        "random reflex=explore",
+        "dirt_seeker",
+        "dirt_seeker perception=ground_truth",
+        "dirt_seeker reflex=explore",
+        "dirt_seeker reflex=explore perception=ground_truth",
+        "bump_turn",
+        "oracle",
+        "generalist eps=0.05",
+        "generalist eps=0.05 perception=ground_truth",
+        "generalist eps=0.05 reflex=explore",
+        "generalist eps=0.05 reflex=explore perception=ground_truth",
+    ]
+    assert {row.spec for row in rows} == {GENERALIST, "random", "dirt_seeker", "bump_turn", "oracle"}
+
+
+@pytest.mark.parametrize(
+    "spec, message",
+    [
+        ("random eps=0.05", r"policies\[0\]: random takes no eps= setting"),
+        ("oracle reflex=explore", r"policies\[0\]: oracle takes no reflex= setting"),
+        ("random colour=red", r"policies\[0\]: 'colour=red' is not a setting \(after the policy: eps=, reflex="),
+        ("random reflex=fly", r"policies\[0\]: unknown reflex 'fly' \(known: none, turn"),
+        ("dirt_seeker perception=xray", r"policies\[0\]: unknown perception 'xray'"),
+        (f"{GENERALIST} eps=2", r"policies\[0\]: eps=2 is not a rate in \[0, 1\]"),
+    ],
+)
+def test_a_pinned_setting_a_policy_cannot_take_is_refused_naming_the_entry(spec, message):
+    from cleannav.evaluation.protocol import policy_rows
+
+    with pytest.raises(ValueError, match=message):
+        policy_rows([spec])
+
+
+def test_a_row_asked_for_twice_is_refused():
+    from cleannav.evaluation.protocol import Variants, policy_rows
+
+    with pytest.raises(ValueError, match=r"policies: row 'random reflex=explore' comes twice"):
+        policy_rows(["random", "random reflex=explore"], Variants(reflexes=("explore",)))
+
+
+def test_scripted_policies_run_the_reflexes_on_the_eyes_perception_and_say_who_drove(tiny_path, tmp_path):
+    """dirt_seeker and random with `explore` see through the generalist's FCRNO2; every run's shares of who chose the
+    actions add up to 1 and name the policy and the reflexes that took the wheels; random alone stays blind."""
+    from cleannav.evaluation.protocol import Variants
+
+    world = load_world(tiny_path)
+    results = evaluate(
+        world,
+        ["dirt_seeker", "random reflex=explore", "random reflex=none"],
+        tmp_path,
+        Protocol(1, 40),
+        Variants(reflexes=("none", "explore")),
+    )
+    assert list(results) == ["dirt_seeker", "dirt_seeker reflex=explore", "random reflex=explore", "random"]
+    for name, result in results.items():
+        shares = result["runs"][0]["who_drove"]
+        assert sum(shares.values()) == pytest.approx(1.0), name
+    assert set(results["dirt_seeker"]["runs"][0]["who_drove"]) == {"dirt_seeker"}
+    assert set(results["random"]["runs"][0]["who_drove"]) == {"random"}
+    # in 40 steps of the tiny world the explorer takes over while no dirt shows, and the guard vetoes some actions
+    for name, own in (("dirt_seeker reflex=explore", "dirt_seeker"), ("random reflex=explore", "random")):
+        shares = results[name]["runs"][0]["who_drove"]
+        assert set(shares) == {own, "FrontierExplorer", "MapGuard"} and shares[own] > 0.5, (name, shares)
+    assert results["dirt_seeker reflex=explore"]["reflex"] == "explore" and results["random"]["reflex"] == "none"
+
+
+def test_a_reflex_whose_views_the_eyes_lack_is_refused_before_anything_is_written(monkeypatch, tiny_path, tmp_path):
+    from cleannav.evaluation.protocol import Variants
+    from cleannav.navigation import registry
+
+    blind = registry.Reflex("reads a view no FCRNO2 predicts", registry.REFLEXES["turn"].build, ("bumper",))
+    monkeypatch.setitem(registry.REFLEXES, "feel", blind)
+    with pytest.raises(ValueError, match=r"reflexes: feel reads the bumper view, which .*generalist\.pt's FCRNO2"):
+        evaluate(load_world(tiny_path), ["random"], tmp_path / "out", Protocol(1, 5), Variants(reflexes=("feel",)))
+    assert not (tmp_path / "out").exists()

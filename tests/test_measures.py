@@ -105,5 +105,8 @@ def test_a_new_measure_is_one_class_in_the_list(monkeypatch, tiny_path, tmp_path
     summary = {"rooms": 1, "runs_per_room": 2, "max_steps": 40, "policies": summarize({world.name: results})}
     turning = statistics.median(r["turning_steps"] for r in runs)
     assert summary["policies"]["random"]["median_turning"] == turning
-    headings = "| policy | finished | median steps / oracle | median bump events a run | median turning |"
+    headings = (
+        "| policy | finished [95 % interval] | median steps / oracle | median bump events a run | median turning |"
+    )
     assert headings in summary_table(summary)
+    assert f"| {turning:g} [{turning:g}, {turning:g}] | random 100% |" in summary_table(summary)  # one room: no spread

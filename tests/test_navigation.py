@@ -10,11 +10,11 @@ import pytest
 
 from cleannav.evaluation.policies import make_policy
 from cleannav.evaluation.protocol import Variants
-from cleannav.navigation import registry
+from cleannav.navigation import registry, seeker
 from cleannav.navigation.contract import ReflexSet
 from cleannav.navigation.motion import carrot, follow
 from envs import load_world
-from envs.robot import FAST, LEFT, RIGHT, STRAIGHT
+from envs.robot import FAST, LEFT, RIGHT, SLOW, STRAIGHT
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -105,3 +105,33 @@ def test_the_grid_planner_gives_octile_distances_in_an_open_room_and_paths_that_
     ]
     assert np.hypot(*np.diff(path[:-1], axis=0).T).sum() == pytest.approx(dist[space.cell(1.05, 0.55)])
     assert parent[source] is None
+
+
+def test_a_column_maps_to_its_bearing_through_the_60_degree_pinhole():
+    assert seeker.column_bearing(80.0, 160) == 0.0  # the image's centre: straight ahead
+    assert seeker.column_bearing(160.0, 160) == pytest.approx(-math.radians(30))  # the right edge: 30 degrees right
+    # column 120 of 160: half way to the right edge, x = 0.5 tan 30 = 0.288675, atan -> 0.281035 rad to the right
+    assert seeker.column_bearing(120.0, 160) == pytest.approx(-0.281035, abs=1e-6)
+    assert seeker.column_bearing(20.0, 160) == pytest.approx(math.atan(0.75 * math.tan(math.radians(30))))
+
+
+def _dirt_step(columns: list[int], velocity=(0.4, 0.0), rows: int = 77, width: int = 160):
+    import torch
+    from tensordict import TensorDict
+
+    dirt = torch.zeros(1, rows, width, dtype=torch.uint8)
+    for k, column in enumerate(columns):
+        dirt[0, 40 + k % 30, column] = 255
+    return TensorDict({"dirt": dirt, "velocity": torch.tensor(velocity)}, [])
+
+
+def test_the_dirt_seeker_steers_at_the_mean_column_of_ten_dirt_pixels_and_else_drives_straight():
+    rule = seeker.DirtSeeker()
+    # ten pixels at columns 150..159 (mean 154.5, centre 155): 0.49 rad to the right -> slow down first, then turn
+    right = list(range(150, 160))
+    assert rule(_dirt_step(right)) == SLOW
+    assert rule(_dirt_step(right, (0.2, 0.0))) == RIGHT  # 2 x error beyond pi/6: the hardest right turn
+    assert rule(_dirt_step([78, 79, 80, 81] * 3)) == STRAIGHT  # dead ahead at full speed: keep the wheels as they are
+    assert rule(_dirt_step(list(range(0, 10)), (0.2, 0.0))) == LEFT  # dirt at the left edge: turn left
+    nine = rule(_dirt_step(right[:9]))  # nine pixels are not enough: bump_turn's straight walk
+    assert nine == FAST and rule(_dirt_step(right[:9], (0.4, math.pi / 6))) == STRAIGHT

@@ -70,7 +70,7 @@ def test_demo_shows_a_shipped_robot(trained_run, tmp_path):
     )
     assert done.returncode == 0, done.stderr[-3000:]
     out = tmp_path / "demo"
-    for name in ("cleannav reflex=explore", "random", "bump_turn", "oracle"):  # greedy with its map, as demo.yaml
+    for name in ("cleannav reflex=explore", "dirt_seeker reflex=explore", "random", "bump_turn", "oracle"):
         assert f"| {name} |" in done.stdout
     assert "| slide |" in done.stdout  # the contact model the shipped robot trained under
     page = (out / "report.html").read_text()

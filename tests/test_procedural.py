@@ -160,7 +160,7 @@ def test_the_unseen_suite_is_fixed_and_disjoint_from_training_rooms(tmp_path):
     assert [w.name for w in worlds] == [f"unseen_{TRAINING_ROOM_SEEDS}", f"unseen_{TRAINING_ROOM_SEEDS + 1}", "test"]
     with pytest.raises(ValueError, match="unseen.first_seed: 5 is a training room's seed"):
         UnseenSuite(first_seed=5).worlds()
-    with pytest.raises(ValueError, match="suite: expected 'unseen' or a folder of world files"):
+    with pytest.raises(ValueError, match="suite: expected 'unseen', 'apartments' or a folder of world files"):
         suite_worlds(str(tmp_path), UnseenSuite())
     save_world(generate_room(1), tmp_path / "mine.yaml")
     assert [w.name for w in suite_worlds(str(tmp_path), UnseenSuite())] == ["room_1"]

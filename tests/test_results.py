@@ -317,10 +317,12 @@ def test_suites_side_by_side_with_the_oracle_once_and_the_test_world_then_from_t
     assert rows["oracle"]["test_world"] == next(r for r in rooms if r["room"] == "test" and r["policy"] == "oracle")
     text = (out / "unseen_suite.md").read_text()
     oracle = rows["oracle"]["test_world"]["steps"]
-    assert (
-        text.startswith("suite caption\n") and f"| oracle | stop | 100% of 2 | 1.00 | 0 | 1/1 | {oracle:,.0f} |" in text
+    oracle_row = (
+        f"| oracle | stop | 100% [100%, 100%] of 2 | 1.00 [1.00, 1.00] | 0 [0, 0] | oracle 100% | 1/1 | {oracle:,.0f} |"
     )
-    assert "| random | stop | 0% of 2 | did not finish |" in text and "| bump_turn contact=slide | slide |" in text
+    assert text.startswith("suite caption\n") and oracle_row in text
+    assert "| random | stop | 0% [0%, 0%] of 2 | did not finish [inf, inf] |" in text
+    assert "| bump_turn contact=slide | slide |" in text
     assert [p.name for p in (out / "unseen_maps").iterdir()] == ["d3qn.png"]  # the trained robot's only
     shutil.rmtree(a), shutil.rmtree(b)
     again = tmp_path / "again"

@@ -10,7 +10,7 @@ from omegaconf import OmegaConf
 from torchrl.envs.utils import check_env_specs
 
 import cleannav.d3qn.config  # noqa: F401  (registers the schemas)
-from cleannav.d3qn.factories import make_collector, make_env
+from cleannav.d3qn.factories import collector_from_config, env_from_config
 from cleannav.d3qn.training import env_states, train_d3qn
 from modules.d3qn import D3QNI2, SameConv
 from tests.conftest import exploration_of, model_of
@@ -47,7 +47,7 @@ def random_yaw_world(write_world, tiny_raw):
 
 
 def test_two_workers_have_batched_specs_and_their_own_seeds(random_yaw_world):
-    env = make_env(config(*WORKERS, f"world={random_yaw_world}"), None, workers=2)
+    env = env_from_config(config(*WORKERS, f"world={random_yaw_world}"), None, workers=2)
     try:
         check_env_specs(env)
         assert env.batch_size == torch.Size([2]) and env.observation_spec["depth_stack"].shape == (2, 4, 24, 32)
@@ -69,7 +69,7 @@ def test_workers_share_the_layout_warmup(tiny_path):
         "layout.n_min=4",
         "layout.n_max=6",
     )
-    env = make_env(cfg, None, workers=2)
+    env = env_from_config(cfg, None, workers=2)
     try:
         counts = [env.reset()["dirt_left"].reshape(-1).tolist() for _ in range(3)]
     finally:
@@ -81,7 +81,7 @@ def test_workers_share_the_layout_warmup(tiny_path):
 def test_a_resume_gives_each_worker_its_own_state(random_yaw_world):
     """Each worker's state replays its own last reset; handing the states over swapped swaps the starts."""
     cfg = config(*WORKERS, f"world={random_yaw_world}")
-    env = make_env(cfg, None, workers=2)
+    env = env_from_config(cfg, None, workers=2)
     try:
         env.reset()
         env.rollout(3, break_when_any_done=False)
@@ -91,7 +91,7 @@ def test_a_resume_gives_each_worker_its_own_state(random_yaw_world):
         env.close()
     assert len(states) == 2
     for order in ([0, 1], [1, 0]):
-        fresh = make_env(cfg, None, workers=2)
+        fresh = env_from_config(cfg, None, workers=2)
         try:
             fresh.reset()
             fresh.base_env.load_resume_state([states[i] for i in order])
@@ -142,13 +142,13 @@ def test_the_async_collector_acts_with_the_learners_weights_and_warmup_flag_a_ba
         "exploration.eps_init=0",
         "exploration.eps_end=0",
     )
-    specs = make_env(cfg, None)
+    specs = env_from_config(cfg, None)
     actor = model_of(cfg, specs)
     actor(specs.reset())
     explore, _ = exploration_of(cfg, actor, specs)
     explore.set_active(False)
     _prefer(actor, 3)
-    collector = make_collector(cfg, None, explore, torch.device("cpu"))
+    collector = collector_from_config(cfg, None, explore, torch.device("cpu"))
     try:
         actions = []
         for i, batch in enumerate(collector):
@@ -179,14 +179,14 @@ def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, t
     too, but after a termination, whose next stack no target uses)."""
     from torchrl.collectors import Collector
 
-    from cleannav.d3qn.factories import make_replay, replay_keys, store
+    from cleannav.d3qn.factories import replay_from_config, replay_keys, store
 
     tiny_raw["start"] = {"x": 1.8, "y": 0.0, "yaw": "random"}  # near a wall: some episodes end on a bump
     world = write_world(tiny_raw)
     common = [*WORKERS, f"world={world}", "max_episode_steps=7", "replay.capacity=40", "collector.frames_per_batch=6"]
-    frames = make_replay(config(*common, "replay.store=frames"), tmp_path / "frames")
-    stacks = make_replay(config(*common, "replay.store=stacks"), tmp_path / "stacks")
-    env = make_env(config(*common), None, workers=2)
+    frames = replay_from_config(config(*common, "replay.store=frames"), tmp_path / "frames")
+    stacks = replay_from_config(config(*common, "replay.store=stacks"), tmp_path / "stacks")
+    env = env_from_config(config(*common), None, workers=2)
     torch.manual_seed(0)
     collector = Collector(env, None, frames_per_batch=6, total_frames=90)
     ends = []
@@ -194,7 +194,7 @@ def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, t
         for batch in collector:
             ends.append(batch["next"].select("terminated", "truncated").reshape(-1))
             for replay in (frames, stacks):
-                store(replay, batch, replay_keys(config(*common)))
+                store(replay, batch, replay_keys(config(*common).model.views))
             rows = frames.buffer.storage[torch.arange(len(frames))]
             stored = frames._stored(frames._history(rows["row"], rows["step_count"])).all(-1)
             assert (~stored).sum() <= 3 * 2

@@ -19,6 +19,7 @@ from cleannav.fcrno2.network import PRECISIONS
 from cleannav.navigation.registry import TRAINING_REFLEXES
 from cleannav.policy_format import ENCODINGS
 from envs.cleaning_env import CONTACT_MODELS
+from envs.layouts import KINDS as LAYOUT_KINDS
 from envs.reward import REWARDS
 from modules.d3qn import HEADS, VIEWS
 
@@ -115,7 +116,7 @@ class ImageConfig:
 class LayoutConfig:
     """Which dirt layout or room each training episode uses (`envs.LayoutSchedule`)."""
 
-    kind: str = one_of("static", "random", "procedural")
+    kind: str = one_of(*LAYOUT_KINDS)
     warmup: int = ranged(0, integer=True)
     every: int = ranged(**COUNT)
     n_min: int = ranged(**COUNT)

@@ -1,11 +1,13 @@
-"""Factories for D3QNI2 training (TorchRL's dqn recipe layout): `make_env`, `make_model`, `make_loss`,
-`make_replay`, each built from the recipe config (recipes/config/train_d3qn.yaml)."""
+"""Factories for D3QNI2 training (TorchRL's dqn recipe layout): `make_env`, `make_model`, `make_exploration`,
+`make_loss`, `make_replay` and `make_collector`, each taking explicit arguments; `env_from_config` and
+`collector_envs` read the recipe config (recipes/config/train_d3qn.yaml) for the env and the collector's envs."""
 
 from __future__ import annotations
 
 import dataclasses
 import functools
 import shutil
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
@@ -28,8 +30,9 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.navigation.reflexes import BumperTurn
-from cleannav.perception import BYTE_SCALES, load_perception_model, perception_size, perception_transforms
-from envs import Camera, CleaningEnv, LayoutSchedule, Rules, make_reward
+from cleannav.perception import BYTE_SCALES, Perception, load_perception_model, perception_size
+from envs import Camera, CleaningEnv, LayoutSchedule, Rules, World, make_reward
+from envs.reward import StepRecord
 from envs.stuck import StuckRule
 from modules.d3qn import D3QNI2, IMAGE_SIZE, VIEWS
 
@@ -41,45 +44,27 @@ WORKER_SEED_STRIDE = 1_000_003
 
 
 def make_env(
-    cfg: DictConfig,
-    fcrno2: torch.nn.Module | None,
-    mode: str = "train",
-    world: str | None = None,
-    max_steps: int | None = None,
+    world: str | World,
+    camera: Camera,
+    rules: Rules,
+    reward: Callable[[StepRecord], float],
+    perception: Perception,
+    layout: LayoutSchedule | None = None,
+    seed: int = 0,
     workers: int = 1,
     worker: int = 0,
-    contact: str | None = None,
-    layout_workers: int | None = None,
 ) -> TransformedEnv:
-    """The CleaningEnv of the config with the perception chain on top, then TorchRL's `RewardSum` and
-    `StepCounter` for the per-episode reward and length.
+    """The CleaningEnv of `world`, `camera`, `rules` and `reward` with `perception`'s chain on top, then TorchRL's
+    `RewardSum` and `StepCounter` for the per-episode reward and length.
 
     `workers` > 1: TorchRL's `ParallelEnv` of that many CleaningEnvs, one process each (their renders run side
-    by side, each with its own layout schedule and seed); the chain runs here on the batch of all workers, so
-    FCRNO2 and the Q-network see one batch a step. One env is worker `worker` (a remote collector's).
-    `contact` (stop or slide, `CleaningEnv`'s contact model) defaults to the config's: an evaluation names its own.
-    `layout_workers` (default `workers`): how many training envs share the layout schedule's warm-up
-    (`LayoutSchedule.shared_by`; remote collectors' envs are one each of `collector.workers`).
+    by side, each with its own copy of `layout` and worker i seeded `seed + i * WORKER_SEED_STRIDE`); the chain
+    runs here on the batch of all workers, so FCRNO2 and the Q-network see one batch a step. One env is worker
+    `worker` (a remote collector's).
     """
 
-    def cleaning_env(worker: int) -> CleaningEnv:
-        ground_truth = cfg.perception.name == "ground_truth"
-        rules = Rules(
-            mode, max_steps or (cfg.max_episode_steps if mode == "train" else None), contact=contact or cfg.contact
-        )
-        if mode == "train":
-            rules = dataclasses.replace(
-                rules, bump=cfg.bump, random_starts=cfg.random_starts, stuck=StuckRule(**cfg.stuck)
-            )
-        return CleaningEnv(
-            world or cfg.world,
-            Camera(cfg.image.width, cfg.image.height, depth_gt=ground_truth, dirt_gt=ground_truth),
-            rules,
-            reward=make_reward(**cfg.reward),
-            layout=LayoutSchedule(**cfg.layout).shared_by(layout_workers or workers) if mode == "train" else None,
-            seed=cfg.seed + worker * WORKER_SEED_STRIDE,
-            worker=worker,
-        )
+    def cleaning_env(i: int) -> CleaningEnv:
+        return CleaningEnv(world, camera, rules, reward, layout, seed + i * WORKER_SEED_STRIDE, worker=i)
 
     # ParallelEnv would drop this process to max(1, threads - workers) torch threads; FCRNO2 and the gradient
     # step run here, so it keeps its own
@@ -90,18 +75,55 @@ def make_env(
             workers, [functools.partial(cleaning_env, i) for i in range(workers)], num_threads=torch.get_num_threads()
         )
     )
-    chain = perception_transforms(
-        cfg.perception.name,
-        fcrno2,
-        cfg.device_resolved,
-        (cfg.image.height, cfg.image.width),
-        cfg.perception.get("precision", "fp32"),
-        tuple(cfg.model.views),
-    )
+    chain = perception.transforms((camera.height, camera.width))
     # per-episode statistics, kept per worker: `episode_reward` and `step_count` (the env counts bumps and dirt)
     chain.append(RewardSum())
     chain.append(StepCounter())
     return TransformedEnv(base, chain)
+
+
+def env_from_config(
+    cfg: DictConfig,
+    fcrno2: torch.nn.Module | None,
+    mode: str = "train",
+    world: str | World | None = None,
+    max_steps: int | None = None,
+    workers: int = 1,
+    worker: int = 0,
+    contact: str | None = None,
+    layout_workers: int | None = None,
+) -> TransformedEnv:
+    """`make_env` for the recipe config (recipes/config/train_d3qn.yaml) in `mode`: training's step cap, bump
+    rule, random starts, stuck rule and layout schedule, or an evaluation's (`max_steps`, `contact`, the config's
+    world unless `world` is given, no schedule). `layout_workers` (default `workers`): how many training envs
+    share the layout schedule's warm-up (`LayoutSchedule.shared_by`; remote collectors' envs are one each of
+    `collector.workers`)."""
+    ground_truth = cfg.perception.name == "ground_truth"
+    rules = Rules(
+        mode, max_steps or (cfg.max_episode_steps if mode == "train" else None), contact=contact or cfg.contact
+    )
+    layout = None
+    if mode == "train":
+        rules = dataclasses.replace(rules, bump=cfg.bump, random_starts=cfg.random_starts, stuck=StuckRule(**cfg.stuck))
+        layout = LayoutSchedule(**cfg.layout).shared_by(layout_workers or workers)
+    perception = Perception(
+        cfg.perception.name,
+        fcrno2,
+        cfg.device_resolved,
+        cfg.perception.get("precision", "fp32"),
+        tuple(cfg.model.views),
+    )
+    return make_env(
+        world or cfg.world,
+        Camera(cfg.image.width, cfg.image.height, depth_gt=ground_truth, dirt_gt=ground_truth),
+        rules,
+        make_reward(**cfg.reward),
+        perception,
+        layout,
+        cfg.seed,
+        workers,
+        worker,
+    )
 
 
 def model_image_size(cfg: DictConfig, fcrno2: torch.nn.Module | None) -> tuple[int, int]:
@@ -206,80 +228,108 @@ BACKENDS = ("local", "async", "ray")
 RAY_EXTRA = "pip install -e '.[distributed]'"
 
 
-def make_collector(cfg: DictConfig, env: TransformedEnv | None, policy: TensorDictModuleBase, device: torch.device):
-    """TorchRL's `Collector` over the local env (one, or a `ParallelEnv` of workers), or with
-    `collector.backend=ray` TorchRL's `RayCollector`: `collector.workers` remote collectors on a Ray cluster
-    (`ray.address`: `auto` or an address joins one; null starts a local one of `ray.num_cpus`), each a
-    CleaningEnv with its own perception chain (worker i seeded as the local worker i), acting with a copy of
-    `policy` whose weights the learner sends with `update_weights`. Synchronous: a batch stacks one rollout per
-    remote collector, (workers, steps) as a `ParallelEnv` gives it. Both collect until the caller stops (a
-    collector that reaches its own frame total closes its envs before the last batch is checkpointed).
+def make_collector(
+    backend: str,
+    envs: TransformedEnv | Callable[[], TransformedEnv] | list[Callable[[], TransformedEnv]],
+    policy: TensorDictModuleBase,
+    frames_per_batch: int,
+    device: torch.device,
+    sub_threads: int = 1,
+    ray: DictConfig | None = None,
+):
+    """TorchRL's `Collector` over the local env `envs` (one, or a `ParallelEnv` of workers), or with `backend=ray`
+    TorchRL's `RayCollector`: one remote collector per env maker in `envs` on a Ray cluster (`ray.address`: `auto`
+    or an address joins one; null starts a local one of `ray.num_cpus`), acting with a copy of `policy` whose
+    weights the learner sends with `update_weights`. Synchronous: a batch stacks one rollout per remote
+    collector, (workers, steps) as a `ParallelEnv` gives it. Both collect until the caller stops (a collector that
+    reaches its own frame total closes its envs before the last batch is checkpointed).
 
-    `collector.backend=async`: TorchRL's `AsyncCollector`, the local collector in a process of its own (its env,
-    `ParallelEnv` and perception chain built there), so it collects the next batch while this process learns on
-    the last one: each batch is collected by the weights of one batch before (`update_at_each_batch`).
+    `backend=async`: TorchRL's `AsyncCollector`, the local collector in a process of its own (its env built there
+    by the maker `envs`, with `sub_threads` torch threads), so it collects the next batch while this process
+    learns on the last one: each batch is collected by the weights of one batch before (`update_at_each_batch`).
+    `collector_from_config` gives each backend its `envs` from the recipe config.
     """
-    if cfg.collector.backend == "local":
+    if backend == "local":
         return Collector(
-            env,
+            envs,
             policy,
-            frames_per_batch=cfg.collector.frames_per_batch,
+            frames_per_batch=frames_per_batch,
             total_frames=-1,
             device=device,
             exploration_type=ExplorationType.RANDOM,
             auto_register_policy_transforms=True,
         )
-    if cfg.collector.backend == "async":
-        plain = _portable(OmegaConf.to_container(cfg, resolve=True))
+    if backend == "async":
         return AsyncCollector(
-            functools.partial(async_env, plain),
+            envs,
             policy,
-            frames_per_batch=cfg.collector.frames_per_batch,
+            frames_per_batch=frames_per_batch,
             total_frames=-1,
             device=device,
             exploration_type=ExplorationType.RANDOM,
             update_at_each_batch=True,
             num_threads=torch.get_num_threads(),
-            num_sub_threads=cfg.collector.sub_threads,
+            num_sub_threads=sub_threads,
             # atomic: the collector copies whole weights once a batch, never a half-updated mix
             weight_sync_schemes={"policy": SharedMemWeightSyncScheme(atomic=True)},
         )
-    if cfg.collector.backend != "ray":
-        raise ValueError(f"collector.backend: expected one of {', '.join(BACKENDS)}, got {cfg.collector.backend!r}")
-    try:
-        import ray  # noqa: F401  (RayCollector imports it only when it starts)
-        from torchrl.collectors.distributed import RayCollector
-    except ImportError as err:
-        raise ImportError(f"collector.backend=ray needs Ray: {RAY_EXTRA} ({err})") from err
-    plain = _portable(OmegaConf.to_container(cfg, resolve=True))
-    init = {"address": cfg.ray.address} if cfg.ray.address else {"num_cpus": cfg.ray.num_cpus}
-    envs = [functools.partial(remote_env, plain, i) for i in range(cfg.collector.workers)]
+    if backend != "ray":
+        raise ValueError(f"collector.backend: expected one of {', '.join(BACKENDS)}, got {backend!r}")
+    RayCollector = ray_collector_class()
+    init = {"address": ray.address} if ray.address else {"num_cpus": ray.num_cpus}
     collector = RayCollector(
         envs,
         policy,
-        frames_per_batch=cfg.collector.frames_per_batch,
+        frames_per_batch=frames_per_batch,
         total_frames=float("inf"),  # RayCollector has no "-1: endless" as Collector does
         sync=True,
         collector_class=Collector,
         collector_kwargs={"exploration_type": ExplorationType.RANDOM},
         ray_init_config={**init, "ignore_reinit_error": True, "log_to_driver": False},
-        remote_configs={"num_cpus": 1, "memory": cfg.ray.memory_gb * 1024**3},
+        remote_configs={"num_cpus": 1, "memory": ray.memory_gb * 1024**3},
     )
     collector.update_policy_weights_(policy)  # weight sync starts from the learner's policy
     return collector
 
 
-def update_weights(cfg: DictConfig, collector, policy: TensorDictModuleBase, batches: int) -> None:
+def ray_collector_class():
+    """TorchRL's `RayCollector`, or an ImportError naming the extra that installs Ray."""
+    try:
+        import ray  # noqa: F401  (RayCollector imports it only when it starts)
+        from torchrl.collectors.distributed import RayCollector
+    except ImportError as err:
+        raise ImportError(f"collector.backend=ray needs Ray: {RAY_EXTRA} ({err})") from err
+    return RayCollector
+
+
+def collector_from_config(cfg: DictConfig, env: TransformedEnv | None, policy: TensorDictModuleBase, device):
+    """`make_collector` for the recipe config's `collector` and `ray` groups. It collects from the local `env`;
+    under `backend=async` from the training env of `collector.workers`, built in the collector's process; under
+    `ray` from one env per remote collector (worker i seeded as the local worker i). Each of those loads its
+    FCRNO2 where it runs."""
+    c = cfg.collector
+    envs = env
+    if c.backend in ("async", "ray"):
+        plain = _portable(OmegaConf.to_container(cfg, resolve=True))
+        envs = (
+            functools.partial(async_env, plain)
+            if c.backend == "async"
+            else [functools.partial(remote_env, plain, i) for i in range(c.workers)]
+        )
+    return make_collector(c.backend, envs, policy, c.frames_per_batch, device, c.sub_threads, cfg.ray)
+
+
+def update_weights(collector, policy: TensorDictModuleBase, batches: int, backend: str, interval: int) -> None:
     """Send the learner's policy weights (and buffers: epsilon, the warm-up flag) to the remote collectors every
-    `collector.weight_update_interval` batches (TorchRL's weight sync); a local collector shares them already."""
-    if cfg.collector.backend == "ray" and batches % cfg.collector.weight_update_interval == 0:
+    `interval` batches under `backend=ray` (TorchRL's weight sync); a local collector shares them already."""
+    if backend == "ray" and batches % interval == 0:
         collector.update_policy_weights_(policy)
 
 
 def remote_env(plain: dict, worker: int) -> TransformedEnv:
     """A remote collector's env: worker `worker` of the config (plain data), its FCRNO2 loaded where it runs."""
     cfg = OmegaConf.create(plain)
-    return make_env(
+    return env_from_config(
         cfg,
         load_perception_model(cfg.perception, cfg.device_resolved),
         worker=worker,
@@ -290,7 +340,9 @@ def remote_env(plain: dict, worker: int) -> TransformedEnv:
 def async_env(plain: dict) -> TransformedEnv:
     """The async collector's env: the config's training env of `collector.workers`, FCRNO2 loaded where it runs."""
     cfg = OmegaConf.create(plain)
-    return make_env(cfg, load_perception_model(cfg.perception, cfg.device_resolved), workers=cfg.collector.workers)
+    return env_from_config(
+        cfg, load_perception_model(cfg.perception, cfg.device_resolved), workers=cfg.collector.workers
+    )
 
 
 def _portable(plain: dict) -> dict:
@@ -303,43 +355,54 @@ def _portable(plain: dict) -> dict:
     return plain
 
 
-def make_replay(cfg: DictConfig, out: Path) -> FrameStackReplay | TensorDictReplayBuffer:
-    """The replay, prioritized (alpha, beta) or uniform, in RAM or memory-mapped on disk under `out/replay`:
-    `store=frames` keeps each frame once and re-stacks at sampling (`FrameStackReplay`), `store=stacks`
-    keeps both uint8 stacks of every transition (TorchRL's buffer as it is).
+def make_replay(
+    replay: DictConfig,
+    out: Path,
+    batch_size: int,
+    stack_keys: list[str],
+    workers: int = 1,
+    episode_steps: int = 500,
+) -> FrameStackReplay | TensorDictReplayBuffer:
+    """The `replay` group's buffer, sampling `batch_size` transitions: prioritized (alpha, beta) or uniform, in RAM
+    or memory-mapped on disk under `out/replay`. `store=frames` keeps each frame of the `stack_keys` once and
+    re-stacks at sampling (`FrameStackReplay`, over `workers` envs of episodes up to `episode_steps`),
+    `store=stacks` keeps both uint8 stacks of every transition (TorchRL's buffer as it is).
 
     `out/replay` is scratch space, emptied here; a saved buffer lives in `out/replay_state-<id>`, the folder
     its checkpoint names.
     """
-    if cfg.replay.storage == "memmap":
+    if replay.storage == "memmap":
         shutil.rmtree(out / "replay", ignore_errors=True)
-        storage = LazyMemmapStorage(cfg.replay.capacity, scratch_dir=str(out / "replay"))
-    elif cfg.replay.storage == "memory":
-        storage = LazyTensorStorage(cfg.replay.capacity)
+        storage = LazyMemmapStorage(replay.capacity, scratch_dir=str(out / "replay"))
+    elif replay.storage == "memory":
+        storage = LazyTensorStorage(replay.capacity)
     else:
-        raise ValueError(f"replay.storage: expected 'memmap' or 'memory', got {cfg.replay.storage!r}")
-    if cfg.replay.name == "prioritized":
+        raise ValueError(f"replay.storage: expected 'memmap' or 'memory', got {replay.storage!r}")
+    if replay.name == "prioritized":
         buffer = TensorDictPrioritizedReplayBuffer(
-            alpha=cfg.replay.alpha,
-            beta=cfg.replay.beta,
-            storage=storage,
-            batch_size=cfg.optim.batch_size,
-            priority_key="td_error",
+            alpha=replay.alpha, beta=replay.beta, storage=storage, batch_size=batch_size, priority_key="td_error"
         )
-    elif cfg.replay.name == "uniform":
-        buffer = TensorDictReplayBuffer(storage=storage, sampler=RandomSampler(), batch_size=cfg.optim.batch_size)
+    elif replay.name == "uniform":
+        buffer = TensorDictReplayBuffer(storage=storage, sampler=RandomSampler(), batch_size=batch_size)
     else:
-        raise ValueError(f"replay.name: expected 'prioritized' or 'uniform', got {cfg.replay.name!r}")
-    if cfg.replay.get("store", "stacks") == "stacks":
+        raise ValueError(f"replay.name: expected 'prioritized' or 'uniform', got {replay.name!r}")
+    if replay.get("store", "stacks") == "stacks":
         return buffer
-    return FrameStackReplay(
-        buffer,
-        [VIEWS[v].key for v in cfg.model.views],
-        cfg.replay.capacity,
-        cfg.optim.batch_size,
-        cfg.collector.workers,
-        cfg.max_episode_steps,
+    return FrameStackReplay(buffer, list(stack_keys), replay.capacity, batch_size, workers, episode_steps)
+
+
+def replay_from_config(cfg: DictConfig, out: Path) -> FrameStackReplay | TensorDictReplayBuffer:
+    """`make_replay` for the recipe config: its `replay` group, `optim.batch_size`, the `model.views`' stacks,
+    `collector.workers` and `max_episode_steps`."""
+    views = list(cfg.model.views)
+    return make_replay(
+        cfg.replay, out, cfg.optim.batch_size, stack_keys(views), cfg.collector.workers, cfg.max_episode_steps
     )
+
+
+def stack_keys(views: list[str]) -> list[str]:
+    """The replay keys of the `views`' stacks."""
+    return [VIEWS[v].key for v in views]
 
 
 def store(replay: FrameStackReplay | TensorDictReplayBuffer, batch: TensorDictBase, keys: list) -> None:
@@ -350,7 +413,7 @@ def store(replay: FrameStackReplay | TensorDictReplayBuffer, batch: TensorDictBa
         replay.extend(time_major(batch.select(*keys)).cpu())
 
 
-def replay_keys(cfg: DictConfig) -> list:
-    """What a transition keeps in the buffer: the views' stacks now and next, action, reward, flags."""
-    stacks = [VIEWS[v].key for v in cfg.model.views]
+def replay_keys(views: list[str]) -> list:
+    """What a transition keeps in the buffer: the `views`' stacks now and next, action, reward, flags."""
+    stacks = stack_keys(views)
     return stacks + [("next", key) for key in stacks] + REPLAY_KEYS

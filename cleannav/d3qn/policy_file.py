@@ -23,7 +23,7 @@ from cleannav.policy_format import FORMAT_VERSION, POLICY_KIND, decode, encode, 
 CHECKPOINT_KIND = "d3qni2"
 """A D3QNI2 training checkpoint's kind (`cleannav.d3qn.training` writes them)."""
 ACTING_FIELDS = ("perception.name", "image.width", "image.height", "reward.name", "model.views", "model.head", "seed")
-"""The config fields `make_env` and `make_model` read to rebuild a trained robot for evaluation."""
+"""The config fields `env_from_config` and `make_model` read to rebuild a trained robot for evaluation."""
 _ACTING = tuple(f"config.{k}" for k in ACTING_FIELDS)
 REQUIRED = {
     POLICY_KIND: ("config", "actor", "fcrno2", "training.summary", "training.rewards", *_ACTING),

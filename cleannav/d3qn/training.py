@@ -24,13 +24,14 @@ from cleannav.checkpoints import CheckpointError, check_same_config, load_checkp
 from cleannav.configs import check_config
 from cleannav.d3qn.config import SOURCE
 from cleannav.d3qn.factories import (
-    make_collector,
-    make_env,
+    collector_from_config,
+    env_from_config,
     make_exploration,
     make_loss,
     make_model,
-    make_replay,
     model_image_size,
+    ray_collector_class,
+    replay_from_config,
     replay_keys,
     store,
     update_weights,
@@ -71,13 +72,16 @@ def env_states(env: TransformedEnv | None) -> list[dict] | None:
     return states if isinstance(states, list) else [states]
 
 
-def check_workers(cfg: DictConfig) -> None:
-    """Each worker steps frames_per_batch / workers times a batch."""
+def check_collector(cfg: DictConfig) -> None:
+    """Each worker steps frames_per_batch / workers times a batch; `backend=ray` needs Ray installed (checked
+    before any env, model or log is made)."""
     if cfg.collector.frames_per_batch % cfg.collector.workers:
         raise ValueError(
             f"{SOURCE}: collector.frames_per_batch ({cfg.collector.frames_per_batch}) must be a "
             f"multiple of collector.workers ({cfg.collector.workers})"
         )
+    if cfg.collector.backend == "ray":
+        ray_collector_class()
 
 
 @torch.no_grad()
@@ -156,7 +160,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     (networks, optimizer, counters, RNGs) and those envs start again from their seeds.
     """
     check_config(cfg, SOURCE)
-    check_workers(cfg)
+    check_collector(cfg)
     out = Path(cfg.out)
     path = out / "checkpoint.pt"
     refuse_overwrite(path, cfg.resume)
@@ -167,8 +171,8 @@ def train_d3qn(cfg: DictConfig) -> dict:
     state = _load_resume(path, cfg) if cfg.resume else None
     seed_everything(cfg.seed)
     fcrno2 = load_perception_model(cfg.perception, device)
-    env = make_env(cfg, fcrno2, workers=cfg.collector.workers) if cfg.collector.backend == "local" else None
-    eval_env = make_env(cfg, fcrno2, world=cfg.world)
+    env = env_from_config(cfg, fcrno2, workers=cfg.collector.workers) if cfg.collector.backend == "local" else None
+    eval_env = env_from_config(cfg, fcrno2, world=cfg.world)
     try:
         return _train(cfg, out, state, device, env, eval_env, model_image_size(cfg, fcrno2))
     finally:
@@ -200,8 +204,8 @@ def _train(
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)
 
     # --- replay, and a resumed run's state restored into all of the above
-    replay = make_replay(cfg, out)
-    keys = replay_keys(cfg)
+    replay = replay_from_config(cfg, out)
+    keys = replay_keys(cfg.model.views)
     progress = Progress()
     if state is not None:
         progress = _restore(state, out, loss_module, optimizer, egreedy, (env, eval_env), replay)
@@ -219,7 +223,9 @@ def _train(
         config=OmegaConf.to_container(cfg, resolve=True),
         resume_step=frames if state is not None else None,
     )
-    collector = make_collector(cfg, env, explore, device)  # endless: the loop stops it (episodes, max_frames, minutes)
+    collector = collector_from_config(
+        cfg, env, explore, device
+    )  # endless: the loop stops it (episodes, frames, minutes)
     if state is not None:  # after the collector's start-up reset, which replays the saved episode start
         set_rng_states(state["rng"])
     machines = with_machine(machines, describe_machine(device), episodes)
@@ -262,7 +268,7 @@ def _train(
             for _ in range(cfg.optim.updates_per_batch):
                 losses.append(gradient_step(replay, loss_module, optimizer, target, device))
                 updates += 1
-        update_weights(cfg, collector, explore, batches)
+        update_weights(collector, explore, batches, cfg.collector.backend, cfg.collector.weight_update_interval)
         ended = episode_records(batch)[: cfg.episodes - episodes]
         for record in ended:  # episodes that end in one batch share its updates' mean loss (NaN: none yet)
             episodes += 1

@@ -15,6 +15,7 @@ from envs.cleaning_env import CONTACT_MODELS
 SOURCE = "recipes/config/evaluate.yaml (with its overrides)"
 RANDOM_EPISODE_SOURCE = "recipes/config/random_episode.yaml (with its overrides)"
 AGGREGATE_SOURCE = "recipes/config/aggregate.yaml (with its overrides)"
+COMPARE_SOURCE = "recipes/config/compare.yaml (with its overrides)"
 
 
 @dataclass
@@ -25,6 +26,15 @@ class UnseenConfig:
     rooms: int = ranged(**COUNT)
     first_seed: int = ranged(0, integer=True)
     with_test: bool = MISSING
+
+
+@dataclass
+class ApartmentsConfig:
+    """The apartments suite (`cleannav.evaluation.suite.ApartmentSuite`): how many apartments and the first one's
+    seed (never a training apartment's)."""
+
+    rooms: int = ranged(**COUNT)
+    first_seed: int = ranged(0, integer=True)
 
 
 @dataclass
@@ -44,12 +54,14 @@ class ProtocolConfig:
 @dataclass
 class EvaluateConfig(ProtocolConfig):
     """`recipes/config/evaluate.yaml`; `policies` is a list of names or checkpoint paths (one bare name
-    is one policy); `suite` (unseen, or a folder of world files) evaluates over a suite of rooms instead of
+    is one policy); `suite` (unseen, apartments, or a folder of world files) evaluates over a suite of rooms instead of
     `world`."""
 
     suite: Optional[str] = None
     unseen: UnseenConfig = MISSING
+    apartments: ApartmentsConfig = MISSING
     policies: Any = MISSING
+    scripted_eyes: str = MISSING
     epsilons: list[float] = ranged(0, 1)
     reflexes: list[str] = one_of(*REFLEXES)
     perceptions: list[str] = one_of(*PERCEPTION_VARIANTS)
@@ -79,6 +91,19 @@ class AggregateConfig(ProtocolConfig):
     window: int = ranged(**COUNT)
 
 
+@dataclass
+class CompareConfig:
+    """`recipes/config/compare.yaml`: row `a` of the suite in `suite` against row `b` of `b_suite` (null: the same
+    suite), written to `out` (null: inside the suite's folder)."""
+
+    suite: str = MISSING
+    a: str = MISSING
+    b: str = MISSING
+    b_suite: Optional[str] = None
+    out: Optional[str] = None
+
+
 register(EvaluateConfig, "evaluate_schema")
+register(CompareConfig, "compare_schema")
 register(AggregateConfig, "aggregate_schema")
 register(RandomEpisodeConfig, "random_episode_schema")

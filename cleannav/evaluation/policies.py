@@ -1,5 +1,5 @@
-"""Test-protocol policies (Section IV-D): the random robot, a bump-and-turn walk, the map-knowing
-oracle, and trained D3QNI2 checkpoints. Each is a callable that writes `action` into a tensordict,
+"""Test-protocol policies (Section IV-D): the random robot, a bump-and-turn walk, a steer-at-dirt rule, the
+map-knowing oracle, and trained D3QNI2 checkpoints. Each is a callable that writes `action` into a tensordict,
 builds the env it needs (`make_env`) and is reseeded per run (`reset`)."""
 
 from __future__ import annotations
@@ -14,15 +14,17 @@ from tensordict import TensorDictBase
 from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
 
 from cleannav.checkpoints import CheckpointError
-from cleannav.d3qn.factories import make_env, make_model, model_image_size
+from cleannav.d3qn.factories import env_from_config, make_env, make_model, model_image_size
 from cleannav.d3qn.policy_file import load_robot
+from cleannav.fcrno2.network import load_fcrno2
 from cleannav.navigation.contract import ReflexSet
 from cleannav.navigation.motion import follow, same, wrap_angle
 from cleannav.navigation.planner import Planner, plan_tour
 from cleannav.navigation.reflexes import BumperTurn
 from cleannav.navigation.registry import check_views, make_reflexes
-from cleannav.perception import perception_size
-from envs import VISIT_RADIUS, Camera, CleaningEnv, Rules, World
+from cleannav.navigation.seeker import DirtSeeker
+from cleannav.perception import Perception, perception_size
+from envs import VISIT_RADIUS, Camera, CleaningEnv, DirtReward, Rules, World
 from envs.robot import ACTIONS, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, apply_action, integrate
 
 PERCEPTION_VARIANTS = ("own", "ground_truth")
@@ -39,14 +41,58 @@ def check_known(field: str, noun: str, values: tuple[str, ...] | list[str], know
         raise ValueError(f"{field}: unknown {noun} {unknown[0]!r} (known: {', '.join(known)})")
 
 
-class BlindPolicy:
-    """A policy that needs no camera: its env renders nothing."""
+VARIANT_KINDS = ("epsilons", "reflexes", "perceptions")
+"""The settings an evaluation may vary per row (`cleannav.evaluation.protocol.Variants`)."""
+SCRIPTED_EYES = "pretrained/generalist.pt"
+"""Whose FCRNO2 the scripted policies see with when they need a camera (dirt_seeker; random with a reflex): the
+shipped generalist's, so a scripted row sees what the network rows see (a policy file or an FCRNO2 checkpoint)."""
 
-    runs_variants = False
-    """Whether it runs once per variant (`Variants`: exploration rate, reflexes, perception): trained robots do."""
+
+class ScriptedPolicy:
+    """A scripted policy: blind (its env renders nothing) unless it needs a camera (`sees`), then seeing with the
+    FCRNO2 of `eyes` (`SCRIPTED_EYES`). The reflexes of `reflex` (`cleannav.navigation.registry.REFLEXES`) act
+    before its own choice (`choose`) and guard it, as they do for a trained robot."""
+
+    variants: tuple[str, ...] = ()
+    """Which of `VARIANT_KINDS` it runs once per value of (`Variants`); the rest stay at their defaults."""
+    epsilon, reflex, perception = 0.0, "none", "own"
+    driver = "scripted"
+    """Who chose the last action: the policy itself (its name), a reflex or a guard (its class name)."""
+
+    def __init__(self, eyes: str | Path = SCRIPTED_EYES) -> None:
+        self.eyes, self.fcrno2, self.reflexes = Path(eyes), None, ReflexSet()
+
+    def sees(self) -> bool:
+        """Whether it runs with a camera and the perception chain (its reflexes read the views)."""
+        return self.reflex != "none"
 
     def make_env(self, world: World, max_steps: int, contact: str = "stop", perception: str = "own") -> EnvBase:
-        return CleaningEnv(world, Camera(rgb=False), Rules(mode="eval", max_steps=max_steps, contact=contact))
+        """A blind CleaningEnv, or with `sees` the camera and perception chain: `own` its eyes' FCRNO2 on the
+        camera's pixels, `ground_truth` the simulator's depth and dirt, at the camera size FCRNO2 reads."""
+        rules = Rules(mode="eval", max_steps=max_steps, contact=contact)
+        if not self.sees():
+            return CleaningEnv(world, Camera(rgb=False), rules)
+        fcrno2 = self._fcrno2()
+        h, w = fcrno2.config.input_size
+        truth = perception == "ground_truth"
+        camera = Camera(w, h, depth_gt=truth, dirt_gt=truth)
+        views = self.views()
+        chain = Perception("ground_truth" if truth else "fcrno2", None if truth else fcrno2, views=views)
+        return make_env(world, camera, rules, DirtReward(), chain)
+
+    def views(self) -> tuple[str, ...]:
+        """The views its perception hands on: the depth and dirt that its eyes' FCRNO2 predicts."""
+        return tuple(v for v in ("depth", "dirt") if v in self._fcrno2().config.tasks)
+
+    def _fcrno2(self):
+        if self.fcrno2 is None:
+            self.fcrno2 = load_fcrno2(self.eyes)
+        return self.fcrno2
+
+    def check(self, index: int, reflex: str, perception: str) -> None:
+        """A clear error naming the setting when it cannot run `reflex` (the views it reads) before any run."""
+        if reflex != "none":
+            check_views(reflex, self.views(), f"{self.eyes}'s FCRNO2 (scripted_eyes)")
 
     def describe(self) -> dict:
         """Table II's layout and k_a columns: a scripted policy was trained with neither."""
@@ -54,21 +100,55 @@ class BlindPolicy:
 
     def reset(self, seed: int, env: EnvBase) -> None:
         self.rng = np.random.default_rng(seed)
+        camera = (env.scene.height, env.scene.width) if self.sees() else None
+        self.reflexes = make_reflexes(self.reflex, self.rng, camera) if self.sees() else ReflexSet()
+
+    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        action, self.driver = self.reflexes.drive(td, self.choose)
+        return self._set(td, action)
 
     def _set(self, td: TensorDictBase, action: int) -> TensorDictBase:
         return td.set("action", torch.tensor(action))
 
+    def choose(self, td: TensorDictBase) -> tuple[int, str]:
+        """Its own action for the step, and its name (who chose it)."""
+        raise NotImplementedError
 
-class RandomPolicy(BlindPolicy):
-    """A uniformly random action each step (the paper's configuration #1)."""
 
+class RandomPolicy(ScriptedPolicy):
+    """A uniformly random action each step (the paper's configuration #1); with a reflex, the reflexes act first."""
+
+    variants = ("reflexes",)
     driver = "random"
 
-    def __call__(self, td: TensorDictBase) -> TensorDictBase:
-        return self._set(td, int(self.rng.integers(N_ACTIONS)))
+    def choose(self, td: TensorDictBase) -> tuple[int, str]:
+        return int(self.rng.integers(N_ACTIONS)), "random"
 
 
-class BumpTurnPolicy(BlindPolicy):
+class DirtSeekerPolicy(ScriptedPolicy):
+    """Steers at the dirt its eyes' FCRNO2 shows (`cleannav.navigation.seeker.DirtSeeker`), else straight ahead: the
+    scripted camera baseline that a learned robot on the same dirt view must beat."""
+
+    variants = ("reflexes", "perceptions")
+    driver = "dirt_seeker"
+
+    def sees(self) -> bool:
+        return True
+
+    def check(self, index: int, reflex: str, perception: str) -> None:
+        if "dirt" not in self.views():
+            raise ValueError(f"policies[{index}]: dirt_seeker reads the dirt view, which {self.eyes}'s FCRN lacks")
+        super().check(index, reflex, perception)
+
+    def reset(self, seed: int, env: EnvBase) -> None:
+        super().reset(seed, env)
+        self.seeker = DirtSeeker()
+
+    def choose(self, td: TensorDictBase) -> tuple[int, str]:
+        return self.seeker(td), "dirt_seeker"
+
+
+class BumpTurnPolicy(ScriptedPolicy):
     """The cheap cleaning robot's walk: straight at full speed; when the bumper is pressed, turn a random angle."""
 
     driver = "bump_turn"
@@ -86,7 +166,7 @@ class BumpTurnPolicy(BlindPolicy):
         return self._set(td, FAST)
 
 
-class OraclePolicy(BlindPolicy):
+class OraclePolicy(ScriptedPolicy):
     """Knows the map and the dirt: a tour over free-space path lengths (nearest neighbour improved by
     2-opt and relocation moves), followed by pure pursuit with the same 7 actions. It also knows the
     obstacles' shapes: an action whose step would touch one gives way to the free action heading closest to
@@ -169,9 +249,8 @@ class CheckpointPolicy:
     with bf16 perception runs it at `auto` precision: bf16 only where the hardware has it, since emulated bf16 is
     slower than fp32."""
 
-    runs_variants = True
-    epsilon = 0.0
-    reflex = "none"
+    variants = VARIANT_KINDS
+    epsilon, reflex, perception = 0.0, "none", "own"
     driver = "network"
     """Who chose the last action: `network`, `epsilon` (a random action), a reflex or a guard (its class name)."""
 
@@ -188,7 +267,7 @@ class CheckpointPolicy:
     def make_env(self, world: World, max_steps: int, contact: str = "stop", perception: str = "own") -> EnvBase:
         """Its env and perception chain; `perception="ground_truth"` swaps the simulator's depth and dirt in for
         the perception it was trained with (`PERCEPTION_VARIANTS`), at the size its Q-network reads."""
-        env = make_env(
+        env = env_from_config(
             self._config(perception), self.fcrno2, mode="eval", world=world, max_steps=max_steps, contact=contact
         )
         if self.actor is None:
@@ -221,35 +300,41 @@ class CheckpointPolicy:
         """Table II's layout and k_a columns, from the config it was trained with."""
         return {"layout": self.cfg.layout.kind, "k_a": self.cfg.reward.get("k_a", "-")}
 
+    def sees(self) -> bool:
+        return True
+
+    def check(self, index: int, reflex: str, perception: str) -> None:
+        """A clear error naming the setting when it cannot run `reflex` or `perception`, before any run."""
+        check_views(reflex, list(self.cfg.model.views), f"{self.path}'s Q-network")
+        self._config(perception)
+
     def reset(self, seed: int, env: EnvBase) -> None:
         torch.manual_seed(seed)
         self.rng = np.random.default_rng(seed)
-        check_views(self.reflex, list(self.cfg.model.views), str(self.path))
+        check_views(self.reflex, list(self.cfg.model.views), f"{self.path}'s Q-network")
         self.reflexes = make_reflexes(self.reflex, self.rng, (self.cfg.image.height, self.cfg.image.width))
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
-        scripted = self.reflexes.act(td)
-        self.driver = self.reflexes.driver or "network"
-        if scripted is not None:
-            td.set("action", torch.tensor(scripted))
-        else:
-            with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
-                td = self.actor(td)
-            if self.epsilon and self.rng.random() < self.epsilon:
-                td.set("action", torch.tensor(int(self.rng.integers(N_ACTIONS))))
-                self.driver = "epsilon"
-        td.set("action", torch.tensor(self.reflexes.guard(td, int(td["action"]))))
-        self.driver = self.reflexes.driver or self.driver
-        return td
+        action, self.driver = self.reflexes.drive(td, self.choose)
+        return td.set("action", torch.tensor(action))
+
+    def choose(self, td: TensorDictBase) -> tuple[int, str]:
+        """The network's greedy action (it writes `action_value` too), or at rate `epsilon` a random one."""
+        with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
+            self.actor(td)
+        if self.epsilon and self.rng.random() < self.epsilon:
+            return int(self.rng.integers(N_ACTIONS)), "epsilon"
+        return int(td["action"]), "network"
 
 
-BUILTIN = {"random": RandomPolicy, "bump_turn": BumpTurnPolicy, "oracle": OraclePolicy}
+BUILTIN = {"random": RandomPolicy, "bump_turn": BumpTurnPolicy, "dirt_seeker": DirtSeekerPolicy, "oracle": OraclePolicy}
 
 
-def make_policy(spec: str, index: int = 0):
-    """A policy by name (`random`, `bump_turn`, `oracle`) or the path of a policy file or D3QNI2 checkpoint."""
+def make_policy(spec: str, index: int = 0, eyes: str | Path = SCRIPTED_EYES):
+    """A policy by name (`random`, `bump_turn`, `dirt_seeker`, `oracle`; the scripted ones that need a camera see
+    with the FCRNO2 of `eyes`) or the path of a policy file or D3QNI2 checkpoint."""
     if spec in BUILTIN:
-        return BUILTIN[spec]()
+        return BUILTIN[spec](eyes)
     if spec.endswith(".pt") or Path(spec).exists():
         return CheckpointPolicy(spec)
     raise ValueError(

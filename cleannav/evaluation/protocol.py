@@ -20,7 +20,14 @@ import torch
 from tqdm import tqdm
 
 from cleannav.device import describe_cpu
-from cleannav.evaluation.policies import PERCEPTION_VARIANTS, check_known, make_policy
+from cleannav.evaluation.policies import (
+    BUILTIN,
+    PERCEPTION_VARIANTS,
+    SCRIPTED_EYES,
+    VARIANT_KINDS,
+    check_known,
+    make_policy,
+)
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
 from cleannav.measures import averages, run_measures
@@ -62,6 +69,8 @@ class Protocol:
     seed: int = 0
     stuck: StuckRule = StuckRule(0)
     contact: str = "stop"
+    eyes: str = SCRIPTED_EYES
+    """Whose FCRNO2 the scripted policies see with when they need a camera (`policies.SCRIPTED_EYES`)."""
 
     def __post_init__(self) -> None:
         if self.runs < 1 or self.max_steps < 1:
@@ -70,7 +79,8 @@ class Protocol:
     @classmethod
     def from_config(cls, cfg) -> Protocol:
         """The protocol of an evaluate config (`cleannav.evaluation.config.ProtocolConfig`'s fields)."""
-        return cls(cfg.runs, cfg.max_steps, cfg.seed, StuckRule(cfg.stuck_steps, cfg.stuck_distance), cfg.contact)
+        stuck = StuckRule(cfg.stuck_steps, cfg.stuck_distance)
+        return cls(cfg.runs, cfg.max_steps, cfg.seed, stuck, cfg.contact, cfg.get("scripted_eyes", SCRIPTED_EYES))
 
 
 @dataclass(frozen=True)
@@ -200,6 +210,7 @@ class Job:
     record: int = 0
     contact: str = "stop"
     perception: str = "own"
+    eyes: str = SCRIPTED_EYES
 
 
 class Runner:
@@ -211,15 +222,15 @@ class Runner:
     def __call__(self, job: Job, bar: tqdm | None = None) -> dict:
         policy = self.policies.get(job.spec)
         if policy is None:
-            policy = self.policies[job.spec] = make_policy(job.spec)
+            policy = self.policies[job.spec] = make_policy(job.spec, eyes=job.eyes)
+        policy.epsilon, policy.reflex, policy.perception = job.epsilon, job.reflex, job.perception
         key, env = self.envs.get(job.spec, (None, None))
-        if key != (job.world, job.max_steps, job.contact, job.perception):
+        needs = (job.world, job.max_steps, job.contact, job.perception, policy.sees())
+        if key != needs:
             if env is not None:
                 env.close()
             env = policy.make_env(job.world, job.max_steps, job.contact, job.perception)
-            self.envs[job.spec] = ((job.world, job.max_steps, job.contact, job.perception), env)
-        if policy.runs_variants:
-            policy.epsilon, policy.reflex = job.epsilon, job.reflex
+            self.envs[job.spec] = (needs, env)
         env.set_seed(job.seed)
         policy.reset(job.seed, _base(env))
         return run_episode(env, policy, job.max_steps, job.stuck, bar, job.record)
@@ -294,45 +305,33 @@ def evaluate(
     """
     if isinstance(specs, str) or not specs:
         raise ValueError(f"policies: expected a non-empty list of policies, got {specs!r}")
-    runs, max_steps, seed, stuck, contact = (
-        protocol.runs,
-        protocol.max_steps,
-        protocol.seed,
-        protocol.stuck,
-        protocol.contact,
-    )
-    policies = [make_policy(spec, i) for i, spec in enumerate(specs)]
+    rows, policies = checked_rows(specs, variants, protocol.eyes, names)
     prepare_out(out)
-    rows = list(_variants(names or row_names(specs), specs, policies, variants))
     jobs = [
         (
-            name,
+            row,
             k,
             Job(
-                spec,
+                row.spec,
                 world,
-                max_steps,
-                seed + k,
-                stuck,
-                epsilon,
-                reflex,
-                recorder.steps if recorder is not None and runs_variants and k == 0 else 0,
-                contact,
-                perception,
+                protocol.max_steps,
+                protocol.seed + k,
+                protocol.stuck,
+                row.epsilon,
+                row.reflex,
+                recorder.steps if recorder is not None and row.records and k == 0 else 0,
+                protocol.contact,
+                row.perception,
+                protocol.eyes,
             ),
         )
-        for name, spec, runs_variants, epsilon, reflex, perception in rows
-        for k in range(runs)
+        for row in rows
+        for k in range(protocol.runs)
     ]
-    done: dict[str, list[dict]] = {name: [] for name, *_ in rows}
-    ran = _run_jobs(
-        [job for *_, job in jobs],
-        dict(zip(specs, policies)),
-        pool,
-        bars,
-        [f"{name} run {k + 1}" for name, k, _ in jobs],
-    )
-    for (name, k, job), row in zip(jobs, ran):
+    done: dict[str, list[dict]] = {row.name: [] for row in rows}
+    ran = _run_jobs([job for *_, job in jobs], policies, pool, bars, [f"{row.name} run {k + 1}" for row, k, _ in jobs])
+    for (spot, k, job), row in zip(jobs, ran):
+        name = spot.name
         if job.record:
             recorder(name, row.pop("recording"))
         picture = out / "routes" / f"{file_stem(name)}_run{k + 1}.png"
@@ -344,18 +343,18 @@ def evaluate(
             progress(name, k, row)
     machine = describe_cpu()  # the wall times' machine (evaluation runs on the CPU)
     results = {
-        name: {
-            "policy": spec,
-            "epsilon": epsilon,
-            "reflex": reflex if runs_variants else "-",
-            "contact": contact,
-            "perception": perception if runs_variants else "-",
-            **policies[specs.index(spec)].describe(),
+        row.name: {
+            "policy": row.spec,
+            "epsilon": row.epsilon,
+            "reflex": row.reflex if "reflexes" in row.kinds else "-",
+            "contact": protocol.contact,
+            "perception": row.perception if "perceptions" in row.kinds else "-",
+            **policies[row.spec].describe(),
             "machine": machine,
-            "runs": done[name],
-            "averages": averages(done[name]),
+            "runs": done[row.name],
+            "averages": averages(done[row.name]),
         }
-        for name, spec, runs_variants, epsilon, reflex, perception in rows
+        for row in rows
     }
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
     atomic_write_bytes(out / "table.md", table(results).encode())
@@ -379,22 +378,112 @@ def _run_jobs(jobs: list[Job], policies: dict, pool: ProcessPoolExecutor | None,
         runner.close()
 
 
-def _variants(names: list[str], specs: list[str], policies: list, variants: Variants):
-    """(row name, spec, runs_variants, epsilon, reflex, perception) for each row: a trained checkpoint once per epsilon,
-    reflex and perception."""
-    for name, spec, policy in zip(names, specs, policies):
-        if not policy.runs_variants:
-            yield name, spec, False, 0.0, "none", "own"
-            continue
+SETTINGS = {"eps": "epsilons", "reflex": "reflexes", "perception": "perceptions"}
+"""The settings a policy spec may pin after its name (`random reflex=explore`), and the variant each pins."""
+DEFAULTS = {"epsilons": 0.0, "reflexes": "none", "perceptions": "own"}
+"""Each variant's value in a row of a policy that does not take it."""
+
+
+@dataclass(frozen=True)
+class Row:
+    """One row of an evaluation: policy spec `spec` (entry `index` of `policies`) run as `name` at exploration rate
+    `epsilon`, with reflexes `reflex`, seeing through `perception`; `kinds` are the variants its policy takes."""
+
+    name: str
+    spec: str
+    index: int
+    kinds: tuple[str, ...]
+    epsilon: float = 0.0
+    reflex: str = "none"
+    perception: str = "own"
+
+    @property
+    def records(self) -> bool:
+        """Whether a recorder films its first run: a robot that sees (a trained one)."""
+        return "epsilons" in self.kinds
+
+
+def parse_spec(spec: str, index: int) -> tuple[str, dict[str, str]]:
+    """A policy spec's name or path and the settings it pins (`eps=`, `reflex=`, `perception=`), errors naming
+    `policies[index]`."""
+    base, *pins = str(spec).split()
+    settings = {}
+    for pin in pins:
+        key, sep, value = pin.partition("=")
+        if not sep or key not in SETTINGS:
+            known = ", ".join(f"{k}=" for k in SETTINGS)
+            raise ValueError(f"policies[{index}]: {pin!r} is not a setting (after the policy: {known})")
+        settings[key] = value
+    return base, settings
+
+
+def policy_rows(specs: list[str], variants: Variants = None, names: list[str] | None = None) -> list[Row]:
+    """Every row of `specs` (names or paths, each with optional pinned settings: `random reflex=explore`): a policy
+    runs once per combination of the `variants` it takes (`policies.VARIANT_KINDS`: a trained robot takes all,
+    `dirt_seeker` reflexes and perceptions, `random` reflexes), a pinned setting in place of its variant's list.
+    A row is named after its policy (`names`, default `row_names`), then each setting off its default
+    (`x eps=0.05 reflex=walk perception=ground_truth`)."""
+    variants = variants or Variants()
+    parsed = [parse_spec(spec, i) for i, spec in enumerate(specs)]
+    bases = list(dict.fromkeys(base for base, _ in parsed))
+    base_names = dict(zip(bases, names or row_names(bases)))
+    rows = []
+    for index, (base, pins) in enumerate(parsed):
+        kinds = variant_kinds(base)
+        lists = {
+            kind: _pinned(kind, pins[key], index) if key in pins else getattr(variants, kind)
+            for key, kind in SETTINGS.items()
+        }
+        unused = [f"{key}=" for key, kind in SETTINGS.items() if key in pins and kind not in kinds]
+        if unused:
+            raise ValueError(f"policies[{index}]: {base} takes no {unused[0]} setting")
         for epsilon, reflex, perception in itertools.product(
-            variants.epsilons, variants.reflexes, variants.perceptions
+            *(lists[kind] if kind in kinds else (DEFAULTS[kind],) for kind in SETTINGS.values())
         ):
             suffix = (
-                (f" eps={epsilon:g}" if epsilon else "")
+                (f" eps={float(epsilon):g}" if float(epsilon) else "")
                 + (f" reflex={reflex}" if reflex != "none" else "")
                 + (f" perception={perception}" if perception != "own" else "")
             )
-            yield name + suffix, spec, True, float(epsilon), reflex, perception
+            rows.append(Row(base_names[base] + suffix, base, index, kinds, float(epsilon), reflex, perception))
+    seen = [row.name for row in rows]
+    twice = next((name for name in seen if seen.count(name) > 1), None)
+    if twice:
+        raise ValueError(f"policies: row {twice!r} comes twice (each policy and setting once)")
+    return rows
+
+
+def checked_rows(
+    specs: list[str], variants: Variants, eyes: str = SCRIPTED_EYES, names: list[str] | None = None
+) -> tuple[list[Row], dict]:
+    """`policy_rows`, with every policy loaded (scripted ones seeing with `eyes`) and every row checked against its
+    policy (`check`: the views its reflexes read, the perception it can take): errors come before any run or write."""
+    rows, policies = policy_rows(specs, variants, names), {}
+    for row in rows:
+        if row.spec not in policies:
+            policies[row.spec] = make_policy(row.spec, row.index, eyes)
+        policies[row.spec].check(row.index, row.reflex, row.perception)
+    return rows, policies
+
+
+def variant_kinds(base: str) -> tuple[str, ...]:
+    """The variants a policy takes, from its class (`policies.ScriptedPolicy.variants`), without loading it."""
+    return BUILTIN[base].variants if base in BUILTIN else VARIANT_KINDS
+
+
+def _pinned(kind: str, value: str, index: int) -> tuple:
+    """A pinned setting's value as its variant's one-entry list, checked as `Variants` checks the lists."""
+    if kind == "epsilons":
+        try:
+            rate = float(value)
+        except ValueError:
+            rate = -1.0
+        if not 0.0 <= rate <= 1.0:
+            raise ValueError(f"policies[{index}]: eps={value} is not a rate in [0, 1]")
+        return (rate,)
+    noun, known = ("reflex", REFLEXES) if kind == "reflexes" else ("perception", PERCEPTION_VARIANTS)
+    check_known(f"policies[{index}]", noun, (value,), tuple(known))
+    return (value,)
 
 
 def log_results(logger, results: dict[str, dict], out: Path) -> None:

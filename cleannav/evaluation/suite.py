@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import hashlib
 import json
-import math
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
 from pathlib import Path
@@ -19,10 +18,13 @@ from pathlib import Path
 import numpy as np
 
 from cleannav import measures
-from cleannav.evaluation.protocol import Protocol, Variants, evaluate, file_stem, run_caption
+from cleannav.evaluation.protocol import Protocol, Variants, checked_rows, evaluate, file_stem, run_caption
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.report.route_map import route_grid
+from cleannav.report.tables import shares_cell
+from cleannav.statistics import finite_or_none, room_bootstrap
 from envs import World, load_world
+from envs.apartments import generate_apartment
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import generate_room
 from envs.world import world_to_dict
@@ -47,15 +49,38 @@ class UnseenSuite:
         return rooms + ([load_world("test")] if self.with_test else [])
 
 
-def suite_worlds(suite: str, unseen: UnseenSuite) -> list[World]:
-    """`unseen` (the fixed suite), or a folder: every world file in it, by name."""
+APARTMENT_SEEDS = 2_000_000
+"""The apartments suite's first seed: training apartments keep to seeds below `TRAINING_ROOM_SEEDS`."""
+
+
+@dataclass(frozen=True)
+class ApartmentSuite:
+    """`rooms` apartments (`envs.apartments`) of seeds `first_seed`, `first_seed + 1`, ... (at or above
+    `TRAINING_ROOM_SEEDS`, so never a training apartment)."""
+
+    rooms: int = 20
+    first_seed: int = APARTMENT_SEEDS
+
+    def worlds(self) -> list[World]:
+        if self.first_seed < TRAINING_ROOM_SEEDS:
+            raise ValueError(
+                f"apartments.first_seed: {self.first_seed} is a training apartment's seed; the apartments suite "
+                f"starts at {TRAINING_ROOM_SEEDS} or above"
+            )
+        return [generate_apartment(self.first_seed + k) for k in range(self.rooms)]
+
+
+def suite_worlds(suite: str, unseen: UnseenSuite, apartments: ApartmentSuite = ApartmentSuite()) -> list[World]:
+    """`unseen` or `apartments` (the fixed suites), or a folder: every world file in it, by name."""
     if suite == "unseen":
         return unseen.worlds()
+    if suite == "apartments":
+        return apartments.worlds()
     folder = Path(suite).expanduser()
     files = sorted([*folder.glob("*.yaml"), *folder.glob("*.yml")]) if folder.is_dir() else []
     if not files:
         raise ValueError(
-            f"suite: expected 'unseen' or a folder of world files, got {suite!r} "
+            f"suite: expected 'unseen', 'apartments' or a folder of world files, got {suite!r} "
             f"({'no .yaml files in it' if folder.is_dir() else 'not a folder'})"
         )
     return [load_world(f) for f in files]
@@ -75,6 +100,7 @@ def evaluate_suite(
     """Every policy (and the oracle) `protocol.runs` times in every room; returns and writes the summary. On `pool`
     (`run_pool`) every room's runs go to the workers at once (a thread here per room collects them)."""
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
+    checked_rows(specs, variants, protocol.eyes)  # every row's errors before any room runs
 
     def room(world: World) -> dict:
         folder, stamp = out / "rooms" / world.name, settings(world, specs, protocol, variants)
@@ -133,6 +159,7 @@ def settings(world: World, specs: list[str], protocol: Protocol, variants: Varia
         "stuck": asdict(protocol.stuck),
         "variants": {k: list(v) for k, v in asdict(variants).items()},
         "contact": protocol.contact,
+        "eyes": protocol.eyes,
         "room": room,
     }
 
@@ -175,32 +202,52 @@ def room_rows(rooms: dict[str, dict]) -> list[dict]:
 def summarize(rooms: dict[str, dict]) -> dict:
     """Per policy over all rooms and runs: the finished fraction, then the median of each suite measure's run
     values (`measures.suite_measures`: steps / the oracle's steps, a run that did not finish counting as infinitely
-    long, so None when the median run did not finish; bump events a run), and who drove (each part's mean share of
+    long, so None when the median run did not finish; bump events a run), each with its 95 % bootstrap interval over
+    rooms (`cleannav.statistics.room_bootstrap`; None for an infinite end), and who drove (each part's mean share of
     the steps)."""
     out = {}
     for policy in next(iter(rooms.values())):
-        runs = [(run, _oracle_steps(room)) for room in rooms.values() for run in room[policy]["runs"]]
-        out[policy] = {"finished_fraction": float(np.mean([run["finished"] for run, _ in runs])), "runs": len(runs)}
+        per_room = [[(run, _oracle_steps(room)) for run in room[policy]["runs"]] for room in rooms.values()]
+        runs = [pair for room in per_room for pair in room]
+        finished = [[float(run["finished"]) for run, _ in room] for room in per_room]
+        out[policy] = {
+            "finished_fraction": float(np.mean([run["finished"] for run, _ in runs])),
+            "finished_interval": list(room_bootstrap(finished, np.mean)),
+            "runs": len(runs),
+        }
         for measure in measures.suite_measures():
-            median = float(np.median([measure.suite_value(run, oracle) for run, oracle in runs]))
-            out[policy][measure.suite_key] = median if math.isfinite(median) else None
+            values = [[measure.suite_value(run, oracle) for run, oracle in room] for room in per_room]
+            out[policy][measure.suite_key] = finite_or_none(float(np.median(sum(values, []))))
+            out[policy][f"{measure.suite_key}_interval"] = [
+                finite_or_none(x) for x in room_bootstrap(values, np.median)
+            ]
         out[policy]["who_drove"] = measures.WhoDrove.average([run.get("who_drove", {}) for run, _ in runs])
     return out
 
 
 def summary_table(summary: dict) -> str:
-    """The suite's summary as Markdown: the finished fraction and each suite measure's median."""
+    """The suite's summary as Markdown: the finished fraction and each suite measure's median, each with its 95 %
+    interval over rooms, and who drove."""
     rooms, runs = summary["rooms"], summary["runs_per_room"]
-    headings = ["policy", "finished", *(m.suite_heading for m in measures.suite_measures())]
+    headings = ["policy", "finished [95 % interval]", *(m.suite_heading for m in measures.suite_measures())]
     lines = [
         f"{rooms} room{'s' * (rooms != 1)}, {runs} run{'s' * (runs != 1)} each, capped at {summary['max_steps']:,} "
-        f"steps.",
+        f"steps; [95 % bootstrap interval over rooms].",
         "",
-        "| " + " | ".join(headings) + " |",
-        "|---" * len(headings) + "|",
+        "| " + " | ".join([*headings, "who drove (share of steps)"]) + " |",
+        "|---" * (len(headings) + 1) + "|",
     ]
     for policy, s in summary["policies"].items():
-        cells = [policy, f"{s['finished_fraction']:.0%} of {s['runs']}"]
-        cells += [m.suite_cell(s[m.suite_key]) for m in measures.suite_measures()]
-        lines.append("| " + " | ".join(cells) + " |")
+        low, high = s.get("finished_interval", (None, None))
+        bracket = f" [{low:.0%}, {high:.0%}]" if low is not None else ""
+        cells = [policy, f"{s['finished_fraction']:.0%}{bracket} of {s['runs']}"]
+        for m in measures.suite_measures():
+            interval = s.get(f"{m.suite_key}_interval")
+            cells.append(m.suite_cell(s[m.suite_key]) + (f" [{_ends(m, interval)}]" if interval else ""))
+        lines.append("| " + " | ".join([*cells, shares_cell(s.get("who_drove"))]) + " |")
     return "\n".join(lines) + "\n"
+
+
+def _ends(measure, interval: list) -> str:
+    """An interval's two ends as the measure writes its median (an infinite end: did not finish)."""
+    return ", ".join(measure.suite_cell(x) if x is not None else "inf" for x in interval)

@@ -5,6 +5,7 @@ say over whatever chose the action (a source or the network)."""
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -47,3 +48,13 @@ class ReflexSet:
             chosen, action = action, guard.veto(td, action)
             self.driver = type(guard).__name__ if action != chosen else self.driver
         return action
+
+    def drive(self, td: TensorDictBase, choose: Callable[[TensorDictBase], tuple[int, str]]) -> tuple[int, str]:
+        """The step's action and who chose it: the first source that acts, else the policy's own `choose` (its
+        action and its name), then every guard's say."""
+        action = self.act(td)
+        driver = self.driver
+        if action is None:
+            action, driver = choose(td)
+        action = self.guard(td, action)
+        return action, self.driver or driver

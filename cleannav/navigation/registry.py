@@ -70,10 +70,10 @@ def make_reflexes(name: str, rng: np.random.Generator, camera: CameraSize) -> Re
 
 
 def check_views(name: str, views: tuple[str, ...] | list[str], owner: str) -> None:
-    """A clear error naming `reflexes` when reflex `name` reads a view that `owner`'s Q-network does not see."""
+    """A clear error naming `reflexes` when reflex `name` reads a view that `owner` (in words: "x.pt's Q-network")
+    does not see."""
     missing = [view for view in REFLEXES[name].views if view not in views]
     if missing:
         raise ValueError(
-            f"reflexes: {name} reads the {missing[0]} view, which {owner}'s Q-network does not see "
-            f"(its views: {', '.join(views)})"
+            f"reflexes: {name} reads the {missing[0]} view, which {owner} does not see (its views: {', '.join(views)})"
         )

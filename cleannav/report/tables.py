@@ -100,19 +100,41 @@ def ablation_table(results: dict[str, dict]) -> str:
 
 def suite_table(rows: dict[str, dict]) -> str:
     """The unseen-room benchmark's policies side by side (finished fraction, median steps / oracle, median bump
-    events a run) and each one's runs in the shipped test world (finished, mean steps of the finished runs)."""
+    events a run, each with its 95 % interval over rooms where the suite has one, and who drove) and each one's runs
+    in the shipped test world (finished, mean steps of the finished runs)."""
     lines = [
-        "| policy | contact | finished | median steps / oracle | median bump events a run | test world: finished "
-        "| test world: avg. steps (finished runs) |",
-        "|---" * 7 + "|",
+        "| policy | contact | finished [95 %] | median steps / oracle [95 %] | median bump events a run [95 %] | "
+        "who drove | test world: finished | test world: avg. steps (finished runs) |",
+        "|---" * 8 + "|",
     ]
     for name, row in rows.items():
-        ratio = row["median_steps_over_oracle"]
         test = row["test_world"]
         done = f"{test['outcomes'].count('finished')}/{len(test['outcomes'])}" if test else "-"
+        finished = f"{row['finished_fraction']:.0%}" + _bracket(row.get("finished_interval"), "{:.0%}")
+        ratio = _ratio(row["median_steps_over_oracle"]) + _bracket(row.get("median_steps_over_oracle_interval"))
+        bumps = f"{row['median_bumps']:g}" + _bracket(row.get("median_bumps_interval"), "{:g}")
         lines.append(
-            f"| {name} | {row['contact']} | {row['finished_fraction']:.0%} of {row['runs']} | "
-            f"{f'{ratio:.2f}' if ratio is not None else 'did not finish'} | {row['median_bumps']:g} | {done} | "
-            f"{format_steps(test['steps']) if test else '-'} |"
+            f"| {name} | {row['contact']} | {finished} of {row['runs']} | {ratio} | {bumps} | "
+            f"{shares_cell(row.get('who_drove'))} | {done} | {format_steps(test['steps']) if test else '-'} |"
         )
     return "\n".join(lines) + "\n"
+
+
+def _ratio(value: float | None) -> str:
+    return f"{value:.2f}" if value is not None else "did not finish"
+
+
+def _bracket(interval: list | None, fmt: str | None = None) -> str:
+    """ " [low, high]" of an interval (an infinite end: inf), or nothing for a suite without one."""
+    if not interval:
+        return ""
+    ends = [
+        ("inf" if x is None else fmt.format(x)) if fmt else (_ratio(x) if x is not None else "inf") for x in interval
+    ]
+    return f" [{ends[0]}, {ends[1]}]"
+
+
+def shares_cell(shares: dict | None) -> str:
+    """Who drove, largest share first, shares under half a percent left out; "-" for a suite without them."""
+    ranked = sorted((shares or {}).items(), key=lambda item: -item[1])
+    return ", ".join(f"{part} {share:.0%}" for part, share in ranked if share >= 0.005) or "-"

@@ -1,0 +1,99 @@
+"""A paired comparison of two rows of finished suites over the same rooms and seeds: run k of a room is seeded
+`seed + k` in both, so the two rows met the same start orientations and the per-run ratio is a paired figure."""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+
+from cleannav.statistics import finite_or_none, room_bootstrap
+
+
+def suite_rows(folder: Path, label: str) -> tuple[dict[str, dict], int]:
+    """Every room's rows of a finished suite (`rooms/<room>/results.json`, in summary.json's order) and its first
+    seed; errors name `label` and the file."""
+    try:
+        summary = json.loads((folder / "summary.json").read_text())
+        rooms = {room: json.loads((folder / "rooms" / room / "results.json").read_text()) for room in summary["worlds"]}
+        stamp = json.loads((folder / "rooms" / summary["worlds"][0] / "suite_settings.json").read_text())
+    except (OSError, ValueError, KeyError, IndexError, TypeError) as err:
+        raise ValueError(
+            f"{label}: {folder} is not a finished suite (summary.json and its rooms' files: {err})"
+        ) from err
+    return rooms, int(stamp.get("seed", 0))
+
+
+def run_steps(run: dict) -> float:
+    """A run's steps, infinite when it did not finish (as the suite's median counts it)."""
+    return float(run["steps"]) if run["finished"] else math.inf
+
+
+def step_ratio(a: dict, b: dict) -> float:
+    """Run a's steps over run b's; 1 where neither finished (a tie), infinite or 0 where one of them did not."""
+    sa, sb = run_steps(a), run_steps(b)
+    return 1.0 if math.isinf(sa) and math.isinf(sb) else sa / sb
+
+
+def paired_runs(rooms_a: dict, row_a: str, rooms_b: dict, row_b: str) -> dict[str, list[tuple[dict, dict]]]:
+    """Per shared room, the runs of `row_a` and `row_b` paired by their index (the same seed)."""
+    pairs = {}
+    for room, results in rooms_a.items():
+        if row_a in results and room in rooms_b and row_b in rooms_b[room]:
+            pairs[room] = list(zip(results[row_a]["runs"], rooms_b[room][row_b]["runs"]))
+    return {room: runs for room, runs in pairs.items() if runs}
+
+
+def compare_rows(rooms_a: dict, row_a: str, rooms_b: dict, row_b: str, seed: int = 0) -> dict:
+    """Row a against row b over their shared rooms and seeds:
+    - steps: the median of the per-run ratio a / b (`step_ratio`) with its 95 % bootstrap interval over rooms, and
+      the rooms where each row is better (the room's median ratio below or above 1; equal: a tie);
+    - bump events: the median of the per-run difference a - b with its interval, and the rooms where each row has
+      fewer (its mean over the room's runs). A difference, not a ratio: runs of 0 bump events are common.
+    `seed` seeds the bootstrap."""
+    pairs = paired_runs(rooms_a, row_a, rooms_b, row_b)
+    if not pairs:
+        raise ValueError(f"a, b: {row_a!r} and {row_b!r} share no rooms (each row must be in a room of both suites)")
+    ratios = [[step_ratio(a, b) for a, b in runs] for runs in pairs.values()]
+    bumps = [[float(a["bumps"] - b["bumps"]) for a, b in runs] for runs in pairs.values()]
+    room_ratio = [float(np.median(r)) for r in ratios]
+    room_bumps = [float(np.mean(d)) for d in bumps]
+    return {
+        "a": row_a,
+        "b": row_b,
+        "rooms": list(pairs),
+        "runs": sum(len(runs) for runs in pairs.values()),
+        "steps": {
+            "median_ratio": finite_or_none(float(np.median(sum(ratios, [])))),
+            "interval": [finite_or_none(x) for x in room_bootstrap(ratios, np.median, seed)],
+            "rooms_a_better": sum(r < 1 for r in room_ratio),
+            "rooms_b_better": sum(r > 1 for r in room_ratio),
+            "rooms_tied": sum(r == 1 for r in room_ratio),
+        },
+        "bumps": {
+            "median_difference": float(np.median(sum(bumps, []))),
+            "interval": list(room_bootstrap(bumps, np.median, seed)),
+            "rooms_a_fewer": sum(d < 0 for d in room_bumps),
+            "rooms_b_fewer": sum(d > 0 for d in room_bumps),
+            "rooms_tied": sum(d == 0 for d in room_bumps),
+        },
+    }
+
+
+def compare_markdown(result: dict) -> str:
+    """The comparison as a Markdown table."""
+    s, b = result["steps"], result["bumps"]
+    ratio = "-" if s["median_ratio"] is None else f"{s['median_ratio']:.2f}"
+    ends = ", ".join("inf" if x is None else f"{x:.2f}" for x in s["interval"])
+    a_name, b_name = result["a"], result["b"]
+    return (
+        f"**{a_name}** against **{b_name}**: {len(result['rooms'])} rooms, {result['runs']} paired runs "
+        f"(the same seeds); [95 % bootstrap interval over rooms].\n\n"
+        "| figure | median | rooms a better | rooms b better | ties |\n|---|---|---|---|---|\n"
+        f"| steps a / b (per run) | {ratio} [{ends}] | {s['rooms_a_better']} | {s['rooms_b_better']} | "
+        f"{s['rooms_tied']} |\n"
+        f"| bump events a - b (per run) | {b['median_difference']:g} [{b['interval'][0]:g}, {b['interval'][1]:g}] | "
+        f"{b['rooms_a_fewer']} | {b['rooms_b_fewer']} | {b['rooms_tied']} |\n"
+    )

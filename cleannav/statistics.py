@@ -1,0 +1,56 @@
+"""Intervals for suite figures: a 95 % bootstrap over rooms (SciPy's `scipy.stats.bootstrap`, percentile method).
+
+The runs of one room share its layout, so they are not independent draws: each resample draws whole rooms with
+replacement and pools their runs (a cluster bootstrap), and the interval says how much a figure would move on
+another set of rooms of the same kind."""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+
+import numpy as np
+from scipy.stats import bootstrap
+
+LEVEL = 0.95
+RESAMPLES = 9999
+CAP = 1e12
+"""Statistics are capped here while resampled (infinity, a median on a run that did not finish, would make the
+percentiles' interpolation undefined) and read back as infinite."""
+
+
+def room_bootstrap(
+    rooms: Sequence[Sequence[float]],
+    statistic: Callable[[np.ndarray], float],
+    seed: int = 0,
+    resamples: int = RESAMPLES,
+    level: float = LEVEL,
+) -> tuple[float, float]:
+    """The `level` percentile interval of `statistic` over the pooled runs of `rooms` (each room a list of its runs'
+    values), rooms resampled with replacement `resamples` times from `seed`. One room gives its own value twice."""
+    values = [np.asarray(room, dtype=float) for room in rooms]
+    if not values:
+        raise ValueError("rooms: a bootstrap over rooms needs at least one room")
+    if len(values) == 1:
+        point = float(statistic(values[0]))
+        return point, point
+
+    def pooled(picked: np.ndarray) -> float:
+        return min(float(statistic(np.concatenate([values[int(i)] for i in picked]))), CAP)
+
+    result = bootstrap(
+        (np.arange(len(values)),),
+        pooled,
+        n_resamples=resamples,
+        confidence_level=level,
+        method="percentile",
+        vectorized=False,
+        rng=np.random.default_rng(seed),
+    )
+    low, high = (float(x) for x in (result.confidence_interval.low, result.confidence_interval.high))
+    return tuple(math.inf if x >= CAP else x for x in (low, high))
+
+
+def finite_or_none(value: float) -> float | None:
+    """`value`, or None where it is infinite (a median that falls on a run that did not finish)."""
+    return value if math.isfinite(value) else None
