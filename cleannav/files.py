@@ -62,12 +62,24 @@ def remove_stale_temps(path: str | Path) -> None:
             stale.unlink(missing_ok=True)
 
 
+class WriteError(OSError):
+    """A file that cannot be written where it was asked for; the message names the file and its folder."""
+
+
 def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
-    """Call `write(tmp)` on a temp path next to `path`, then rename it over `path`."""
+    """Call `write(tmp)` on a temp path next to `path`, then rename it over `path`. A folder that takes no files
+    (read-only, not a folder, a system folder) or a `path` that is a folder raises `WriteError` naming `path`."""
     path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    remove_stale_temps(path)
-    fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    if path.is_dir():
+        raise WriteError(f"{path}: is a folder, not a file to write")
+    try:
+        path.parent.mkdir(parents=True, exist_ok=True)
+        remove_stale_temps(path)
+        fd, tmp = tempfile.mkstemp(prefix=f".{path.name}.", suffix=".tmp", dir=path.parent)
+    except OSError as err:
+        if _is_disk_full(err):
+            raise disk_full(path) from err
+        raise WriteError(f"{path}: cannot write into {path.parent} ({err.strerror or err})") from err
     os.close(fd)
     try:
         os.chmod(tmp, _FILE_MODE)
@@ -77,6 +89,8 @@ def atomic_write(path: str | Path, write: Callable[[Path], None]) -> Path:
         Path(tmp).unlink(missing_ok=True)
         if _is_disk_full(err):
             raise disk_full(path) from err
+        if isinstance(err, OSError) and not isinstance(err, WriteError):
+            raise WriteError(f"{path}: cannot write it ({err.strerror or err})") from err
         raise
     return path
 

@@ -55,14 +55,27 @@ class FCRNO2Perception(Transform):
         self.model = model.to(self.device, memory_format=self.memory).eval().requires_grad_(False)
         self.size = tuple(model.config.output_size)
 
-    def _call(self, td: TensorDictBase) -> TensorDictBase:
+    def _call(self, td: TensorDictBase, rows: torch.Tensor | None = None) -> TensorDictBase:
+        """`rows` (a mask over the flattened batch): the images to run on; the others' maps are left at zero."""
         pixels = td.get("pixels")
         batch = pixels.shape[:-3]
-        rgb = pixels.reshape(-1, *pixels.shape[-3:]).to(self.device).permute(0, 3, 1, 2).float().div_(255)
+        flat = pixels.reshape(-1, *pixels.shape[-3:])
+        rgb = (flat if rows is None else flat[rows]).to(self.device).permute(0, 3, 1, 2).float().div_(255)
         out = infer(self.model, rgb.contiguous(memory_format=self.memory), self.precision)
         for key in self.out_keys:
-            td.set(key, out[key].reshape(*batch, 1, *self.size).to(pixels.device))
+            maps = out[key].to(pixels.device)
+            if rows is not None:
+                maps = maps.new_zeros((len(flat), *maps.shape[1:])).index_copy_(0, rows.nonzero()[:, 0], maps)
+            td.set(key, maps.reshape(*batch, 1, *self.size))
         return td
+
+    def _step(self, tensordict: TensorDictBase, next_tensordict: TensorDictBase) -> TensorDictBase:
+        """A partial step of a batch of envs (TorchRL's `_step` mask: runs that have ended are not stepped) runs
+        FCRNO2 on the stepped envs' images only."""
+        stepped = tensordict.get("_step", None)
+        if stepped is None or bool(stepped.all()):
+            return self._call(next_tensordict)
+        return self._call(next_tensordict, stepped.reshape(-1))
 
     def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
         return self._call(td_reset)

@@ -45,14 +45,36 @@ def encode(weights: dict[str, torch.Tensor], encoding: str) -> dict:
     return out
 
 
-def decode(weights: dict) -> dict[str, torch.Tensor]:
-    """An encoded state dict back in fp32."""
+def decode(weights: dict, path: str | Path = "<policy file>", field: str = "actor") -> dict[str, torch.Tensor]:
+    """An encoded state dict back in fp32; a field of the wrong type or shape, or a weight that is not finite, raises
+    `CheckpointError` naming the file `path` and the field (`actor.<name>`)."""
+    if not isinstance(weights, dict):
+        raise CheckpointError(f"{path}: field '{field}' is a {type(weights).__name__}, not a state dict")
     out = {}
     for name, value in weights.items():
+        key = f"{field}.{name}"
         if isinstance(value, dict):
-            value = value["int8"].float() * value["scale"].float()[:, None]
+            value = _int8_rows(value, path, key)
+        if not isinstance(value, torch.Tensor):
+            raise CheckpointError(f"{path}: field '{key}' is a {type(value).__name__}, not a tensor")
+        if value.is_floating_point() and not bool(torch.isfinite(value).all()):
+            raise CheckpointError(f"{path}: field '{key}' holds NaN or infinite weights")
         out[name] = value.float() if value.is_floating_point() else value
     return out
+
+
+def _int8_rows(value: dict, path: str | Path, key: str) -> torch.Tensor:
+    """An int8 weight with its per-row scale back in fp32 (errors name the field)."""
+    rows, scale = value.get("int8"), value.get("scale")
+    for part, tensor in (("int8", rows), ("scale", scale)):
+        if not isinstance(tensor, torch.Tensor):
+            raise CheckpointError(f"{path}: field '{key}.{part}' is missing or not a tensor")
+    if rows.ndim != 2 or scale.shape != (rows.shape[0],):
+        raise CheckpointError(
+            f"{path}: field '{key}.scale' has shape {tuple(scale.shape)}; its int8 rows {tuple(rows.shape)} need "
+            f"one scale each, ({rows.shape[0]},)"
+        )
+    return rows.float() * scale.float()[:, None]
 
 
 def read_policy_file(path: str | Path, kinds: tuple[str, ...]) -> dict:

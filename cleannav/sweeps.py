@@ -66,9 +66,12 @@ def job_out(cfg: DictConfig) -> DictConfig:
     return cfg
 
 
-def job_settings(folder: str) -> dict[str, str]:
-    """A job folder's name back as its overrides, {key: value} (`%` read as `/`)."""
+def job_settings(folder: str) -> dict[str, str] | None:
+    """A job folder's name back as its overrides, {key: value} (`%` read as `/`); None for a folder whose name is
+    not a job's (an item without `key=value`)."""
     if folder == "defaults":
         return {}
     items = [item.split("=", 1) for item in folder.split(ITEM_SEP)]
+    if any(len(item) != 2 or not item[0] for item in items):
+        return None
     return {key: value.replace("%", "/") for key, value in items}

@@ -10,6 +10,7 @@ from __future__ import annotations
 import dataclasses
 import math
 import os
+import re
 from pathlib import Path
 from typing import Any, Union
 
@@ -29,6 +30,9 @@ MAX_ROOM_SIZE = 30.0
 """Rooms up to 30 m a side (the paper's are 10 m): the free-space search and the floor texture grow with it."""
 MAX_TILES_PER_SIDE = 200
 MAX_OBSTACLES, MAX_DIRT = 100, 500
+MAX_NAME = 100
+NAME = re.compile(rf"[A-Za-z0-9_-][A-Za-z0-9._-]{{0,{MAX_NAME - 1}}}")
+"""A world's name: a suite writes its files in a folder of that name, so no path separators, no leading dot."""
 WALL_COLOR = (0.78, 0.80, 0.86)
 FLOOR_COLOR = (205 / 255, 198 / 255, 184 / 255)
 """The walls' and the floor tiles' colours when a world file names none (the shipped worlds)."""
@@ -146,10 +150,16 @@ def load_world(path: str | Path) -> World:
     """Read and validate a world file (a name of a shipped world also works)."""
     path = resolve_world_path(path)
     try:
+        if path.exists() and not path.is_file():
+            raise WorldError(f"{path}: not a regular file (a folder, a pipe or a device), so not a world file")
         size = path.stat().st_size
         if size > MAX_FILE_BYTES:
             raise WorldError(f"{path}: the file has {size:,} bytes; a world file has at most {MAX_FILE_BYTES:,}")
-        text = path.read_bytes().decode("utf-8")
+        with path.open("rb") as file:
+            data = file.read(MAX_FILE_BYTES + 1)  # no further than the limit, whatever the size said
+        if len(data) > MAX_FILE_BYTES:
+            raise WorldError(f"{path}: the file has more than {MAX_FILE_BYTES:,} bytes, the most a world file has")
+        text = data.decode("utf-8")
     except OSError as err:
         raise WorldError(f"{path}: cannot read world file ({err.strerror or err})") from err
     except UnicodeDecodeError as err:
@@ -175,9 +185,15 @@ def parse_world(raw: Any, source: Path | str = "<world>") -> World:
         check.fail("tile", f"{tile} m makes {size / tile:.0f} tiles a side; at most {MAX_TILES_PER_SIDE}")
     if abs(size / tile - round(size / tile)) > 1e-6:
         check.fail("tile", f"{tile} does not divide the room size {size} into whole tiles")
-    name = raw.get("name", Path(str(source)).stem)
+    name = raw["name"] if "name" in raw else _stem_name(Path(str(source)).stem)
     if not isinstance(name, str):
         check.fail("name", f"expected a string, got {type(name).__name__}")
+    if not NAME.fullmatch(name):
+        check.fail(
+            "name",
+            f"{name[:120]!r} is not a world name: letters, digits, '-', '_' and '.', not starting with a dot, "
+            f"1-{MAX_NAME} characters (a suite writes each room's files under its name)",
+        )
     obstacles = check.sequence(raw["obstacles"], "obstacles", MAX_OBSTACLES)
     obstacles = tuple(check.obstacle(o, f"obstacles[{i}]", size) for i, o in enumerate(obstacles))
     start = check.start(raw["start"], size)
@@ -186,6 +202,12 @@ def parse_world(raw: Any, source: Path | str = "<world>") -> World:
     world = World(name, size, tile, start, obstacles, dirt, Path(str(source)), **colors)
     _check_placement(world, check)
     return world
+
+
+def _stem_name(stem: str) -> str:
+    """A world file's stem as a world name (a file may be called anything): other characters as `_`, no leading dot,
+    at most `MAX_NAME` characters; `world` when nothing is left."""
+    return re.sub(r"[^A-Za-z0-9._-]", "_", stem).lstrip(".")[:MAX_NAME] or "world"
 
 
 def same_room(a: World, b: World) -> bool:

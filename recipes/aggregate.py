@@ -19,7 +19,8 @@ from envs import load_world
 def main(cfg: DictConfig) -> None:
     check_config(cfg, AGGREGATE_SOURCE)
     out = Path(cfg.out) if cfg.out else Path(cfg.sweep) / "aggregate"
-    stats = aggregate_sweep(Path(cfg.sweep), load_world(cfg.world), Protocol.from_config(cfg), out, cfg.window)
+    world, protocol = load_world(cfg.world), Protocol.from_config(cfg)
+    stats = aggregate_sweep(Path(cfg.sweep), world, protocol, out, cfg.window, cfg.allow_missing)
     print(aggregate_table(stats))
     print(f"written: {out / 'aggregate.json'}, {out / 'aggregate.md'}, {out / 'rewards.png'}")
 

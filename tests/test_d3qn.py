@@ -759,3 +759,21 @@ def test_episodes_that_end_in_one_batch_each_record_its_updates_loss(write_world
     assert len(history) == 7 and len({h["frames"] for h in history}) < 7  # some share a batch
     assert all(torch.isfinite(torch.tensor(h["loss"])) for h in history if h["updates"] > 0)
     assert all(h["loss"] != h["loss"] for h in history if h["updates"] == 0)
+
+
+def test_init_from_a_robot_whose_weights_do_not_fit_names_the_file_and_field(trained_run, tiny_path, tmp_path):
+    from cleannav.checkpoints import CheckpointError
+    from cleannav.d3qn.training import init_weights
+
+    state = torch.load(trained_run / "d3qn" / "checkpoint.pt", weights_only=True)
+    name = next(k for k, v in state["actor"].items() if v.ndim == 2)
+    state["actor"][name] = state["actor"][name][:, :-1]  # one input short
+    bad = save_checkpoint(tmp_path / "bad.pt", state)
+    cfg = config("perception=ground_truth", f"world={tiny_path}", f"init_from={bad}")
+    OmegaConf.set_struct(cfg, False)
+    cfg.device_resolved = "cpu"
+    env = env_from_config(cfg, None)
+    actor = model_of(cfg, env)
+    with pytest.raises(CheckpointError, match=r"bad\.pt: field 'actor' does not fit this run's Q-network"):
+        init_weights(cfg, actor)
+    env.close()

@@ -17,7 +17,7 @@ import torch
 from cleannav.checkpoints import CheckpointError
 from cleannav.device import describe_cpu
 from cleannav.evaluation.policies import ScriptedPolicy, make_policy
-from cleannav.evaluation.protocol import Protocol, averages, evaluate, run_episode
+from cleannav.evaluation.protocol import Protocol, StuckRule, averages, evaluate, run_episode
 from cleannav.navigation.planner import Planner, plan_tour, tour_length
 from envs import Camera, CleaningEnv, Rules, load_world, parse_world
 from tests.recipe_runner import run_recipes
@@ -221,7 +221,7 @@ def test_oracle_planner_in_a_crowded_or_impossible_room():
 
 
 def test_row_names_are_unique():
-    from cleannav.evaluation.protocol import row_names
+    from cleannav.evaluation.rows import row_names
 
     assert row_names(["a/x.pt", "a/y.pt", "runs/t2/checkpoint.pt", "other/t2/checkpoint.pt", "random", "random"]) == [
         "x",
@@ -433,7 +433,7 @@ GENERALIST = str(ROOT / "pretrained" / "generalist.pt")
 
 
 def test_each_policy_runs_the_variants_it_takes_and_a_spec_may_pin_its_own():
-    from cleannav.evaluation.protocol import Variants, policy_rows
+    from cleannav.evaluation.rows import Variants, policy_rows
 
     rows = policy_rows(
         [GENERALIST, "random reflex=explore", "dirt_seeker", "bump_turn", "oracle", f"{GENERALIST} eps=0.05"],
@@ -471,14 +471,14 @@ def test_each_policy_runs_the_variants_it_takes_and_a_spec_may_pin_its_own():
     ],
 )
 def test_a_pinned_setting_a_policy_cannot_take_is_refused_naming_the_entry(spec, message):
-    from cleannav.evaluation.protocol import policy_rows
+    from cleannav.evaluation.rows import policy_rows
 
     with pytest.raises(ValueError, match=message):
         policy_rows([spec])
 
 
 def test_a_row_asked_for_twice_is_refused():
-    from cleannav.evaluation.protocol import Variants, policy_rows
+    from cleannav.evaluation.rows import Variants, policy_rows
 
     with pytest.raises(ValueError, match=r"policies: row 'random reflex=explore' comes twice"):
         policy_rows(["random", "random reflex=explore"], Variants(reflexes=("explore",)))
@@ -519,3 +519,171 @@ def test_a_reflex_whose_views_the_eyes_lack_is_refused_before_anything_is_writte
     with pytest.raises(ValueError, match=r"reflexes: feel reads the bumper view, which .*generalist\.pt's FCRNO2"):
         evaluate(load_world(tiny_path), ["random"], tmp_path / "out", Protocol(1, 5), Variants(reflexes=("feel",)))
     assert not (tmp_path / "out").exists()
+
+
+def test_runs_side_by_side_are_the_runs_alone(tiny_path, tmp_path, trained_run):
+    """A row's runs stepped together in one process (`lockstep`) are the runs alone, step for step: the scripted
+    policies' exactly, a trained robot's (its FCRNO2 and Q-network one batch a step) here too; a run that ends first
+    stops counting while the others go on, and the first run is filmed."""
+    checkpoint = str(trained_run / "d3qn" / "checkpoint.pt")
+    world = load_world(trained_run / "tiny.yaml")
+    results = {}
+    for lockstep in (1, 0):
+        rollouts = {}
+
+        class Recorder:
+            steps = 5
+
+            def __call__(self, name, rollout):
+                rollouts[name] = rollout
+
+        results[lockstep] = evaluate(
+            world,
+            [f"{checkpoint} reflex=walk", "random reflex=explore", "oracle"],
+            tmp_path / str(lockstep),
+            Protocol(
+                3, 100, stuck=StuckRule(25, 0.5), eyes=str(trained_run / "fcrno2" / "checkpoint.pt"), lockstep=lockstep
+            ),
+            recorder=Recorder(),
+        )
+        assert list(rollouts) == ["d3qn reflex=walk"] and rollouts["d3qn reflex=walk"]["next", "pixels"].shape[0] == 5
+    keys = ("steps", "bumps", "contact_steps", "outcome", "dirt_visited", "visit_steps", "who_drove")
+    for name in results[1]:
+        alone = [{k: r[k] for k in keys} for r in results[1][name]["runs"]]
+        assert [{k: r[k] for k in keys} for r in results[0][name]["runs"]] == alone, name
+    # the stuck rule ends random's runs at different steps (32, 48, and the cap when written)
+    assert len({r["steps"] for r in results[0]["random reflex=explore"]["runs"]}) == 3
+
+
+def test_a_sweep_jobs_saved_evaluation_is_reused_only_while_its_world_checkpoint_and_code_are_the_same(
+    tmp_path, trained_run, monkeypatch
+):
+    import shutil
+
+    import cleannav.evaluation.aggregate as aggregate
+    from envs.world import world_to_dict
+
+    job_folder = tmp_path / "seed=0"
+    job_folder.mkdir()
+    shutil.copy(trained_run / "d3qn" / "checkpoint.pt", job_folder / "checkpoint.pt")
+    job = aggregate.SweepJob(job_folder, {"seed": "0"}, 0, [])
+    world = load_world(trained_run / "tiny.yaml")
+    ran = []
+    real = aggregate.evaluate
+    monkeypatch.setattr(aggregate, "evaluate", lambda w, *a, **k: ran.append(w.name) or real(w, *a, **k))
+    protocol = Protocol(1, 3)
+    aggregate.evaluate_job(job, world, protocol)
+    aggregate.evaluate_job(job, world, protocol)
+    assert len(ran) == 1  # read back
+    moved = parse_world({**world_to_dict(world), "dirt": [[0.75, 0.25]]})  # the same name, other dirt
+    aggregate.evaluate_job(job, moved, protocol)
+    assert len(ran) == 2
+    state = torch.load(job_folder / "checkpoint.pt", weights_only=True)
+    state["counters"]["episodes"] += 1  # a resumed run saved over it
+    torch.save(state, job_folder / "checkpoint.pt")
+    aggregate.evaluate_job(job, moved, protocol)
+    assert len(ran) == 3
+
+
+def test_aggregate_refuses_job_folders_without_a_checkpoint_unless_allowed_and_leaves_foreign_folders_out(
+    tmp_path, trained_run, capsys
+):
+    import shutil
+
+    from cleannav.evaluation.aggregate import sweep_jobs
+
+    sweep = tmp_path / "sweep"
+    for job in ("seed=0", "seed=1"):
+        (sweep / job).mkdir(parents=True)
+    shutil.copy(trained_run / "d3qn" / "checkpoint.pt", sweep / "seed=0" / "checkpoint.pt")
+    (sweep / "notes").mkdir()  # no key=value: not a job
+    with pytest.raises(
+        ValueError, match=r"sweep: 1 job folder of .* hold no checkpoint\.pt \(seed=1\); .*allow_missing"
+    ):
+        sweep_jobs(sweep)
+    jobs, missing = sweep_jobs(sweep, allow_missing=True)
+    assert [j.folder.name for j in jobs] == ["seed=0"] and missing == ["seed=1"]
+    assert "notes is not a job folder (its name holds no key=value); left out" in capsys.readouterr().out
+
+
+def test_a_corrupt_saved_evaluation_of_a_job_is_run_again_naming_the_file(tmp_path, trained_run, capsys):
+    import shutil
+
+    import cleannav.evaluation.aggregate as aggregate
+
+    folder = tmp_path / "seed=0"
+    folder.mkdir()
+    shutil.copy(trained_run / "d3qn" / "checkpoint.pt", folder / "checkpoint.pt")
+    job, world = aggregate.SweepJob(folder, {"seed": "0"}, 0, []), load_world(trained_run / "tiny.yaml")
+    first = [run["steps"] for run in aggregate.evaluate_job(job, world, Protocol(1, 3))]
+    for name, broken in (("results.json", ""), ("results.json", "{not json"), ("protocol.json", "")):
+        (folder / "eval" / name).write_text(broken)
+        assert [run["steps"] for run in aggregate.evaluate_job(job, world, Protocol(1, 3))] == first
+        assert f"{name}: unreadable" in capsys.readouterr().out
+
+
+def test_a_failed_evaluation_keeps_the_last_ones_route_maps_and_results_whole(tiny_path, tmp_path, trained_run):
+    from cleannav.checkpoints import save_checkpoint
+
+    world = load_world(tiny_path)
+    evaluate(world, ["random"], tmp_path, Protocol(1, 5))
+    before = {p.name: p.read_bytes() for p in (tmp_path / "routes").iterdir()}
+    results = (tmp_path / "results.json").read_text()
+    state = torch.load(trained_run / "d3qn" / "checkpoint.pt", weights_only=True)
+    name = next(k for k, v in state["actor"].items() if v.ndim == 2)
+    state["actor"][name] = state["actor"][name][:, :-1]
+    bad = save_checkpoint(tmp_path / "bad.pt", state)
+    with pytest.raises(CheckpointError, match=r"bad\.pt: field 'actor' does not fit its config"):
+        evaluate(world, ["random", str(bad)], tmp_path, Protocol(1, 5))
+    assert {p.name: p.read_bytes() for p in (tmp_path / "routes").iterdir()} == before
+    assert (tmp_path / "results.json").read_text() == results
+
+
+def _tour_by_every_neighbour(matrix: np.ndarray) -> list[int]:
+    """The tour search written out in full: nearest neighbour, then take the first of every 2-opt reversal and every
+    relocation (in that order) that shortens the whole tour, re-summed, by more than 1e-9, until none does."""
+    left, order, here = set(range(1, len(matrix))), [], 0
+    while left:
+        here = min(left, key=lambda j: matrix[here, j])
+        order.append(here)
+        left.remove(here)
+
+    def neighbours(order):
+        for i in range(len(order) - 1):
+            for j in range(i + 1, len(order)):
+                yield order[:i] + order[i : j + 1][::-1] + order[j + 1 :]
+        for i in range(len(order)):
+            rest = order[:i] + order[i + 1 :]
+            for j in range(len(order)):
+                if j != i:
+                    yield rest[:j] + [order[i]] + rest[j:]
+
+    best, improved = tour_length(order, matrix), True
+    while improved:
+        improved = False
+        for candidate in neighbours(order):
+            if tour_length(candidate, matrix) < best - 1e-9:
+                order, best, improved = candidate, tour_length(candidate, matrix), True
+                break
+    return order
+
+
+def test_the_scored_tour_moves_take_the_tour_that_trying_every_neighbour_takes():
+    rng = np.random.default_rng(0)
+    for n in (2, 3, 5, 9, 14, 20):
+        for _ in range(8):
+            points = rng.uniform(0, 10, (n, 2))
+            matrix = np.hypot(*(points[:, None] - points[None]).transpose(2, 0, 1))
+            matrix *= rng.uniform(1.0, 1.3, matrix.shape)  # not a metric, not symmetric: every move is tried
+            assert plan_tour(matrix) == _tour_by_every_neighbour(matrix)
+
+
+def test_the_grid_graphs_distances_are_the_walked_dijkstras(tiny_path):
+    world = load_world("test")
+    planner = Planner(world)
+    points = np.concatenate([[[world.start.x, world.start.y]], world.dirt_centers])
+    matrix = planner.distance_matrix(points)
+    for i in (0, 3, 7):
+        walked, _ = planner.dijkstra(*points[i])
+        cells = [planner._nearest_free(x, y) for x, y in points]
+        assert np.allclose(matrix[i], [walked[c] for c in cells], rtol=0, atol=1e-9)

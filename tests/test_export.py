@@ -188,3 +188,38 @@ def test_a_robot_loads_in_one_pass_reading_its_file_once(trained_run, tmp_path, 
     assert robot.fcrno2 is not None and all(
         not v.is_floating_point() or v.dtype == torch.float32 for v in robot.actor.values()
     )
+
+
+def _value_stream(state: dict) -> str:
+    return next(k for k, v in state["actor"].items() if isinstance(v, dict))
+
+
+@pytest.mark.parametrize(
+    "change, message",
+    [
+        (
+            lambda s: s["actor"][_value_stream(s)].update(scale=s["actor"][_value_stream(s)]["scale"][:-1]),
+            r"generalist\.pt: field 'actor\..*\.scale' has shape \(511,\); its int8 rows \(512, 8320\) need one",
+        ),
+        (
+            lambda s: s["actor"][_value_stream(s)].pop("scale"),
+            r"generalist\.pt: field 'actor\..*\.scale' is missing or not a tensor",
+        ),
+        (lambda s: s.update(actor=[1, 2]), r"generalist\.pt: field 'actor' is a list, not a mapping"),
+        (lambda s: s.update(config="x"), r"generalist\.pt: field 'config\.perception\.name' is missing"),
+        (
+            lambda s: (
+                next(v for v in s["actor"].values() if isinstance(v, torch.Tensor) and v.is_floating_point())
+                .view(-1)[0]
+                .fill_(float("nan"))
+            ),
+            r"generalist\.pt: field 'actor\..*' holds NaN or infinite weights",
+        ),
+    ],
+)
+def test_a_policy_file_with_weights_of_the_wrong_type_shape_or_value_names_the_field(tmp_path, change, message):
+    state = torch.load(ROOT / "pretrained" / "generalist.pt", weights_only=True)
+    change(state)
+    bad = save_checkpoint(tmp_path / "generalist.pt", state)
+    with pytest.raises(CheckpointError, match=message):
+        load_robot(bad)

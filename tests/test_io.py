@@ -66,3 +66,20 @@ def test_a_wandb_run_resumes_as_the_same_run(tmp_path):
     again.log_metrics({"train/reward": 2.0}, step=20)
     assert again.experiment.id == first.experiment.id
     again.close()
+
+
+def test_a_file_that_cannot_be_written_names_itself_not_a_temp_file(read_only_dir, tmp_path):
+    from cleannav.files import WriteError
+
+    for target, why in (
+        (read_only_dir / "robot.pt", r"robot\.pt: cannot write into .*read_only"),
+        (tmp_path, r"is a folder, not a file to write"),
+        (tmp_path / "plain" / "robot.pt", r"plain/robot\.pt: cannot write into .*plain"),
+    ):
+        if target.parent.name == "plain":
+            target.parent.write_text("a file where a folder should be")
+        with pytest.raises(WriteError, match=why) as caught:
+            atomic_write_bytes(target, b"x")
+        assert ".tmp" not in str(caught.value)
+    with pytest.raises(WriteError, match=r"/proc/robot\.pt: cannot write"):
+        atomic_write_bytes("/proc/robot.pt", b"x")

@@ -237,3 +237,44 @@ def test_training_in_procedural_rooms_smoke(tmp_path):
         )
     result = train_d3qn(cfg)
     assert result["episodes"] == 3 and all(h["length"] <= 12 for h in result["history"])
+
+
+def test_a_suite_refuses_two_rooms_of_one_name_naming_both_files(tmp_path):
+    from cleannav.evaluation.suite import evaluate_suite
+
+    for folder in ("a", "b"):
+        save_world(generate_room(1), tmp_path / folder / "room.yaml")
+    worlds = [load_world(tmp_path / "a" / "room.yaml"), load_world(tmp_path / "b" / "room.yaml")]
+    with pytest.raises(ValueError, match=r"suite: .*a/room\.yaml and .*b/room\.yaml are both named 'room_1'"):
+        evaluate_suite(worlds, ["random"], tmp_path / "out", Protocol(1, 5))
+    assert not (tmp_path / "out").exists()
+
+
+def test_a_resumed_suite_runs_a_room_again_when_a_policy_file_or_a_room_saved_without_the_oracle_changed(
+    tmp_path, tiny_path, monkeypatch, capsys
+):
+    """Policies are stamped by the bytes of their file, not their path: another robot copied over the same path
+    (or the same robot exported again) runs every room again, saying why; so does a room whose saved results lack
+    the oracle's row."""
+    import shutil
+
+    import cleannav.evaluation.suite as suite
+
+    robot = tmp_path / "robot.pt"
+    shutil.copy(ROOT / "pretrained" / "table1_2.pt", robot)
+    tiny = load_world(tiny_path)
+    protocol = Protocol(1, 3, stuck=StuckRule())
+    suite.evaluate_suite([tiny], [str(robot)], tmp_path / "out", protocol)
+    ran = []
+    real = suite.evaluate
+    monkeypatch.setattr(suite, "evaluate", lambda world, *a, **k: ran.append(world.name) or real(world, *a, **k))
+    suite.evaluate_suite([tiny], [str(robot)], tmp_path / "out", protocol)
+    assert ran == []  # the same file: read back
+    shutil.copy(ROOT / "pretrained" / "cleannav_2.pt", robot)
+    suite.evaluate_suite([tiny], [str(robot)], tmp_path / "out", protocol)
+    assert ran == ["tiny"] and "tiny: run again (policies changed since it was saved)" in capsys.readouterr().out
+    results = tmp_path / "out" / "rooms" / "tiny" / "results.json"
+    saved = json.loads(results.read_text())
+    results.write_text(json.dumps({k: v for k, v in saved.items() if k != "oracle"}))
+    suite.evaluate_suite([tiny], [str(robot)], tmp_path / "out", protocol)
+    assert ran == ["tiny", "tiny"] and "its results lack the oracle's row" in capsys.readouterr().out

@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from envs import WorldError, load_world
+from envs import WorldError, load_world, parse_world
 from envs.geometry import FreeSpace, signed_distance
 from envs.world import ROBOT_RADIUS, Box, Cylinder, Prism
 
@@ -175,3 +175,26 @@ def test_out_of_bounds_worlds(write_world, tiny_raw, key, value, message):
     with pytest.raises(WorldError) as err:
         load_world(path)
     assert str(path) in str(err.value) and message in str(err.value)
+
+
+@pytest.mark.parametrize("name", ["../../x", "/abs/path", "", ".hidden", "a/b", "x" * 101, "nul\x00byte"])
+def test_a_world_name_that_is_not_a_plain_file_name_is_refused(tiny_raw, name):
+    with pytest.raises(WorldError, match=r"name: .* is not a world name: letters, digits"):
+        parse_world({**tiny_raw, "name": name}, source="w.yaml")
+    assert parse_world({**tiny_raw, "name": "room-1_b.2"}, source="w.yaml").name == "room-1_b.2"
+    unnamed = {k: v for k, v in tiny_raw.items() if k != "name"}
+    assert parse_world(unnamed, source="my room.yaml").name == "my_room"  # a file's stem made a name
+    assert parse_world(unnamed, source="<world>").name == "_world_"
+
+
+def test_a_pipe_or_a_device_is_refused_without_reading_it(tmp_path):
+    import os
+
+    fifo = tmp_path / "x.yaml"
+    os.mkfifo(fifo)
+    with pytest.raises(WorldError, match=r"x\.yaml: not a regular file"):
+        load_world(fifo)  # opening a FIFO would wait for a writer forever
+    link = tmp_path / "zero.yaml"
+    link.symlink_to("/dev/zero")
+    with pytest.raises(WorldError, match=r"zero\.yaml: not a regular file"):
+        load_world(link)

@@ -23,7 +23,7 @@ from torchrl.data import (
     TensorDictPrioritizedReplayBuffer,
     TensorDictReplayBuffer,
 )
-from torchrl.envs import ExplorationType, ParallelEnv, RewardSum, StepCounter, TransformedEnv
+from torchrl.envs import EnvBase, ExplorationType, ParallelEnv, RewardSum, StepCounter, TransformedEnv
 from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 from torchrl.weight_update import SharedMemWeightSyncScheme
@@ -75,8 +75,13 @@ def make_env(
             workers, [functools.partial(cleaning_env, i) for i in range(workers)], num_threads=torch.get_num_threads()
         )
     )
+    return perceiving(base, perception, camera)
+
+
+def perceiving(base: EnvBase, perception: Perception, camera: Camera) -> TransformedEnv:
+    """`base` (one CleaningEnv or a batch of them) under `perception`'s chain for `camera`, then TorchRL's
+    `RewardSum` and `StepCounter`: per-episode statistics, kept per env (the env counts bumps and dirt)."""
     chain = perception.transforms((camera.height, camera.width))
-    # per-episode statistics, kept per worker: `episode_reward` and `step_count` (the env counts bumps and dirt)
     chain.append(RewardSum())
     chain.append(StepCounter())
     return TransformedEnv(base, chain)
@@ -93,11 +98,23 @@ def env_from_config(
     contact: str | None = None,
     layout_workers: int | None = None,
 ) -> TransformedEnv:
-    """`make_env` for the recipe config (recipes/config/train_d3qn.yaml) in `mode`: training's step cap, bump
-    rule, random starts, stuck rule and layout schedule, or an evaluation's (`max_steps`, `contact`, the config's
-    world unless `world` is given, no schedule). `layout_workers` (default `workers`): how many training envs
-    share the layout schedule's warm-up (`LayoutSchedule.shared_by`; remote collectors' envs are one each of
-    `collector.workers`)."""
+    """`make_env` for the recipe config (recipes/config/train_d3qn.yaml) in `mode` (`env_settings`)."""
+    settings = env_settings(cfg, fcrno2, mode, world, max_steps, contact, layout_workers or workers)
+    return make_env(**settings, workers=workers, worker=worker)
+
+
+def env_settings(
+    cfg: DictConfig,
+    fcrno2: torch.nn.Module | None,
+    mode: str = "train",
+    world: str | World | None = None,
+    max_steps: int | None = None,
+    contact: str | None = None,
+    layout_workers: int = 1,
+) -> dict:
+    """`make_env`'s arguments from the recipe config in `mode`: training's step cap, bump rule, random starts, stuck
+    rule and layout schedule (its warm-up shared by `layout_workers` envs, `LayoutSchedule.shared_by`), or an
+    evaluation's (`max_steps`, `contact`, the config's world unless `world` is given, no schedule)."""
     ground_truth = cfg.perception.name == "ground_truth"
     rules = Rules(
         mode, max_steps or (cfg.max_episode_steps if mode == "train" else None), contact=contact or cfg.contact
@@ -105,7 +122,7 @@ def env_from_config(
     layout = None
     if mode == "train":
         rules = dataclasses.replace(rules, bump=cfg.bump, random_starts=cfg.random_starts, stuck=StuckRule(**cfg.stuck))
-        layout = LayoutSchedule(**cfg.layout).shared_by(layout_workers or workers)
+        layout = LayoutSchedule(**cfg.layout).shared_by(layout_workers)
     perception = Perception(
         cfg.perception.name,
         fcrno2,
@@ -113,17 +130,15 @@ def env_from_config(
         cfg.perception.get("precision", "fp32"),
         tuple(cfg.model.views),
     )
-    return make_env(
-        world or cfg.world,
-        Camera(cfg.image.width, cfg.image.height, depth_gt=ground_truth, dirt_gt=ground_truth),
-        rules,
-        make_reward(**cfg.reward),
-        perception,
-        layout,
-        cfg.seed,
-        workers,
-        worker,
-    )
+    return {
+        "world": world or cfg.world,
+        "camera": Camera(cfg.image.width, cfg.image.height, depth_gt=ground_truth, dirt_gt=ground_truth),
+        "rules": rules,
+        "reward": make_reward(**cfg.reward),
+        "perception": perception,
+        "layout": layout,
+        "seed": cfg.seed,
+    }
 
 
 def model_image_size(cfg: DictConfig, fcrno2: torch.nn.Module | None) -> tuple[int, int]:

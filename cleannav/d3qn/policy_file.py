@@ -16,7 +16,7 @@ from pathlib import Path
 import numpy as np
 import torch
 
-from cleannav.checkpoints import require, save_checkpoint
+from cleannav.checkpoints import CheckpointError, require, save_checkpoint
 from cleannav.fcrno2.network import load_fcrno2, model_config_dict, policy_fcrno2
 from cleannav.policy_format import FORMAT_VERSION, POLICY_KIND, decode, encode, read_policy_file
 
@@ -124,10 +124,13 @@ def load_robot(path: str | Path, device: str | torch.device = "cpu", with_fcrno2
     the path its config names); `with_fcrno2=False` leaves the FCRNO2 out (None), for the Q-network alone."""
     state = read_policy_file(path, (POLICY_KIND, CHECKPOINT_KIND))
     require(path, state, REQUIRED[state["kind"]])
+    for field, kind in (("config", dict), ("actor", dict), ("training", dict)):
+        if field in state and not isinstance(state[field], kind):
+            raise CheckpointError(f"{path}: field '{field}' is a {type(state[field]).__name__}, not a mapping")
     perceives = with_fcrno2 and state["config"]["perception"]["name"] == "fcrno2"
     if state["kind"] == CHECKPOINT_KIND:
         fcrno2 = load_fcrno2(state["config"]["perception"]["checkpoint"], device) if perceives else None
         record = training_record(state["history"], state["config"], state.get("counters", {}).get("machines"))
-        return Robot(state["config"], state["actor"], fcrno2, record)
+        return Robot(state["config"], decode(state["actor"], path), fcrno2, record)
     fcrno2 = policy_fcrno2(path, state).to(device) if perceives else None
-    return Robot(state["config"], decode(state["actor"]), fcrno2, state["training"], state.get("provenance"))
+    return Robot(state["config"], decode(state["actor"], path), fcrno2, state["training"], state.get("provenance"))

@@ -133,7 +133,10 @@ def init_weights(cfg: DictConfig, actor: TensorDictSequential) -> None:
             f"is {mine}: init_from needs a robot whose views this run's include"
         )
     name, qnet = next((n, m) for n, m in actor.named_modules() if isinstance(m, D3QNI2))
-    qnet.load_grown({k[len(name) + 1 :]: v for k, v in robot.actor.items() if k.startswith(f"{name}.")}, views)
+    try:
+        qnet.load_grown({k[len(name) + 1 :]: v for k, v in robot.actor.items() if k.startswith(f"{name}.")}, views)
+    except (RuntimeError, KeyError) as err:
+        raise CheckpointError(f"{cfg.init_from}: field 'actor' does not fit this run's Q-network ({err})") from err
 
 
 def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> float:

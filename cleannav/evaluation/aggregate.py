@@ -18,6 +18,7 @@ import numpy as np
 
 from cleannav.checkpoints import load_checkpoint
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND
+from cleannav.digests import code_stamp, file_digest, world_digest
 from cleannav.evaluation.protocol import Protocol, evaluate
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.measures import numeric_measures, table_measures
@@ -36,24 +37,34 @@ class SweepJob:
     rewards: list[float]
 
 
-def sweep_jobs(sweep: Path) -> list[SweepJob]:
-    """The sweep's training runs, in folder order; an error names the sweep when it holds none."""
+def sweep_jobs(sweep: Path, allow_missing: bool = False) -> tuple[list[SweepJob], list[str]]:
+    """The sweep's training runs, in folder order, and the job folders that hold no checkpoint (refused unless
+    `allow_missing`: a sweep with a job still running or failed is not the sweep launched). A folder whose name is no
+    job's (no `key=value`) is left out with a one-line warning; an error names the sweep when it holds no run."""
     if not Path(sweep).is_dir():
         raise ValueError(f"sweep: {sweep} is not a folder (a hydra multirun's hydra.sweep.dir)")
-    jobs = []
-    for checkpoint in sorted(Path(sweep).glob("*/checkpoint.pt")):
+    jobs, missing = [], []
+    for folder in sorted(p for p in Path(sweep).iterdir() if p.is_dir() and not p.name.startswith(".")):
+        settings = job_settings(folder.name)
+        if settings is None:
+            if folder.name not in ("aggregate", "eval"):
+                print(f"sweep: {folder} is not a job folder (its name holds no key=value); left out", flush=True)
+            continue
+        checkpoint = folder / "checkpoint.pt"
+        if not checkpoint.is_file():
+            missing.append(folder.name)
+            continue
         state = load_checkpoint(checkpoint, CHECKPOINT_KIND, ("config.seed", "history"))
-        jobs.append(
-            SweepJob(
-                checkpoint.parent,
-                job_settings(checkpoint.parent.name),
-                int(state["config"]["seed"]),
-                [float(h["reward"]) for h in state["history"]],
-            )
+        rewards = [float(h["reward"]) for h in state["history"]]
+        jobs.append(SweepJob(folder, settings, int(state["config"]["seed"]), rewards))
+    if missing and not allow_missing:
+        raise ValueError(
+            f"sweep: {len(missing)} job folder{'s' * (len(missing) != 1)} of {sweep} hold no checkpoint.pt "
+            f"({', '.join(missing)}); finish them, or set allow_missing=true to aggregate the others"
         )
     if not jobs:
         raise ValueError(f"sweep: {sweep} holds no training run (no <job>/checkpoint.pt)")
-    return jobs
+    return jobs, missing
 
 
 def configurations(jobs: list[SweepJob]) -> dict[str, list[SweepJob]]:
@@ -70,11 +81,14 @@ def configurations(jobs: list[SweepJob]) -> dict[str, list[SweepJob]]:
 
 
 def evaluate_job(job: SweepJob, world: World, protocol: Protocol) -> list[dict]:
-    """The job's protocol runs in `world`: read from `<job>/eval/results.json` when it holds these settings,
-    else run and written there."""
+    """The job's protocol runs in `world`: read from `<job>/eval/results.json` when it holds these settings (the
+    world's and the checkpoint's digests and the code's among them), else run and written there."""
     out = job.folder / "eval"
     stamp = {
         "world": world.name,
+        "world_sha256": world_digest(world),
+        "checkpoint_sha256": file_digest(job.folder / "checkpoint.pt"),
+        "code": code_stamp(),
         "runs": protocol.runs,
         "max_steps": protocol.max_steps,
         "seed": protocol.seed,
@@ -83,11 +97,23 @@ def evaluate_job(job: SweepJob, world: World, protocol: Protocol) -> list[dict]:
         "contact": protocol.contact,
     }
     saved = out / "protocol.json"
-    if saved.is_file() and (out / "results.json").is_file() and json.loads(saved.read_text()) == stamp:
-        return next(iter(json.loads((out / "results.json").read_text()).values()))["runs"]
+    if saved.is_file() and (out / "results.json").is_file() and _read_json(saved) == stamp:
+        results = _read_json(out / "results.json")
+        if isinstance(results, dict) and results and all("runs" in row for row in results.values()):
+            return next(iter(results.values()))["runs"]
+        print(f"{out / 'results.json'}: not an evaluation's results; run again", flush=True)
     results = evaluate(world, [str(job.folder / "checkpoint.pt")], out, protocol, names=[f"seed{job.seed}"])
     atomic_write_bytes(saved, json.dumps(stamp, indent=2).encode())
     return next(iter(results.values()))["runs"]
+
+
+def _read_json(path: Path):
+    """A saved file's JSON, or None (with a one-line warning naming it) when it is empty or corrupt."""
+    try:
+        return json.loads(path.read_text())
+    except (OSError, ValueError) as err:
+        print(f"{path}: unreadable ({err}); run again", flush=True)
+        return None
 
 
 def mean_std(values: list[float]) -> dict:
@@ -155,10 +181,14 @@ def aggregate_table(stats: dict[str, dict]) -> str:
     return "\n".join(lines) + "\n"
 
 
-def aggregate_sweep(sweep: Path, world: World, protocol: Protocol, out: Path, window: int = 50) -> dict:
+def aggregate_sweep(
+    sweep: Path, world: World, protocol: Protocol, out: Path, window: int = 50, allow_missing: bool = False
+) -> dict:
     """Evaluate every job of `sweep` (or reuse its evaluation) and write aggregate.json, aggregate.md and
-    rewards.png under `out`; returns the per-configuration statistics."""
-    groups = configurations(sweep_jobs(sweep))
+    rewards.png under `out`; returns the per-configuration statistics. Job folders without a checkpoint are refused
+    unless `allow_missing`, and then named in the table."""
+    jobs, missing = sweep_jobs(sweep, allow_missing)
+    groups = configurations(jobs)
     out.mkdir(parents=True, exist_ok=True)
     runs_of = {str(job.folder): evaluate_job(job, world, protocol) for jobs in groups.values() for job in jobs}
     stats = {name: configuration_stats(jobs, runs_of) for name, jobs in groups.items()}
@@ -167,9 +197,11 @@ def aggregate_sweep(sweep: Path, world: World, protocol: Protocol, out: Path, wi
         "world": world.name,
         "runs_per_job": protocol.runs,
         "max_steps": protocol.max_steps,
+        "missing": missing,
         "configurations": stats,
     }
+    note = f"\nMissing (no checkpoint, left out): {', '.join(missing)}.\n" if missing else ""
     atomic_write_bytes(out / "aggregate.json", json.dumps(summary, indent=2).encode())
-    atomic_write_bytes(out / "aggregate.md", aggregate_table(stats).encode())
+    atomic_write_bytes(out / "aggregate.md", (aggregate_table(stats) + note).encode())
     save_png(out / "rewards.png", reward_picture(groups, window))
     return stats

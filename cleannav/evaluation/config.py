@@ -67,6 +67,7 @@ class EvaluateConfig(ProtocolConfig):
     perceptions: list[str] = one_of(*PERCEPTION_VARIANTS)
     progress_bars: bool = MISSING
     workers: int = ranged(**COUNT)
+    lockstep: int = ranged(0, integer=True)
     out: str = MISSING
     logger: LoggerConfig = MISSING
 
@@ -89,6 +90,7 @@ class AggregateConfig(ProtocolConfig):
     sweep: str = MISSING
     out: Optional[str] = None
     window: int = ranged(**COUNT)
+    allow_missing: bool = MISSING
 
 
 @dataclass

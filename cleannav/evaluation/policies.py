@@ -4,17 +4,19 @@ builds the env it needs (`make_env`) and is reseeded per run (`reset`)."""
 
 from __future__ import annotations
 
+import functools
 import math
+from collections.abc import Callable
 from pathlib import Path
 
 import numpy as np
 import torch
 from omegaconf import DictConfig, OmegaConf
 from tensordict import TensorDictBase
-from torchrl.envs import EnvBase, ExplorationType, set_exploration_type
+from torchrl.envs import EnvBase, ExplorationType, SerialEnv, set_exploration_type
 
 from cleannav.checkpoints import CheckpointError
-from cleannav.d3qn.factories import env_from_config, make_env, make_model, model_image_size
+from cleannav.d3qn.factories import env_settings, make_model, model_image_size, perceiving
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.fcrno2.network import load_fcrno2
 from cleannav.navigation.contract import ReflexSet
@@ -69,16 +71,25 @@ class ScriptedPolicy:
     def make_env(self, world: World, max_steps: int, contact: str = "stop", perception: str = "own") -> EnvBase:
         """A blind CleaningEnv, or with `sees` the camera and perception chain: `own` its eyes' FCRNO2 on the
         camera's pixels, `ground_truth` the simulator's depth and dirt, at the camera size FCRNO2 reads."""
+        return self.make_runs(world, max_steps, [0], contact, perception)[0]
+
+    def make_runs(
+        self, world: World, max_steps: int, seeds: list[int], contact: str = "stop", perception: str = "own"
+    ) -> tuple[EnvBase, list[CleaningEnv]]:
+        """One CleaningEnv per run seed, side by side in one env (`lockstep`) under the perception chain when it
+        `sees`; the env and the runs' CleaningEnvs."""
         rules = Rules(mode="eval", max_steps=max_steps, contact=contact)
         if not self.sees():
-            return CleaningEnv(world, Camera(rgb=False), rules)
+            return lockstep(
+                [functools.partial(CleaningEnv, world, Camera(rgb=False), rules, seed=seed) for seed in seeds]
+            )
         fcrno2 = self._fcrno2()
         h, w = fcrno2.config.input_size
         truth = perception == "ground_truth"
         camera = Camera(w, h, depth_gt=truth, dirt_gt=truth)
-        views = self.views()
-        chain = Perception("ground_truth" if truth else "fcrno2", None if truth else fcrno2, views=views)
-        return make_env(world, camera, rules, DirtReward(), chain)
+        chain = Perception("ground_truth" if truth else "fcrno2", None if truth else fcrno2, views=self.views())
+        runs = [functools.partial(CleaningEnv, world, camera, rules, DirtReward(), seed=seed) for seed in seeds]
+        return lockstep(runs, chain, camera)
 
     def views(self) -> tuple[str, ...]:
         """The views its perception hands on: the depth and dirt that its eyes' FCRNO2 predicts."""
@@ -94,6 +105,9 @@ class ScriptedPolicy:
         if reflex != "none":
             check_views(reflex, self.views(), f"{self.eyes}'s FCRNO2 (scripted_eyes)")
 
+    def fit(self, world: World, max_steps: int, contact: str, perception: str) -> None:
+        """Whatever must hold before an evaluation writes anything (nothing for a scripted policy)."""
+
     def describe(self) -> dict:
         """Table II's layout and k_a columns: a scripted policy was trained with neither."""
         return {"layout": "-", "k_a": "-"}
@@ -104,8 +118,17 @@ class ScriptedPolicy:
         self.reflexes = make_reflexes(self.reflex, self.rng, camera) if self.sees() else ReflexSet()
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
+        """One step of one run: `prepare`, then `act`, its action written into `td`."""
+        self.prepare(td)
+        return self._set(td, self.act(td))
+
+    def prepare(self, td: TensorDictBase) -> None:
+        """What it computes for a whole batch of runs' steps at once before each run's `act` (nothing here)."""
+
+    def act(self, td: TensorDictBase) -> int:
+        """One run's action for the step: its reflexes', else its own `choose`, then the guards' say."""
         action, self.driver = self.reflexes.drive(td, self.choose)
-        return self._set(td, action)
+        return action
 
     def _set(self, td: TensorDictBase, action: int) -> TensorDictBase:
         return td.set("action", torch.tensor(action))
@@ -157,13 +180,11 @@ class BumpTurnPolicy(ScriptedPolicy):
         super().reset(seed, env)
         self.turn = BumperTurn(self.rng)
 
-    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+    def act(self, td: TensorDictBase) -> int:
         turn = self.turn(td)
         if turn is not None:
-            return self._set(td, turn)
-        if not same(float(td["velocity"][1]), 0.0):
-            return self._set(td, STRAIGHT)
-        return self._set(td, FAST)
+            return turn
+        return FAST if same(float(td["velocity"][1]), 0.0) else STRAIGHT
 
 
 class OraclePolicy(ScriptedPolicy):
@@ -198,7 +219,7 @@ class OraclePolicy(ScriptedPolicy):
         if self.target >= 0:
             self.path, self.index = self.planner.path(tuple(pose[:2]), tuple(self.spots[self.target])), 0
 
-    def __call__(self, td: TensorDictBase) -> TensorDictBase:
+    def act(self, td: TensorDictBase) -> int:
         pose = td["pose"].double().numpy()
         v, w = (float(x) for x in td["velocity"])
         self.visited |= np.hypot(*(self.spots - pose[:2]).T) < VISIT_RADIUS
@@ -209,9 +230,9 @@ class OraclePolicy(ScriptedPolicy):
             self._replan(pose)
         self.contacts = contacts
         if self.target < 0 or len(self.path) == 0:
-            return self._set(td, self._unblocked(pose, v, w, STRAIGHT, pose[2]))
+            return self._unblocked(pose, v, w, STRAIGHT, pose[2])
         self.index, action, heading = follow(self.path, pose, v, w, self.lookahead, self.index)
-        return self._set(td, self._unblocked(pose, v, w, action, heading))
+        return self._unblocked(pose, v, w, action, heading)
 
     def _free(self, pose: np.ndarray, v: float, w: float, action: int) -> np.ndarray | None:
         """The pose after `action`, or None when that step would touch an obstacle (the env's own test)."""
@@ -267,9 +288,17 @@ class CheckpointPolicy:
     def make_env(self, world: World, max_steps: int, contact: str = "stop", perception: str = "own") -> EnvBase:
         """Its env and perception chain; `perception="ground_truth"` swaps the simulator's depth and dirt in for
         the perception it was trained with (`PERCEPTION_VARIANTS`), at the size its Q-network reads."""
-        env = env_from_config(
-            self._config(perception), self.fcrno2, mode="eval", world=world, max_steps=max_steps, contact=contact
-        )
+        return self.make_runs(world, max_steps, [0], contact, perception)[0]
+
+    def make_runs(
+        self, world: World, max_steps: int, seeds: list[int], contact: str = "stop", perception: str = "own"
+    ) -> tuple[EnvBase, list[CleaningEnv]]:
+        """One CleaningEnv per run seed, side by side in one env (`lockstep`) under its perception chain; the env
+        and the runs' CleaningEnvs. Its Q-network is built, and its weights fitted, on the first call."""
+        settings = env_settings(self._config(perception), self.fcrno2, "eval", world, max_steps, contact)
+        parts = (settings["world"], settings["camera"], settings["rules"], settings["reward"])
+        runs = [functools.partial(CleaningEnv, *parts, seed=seed) for seed in seeds]
+        env, runs = lockstep(runs, settings["perception"], settings["camera"])
         if self.actor is None:
             self.actor = make_model(
                 env, self.cfg.model.views, self.cfg.model.head, model_image_size(self.cfg, self.fcrno2)
@@ -279,7 +308,7 @@ class CheckpointPolicy:
                 self.actor.load_state_dict(self.weights)
             except RuntimeError as err:
                 raise CheckpointError(f"{self.path}: field 'actor' does not fit its config ({err})") from err
-        return env
+        return env, runs
 
     def _config(self, perception: str) -> DictConfig:
         check_known("perceptions", "perception", (perception,), PERCEPTION_VARIANTS)
@@ -295,6 +324,11 @@ class CheckpointPolicy:
         cfg = self.cfg.copy()
         cfg.perception.name = perception
         return cfg
+
+    def fit(self, world: World, max_steps: int, contact: str, perception: str) -> None:
+        """Its Q-network built and its weights fitted (a `CheckpointError` naming the file otherwise), once."""
+        if self.actor is None:
+            self.make_env(world, max_steps, contact, perception).close()
 
     def describe(self) -> dict:
         """Table II's layout and k_a columns, from the config it was trained with."""
@@ -315,16 +349,56 @@ class CheckpointPolicy:
         self.reflexes = make_reflexes(self.reflex, self.rng, (self.cfg.image.height, self.cfg.image.width))
 
     def __call__(self, td: TensorDictBase) -> TensorDictBase:
-        action, self.driver = self.reflexes.drive(td, self.choose)
-        return td.set("action", torch.tensor(action))
+        """One step of one run: its action written into `td` (the network runs only where no reflex acts)."""
+        return td.set("action", torch.tensor(self.act(td)))
 
-    def choose(self, td: TensorDictBase) -> tuple[int, str]:
-        """The network's greedy action (it writes `action_value` too), or at rate `epsilon` a random one."""
+    def prepare(self, td: TensorDictBase) -> None:
+        """The Q-network on a batch of runs' steps at once: `action_value` and the greedy `action` of each."""
         with torch.no_grad(), set_exploration_type(ExplorationType.DETERMINISTIC):
             self.actor(td)
+
+    def act(self, td: TensorDictBase) -> int:
+        """One run's action for the step: its reflexes', else `choose`'s, then the guards' say."""
+        action, self.driver = self.reflexes.drive(td, self.choose)
+        return action
+
+    def choose(self, td: TensorDictBase) -> tuple[int, str]:
+        """The network's greedy action (from `prepare`, run here for a step it did not see), or at rate `epsilon` a
+        random one."""
+        if "action_value" not in td.keys():
+            self.prepare(td)
         if self.epsilon and self.rng.random() < self.epsilon:
             return int(self.rng.integers(N_ACTIONS)), "epsilon"
         return int(td["action"]), "network"
+
+
+def lockstep(
+    runs: list[Callable[[], CleaningEnv]], perception: Perception | None = None, camera: Camera | None = None
+) -> tuple[EnvBase, list[CleaningEnv]]:
+    """The runs' CleaningEnvs (`runs` makes each) as one env: the one itself, or several side by side in this
+    process (TorchRL's `SerialEnv`, stepped together, so their perception and Q-network see one batch a step), under
+    `perception`'s chain for `camera` when given (`cleannav.d3qn.factories.perceiving`); and the CleaningEnvs."""
+    if len(runs) == 1:
+        base = runs[0]()
+        envs = [base]
+    else:
+        makers = [_Kept(make) for make in runs]
+        base = SerialEnv(len(makers), makers)
+        base.start()
+        envs = [maker.env for maker in makers]
+    return (base if perception is None else perceiving(base, perception, camera)), envs
+
+
+class _Kept:
+    """An env maker that keeps the last env it made (TorchRL's `SerialEnv` makes one to read the specs, closes it,
+    then makes the one it steps)."""
+
+    def __init__(self, make: Callable[[], CleaningEnv]) -> None:
+        self.make, self.env = make, None
+
+    def __call__(self) -> CleaningEnv:
+        self.env = self.make()
+        return self.env
 
 
 BUILTIN = {"random": RandomPolicy, "bump_turn": BumpTurnPolicy, "dirt_seeker": DirtSeekerPolicy, "oracle": OraclePolicy}

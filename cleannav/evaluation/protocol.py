@@ -4,10 +4,11 @@ seeded start orientation each, until all dirt is visited or the step cap ("did n
 from __future__ import annotations
 
 import contextlib
-import itertools
+import copy
 import json
 import multiprocessing
 import os
+import shutil
 import tempfile
 import threading
 import time
@@ -17,21 +18,15 @@ from pathlib import Path
 
 import numpy as np
 import torch
+from tensordict import TensorDictBase
 from tqdm import tqdm
 
 from cleannav.device import describe_cpu
-from cleannav.evaluation.policies import (
-    BUILTIN,
-    PERCEPTION_VARIANTS,
-    SCRIPTED_EYES,
-    VARIANT_KINDS,
-    check_known,
-    make_policy,
-)
+from cleannav.evaluation.policies import SCRIPTED_EYES, make_policy
+from cleannav.evaluation.rows import Variants, checked_rows
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
 from cleannav.measures import averages, run_measures
-from cleannav.navigation.registry import REFLEXES
 from cleannav.report.charts import line_chart
 from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
@@ -71,40 +66,22 @@ class Protocol:
     contact: str = "stop"
     eyes: str = SCRIPTED_EYES
     """Whose FCRNO2 the scripted policies see with when they need a camera (`policies.SCRIPTED_EYES`)."""
+    lockstep: int = 1
+    """How many of a row's runs step side by side in one process (`run_lockstep`: their perception and Q-network
+    one batch a step); 1: each run alone (`run_episode`), 0: all of a row's runs."""
 
     def __post_init__(self) -> None:
         if self.runs < 1 or self.max_steps < 1:
             raise ValueError(f"runs, max_steps: need at least 1 each, got {self.runs}, {self.max_steps}")
+        if self.lockstep < 0:
+            raise ValueError(f"lockstep: need 0 (all of a row's runs) or more, got {self.lockstep}")
 
     @classmethod
     def from_config(cls, cfg) -> Protocol:
         """The protocol of an evaluate config (`cleannav.evaluation.config.ProtocolConfig`'s fields)."""
         stuck = StuckRule(cfg.stuck_steps, cfg.stuck_distance)
-        return cls(cfg.runs, cfg.max_steps, cfg.seed, stuck, cfg.contact, cfg.get("scripted_eyes", SCRIPTED_EYES))
-
-
-@dataclass(frozen=True)
-class Variants:
-    """How each trained robot runs, every combination side by side as its own row: exploration rates
-    (`epsilons`; 0 greedy, the DQN convention 0.05), scripted reflexes (`reflexes`: none, turn, walk, shield or
-    explore; `cleannav.navigation.registry.REFLEXES`) and what it sees (`perceptions`: own or ground_truth;
-    `PERCEPTION_VARIANTS`)."""
-
-    epsilons: tuple[float, ...] = (0.0,)
-    reflexes: tuple[str, ...] = ("none",)
-    perceptions: tuple[str, ...] = ("own",)
-
-    @classmethod
-    def from_config(cls, cfg) -> Variants:
-        """The variants of an evaluate config (`epsilons`, `reflexes`, `perceptions`: own where it names none)."""
-        return cls(tuple(cfg.epsilons), tuple(cfg.reflexes), tuple(cfg.get("perceptions", ["own"])))
-
-    def __post_init__(self) -> None:
-        for field, noun, known in (
-            ("reflexes", "reflex", REFLEXES),
-            ("perceptions", "perception", PERCEPTION_VARIANTS),
-        ):
-            check_known(field, noun, getattr(self, field), known)
+        eyes, lockstep = cfg.get("scripted_eyes", SCRIPTED_EYES), cfg.get("lockstep", 1)
+        return cls(cfg.runs, cfg.max_steps, cfg.seed, stuck, cfg.contact, eyes, lockstep)
 
 
 RECORDED = (
@@ -119,6 +96,43 @@ RECORDED = (
 """What a recorded run keeps of each step for its video (`cleannav.report.video`)."""
 
 
+class RunRecord:
+    """One run's record as it goes: every measure of `cleannav.measures.MEASURES`, the route, the bump positions,
+    the stuck rule's watch and the outcome (finished, stuck or did not finish)."""
+
+    def __init__(self, td: TensorDictBase, world: World, stuck: StuckRule) -> None:
+        self.measures = run_measures()
+        for measure in self.measures:
+            measure.reset(td, world)
+        self.poses, self.bumps = [td["pose"].double().numpy()], []
+        self.last_bumps, self.left = 0, int(td["dirt_left"])
+        self.watch, self.outcome = StuckWatch(stuck, self.poses[0][:2]), "did not finish"
+
+    def update(self, td: TensorDictBase, steps: int, policy) -> bool:
+        """After step `steps`, `td` its `next` tensordict: whether the run ended (all dirt visited, or stuck)."""
+        for measure in self.measures:
+            measure.update(td, steps, policy)
+        pose = td["pose"].double().numpy()
+        self.poses.append(pose)
+        if int(td["bumps"]) > self.last_bumps:
+            self.last_bumps = int(td["bumps"])
+            self.bumps.append(pose[:2])
+        now = int(td["dirt_left"])
+        is_stuck, self.left = self.watch.update(pose[:2], now < self.left), now
+        if bool(td["done"]):
+            self.outcome = "finished" if self.left == 0 else self.outcome
+            return True
+        if is_stuck:
+            self.outcome = "stuck"
+        return is_stuck
+
+    def result(self) -> dict:
+        run = {"finished": self.outcome == "finished", "outcome": self.outcome}
+        for measure in self.measures:
+            run.update(measure.record())
+        return {**run, "route": np.array(self.poses), "bump_xy": np.array(self.bumps).reshape(-1, 2)}
+
+
 def run_episode(
     env, policy, max_steps: int, stuck: StuckRule = StuckRule(0), bar: tqdm | None = None, record: int = 0
 ) -> dict:
@@ -128,82 +142,91 @@ def run_episode(
     first `record` steps' pictures as a TorchRL rollout (`recording`), for a video of the run itself.
     """
     td = env.reset()
-    measures = run_measures()
-    for measure in measures:
-        measure.reset(td, _base(env).world)
-    poses, bumps = [td["pose"].double().numpy()], []
-    last_bumps, left = 0, int(td["dirt_left"])
-    watch, outcome = StuckWatch(stuck, poses[0][:2]), "did not finish"
-    steps, kept = 0, []
+    run = RunRecord(td, _base(env).world, stuck)
+    kept = []
     for steps in range(1, max_steps + 1):
         td = env.step(policy(td))
         if steps <= record:
             kept.append(td.select(*RECORDED, strict=False).clone())
         td = td["next"]
-        for measure in measures:
-            measure.update(td, steps, policy)
-        pose = td["pose"].double().numpy()
-        poses.append(pose)
-        if int(td["bumps"]) > last_bumps:
-            last_bumps = int(td["bumps"])
-            bumps.append(pose[:2])
-        now = int(td["dirt_left"])
-        is_stuck, left = watch.update(pose[:2], now < left), now
+        ended = run.update(td, steps, policy)
         if bar is not None and steps % 100 == 0:
             bar.update(100)
-        if bool(td["done"]):
-            outcome = "finished" if left == 0 else outcome
+        if ended:
             break
-        if is_stuck:
-            outcome = "stuck"
-            break
-    run = {"finished": outcome == "finished", "outcome": outcome}
-    for measure in measures:
-        run.update(measure.record())
-    return {
-        **run,
-        "route": np.array(poses),
-        "bump_xy": np.array(bumps).reshape(-1, 2),
-        **({"recording": torch.stack(kept)} if kept else {}),
-    }
+    return {**run.result(), **({"recording": torch.stack(kept)} if kept else {})}
 
 
-def row_names(specs: list[str]) -> list[str]:
-    """A unique table row per policy: its name, a checkpoint's stem (its folder's name for `checkpoint.pt`),
-    and a `-2`, `-3` ... suffix where two would still share one."""
-    names: list[str] = []
-    for spec in specs:
-        path = Path(spec)
-        base = (path.parent.name if path.stem == "checkpoint" else path.stem) if spec.endswith(".pt") else spec
-        name, k = base, 1
-        while name in names:
-            k += 1
-            name = f"{base}-{k}"
-        names.append(name)
-    return names
+def run_lockstep(
+    env, runs: list, policies: list, max_steps: int, stuck: StuckRule = StuckRule(0), record: int = 0
+) -> list[dict]:
+    """Several runs of one policy side by side, stepped together (`policies.lockstep`'s env, its CleaningEnvs
+    `runs`, one policy copy each, already reset): each step the policy `prepare`s the runs still going as one batch
+    (the Q-network on all their steps at once), then each of them `act`s. A run that ended no longer acts or counts,
+    and is left out of the steps that follow (TorchRL's partial steps). Each run's record as `run_episode`'s;
+    `record` > 0 films the first run's first steps."""
+    td = env.reset()
+    records = [RunRecord(td[k], run.world, stuck) for k, run in enumerate(runs)]
+    done: list[dict | None] = [None] * len(runs)
+    held, kept = torch.zeros(len(runs), dtype=torch.long), []
+    for steps in range(1, max_steps + 1):
+        going = torch.tensor([run is None for run in done])
+        active = going.nonzero()[:, 0].tolist()
+        now = td[going]  # the runs still going, one batch for their perception's and Q-network's part
+        policies[0].prepare(now)
+        for row, k in enumerate(active):
+            held[k] = policies[k].act(now[row])
+        # TorchRL's partial step: the runs that ended are not stepped (their renders and FCRNO2 skipped)
+        td = env.step(td.set("action", held.clone()).set("_step", going))
+        if steps <= record:
+            kept.append(td[0].select(*RECORDED, strict=False).clone())
+        td = td["next"]
+        for k, policy in enumerate(policies):
+            if done[k] is None and records[k].update(td[k], steps, policy):
+                done[k] = records[k].result()  # now: its wall time is its own
+        if all(run is not None for run in done):
+            break
+    done = [run if run is not None else record.result() for run, record in zip(done, records)]
+    if kept:
+        done[0]["recording"] = torch.stack(kept)
+    return done
+
+
+NEW_ROUTES = ".routes.new"
+"""Where an evaluation draws its route maps until its results are complete (then they replace `routes/`)."""
 
 
 def prepare_out(out: Path) -> None:
-    """Check that `out` takes files before any run, and remove the route maps of an earlier evaluation."""
+    """Check that `out` takes files before any run; an earlier evaluation's files stay until the new set is whole."""
     try:
         out.mkdir(parents=True, exist_ok=True)
         with tempfile.TemporaryFile(dir=out):
             pass
     except OSError as err:
         raise ValueError(f"out: cannot write into {out} ({err.strerror or err})") from err
-    for old in (out / "routes").glob("*_run*.png"):
-        old.unlink()
+    shutil.rmtree(out / NEW_ROUTES, ignore_errors=True)  # a stopped evaluation's
+
+
+def replace_routes(out: Path) -> None:
+    """The new route maps in place of an earlier evaluation's (`routes/`), once every run of the new one is drawn."""
+    old = out / ".routes.old"
+    shutil.rmtree(old, ignore_errors=True)
+    if (out / "routes").exists():
+        (out / "routes").rename(old)
+    (out / NEW_ROUTES).rename(out / "routes")
+    shutil.rmtree(old, ignore_errors=True)
 
 
 @dataclass(frozen=True)
 class Job:
-    """One run of the protocol: a policy (its spec, exploration rate, reflex and perception) in a world from seed
-    `seed`, keeping the first `record` steps' pictures when `record` > 0."""
+    """Runs of the protocol side by side: a policy (its spec, exploration rate, reflex and perception) in a world,
+    one run from each of `seeds` (`run_lockstep`), keeping the first run's first `record` steps' pictures when
+    `record` > 0."""
 
     spec: str
     world: World
     max_steps: int
-    seed: int
+    seeds: tuple[int, ...]
     stuck: StuckRule
     epsilon: float = 0.0
     reflex: str = "none"
@@ -214,29 +237,34 @@ class Job:
 
 
 class Runner:
-    """Runs jobs in this process, keeping each policy and its latest env between runs."""
+    """Runs jobs in this process, keeping each policy and its latest env between jobs."""
 
     def __init__(self, policies: dict | None = None) -> None:
         self.policies, self.envs = dict(policies or {}), {}
 
-    def __call__(self, job: Job, bar: tqdm | None = None) -> dict:
+    def __call__(self, job: Job, bar: tqdm | None = None) -> list[dict]:
+        """The job's runs, in the order of its seeds: one run alone (`run_episode`) or several side by side."""
         policy = self.policies.get(job.spec)
         if policy is None:
             policy = self.policies[job.spec] = make_policy(job.spec, eyes=job.eyes)
         policy.epsilon, policy.reflex, policy.perception = job.epsilon, job.reflex, job.perception
-        key, env = self.envs.get(job.spec, (None, None))
-        needs = (job.world, job.max_steps, job.contact, job.perception, policy.sees())
+        key, (env, runs) = self.envs.get(job.spec, (None, (None, None)))
+        needs = (job.world, job.max_steps, job.contact, job.perception, policy.sees(), len(job.seeds))
         if key != needs:
             if env is not None:
                 env.close()
-            env = policy.make_env(job.world, job.max_steps, job.contact, job.perception)
-            self.envs[job.spec] = (needs, env)
-        env.set_seed(job.seed)
-        policy.reset(job.seed, _base(env))
-        return run_episode(env, policy, job.max_steps, job.stuck, bar, job.record)
+            env, runs = policy.make_runs(job.world, job.max_steps, list(job.seeds), job.contact, job.perception)
+            self.envs[job.spec] = (needs, (env, runs))
+        copies = [policy] if len(runs) == 1 else [copy.copy(policy) for _ in runs]
+        for seed, run, each in zip(job.seeds, runs, copies):
+            run.set_seed(seed)
+            each.reset(seed, run)
+        if len(runs) == 1:
+            return [run_episode(env, policy, job.max_steps, job.stuck, bar, job.record)]
+        return run_lockstep(env, runs, copies, job.max_steps, job.stuck, job.record)
 
     def close(self) -> None:
-        for _, env in self.envs.values():
+        for _, (env, _) in self.envs.values():
             env.close()
         self.envs = {}
 
@@ -261,7 +289,7 @@ def _exit_with_parent(parent: int) -> None:
     os._exit(1)
 
 
-def _run_in_worker(job: Job) -> dict:
+def _run_in_worker(job: Job) -> list[dict]:
     return _WORKER(job)
 
 
@@ -306,37 +334,46 @@ def evaluate(
     if isinstance(specs, str) or not specs:
         raise ValueError(f"policies: expected a non-empty list of policies, got {specs!r}")
     rows, policies = checked_rows(specs, variants, protocol.eyes, names)
+    for row in rows:  # a trained robot's weights fitted to its network, in this world, before anything is written
+        policies[row.spec].fit(world, protocol.max_steps, protocol.contact, row.perception)
     prepare_out(out)
+    size = protocol.lockstep or protocol.runs
     jobs = [
         (
             row,
-            k,
+            first,
             Job(
                 row.spec,
                 world,
                 protocol.max_steps,
-                protocol.seed + k,
+                tuple(protocol.seed + k for k in range(first, min(first + size, protocol.runs))),
                 protocol.stuck,
                 row.epsilon,
                 row.reflex,
-                recorder.steps if recorder is not None and row.records and k == 0 else 0,
+                recorder.steps if recorder is not None and row.records and first == 0 else 0,
                 protocol.contact,
                 row.perception,
                 protocol.eyes,
             ),
         )
         for row in rows
-        for k in range(protocol.runs)
+        for first in range(0, protocol.runs, size)
     ]
     done: dict[str, list[dict]] = {row.name: [] for row in rows}
-    ran = _run_jobs([job for *_, job in jobs], policies, pool, bars, [f"{row.name} run {k + 1}" for row, k, _ in jobs])
-    for (spot, k, job), row in zip(jobs, ran):
+    labels = [f"{row.name} run{'s' * (len(job.seeds) > 1)} {_span(first, len(job.seeds))}" for row, first, job in jobs]
+    ran = _run_jobs([job for *_, job in jobs], policies, pool, bars, labels)
+    each = ((row, first + i, job, run) for (row, first, job), runs in zip(jobs, ran) for i, run in enumerate(runs))
+    for spot, k, job, row in each:
         name = spot.name
-        if job.record:
+        if job.record and k == 0:
             recorder(name, row.pop("recording"))
         picture = out / "routes" / f"{file_stem(name)}_run{k + 1}.png"
         save_route_map(
-            picture, world, row.pop("route"), row.pop("bump_xy"), title=f"{name} run {k + 1}:\n{run_caption(row)}"
+            out / NEW_ROUTES / picture.name,
+            world,
+            row.pop("route"),
+            row.pop("bump_xy"),
+            title=f"{name} run {k + 1}:\n{run_caption(row)}",
         )
         done[name].append({**row, "route_map": str(picture)})
         if progress:
@@ -356,14 +393,20 @@ def evaluate(
         }
         for row in rows
     }
+    replace_routes(out)
     atomic_write_bytes(out / "results.json", json.dumps(results, indent=2).encode())
     atomic_write_bytes(out / "table.md", table(results).encode())
     save_png(out / "coverage.png", coverage_chart(results))
     return results
 
 
+def _span(first: int, count: int) -> str:
+    """Runs `first` .. `first + count - 1` counted from 1: "2", "1-3"."""
+    return f"{first + 1}" if count == 1 else f"{first + 1}-{first + count}"
+
+
 def _run_jobs(jobs: list[Job], policies: dict, pool: ProcessPoolExecutor | None, bars: bool, names: list[str]):
-    """Each job's row, in the jobs' order: here one after another (a bar over each run's steps), or on the pool."""
+    """Each job's runs, in the jobs' order: here one after another (a bar over each job's steps), or on the pool."""
     if pool is not None:
         futures = [pool.submit(_run_in_worker, job) for job in jobs]
         for future in tqdm(futures, desc="runs", unit="run", leave=False, disable=not bars):
@@ -376,114 +419,6 @@ def _run_jobs(jobs: list[Job], policies: dict, pool: ProcessPoolExecutor | None,
                 yield runner(job, bar)
     finally:
         runner.close()
-
-
-SETTINGS = {"eps": "epsilons", "reflex": "reflexes", "perception": "perceptions"}
-"""The settings a policy spec may pin after its name (`random reflex=explore`), and the variant each pins."""
-DEFAULTS = {"epsilons": 0.0, "reflexes": "none", "perceptions": "own"}
-"""Each variant's value in a row of a policy that does not take it."""
-
-
-@dataclass(frozen=True)
-class Row:
-    """One row of an evaluation: policy spec `spec` (entry `index` of `policies`) run as `name` at exploration rate
-    `epsilon`, with reflexes `reflex`, seeing through `perception`; `kinds` are the variants its policy takes."""
-
-    name: str
-    spec: str
-    index: int
-    kinds: tuple[str, ...]
-    epsilon: float = 0.0
-    reflex: str = "none"
-    perception: str = "own"
-
-    @property
-    def records(self) -> bool:
-        """Whether a recorder films its first run: a robot that sees (a trained one)."""
-        return "epsilons" in self.kinds
-
-
-def parse_spec(spec: str, index: int) -> tuple[str, dict[str, str]]:
-    """A policy spec's name or path and the settings it pins (`eps=`, `reflex=`, `perception=`), errors naming
-    `policies[index]`."""
-    base, *pins = str(spec).split()
-    settings = {}
-    for pin in pins:
-        key, sep, value = pin.partition("=")
-        if not sep or key not in SETTINGS:
-            known = ", ".join(f"{k}=" for k in SETTINGS)
-            raise ValueError(f"policies[{index}]: {pin!r} is not a setting (after the policy: {known})")
-        settings[key] = value
-    return base, settings
-
-
-def policy_rows(specs: list[str], variants: Variants = None, names: list[str] | None = None) -> list[Row]:
-    """Every row of `specs` (names or paths, each with optional pinned settings: `random reflex=explore`): a policy
-    runs once per combination of the `variants` it takes (`policies.VARIANT_KINDS`: a trained robot takes all,
-    `dirt_seeker` reflexes and perceptions, `random` reflexes), a pinned setting in place of its variant's list.
-    A row is named after its policy (`names`, default `row_names`), then each setting off its default
-    (`x eps=0.05 reflex=walk perception=ground_truth`)."""
-    variants = variants or Variants()
-    parsed = [parse_spec(spec, i) for i, spec in enumerate(specs)]
-    bases = list(dict.fromkeys(base for base, _ in parsed))
-    base_names = dict(zip(bases, names or row_names(bases)))
-    rows = []
-    for index, (base, pins) in enumerate(parsed):
-        kinds = variant_kinds(base)
-        lists = {
-            kind: _pinned(kind, pins[key], index) if key in pins else getattr(variants, kind)
-            for key, kind in SETTINGS.items()
-        }
-        unused = [f"{key}=" for key, kind in SETTINGS.items() if key in pins and kind not in kinds]
-        if unused:
-            raise ValueError(f"policies[{index}]: {base} takes no {unused[0]} setting")
-        for epsilon, reflex, perception in itertools.product(
-            *(lists[kind] if kind in kinds else (DEFAULTS[kind],) for kind in SETTINGS.values())
-        ):
-            suffix = (
-                (f" eps={float(epsilon):g}" if float(epsilon) else "")
-                + (f" reflex={reflex}" if reflex != "none" else "")
-                + (f" perception={perception}" if perception != "own" else "")
-            )
-            rows.append(Row(base_names[base] + suffix, base, index, kinds, float(epsilon), reflex, perception))
-    seen = [row.name for row in rows]
-    twice = next((name for name in seen if seen.count(name) > 1), None)
-    if twice:
-        raise ValueError(f"policies: row {twice!r} comes twice (each policy and setting once)")
-    return rows
-
-
-def checked_rows(
-    specs: list[str], variants: Variants, eyes: str = SCRIPTED_EYES, names: list[str] | None = None
-) -> tuple[list[Row], dict]:
-    """`policy_rows`, with every policy loaded (scripted ones seeing with `eyes`) and every row checked against its
-    policy (`check`: the views its reflexes read, the perception it can take): errors come before any run or write."""
-    rows, policies = policy_rows(specs, variants, names), {}
-    for row in rows:
-        if row.spec not in policies:
-            policies[row.spec] = make_policy(row.spec, row.index, eyes)
-        policies[row.spec].check(row.index, row.reflex, row.perception)
-    return rows, policies
-
-
-def variant_kinds(base: str) -> tuple[str, ...]:
-    """The variants a policy takes, from its class (`policies.ScriptedPolicy.variants`), without loading it."""
-    return BUILTIN[base].variants if base in BUILTIN else VARIANT_KINDS
-
-
-def _pinned(kind: str, value: str, index: int) -> tuple:
-    """A pinned setting's value as its variant's one-entry list, checked as `Variants` checks the lists."""
-    if kind == "epsilons":
-        try:
-            rate = float(value)
-        except ValueError:
-            rate = -1.0
-        if not 0.0 <= rate <= 1.0:
-            raise ValueError(f"policies[{index}]: eps={value} is not a rate in [0, 1]")
-        return (rate,)
-    noun, known = ("reflex", REFLEXES) if kind == "reflexes" else ("perception", PERCEPTION_VARIANTS)
-    check_known(f"policies[{index}]", noun, (value,), tuple(known))
-    return (value,)
 
 
 def log_results(logger, results: dict[str, dict], out: Path) -> None:

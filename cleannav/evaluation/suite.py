@@ -9,7 +9,6 @@ stopped resumes: a room already evaluated into the same `out` with the same sett
 
 from __future__ import annotations
 
-import hashlib
 import json
 from concurrent.futures import ThreadPoolExecutor
 from dataclasses import asdict, dataclass
@@ -18,7 +17,9 @@ from pathlib import Path
 import numpy as np
 
 from cleannav import measures
-from cleannav.evaluation.protocol import Protocol, Variants, checked_rows, evaluate, file_stem, run_caption
+from cleannav.digests import code_stamp, spec_digest, world_digest
+from cleannav.evaluation.protocol import Protocol, evaluate, file_stem, run_caption
+from cleannav.evaluation.rows import Variants, checked_rows
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.report.route_map import route_grid
 from cleannav.report.tables import shares_cell
@@ -27,7 +28,6 @@ from envs import World, load_world
 from envs.apartments import generate_apartment
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import generate_room
-from envs.world import world_to_dict
 
 
 @dataclass(frozen=True)
@@ -100,6 +100,7 @@ def evaluate_suite(
     """Every policy (and the oracle) `protocol.runs` times in every room; returns and writes the summary. On `pool`
     (`run_pool`) every room's runs go to the workers at once (a thread here per room collects them)."""
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
+    check_names(worlds)
     checked_rows(specs, variants, protocol.eyes)  # every row's errors before any room runs
 
     def room(world: World) -> dict:
@@ -139,6 +140,18 @@ def evaluate_suite(
     return summary
 
 
+def check_names(worlds: list[World]) -> None:
+    """A clear error naming both files when two rooms share a name (each room's files go in a folder of its name)."""
+    seen: dict[str, World] = {}
+    for world in worlds:
+        if world.name in seen:
+            raise ValueError(
+                f"suite: {seen[world.name].path} and {world.path} are both named {world.name!r}; each room of a suite "
+                f"needs its own name"
+            )
+        seen[world.name] = world
+
+
 def _run_label(run: dict) -> str:
     """How a room's first run went, under its tile: "run 1: stuck, 377 steps, 1 bump"."""
     return f"run 1: {run_caption(run)}"
@@ -149,28 +162,36 @@ SETTINGS = "suite_settings.json"
 
 
 def settings(world: World, specs: list[str], protocol: Protocol, variants: Variants) -> dict:
-    """What a room's results depend on: the policies, the protocol and the room itself (a digest of its file)."""
-    room = hashlib.sha256(json.dumps(world_to_dict(world), sort_keys=True).encode()).hexdigest()
+    """What a room's results depend on: the policies (each with a digest of its file), the protocol, the scripted
+    eyes' file, the code (`cleannav.digests.code_stamp`) and the room itself (a digest of its contents)."""
     return {
-        "policies": list(specs),
+        "policies": [{"spec": spec, "sha256": spec_digest(spec)} for spec in specs],
         "runs": protocol.runs,
         "max_steps": protocol.max_steps,
         "seed": protocol.seed,
         "stuck": asdict(protocol.stuck),
         "variants": {k: list(v) for k, v in asdict(variants).items()},
         "contact": protocol.contact,
-        "eyes": protocol.eyes,
-        "room": room,
+        "lockstep": protocol.lockstep,
+        "eyes": {"path": protocol.eyes, "sha256": spec_digest(protocol.eyes)},
+        "code": code_stamp(),
+        "room": world_digest(world),
     }
 
 
 def read_room(folder: Path, stamp: dict) -> dict | None:
-    """The room's results from an earlier, finished evaluation with the same settings; None otherwise."""
+    """The room's results from an earlier, finished evaluation with the same settings and a row for every policy;
+    None otherwise, saying in one line why a saved room is run again."""
     try:
-        if json.loads((folder / SETTINGS).read_text()) == stamp:
-            return json.loads((folder / "results.json").read_text())
+        saved = json.loads((folder / SETTINGS).read_text())
+        results = json.loads((folder / "results.json").read_text())
     except (OSError, ValueError):
-        pass
+        return None
+    changed = [key for key in stamp if saved.get(key) != stamp[key]] if isinstance(saved, dict) else ["the file"]
+    if not changed and isinstance(results, dict) and "oracle" in results:
+        return results
+    why = f"{', '.join(changed)} changed" if changed else "its results lack the oracle's row"
+    print(f"{folder.name}: run again ({why} since it was saved)", flush=True)
     return None
 
 

@@ -63,7 +63,7 @@ def policy_fcrno2(path: str | Path, state: dict) -> FCRNO2:
             f"{path}: field 'fcrno2' holds no FCRNO2 weights (a robot with "
             f"{state.get('config', {}).get('perception', {}).get('name')!r} perception)"
         )
-    return build_fcrno2(held["model_config"], decode(held["model"]), path, "fcrno2.")
+    return build_fcrno2(held["model_config"], decode(held["model"], path, "fcrno2.model"), path, "fcrno2.")
 
 
 def build_fcrno2(model_config: dict, weights: dict, path: str | Path, field: str = "") -> FCRNO2:

@@ -1,7 +1,9 @@
 """The oracle's planning: shortest free-space paths between the dirt spots and a short tour through them.
 
-Hand-written: grid Dijkstra and a 2-opt tour over a dozen points; no well-kept library in the stack
-does this (no scipy or networkx dependency for one planner).
+The distances between every pair of spots come from SciPy's `csgraph.dijkstra` on the free-space grid (one call
+for every source at once); a path to the next spot from a Dijkstra here that stops once it reaches the goal (its
+ties broken by the grid's (row, col) order, which the oracle's routes keep); the tour's 2-opt and relocation moves
+are scored with numpy, a row of candidate moves at a time (no library does this open-tour local search).
 """
 
 from __future__ import annotations
@@ -10,6 +12,7 @@ import heapq
 import math
 
 import numpy as np
+from scipy.sparse import csgraph, csr_matrix
 
 from envs.geometry import FreeSpace
 from envs.world import ROBOT_RADIUS, World
@@ -44,10 +47,11 @@ class Planner:
         free = np.argwhere(self.space.free)
         return tuple(free[np.abs(free - np.array(cell)).sum(axis=1).argmin()])
 
-    def dijkstra(self, x: float, y: float) -> tuple[np.ndarray, dict]:
-        """Distances (m) from a point to every free cell, and each cell's predecessor. The grid is walked as flat
-        Python lists (a cell's index r * n + c, which orders ties as its (row, col) would): numpy's per-element
-        indexing would cost most of the time."""
+    def dijkstra(self, x: float, y: float, goal: tuple[int, int] | None = None) -> tuple[np.ndarray, dict]:
+        """Distances (m) from a point to every free cell, and each cell's predecessor; with `goal` (a cell) it stops
+        once the goal is settled (its path is then final; farther cells' distances are left unknown). The grid is
+        walked as flat Python lists (a cell's index r * n + c, which orders ties as its (row, col) would): numpy's
+        per-element indexing would cost most of the time."""
         n, free = self.space.n, self.space.free.ravel().tolist()
         steps = [(dr, dc, dr * n + dc, cost * self.space.resolution) for dr, dc, cost in _MOVES]
         dist = [math.inf] * (n * n)
@@ -56,10 +60,13 @@ class Planner:
         dist[start] = 0.0
         parent: dict = {source: None}
         heap = [(0.0, start)]
+        stop = None if goal is None else int(goal[0]) * n + int(goal[1])
         while heap:
             d, i = heapq.heappop(heap)
             if d > dist[i]:
                 continue
+            if i == stop:
+                break
             r, c = divmod(i, n)
             for dr, dc, di, step in steps:
                 nr, nc, j = r + dr, c + dc, i + di
@@ -75,8 +82,8 @@ class Planner:
 
     def path(self, start: tuple[float, float], goal: tuple[float, float]) -> np.ndarray:
         """(K, 2) waypoints from start to goal through free space (empty if unreachable)."""
-        dist, parent = self.dijkstra(*start)
         cell = self._nearest_free(*goal)
+        dist, parent = self.dijkstra(*start, goal=cell)
         if not np.isfinite(dist[cell]):
             return np.zeros((0, 2))
         cells = []
@@ -86,14 +93,31 @@ class Planner:
         centers = self.space.centers.reshape(self.space.n, self.space.n, 2)
         return np.array([centers[r, c] for r, c in reversed(cells)] + [list(goal)])
 
+    def graph(self) -> csr_matrix:
+        """The free cells' 8-connected grid as a sparse graph (a diagonal step only where both cells beside it are
+        free, as `dijkstra` walks it), weighted by the step's length in metres."""
+        n, free = self.space.n, self.space.free
+        rows, cols = np.nonzero(free)
+        sources, targets, weights = [], [], []
+        for dr, dc, cost in _MOVES:
+            r, c = rows + dr, cols + dc
+            ok = (r >= 0) & (r < n) & (c >= 0) & (c < n)
+            ok[ok] &= free[r[ok], c[ok]]
+            if dr and dc:
+                ok[ok] &= free[rows[ok] + dr, cols[ok]] & free[rows[ok], cols[ok] + dc]
+            sources.append(rows[ok] * n + cols[ok])
+            targets.append(r[ok] * n + c[ok])
+            weights.append(np.full(int(ok.sum()), cost * self.space.resolution))
+        sources, targets, weights = (np.concatenate(x) for x in (sources, targets, weights))
+        return csr_matrix((weights, (sources, targets)), shape=(n * n, n * n))
+
     def distance_matrix(self, points: np.ndarray) -> np.ndarray:
-        """Free-space path lengths between every pair of points."""
-        matrix = np.zeros((len(points), len(points)))
-        for i, (x, y) in enumerate(points):
-            dist, _ = self.dijkstra(x, y)
-            for j, (u, v) in enumerate(points):
-                matrix[i, j] = dist[self._nearest_free(u, v)]
-        return matrix
+        """Free-space path lengths between every pair of points (SciPy's Dijkstra from every point at once)."""
+        n = self.space.n
+        cells = [self._nearest_free(x, y) for x, y in points]
+        index = [int(r) * n + int(c) for r, c in cells]
+        dist = csgraph.dijkstra(self.graph(), directed=True, indices=index)
+        return dist[:, index]
 
 
 def tour_length(order: list[int], matrix: np.ndarray) -> float:
@@ -102,33 +126,68 @@ def tour_length(order: list[int], matrix: np.ndarray) -> float:
     return float(sum(matrix[a, b] for a, b in zip(path, path[1:])))
 
 
-def _neighbours(order: list[int]):
-    """Every 2-opt reversal and every single-spot relocation of an open tour."""
-    for i in range(len(order) - 1):
-        for j in range(i + 1, len(order)):
-            yield order[:i] + order[i : j + 1][::-1] + order[j + 1 :]
-    for i in range(len(order)):
-        rest = order[:i] + order[i + 1 :]
-        for j in range(len(order)):
-            if j != i:
-                yield rest[:j] + [order[i]] + rest[j:]
+def _first_reversal(path: np.ndarray, matrix: np.ndarray) -> tuple[int, int] | None:
+    """The first 2-opt move, in (i, j) order, that shortens the open tour `path` (0, then the order) by more than
+    1e-9: reversing order[i..j]. Each row of moves is scored at once: the two edges it replaces, and its inner
+    edges run backwards (the matrix may differ from its transpose by rounding)."""
+    m = len(path) - 1
+    forward = matrix[path[:-1], path[1:]]
+    backward = matrix[path[1:], path[:-1]]
+    inner = np.concatenate([[0.0], np.cumsum(backward - forward)])
+    for i in range(m - 1):
+        a, b = path[i], path[i + 1]
+        ends = path[i + 2 : m + 1]  # path[j + 1] for j = i + 1 .. m - 1
+        after = np.append(path[i + 3 : m + 1], -1)  # path[j + 2], none past the end
+        delta = matrix[a, ends] - matrix[a, b] + inner[i + 2 : m + 1] - inner[i + 1]
+        tail = after >= 0
+        delta[tail] += matrix[b, after[tail]] - matrix[ends[tail], after[tail]]
+        better = np.flatnonzero(delta < -1e-9)
+        if len(better):
+            return i, i + 1 + int(better[0])
+    return None
+
+
+def _first_relocation(path: np.ndarray, matrix: np.ndarray) -> tuple[int, int] | None:
+    """The first relocation, in (i, j) order, that shortens the tour by more than 1e-9: order[i] taken out and put
+    back before the j-th spot of the rest (j = len - 1: at the end)."""
+    m = len(path) - 1
+    for i in range(m):
+        p = i + 1
+        x = path[p]
+        rest = np.delete(path, p)
+        removed = -matrix[path[p - 1], x]
+        if p < m:
+            removed += matrix[path[p - 1], path[p + 1]] - matrix[x, path[p + 1]]
+        before, nxt = rest[:m], np.append(rest[1:], -1)  # insertion j: between rest[j] and rest[j + 1]
+        delta = removed + matrix[before, x]
+        inside = nxt >= 0
+        delta[inside] += matrix[x, nxt[inside]] - matrix[before[inside], nxt[inside]]
+        delta[i] = np.inf  # j = i puts it back where it was
+        better = np.flatnonzero(delta < -1e-9)
+        if len(better):
+            return i, int(better[0])
+    return None
 
 
 def plan_tour(matrix: np.ndarray) -> list[int]:
     """An open tour from point 0 through all the others: nearest neighbour, then 2-opt and relocation
-    moves until neither shortens it (the open tour's 2-opt alone misses moving one spot elsewhere)."""
+    moves until neither shortens it (the open tour's 2-opt alone misses moving one spot elsewhere): each round
+    takes the first shortening move, every 2-opt reversal in (i, j) order before any relocation."""
     left, order, here = set(range(1, len(matrix))), [], 0
     while left:
         here = min(left, key=lambda j: matrix[here, j])
         order.append(here)
         left.remove(here)
-    best = tour_length(order, matrix)
-    improved = True
-    while improved:
-        improved = False
-        for candidate in _neighbours(order):
-            length = tour_length(candidate, matrix)
-            if length < best - 1e-9:
-                order, best, improved = candidate, length, True
-                break
-    return order
+    while True:
+        path = np.array([0, *order])
+        move = _first_reversal(path, matrix)
+        if move is not None:
+            i, j = move
+            order = order[:i] + order[i : j + 1][::-1] + order[j + 1 :]
+            continue
+        move = _first_relocation(path, matrix)
+        if move is None:
+            return order
+        i, j = move
+        rest = order[:i] + order[i + 1 :]
+        order = rest[:j] + [order[i]] + rest[j:]

@@ -17,6 +17,7 @@ stuck_steps: 300       # the evaluation's stuck rule (recipes/config/evaluate.ya
 stuck_distance: 1.0
 contact: stop          # the env's contact model (recipes/config/evaluate.yaml)
 window: 50             # episodes in the reward curves' moving mean
+allow_missing: false   # true: aggregate the jobs that hold a checkpoint, the table naming those that do not
 
 hydra:
   run:

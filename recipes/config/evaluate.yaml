@@ -38,6 +38,8 @@ perceptions: [own]                    # trained robots and dirt_seeker once per 
 progress_bars: true                   # a bar over each run's steps (over the runs with workers > 1)
 workers: 1                            # processes running whole runs side by side (each run the same as alone;
                                       #   threads shared out among them)
+lockstep: 1                           # runs of a row stepped together in one process, their FCRNO2 and Q-network
+                                      #   one batch a step (0: all of a row's runs); 1: each run alone
 out: outputs/evaluate
 logger: {backend: none, mode: offline, project: cleannav, name: evaluate}   # wandb or csv to log it too
 
