@@ -100,23 +100,32 @@ def ablation_table(results: dict[str, dict]) -> str:
 
 def suite_table(rows: dict[str, dict]) -> str:
     """The unseen-room benchmark's policies side by side (finished fraction, median steps / oracle, median bump
-    events a run, each with its 95 % interval over rooms where the suite has one, and who drove) and each one's runs
-    in the shipped test world (finished, mean steps of the finished runs)."""
-    lines = [
-        "| policy | contact | finished [95 %] | median steps / oracle [95 %] | median bump events a run [95 %] | "
-        "who drove | test world: finished | test world: avg. steps (finished runs) |",
-        "|---" * 8 + "|",
+    events a run, each with its 95 % interval over rooms where the suites have them, and who drove where they
+    recorded it) and each one's runs in the shipped test world (finished, mean steps of the finished runs)."""
+    intervals = any("finished_interval" in row for row in rows.values())
+    shares = any(row.get("who_drove") for row in rows.values())
+    mark = " [95 %]" if intervals else ""
+    headings = [
+        "policy",
+        "contact",
+        f"finished{mark}",
+        f"median steps / oracle{mark}",
+        f"median bump events a run{mark}",
+        *(["who drove"] if shares else []),
+        "test world: finished",
+        "test world: avg. steps (finished runs)",
     ]
+    lines = ["| " + " | ".join(headings) + " |", "|---" * len(headings) + "|"]
     for name, row in rows.items():
         test = row["test_world"]
         done = f"{test['outcomes'].count('finished')}/{len(test['outcomes'])}" if test else "-"
         finished = f"{row['finished_fraction']:.0%}" + _bracket(row.get("finished_interval"), "{:.0%}")
         ratio = _ratio(row["median_steps_over_oracle"]) + _bracket(row.get("median_steps_over_oracle_interval"))
         bumps = f"{row['median_bumps']:g}" + _bracket(row.get("median_bumps_interval"), "{:g}")
-        lines.append(
-            f"| {name} | {row['contact']} | {finished} of {row['runs']} | {ratio} | {bumps} | "
-            f"{shares_cell(row.get('who_drove'))} | {done} | {format_steps(test['steps']) if test else '-'} |"
-        )
+        cells = [name, row["contact"], f"{finished} of {row['runs']}", ratio, bumps]
+        cells += [shares_cell(row.get("who_drove"))] if shares else []
+        cells += [done, format_steps(test["steps"]) if test else "-"]
+        lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 
 
