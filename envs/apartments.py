@@ -19,7 +19,7 @@ import math
 import numpy as np
 
 from envs.geometry import FreeSpace
-from envs.procedural import MAX_DRAWS, PASSAGE
+from envs.procedural import PASSAGE, first_valid
 from envs.world import VISIT_RADIUS, World, WorldError, parse_world
 
 WALL_HEIGHT = 2.5
@@ -289,8 +289,4 @@ def generate_apartment(seed: int, spec: ApartmentSpec = ApartmentSpec(), name: s
     """The apartment of `seed`: always the same one, always valid (redrawn until it is)."""
     rng = np.random.default_rng([seed, 0xA9A27])
     name = name or f"apartment_{seed}"
-    for _ in range(MAX_DRAWS):
-        raw = _draw(rng, spec, name)
-        if raw is not None:
-            return parse_world(raw, source=name)
-    raise RuntimeError(f"apartment {seed}: no valid apartment in {MAX_DRAWS} draws of {spec}")
+    return first_valid(lambda: _draw(rng, spec, name), name, f"apartment {seed} of {spec}")

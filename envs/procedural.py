@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import dataclasses
 import math
+from collections.abc import Callable
 
 import numpy as np
 
@@ -89,12 +90,18 @@ def _draw(rng: np.random.Generator, spec: RoomSpec, name: str) -> dict | None:
     return raw
 
 
+def first_valid(draw: Callable[[], dict | None], name: str, what: str) -> World:
+    """The first of up to `MAX_DRAWS` candidates of `draw` (a world mapping, or None when it fails a check) as a
+    `World` named `name`; `what` says in the error which generator ran out of draws."""
+    for _ in range(MAX_DRAWS):
+        raw = draw()
+        if raw is not None:
+            return parse_world(raw, source=name)
+    raise RuntimeError(f"{what}: no valid one in {MAX_DRAWS} draws")
+
+
 def generate_room(seed: int, spec: RoomSpec = RoomSpec(), name: str | None = None) -> World:
     """The room of `seed`: always the same one, always valid (redrawn until it is)."""
     rng = np.random.default_rng([seed, 0xC1EA4])
     name = name or f"room_{seed}"
-    for _ in range(MAX_DRAWS):
-        raw = _draw(rng, spec, name)
-        if raw is not None:
-            return parse_world(raw, source=name)
-    raise RuntimeError(f"procedural room {seed}: no valid room in {MAX_DRAWS} draws of {spec}")
+    return first_valid(lambda: _draw(rng, spec, name), name, f"procedural room {seed} of {spec}")

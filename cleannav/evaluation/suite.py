@@ -102,9 +102,10 @@ def evaluate_suite(
     specs = [*specs, *(["oracle"] if "oracle" not in specs else [])]
     check_names(worlds)
     checked_rows(specs, variants, protocol.eyes)  # every row's errors before any room runs
+    common = settings(specs, protocol, variants)
 
     def room(world: World) -> dict:
-        folder, stamp = out / "rooms" / world.name, settings(world, specs, protocol, variants)
+        folder, stamp = out / "rooms" / world.name, {**common, "room": world_digest(world)}
         done = read_room(folder, stamp)
         if done is not None:
             return done
@@ -161,9 +162,10 @@ SETTINGS = "suite_settings.json"
 """A finished room's settings, beside its results.json, to resume a stopped suite."""
 
 
-def settings(world: World, specs: list[str], protocol: Protocol, variants: Variants) -> dict:
-    """What a room's results depend on: the policies (each with a digest of its file), the protocol, the scripted
-    eyes' file, the code (`cleannav.digests.code_stamp`) and the room itself (a digest of its contents)."""
+def settings(specs: list[str], protocol: Protocol, variants: Variants) -> dict:
+    """What every room's results depend on: the policies (each with a digest of its file), the protocol, the scripted
+    eyes' file and the code (`cleannav.digests.code_stamp`); a room's stamp adds the room itself (`world_digest`).
+    Read once a suite: the digests hash every policy file."""
     return {
         "policies": [{"spec": spec, "sha256": spec_digest(spec)} for spec in specs],
         "runs": protocol.runs,
@@ -175,7 +177,6 @@ def settings(world: World, specs: list[str], protocol: Protocol, variants: Varia
         "lockstep": protocol.lockstep,
         "eyes": {"path": protocol.eyes, "sha256": spec_digest(protocol.eyes)},
         "code": code_stamp(),
-        "room": world_digest(world),
     }
 
 
