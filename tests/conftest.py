@@ -21,6 +21,11 @@ TINY = {
     "dirt": [[1.25, -0.75], [-1.75, 0.25]],
 }
 
+TINY_IMAGE = (64, 80)
+"""(H, W) of the trained fixture's camera and FCRNO2."""
+TINY_CAMERA = (f"image.height={TINY_IMAGE[0]}", f"image.width={TINY_IMAGE[1]}")
+"""The overrides of a run whose Q-network takes the trained fixture's weights."""
+
 
 @pytest.fixture
 def tiny_raw() -> dict:
@@ -90,7 +95,9 @@ def read_only_dir(tmp_path: Path):
 
 @pytest.fixture(scope="session")
 def trained_run(tmp_path_factory) -> Path:
-    """A 2-episode FCRNO2-perception run on the tiny world (its FCRNO2 random, written beside it)."""
+    """A 2-episode FCRNO2-perception run on the tiny world, its camera 80 x 64 and its FCRNO2 random (an eighth of
+    the cpu preset's width at the camera's size, written beside it): every evaluation path at a fraction of the
+    shipped robot's arithmetic."""
     from hydra import compose, initialize_config_dir
 
     from cleannav.checkpoints import save_checkpoint
@@ -100,7 +107,7 @@ def trained_run(tmp_path_factory) -> Path:
 
     root = tmp_path_factory.mktemp("run")
     (root / "tiny.yaml").write_text(yaml.safe_dump(TINY))
-    model = make_fcrn("cpu", L=2)
+    model = make_fcrn("cpu", L=2, width=0.125, input_size=TINY_IMAGE, output_size=TINY_IMAGE)
     fcrno2 = save_checkpoint(
         root / "fcrno2" / "checkpoint.pt",
         {"kind": "fcrno2", "model": model.state_dict(), "model_config": model_config_dict(model)},
@@ -121,6 +128,7 @@ def trained_run(tmp_path_factory) -> Path:
                 "eval.every=0",
                 "checkpoint.every=1",
                 "max_episode_steps=20",
+                *TINY_CAMERA,
             ],
         )
     train_d3qn(cfg)

@@ -1,47 +1,48 @@
-"""Runs several recipe command lines in one Python process, each as `python recipes/<recipe>.py <args>` would (its
-hydra main, its argument parsing and its error report), so that a test of many command lines pays the imports once.
-
-Usage: python tests/recipe_runner.py '<json list of [recipe, [args...]]>'; prints one JSON line: each command's exit
-code and stderr."""
+"""Runs recipe command lines as `python recipes/<recipe>.py <args>` would (its hydra main, its argument parsing,
+its error report and exit code) in the test's own process, so that a test of a command line pays no imports."""
 
 from __future__ import annotations
 
 import contextlib
 import io
-import json
+import os
 import runpy
 import subprocess
 import sys
 from pathlib import Path
 
+import torch
+
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def run(recipe: str, args: list[str]) -> dict:
-    """One command line: its exit code (0 when the main returned) and what it wrote to stderr."""
-    stderr, code = io.StringIO(), 0
+    """One command line: its exit code (0 when the main returned), what it wrote to stdout and to stderr."""
+    stdout, stderr, code = io.StringIO(), io.StringIO(), 0
     sys.argv = [str(ROOT / "recipes" / f"{recipe}.py"), *args]
-    with contextlib.redirect_stderr(stderr):
+    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
         try:
             runpy.run_path(sys.argv[0], run_name="__main__")
         except SystemExit as done:
             code = done.code if isinstance(done.code, int) else 1
-    return {"returncode": code, "stderr": stderr.getvalue()}
+    return {"returncode": code, "stdout": stdout.getvalue(), "stderr": stderr.getvalue()}
 
 
-def run_recipes(cases: list[tuple[str, list[str]]], timeout: int = 600) -> list[dict]:
-    """Each (recipe, args) command line's exit code and stderr, all run in one fresh process from the project root."""
-    done = subprocess.run(
-        [sys.executable, str(Path(__file__)), json.dumps(cases)],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=timeout,
-    )
-    assert done.returncode == 0, done.stderr[-1500:]
-    return json.loads(done.stdout.strip().splitlines()[-1])
-
-
-if __name__ == "__main__":
+def run_here(recipe: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """One command line run in this process from the folder `cwd`, as its own process would run it; the
+    process's argv, sys.path, working folder and torch threads are as before afterwards."""
+    argv, path, here, threads = sys.argv, list(sys.path), os.getcwd(), torch.get_num_threads()
     sys.path.insert(0, str(ROOT / "recipes"))
-    print(json.dumps([run(recipe, args) for recipe, args in json.loads(sys.argv[1])]))
+    os.chdir(cwd)
+    try:
+        done = run(recipe, list(args))
+    finally:
+        sys.argv, sys.path[:] = argv, path
+        os.chdir(here)
+        torch.set_num_threads(threads)
+    return subprocess.CompletedProcess([recipe, *args], done["returncode"], done["stdout"], done["stderr"])
+
+
+def run_recipes(cases: list[tuple[str, list[str]]]) -> list[dict]:
+    """Each (recipe, args) command line's exit code, stdout and stderr, run one after another in this process."""
+    return [vars(run_here(recipe, *args)) for recipe, args in cases]

@@ -4,8 +4,6 @@ priorities; view presets; a training smoke run with resume; a bad preset's error
 from __future__ import annotations
 
 import re
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -26,7 +24,8 @@ from cleannav.perception import perception_transforms
 from envs import Camera, CleaningEnv, Rules
 from modules.d3qn import D3QNI2
 from modules.fcrn import make_fcrn
-from tests.conftest import model_of
+from tests.conftest import TINY_CAMERA, model_of
+from tests.recipe_runner import run_here
 
 ROOT = Path(__file__).resolve().parents[1]
 CONFIG_DIR = str(ROOT / "recipes" / "config")
@@ -461,13 +460,7 @@ def test_episode_records_are_per_worker(tiny_path):
 
 
 def test_bad_preset_name_is_clear():
-    out = subprocess.run(
-        [sys.executable, "recipes/train_d3qn.py", "experiment=table1_9"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=120,
-    )
+    out = run_here("train_d3qn", "experiment=table1_9")
     assert out.returncode != 0
     assert "table1_9" in out.stderr and "table1_2" in out.stderr
 
@@ -725,7 +718,7 @@ def test_init_from_needs_only_the_q_network(trained_run, tiny_path, tmp_path):
     state = torch.load(trained_run / "d3qn" / "checkpoint.pt", weights_only=True)
     state["config"]["perception"]["checkpoint"] = str(tmp_path / "gone.pt")
     moved = save_checkpoint(tmp_path / "moved.pt", state)
-    cfg = config("perception=ground_truth", f"world={tiny_path}", f"init_from={moved}")
+    cfg = config("perception=ground_truth", *TINY_CAMERA, f"world={tiny_path}", f"init_from={moved}")
     OmegaConf.set_struct(cfg, False)
     cfg.device_resolved = "cpu"  # as train_d3qn sets it
     env = env_from_config(cfg, None)
@@ -769,7 +762,7 @@ def test_init_from_a_robot_whose_weights_do_not_fit_names_the_file_and_field(tra
     name = next(k for k, v in state["actor"].items() if v.ndim == 2)
     state["actor"][name] = state["actor"][name][:, :-1]  # one input short
     bad = save_checkpoint(tmp_path / "bad.pt", state)
-    cfg = config("perception=ground_truth", f"world={tiny_path}", f"init_from={bad}")
+    cfg = config("perception=ground_truth", *TINY_CAMERA, f"world={tiny_path}", f"init_from={bad}")
     OmegaConf.set_struct(cfg, False)
     cfg.device_resolved = "cpu"
     env = env_from_config(cfg, None)

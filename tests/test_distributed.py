@@ -4,7 +4,6 @@ a folder per job, and their aggregation."""
 from __future__ import annotations
 
 import json
-import subprocess
 import sys
 from pathlib import Path
 
@@ -20,6 +19,7 @@ from cleannav.d3qn.factories import (
 )
 from cleannav.d3qn.training import train_d3qn
 from tests.conftest import exploration_of, model_of
+from tests.recipe_runner import run_here
 from tests.test_throughput import config
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -108,33 +108,20 @@ def test_without_ray_training_names_the_extra_before_it_builds_or_writes_anythin
 
 def test_a_two_by_two_sweep_gets_a_folder_per_job_and_aggregates(tiny_path, tmp_path):
     sweep = tmp_path / "sweep"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "recipes/train_d3qn.py",
-            "-m",
-            *TINY_RUN,
-            f"world={tiny_path}",
-            "episodes=2",
-            "seed=0,1",
-            "reward.k_a=-1,-2",
-            f"hydra.sweep.dir={sweep}",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
+    done = run_here(
+        "train_d3qn",
+        "-m",
+        *TINY_RUN,
+        f"world={tiny_path}",
+        "episodes=2",
+        "seed=0,1",
+        "reward.k_a=-1,-2",
+        f"hydra.sweep.dir={sweep}",
     )
     assert done.returncode == 0, done.stderr[-3000:]
     jobs = sorted(p.parent.name for p in sweep.glob("*/checkpoint.pt"))
     assert len(jobs) == 4 and all("reward.k_a=" in j and "__seed=" in j for j in jobs)  # named by overrides
-    done = subprocess.run(
-        [sys.executable, "recipes/aggregate.py", f"sweep={sweep}", f"world={tiny_path}", "runs=2", "max_steps=30"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
-    )
+    done = run_here("aggregate", f"sweep={sweep}", f"world={tiny_path}", "runs=2", "max_steps=30")
     assert done.returncode == 0, done.stderr[-3000:]
     summary = json.loads((sweep / "aggregate" / "aggregate.json").read_text())
     stats = summary["configurations"]

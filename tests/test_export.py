@@ -4,8 +4,6 @@ training files gone), the weight encodings against hand computation, and each ba
 from __future__ import annotations
 
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import pytest
@@ -17,6 +15,7 @@ from cleannav.evaluation.policies import make_policy
 from cleannav.fcrno2.network import load_fcrno2
 from cleannav.policy_format import FORMAT_VERSION, INT8_MIN_ELEMENTS, POLICY_KIND, decode, encode
 from envs import load_world
+from tests.recipe_runner import run_here
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -51,21 +50,15 @@ def test_export_then_act_from_another_folder_with_the_training_files_gone(traine
         robot = load_robot(elsewhere / "robot_int8.pt")
         assert robot.training["summary"]["episodes"] == 2 and len(robot.training["rewards"]) == 2
         assert "optimizer" not in torch.load(elsewhere / "robot_int8.pt", weights_only=True)
-        done = subprocess.run(
-            [
-                sys.executable,
-                str(ROOT / "recipes" / "evaluate.py"),
-                "world=tiny.yaml",
-                "policies=[robot_int8.pt,random]",
-                "runs=1",
-                "max_steps=15",
-                "out=eval",
-                "progress_bars=false",
-            ],
+        done = run_here(
+            "evaluate",
+            "world=tiny.yaml",
+            "policies=[robot_int8.pt,random]",
+            "runs=1",
+            "max_steps=15",
+            "out=eval",
+            "progress_bars=false",
             cwd=elsewhere,
-            capture_output=True,
-            text=True,
-            timeout=300,
         )
         assert done.returncode == 0, done.stderr[-2000:]
         assert "| robot_int8 |" in done.stdout and (elsewhere / "eval" / "results.json").exists()
@@ -113,13 +106,7 @@ def test_a_compact_file_acts_as_its_fp16_file(trained_run, tmp_path):
 
 
 def test_export_recipe_writes_a_small_file(trained_run, tmp_path):
-    done = subprocess.run(
-        [sys.executable, "recipes/export.py", f"run={trained_run / 'd3qn'}", f"out={tmp_path / 'robot.pt'}"],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
-    )
+    done = run_here("export", f"run={trained_run / 'd3qn'}", f"out={tmp_path / 'robot.pt'}")
     assert done.returncode == 0, done.stderr[-2000:]
     assert "(compact); trained 2 episodes" in done.stdout
     assert (tmp_path / "robot.pt").stat().st_size < (trained_run / "d3qn" / "checkpoint.pt").stat().st_size / 3

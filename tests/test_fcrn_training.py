@@ -15,6 +15,7 @@ from cleannav.fcrno2.network import load_fcrno2
 from cleannav.fcrno2.training import train_fcrno2, variant_samples
 from cleannav.files import read_png
 from modules.fcrn import make_fcrn
+from tests.recipe_runner import run_here
 
 CONFIG_DIR = str(Path(__file__).resolve().parents[1] / "recipes" / "config")
 
@@ -148,28 +149,18 @@ def test_bad_checkpoints_are_clear(tmp_path):
 
 
 def test_ablation_recipe_writes_table_and_loss_curves(data, tmp_path):
-    import subprocess
-    import sys
 
-    root = Path(__file__).resolve().parents[1]
-    out = subprocess.run(
-        [
-            sys.executable,
-            "recipes/ablate_fcrno2.py",
-            f"data={data}",
-            f"out={tmp_path}",
-            "~variants.L2",
-            "~variants.L3",
-            "~variants.L10",
-            "~variants.depth_only",
-            "train.optim.epochs=1",
-            "+train.optim.batch_size=8",
-            "+train.logger.backend=none",
-        ],
-        cwd=root,
-        capture_output=True,
-        text=True,
-        timeout=600,
+    out = run_here(
+        "ablate_fcrno2",
+        f"data={data}",
+        f"out={tmp_path}",
+        "~variants.L2",
+        "~variants.L3",
+        "~variants.L10",
+        "~variants.depth_only",
+        "train.optim.epochs=1",
+        "+train.optim.batch_size=8",
+        "+train.logger.backend=none",
     )
     assert out.returncode == 0, out.stderr[-2000:]
     table = (tmp_path / "table.md").read_text()
@@ -196,8 +187,6 @@ def test_variant_samples_pick_the_frames_with_the_most_dirt(data):
 
 
 def test_evaluate_fcrno2_gives_the_training_runs_test_metrics(data, tmp_path):
-    import subprocess
-    import sys
 
     out = tmp_path / "run"
     trained = train_fcrno2(
@@ -205,20 +194,12 @@ def test_evaluate_fcrno2_gives_the_training_runs_test_metrics(data, tmp_path):
             data=data, out=out, **{"logger.backend": "none", "optim.batch_size": 4, "optim.epochs": 1, "log_images": 0}
         )
     )
-    root = Path(__file__).resolve().parents[1]
-    done = subprocess.run(
-        [
-            sys.executable,
-            "recipes/evaluate_fcrno2.py",
-            f"checkpoint={out / 'checkpoint.pt'}",
-            f"data={data}",
-            "precision=fp32",
-            f"out={tmp_path / 'metrics.json'}",
-        ],
-        cwd=root,
-        capture_output=True,
-        text=True,
-        timeout=300,
+    done = run_here(
+        "evaluate_fcrno2",
+        f"checkpoint={out / 'checkpoint.pt'}",
+        f"data={data}",
+        "precision=fp32",
+        f"out={tmp_path / 'metrics.json'}",
     )
     assert done.returncode == 0, done.stderr[-2000:]
     measured = json.loads((tmp_path / "metrics.json").read_text())["test"]

@@ -1,21 +1,18 @@
 """The paper pipeline behind `make reproduce`, on a tiny budget, and `make demo` on a tiny shipped robot."""
 
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 from cleannav.d3qn.policy_file import export_policy
 from cleannav.files import read_png
 from cleannav.report.document import screenshot
+from tests.recipe_runner import run_here
 
 ROOT = Path(__file__).resolve().parents[1]
 
 
 def test_reproduce_pipeline_end_to_end_and_rerun(tiny_path, tmp_path):
     args = [
-        sys.executable,
-        "recipes/reproduce_paper.py",
         f"out={tmp_path}",
         "dataset.frames=24",
         f"+dataset.train_world={tiny_path}",
@@ -36,37 +33,30 @@ def test_reproduce_pipeline_end_to_end_and_rerun(tiny_path, tmp_path):
         "evaluate.runs=1",
         "evaluate.max_steps=40",
     ]
-    first = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    first = run_here("reproduce_paper", *args)
     assert first.returncode == 0, first.stderr[-3000:]
     report = (tmp_path / "evaluation" / "report.md").read_text()
     for name in ("random", "table1_2"):
         assert f"| {name} |" in report
     assert "coverage.png" in report and "routes/table1_2_run1.png" in report and "paper avg. steps" in report
     assert "<table>" in (tmp_path / "evaluation" / "report.html").read_text()
-    again = subprocess.run(args, cwd=ROOT, capture_output=True, text=True, timeout=600)
+    again = run_here("reproduce_paper", *args)
     assert again.returncode == 0, again.stderr[-3000:]
 
 
 def test_demo_shows_a_shipped_robot(trained_run, tmp_path):
     policy = export_policy(trained_run / "d3qn", tmp_path / "robot.pt")
-    done = subprocess.run(
-        [
-            sys.executable,
-            "recipes/demo.py",
-            f"policy={policy}",
-            f"out={tmp_path / 'demo'}",
-            f"evaluate.world={trained_run / 'tiny.yaml'}",
-            "evaluate.runs=1",
-            "evaluate.max_steps=30",
-            "+evaluate.progress_bars=false",
-            "video.steps=6",
-            "unseen.rooms=1",
-            "unseen.max_steps=30",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=600,
+    done = run_here(
+        "demo",
+        f"policy={policy}",
+        f"out={tmp_path / 'demo'}",
+        f"evaluate.world={trained_run / 'tiny.yaml'}",
+        "evaluate.runs=1",
+        "evaluate.max_steps=30",
+        "+evaluate.progress_bars=false",
+        "video.steps=6",
+        "unseen.rooms=1",
+        "unseen.max_steps=30",
     )
     assert done.returncode == 0, done.stderr[-3000:]
     out = tmp_path / "demo"

@@ -6,8 +6,6 @@ from __future__ import annotations
 import dataclasses
 import json
 import math
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -30,6 +28,7 @@ from envs.world import (
     save_world,
     world_to_dict,
 )
+from tests.recipe_runner import run_here
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -167,23 +166,16 @@ def test_the_unseen_suite_is_fixed_and_disjoint_from_training_rooms(tmp_path):
 
 
 def test_evaluate_suite_unseen_writes_the_summary(tmp_path):
-    done = subprocess.run(
-        [
-            sys.executable,
-            "recipes/evaluate.py",
-            "suite=unseen",
-            "unseen.rooms=1",
-            "unseen.with_test=false",
-            "policies=[random]",
-            "runs=1",
-            "max_steps=60",
-            f"out={tmp_path}",
-            "progress_bars=false",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
+    done = run_here(
+        "evaluate",
+        "suite=unseen",
+        "unseen.rooms=1",
+        "unseen.with_test=false",
+        "policies=[random]",
+        "runs=1",
+        "max_steps=60",
+        f"out={tmp_path}",
+        "progress_bars=false",
     )
     assert done.returncode == 0, done.stderr[-2000:]
     summary = json.loads((tmp_path / "summary.json").read_text())

@@ -6,8 +6,6 @@ from __future__ import annotations
 
 import json
 import shutil
-import subprocess
-import sys
 from pathlib import Path
 
 import numpy as np
@@ -18,6 +16,7 @@ from cleannav.checkpoints import save_checkpoint
 from cleannav.files import read_png, save_png
 from cleannav.report.tables import paper_table, table
 from cleannav.results import pick_figures, read_evaluations, table1, table1_markdown, write_results
+from tests.recipe_runner import run_here
 
 ROOT = Path(__file__).resolve().parents[1]
 CAPTIONS = {
@@ -186,20 +185,13 @@ def test_write_results_from_every_kind_of_run(tmp_path, trained_run):
 
 def test_a_bad_input_fails_naming_it_before_anything_is_written(tmp_path, trained_run):
     out = tmp_path / "results"
-    done = subprocess.run(
-        [
-            sys.executable,
-            "recipes/report_results.py",
-            f"out={out}",
-            "~training",
-            "~figures",
-            "+figures={f: {title: t, configurations: [table1_2]}}",
-            f"+training={{table1_2: ['{trained_run / 'd3qn'}', '{tmp_path / 'gone'}']}}",
-        ],
-        cwd=ROOT,
-        capture_output=True,
-        text=True,
-        timeout=300,
+    done = run_here(
+        "report_results",
+        f"out={out}",
+        "~training",
+        "~figures",
+        "+figures={f: {title: t, configurations: [table1_2]}}",
+        f"+training={{table1_2: ['{trained_run / 'd3qn'}', '{tmp_path / 'gone'}']}}",
     )
     assert done.returncode != 0 and "training.table1_2: " in done.stderr and "gone" in done.stderr
     assert not out.exists()

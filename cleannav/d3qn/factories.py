@@ -31,6 +31,7 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.navigation.reflexes import BumperTurn
 from cleannav.perception import BYTE_SCALES, Perception, load_perception_model, perception_size
+from cleannav.processes import worker_context
 from envs import Camera, CleaningEnv, LayoutSchedule, Rules, World, make_reward
 from envs.reward import StepRecord
 from envs.stuck import StuckRule
@@ -72,7 +73,10 @@ def make_env(
         cleaning_env(worker)
         if workers == 1
         else ParallelEnv(
-            workers, [functools.partial(cleaning_env, i) for i in range(workers)], num_threads=torch.get_num_threads()
+            workers,
+            [functools.partial(cleaning_env, i) for i in range(workers)],
+            num_threads=torch.get_num_threads(),
+            mp_start_method=worker_context(__name__).get_start_method(),
         )
     )
     return perceiving(base, perception, camera)
@@ -275,6 +279,7 @@ def make_collector(
             auto_register_policy_transforms=True,
         )
     if backend == "async":
+        worker_context(__name__)  # AsyncCollector takes the global start method: its process forks from the server
         return AsyncCollector(
             envs,
             policy,

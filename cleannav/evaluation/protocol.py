@@ -11,7 +11,6 @@ import os
 import shutil
 import tempfile
 import threading
-import time
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -27,6 +26,7 @@ from cleannav.evaluation.rows import Variants, checked_rows
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
 from cleannav.measures import averages, run_measures
+from cleannav.processes import worker_context
 from cleannav.report.charts import line_chart
 from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
@@ -269,23 +269,22 @@ class Runner:
         self.envs = {}
 
 
-PARENT_POLL_SECONDS = 1.0
 _WORKER: Runner | None = None
 """A pool worker's own runner (its policies and envs)."""
 
 
-def _start_worker(threads: int, parent: int) -> None:
+def _start_worker(threads: int) -> None:
     global _WORKER
     torch.set_num_threads(threads)
     _WORKER = Runner()
-    threading.Thread(target=_exit_with_parent, args=(parent,), daemon=True).start()
+    threading.Thread(target=_exit_with_parent, daemon=True).start()
 
 
-def _exit_with_parent(parent: int) -> None:
+def _exit_with_parent() -> None:
     """A pool worker busy with a long run outlives a parent killed by a signal (the pool only stops idle
-    workers): it watches its parent (`parent`, the pool's process) and exits once it is another's child."""
-    while os.getppid() == parent:
-        time.sleep(PARENT_POLL_SECONDS)
+    workers): it waits on its parent's sentinel (a pipe that the pool's process holds open while it lives) and
+    exits once the pipe closes."""
+    multiprocessing.parent_process().join()
     os._exit(1)
 
 
@@ -294,7 +293,7 @@ def _run_in_worker(job: Job) -> list[dict]:
 
 
 def run_pool(workers: int) -> ProcessPoolExecutor | contextlib.nullcontext:
-    """`workers` > 1: a pool of that many processes (spawned; torch threads shared out among them), each
+    """`workers` > 1: a pool of that many processes (`cleannav.processes`; torch threads shared out among them), each
     running whole runs one at a time (a run's arithmetic is the one-process run's: one image a step);
     1: no pool (runs one after another here). Use as a context manager."""
     if workers < 1:
@@ -304,9 +303,9 @@ def run_pool(workers: int) -> ProcessPoolExecutor | contextlib.nullcontext:
     threads = max(1, torch.get_num_threads() // workers)
     return ProcessPoolExecutor(
         workers,
-        mp_context=multiprocessing.get_context("spawn"),
+        mp_context=worker_context(__name__),
         initializer=_start_worker,
-        initargs=(threads, os.getpid()),
+        initargs=(threads,),
     )
 
 
