@@ -23,6 +23,7 @@ from envs import Camera, CleaningEnv, Rules, load_world, parse_world
 from tests.conftest import TINY_IMAGE
 from tests.recipe_runner import run_here, run_recipes
 from tests.test_d3qn import config
+from tests.walked_dijkstra import walked_dijkstra
 
 ROOT = Path(__file__).resolve().parents[1]
 RUN_KEYS = {"steps", "bumps", "finished", "sim_seconds", "wall_seconds", "dirt_visited", "dirt_total"}
@@ -678,6 +679,6 @@ def test_the_grid_graphs_distances_are_the_walked_dijkstras(tiny_path):
     points = np.concatenate([[[world.start.x, world.start.y]], world.dirt_centers])
     matrix = planner.distance_matrix(points)
     for i in (0, 3, 7):
-        walked, _ = planner.dijkstra(*points[i])
+        walked, _ = walked_dijkstra(planner, *points[i])
         cells = [planner._nearest_free(x, y) for x, y in points]
         assert np.allclose(matrix[i], [walked[c] for c in cells], rtol=0, atol=1e-9)

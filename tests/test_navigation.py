@@ -15,6 +15,7 @@ from cleannav.navigation.contract import ReflexSet
 from cleannav.navigation.motion import carrot, follow
 from envs import load_world
 from envs.robot import FAST, LEFT, RIGHT, SLOW, STRAIGHT
+from tests.walked_dijkstra import walked_dijkstra, walked_path
 
 ROOT = Path(__file__).resolve().parents[1]
 
@@ -93,7 +94,7 @@ def test_the_grid_planner_gives_octile_distances_in_an_open_room_and_paths_that_
     planner = Planner(world)
     space = planner.space
     source = space.cell(0.05, 0.05)
-    dist, parent = planner.dijkstra(0.05, 0.05)
+    dist, parent = walked_dijkstra(planner, 0.05, 0.05)
     for target in [(0.05, 1.05), (1.05, 0.55), (-0.95, -1.25)]:
         r, c = space.cell(*target)
         dr, dc = abs(r - source[0]), abs(c - source[1])
@@ -105,6 +106,29 @@ def test_the_grid_planner_gives_octile_distances_in_an_open_room_and_paths_that_
     ]
     assert np.hypot(*np.diff(path[:-1], axis=0).T).sum() == pytest.approx(dist[space.cell(1.05, 0.55)])
     assert parent[source] is None
+
+
+def test_the_planners_paths_are_the_walked_dijkstras_cell_for_cell():
+    """`Planner.path` reads its path back from SciPy's distances; it is the heap Dijkstra's, ties included, from
+    random points to the spots and to other random points, in the test world, two unseen rooms and an apartment."""
+    from cleannav.evaluation.suite import ApartmentSuite, UnseenSuite
+    from cleannav.navigation.planner import Planner
+    from envs import load_world
+
+    rng = np.random.default_rng(0)
+    for world in [
+        load_world("test"),
+        *UnseenSuite(rooms=2, with_test=False).worlds(),
+        ApartmentSuite(rooms=1).worlds()[0],
+    ]:
+        planner = Planner(world)
+        centers = planner.space.centers.reshape(planner.space.n, planner.space.n, 2)
+        free = np.argwhere(planner.space.free)
+        points = [tuple(centers[tuple(free[k])] + rng.uniform(-0.05, 0.05, 2)) for k in rng.choice(len(free), 12)]
+        goals = [tuple(xy) for xy in world.dirt_centers[:6]] + points[6:]
+        for start, goal in zip(points, goals):
+            cells = walked_path(planner, start, goal)
+            assert np.array_equal(planner.path(start, goal), np.array([centers[c] for c in cells] + [list(goal)]))
 
 
 def test_a_column_maps_to_its_bearing_through_the_60_degree_pinhole():

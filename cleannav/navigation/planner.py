@@ -1,14 +1,14 @@
 """The oracle's planning: shortest free-space paths between the dirt spots and a short tour through them.
 
 The distances between every pair of spots come from SciPy's `csgraph.dijkstra` on the free-space grid (one call
-for every source at once); a path to the next spot from a Dijkstra here that stops once it reaches the goal (its
-ties broken by the grid's (row, col) order, which the oracle's routes keep); the tour's 2-opt and relocation moves
+for every source at once); a path to the next spot is read back from SciPy's distances as a heap Dijkstra walks it
+(its ties broken by the grid's (row, col) order, which the oracle's routes keep); the tour's 2-opt and relocation moves
 are scored with numpy, a row of candidate moves at a time (no library does this open-tour local search).
 """
 
 from __future__ import annotations
 
-import heapq
+import functools
 import math
 
 import numpy as np
@@ -47,55 +47,44 @@ class Planner:
         free = np.argwhere(self.space.free)
         return tuple(free[np.abs(free - np.array(cell)).sum(axis=1).argmin()])
 
-    def dijkstra(self, x: float, y: float, goal: tuple[int, int] | None = None) -> tuple[np.ndarray, dict]:
-        """Distances (m) from a point to every free cell, and each cell's predecessor; with `goal` (a cell) it stops
-        once the goal is settled (its path is then final; farther cells' distances are left unknown). The grid is
-        walked as flat Python lists (a cell's index r * n + c, which orders ties as its (row, col) would): numpy's
-        per-element indexing would cost most of the time."""
-        n, free = self.space.n, self.space.free.ravel().tolist()
-        steps = [(dr, dc, dr * n + dc, cost * self.space.resolution) for dr, dc, cost in _MOVES]
-        dist = [math.inf] * (n * n)
-        source = self._nearest_free(x, y)
-        start = int(source[0]) * n + int(source[1])
-        dist[start] = 0.0
-        parent: dict = {source: None}
-        heap = [(0.0, start)]
-        stop = None if goal is None else int(goal[0]) * n + int(goal[1])
-        while heap:
-            d, i = heapq.heappop(heap)
-            if d > dist[i]:
-                continue
-            if i == stop:
-                break
-            r, c = divmod(i, n)
-            for dr, dc, di, step in steps:
-                nr, nc, j = r + dr, c + dc, i + di
-                if not (0 <= nr < n and 0 <= nc < n and free[j]):
-                    continue
-                if dr and dc and not (free[i + dr * n] and free[i + dc]):
-                    continue
-                nd = d + step
-                if nd < dist[j]:
-                    dist[j], parent[(nr, nc)] = nd, (r, c)
-                    heapq.heappush(heap, (nd, j))
-        return np.array(dist).reshape(n, n), parent
-
     def path(self, start: tuple[float, float], goal: tuple[float, float]) -> np.ndarray:
-        """(K, 2) waypoints from start to goal through free space (empty if unreachable)."""
-        cell = self._nearest_free(*goal)
-        dist, parent = self.dijkstra(*start, goal=cell)
+        """(K, 2) waypoints from start to goal through free space (empty if unreachable): the path a textbook Dijkstra
+        walks (a binary heap of (distance, row-major index)), read back from SciPy's distances (`parent`)."""
+        n, cell = self.space.n, self._nearest_free(*goal)
+        source = self._nearest_free(*start)
+        dist = csgraph.dijkstra(self.csgraph, indices=int(source[0]) * n + int(source[1])).reshape(n, n)
         if not np.isfinite(dist[cell]):
             return np.zeros((0, 2))
-        cells = []
-        while cell is not None:
-            cells.append(cell)
-            cell = parent[cell]
-        centers = self.space.centers.reshape(self.space.n, self.space.n, 2)
+        cells = [cell]
+        while cells[-1] != source:
+            cells.append(self.parent(dist, cells[-1]))
+        centers = self.space.centers.reshape(n, n, 2)
         return np.array([centers[r, c] for r, c in reversed(cells)] + [list(goal)])
+
+    def parent(self, dist: np.ndarray, cell: tuple[int, int]) -> tuple[int, int]:
+        """The cell before `cell` on that Dijkstra's path to it, given the distances from its source: of the neighbours
+        whose step reaches `cell`'s distance exactly, the one Dijkstra settles first (least distance, then least
+        (row, col)), as its strict improvement keeps the first."""
+        n, free, (r, c) = self.space.n, self.space.free, cell
+        best = None
+        for dr, dc, cost in _MOVES:
+            pr, pc = r - dr, c - dc  # a step (dr, dc) from (pr, pc) reaches the cell
+            if not (0 <= pr < n and 0 <= pc < n and free[pr, pc]):
+                continue
+            if dr and dc and not (free[pr + dr, pc] and free[pr, pc + dc]):
+                continue
+            if dist[pr, pc] + cost * self.space.resolution == dist[r, c]:
+                best = min(best or (math.inf, n * n), (dist[pr, pc], pr * n + pc))
+        return divmod(best[1], n)
+
+    @functools.cached_property
+    def csgraph(self) -> csr_matrix:
+        """`graph()`, built once."""
+        return self.graph()
 
     def graph(self) -> csr_matrix:
         """The free cells' 8-connected grid as a sparse graph (a diagonal step only where both cells beside it are
-        free, as `dijkstra` walks it), weighted by the step's length in metres."""
+        free), weighted by the step's length in metres."""
         n, free = self.space.n, self.space.free
         rows, cols = np.nonzero(free)
         sources, targets, weights = [], [], []
@@ -116,7 +105,7 @@ class Planner:
         n = self.space.n
         cells = [self._nearest_free(x, y) for x, y in points]
         index = [int(r) * n + int(c) for r, c in cells]
-        dist = csgraph.dijkstra(self.graph(), directed=True, indices=index)
+        dist = csgraph.dijkstra(self.csgraph, directed=True, indices=index)
         return dist[:, index]
 
 
