@@ -25,6 +25,15 @@ def test_two_rooms_that_disagree_span_the_whole_range_and_one_room_gives_its_own
     assert room_bootstrap([[2.0, 4.0]], np.median) == (3.0, 3.0)
     with pytest.raises(ValueError, match="rooms: a bootstrap over rooms needs at least one room"):
         room_bootstrap([], np.mean)
+    with pytest.raises(ValueError, match="statistic: a room bootstrap takes np.mean or np.median"):
+        room_bootstrap([[1.0], [0.0]], np.max)
+
+
+def test_rooms_of_different_run_counts_pool_every_run_once():
+    """Rooms [1, 1, 1] and [0]: the resamples AA, AB, BA, BB pool to 1, 3/4, 3/4 and 0 (the padding counts for
+    nothing), with chances 1/4, 1/2, 1/4, so the 95 % interval is [0, 1] and a 40 % one's ends are both 3/4."""
+    assert room_bootstrap([[1.0, 1.0, 1.0], [0.0]], np.mean) == (0.0, 1.0)
+    assert room_bootstrap([[1.0, 1.0, 1.0], [0.0]], np.mean, level=0.4) == (0.75, 0.75)
 
 
 def test_a_median_on_runs_that_did_not_finish_has_an_infinite_end():
