@@ -8,6 +8,8 @@ from pathlib import Path
 import pytest
 import yaml
 
+from cleannav.processes import worker_context
+
 TINY = {
     "name": "tiny",
     "size": 4.0,
@@ -21,6 +23,8 @@ TINY = {
     "dirt": [[1.25, -0.75], [-1.75, 0.25]],
 }
 
+FORKSERVER = worker_context("envs").get_start_method()
+"""The start method of the env workers that tests build themselves, as the project starts its own."""
 TINY_IMAGE = (64, 80)
 """(H, W) of the trained fixture's camera and FCRNO2."""
 TINY_CAMERA = (f"image.height={TINY_IMAGE[0]}", f"image.width={TINY_IMAGE[1]}")

@@ -24,7 +24,7 @@ from cleannav.perception import perception_transforms
 from envs import Camera, CleaningEnv, Rules
 from modules.d3qn import D3QNI2
 from modules.fcrn import make_fcrn
-from tests.conftest import TINY_CAMERA, model_of
+from tests.conftest import FORKSERVER, TINY_CAMERA, model_of
 from tests.recipe_runner import run_here
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -80,7 +80,8 @@ def test_fcrno2_runs_once_for_all_parallel_workers(tiny_path, fcrno2_checkpoint)
     forward = model.forward
     model.forward = lambda rgb: calls.append(rgb.shape[0]) or forward(rgb)
     env = TransformedEnv(
-        ParallelEnv(2, functools.partial(CleaningEnv, tiny_path)), perception_transforms("fcrno2", model)
+        ParallelEnv(2, functools.partial(CleaningEnv, tiny_path), mp_start_method=FORKSERVER),
+        perception_transforms("fcrno2", model),
     )
     try:
         out = env.rollout(3, break_when_any_done=False)
@@ -439,7 +440,7 @@ def test_episode_records_are_per_worker(tiny_path):
     makers = [
         functools.partial(CleaningEnv, tiny_path, Camera(rgb=False), Rules(mode="eval", max_steps=n)) for n in (3, 5)
     ]
-    env = TransformedEnv(ParallelEnv(2, makers), RewardSum())
+    env = TransformedEnv(ParallelEnv(2, makers, mp_start_method=FORKSERVER), RewardSum())
     env.append_transform(StepCounter())
     try:
         torch.manual_seed(0)

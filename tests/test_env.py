@@ -14,6 +14,7 @@ from torchrl.envs import ParallelEnv
 from torchrl.envs.utils import check_env_specs
 
 from envs import Camera, CleaningEnv, LayoutSchedule, Rules, load_world, parse_world
+from tests.conftest import FORKSERVER
 
 W, H = 32, 24
 STRAIGHT, SLOW, LEFT = 4, 1, 2
@@ -255,7 +256,7 @@ def test_env_draws_layouts_from_its_schedule(tiny_path):
 
 
 def test_parallel_env_workers(tiny_path):
-    env = ParallelEnv(2, functools.partial(CleaningEnv, tiny_path, Camera(W, H)))
+    env = ParallelEnv(2, functools.partial(CleaningEnv, tiny_path, Camera(W, H)), mp_start_method=FORKSERVER)
     try:
         env.set_seed(0)
         out = env.rollout(5, break_when_any_done=False)

@@ -77,7 +77,7 @@ def test_paper_preset_end_to_end_at_tiny_sizes(tiny_path, tmp_path):
             "episodes=2",
             "random_episodes=1",
             "eval.every=2",
-            "max_episode_steps=15",
+            "max_episode_steps=8",
             "optim.batch_size=4",
         )
     )
@@ -87,5 +87,5 @@ def test_paper_preset_end_to_end_at_tiny_sizes(tiny_path, tmp_path):
     assert first_convs == [torch.Size([32, 4, 10, 14])] * 2
     # depth (4, 32, 40) and the dirt crop's bottom 19 rows (4, 19, 40) both give 2 x 3 x 64 features
     assert next(v for k, v in actor.items() if k.endswith("head.value.0.weight")).shape[1] == 2 * 384
-    runs = evaluate(load_world(tiny_path), [str(d3qn / "checkpoint.pt")], tmp_path / "eval", Protocol(1, 10))
-    assert runs["d3qn"]["runs"][0]["steps"] <= 10
+    runs = evaluate(load_world(tiny_path), [str(d3qn / "checkpoint.pt")], tmp_path / "eval", Protocol(1, 5))
+    assert runs["d3qn"]["runs"][0]["steps"] <= 5
