@@ -22,10 +22,10 @@ reproduce: $(STAMP)
 results: $(STAMP)
 	$(PY) recipes/report_results.py
 
-# The suite on one process a core, up to 4 (pytest-xdist, a test file each at a time), each at 1 torch
+# The suite on one process a core, up to 4 (pytest-xdist, an idle one taking tests from a busy one), each at 1 torch
 # thread: two processes at torch's default threads would slow each other's training steps several times over.
 test: $(STAMP)
-	OMP_NUM_THREADS=1 $(PY) -m pytest -q -n auto --maxprocesses 4 --dist loadfile tests
+	OMP_NUM_THREADS=1 $(PY) -m pytest -q -n auto --maxprocesses 4 --dist worksteal tests
 
 # ruff at line length 120 (pyproject.toml): `make lint` checks the format and the lint rules, `make format` fixes them.
 lint: $(STAMP)
