@@ -375,7 +375,7 @@ def test_pool_workers_busy_with_a_run_exit_when_their_parent_is_killed(tmp_path)
 
 
 def test_runs_on_a_pool_are_the_runs_of_one_process(tiny_path, tmp_path, trained_run):
-    """Two spawned workers run the same runs as this process does, step for step, recording included."""
+    """Two pool workers run the same runs as this process does, step for step, recording included."""
     from cleannav.evaluation.protocol import Variants, run_pool
 
     checkpoint = str(trained_run / "d3qn" / "checkpoint.pt")
