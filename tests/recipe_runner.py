@@ -16,31 +16,25 @@ import torch
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def run(recipe: str, args: list[str]) -> dict:
-    """One command line: its exit code (0 when the main returned), what it wrote to stdout and to stderr."""
+def run_here(recipe: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
+    """One command line run in this process from the folder `cwd`, as its own process would run it: its exit code
+    (0 when the main returned), stdout and stderr. The process's argv, sys.path, working folder and torch threads
+    are as before afterwards."""
+    argv, path, here, threads = sys.argv, list(sys.path), os.getcwd(), torch.get_num_threads()
     stdout, stderr, code = io.StringIO(), io.StringIO(), 0
     sys.argv = [str(ROOT / "recipes" / f"{recipe}.py"), *args]
-    with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
-        try:
-            runpy.run_path(sys.argv[0], run_name="__main__")
-        except SystemExit as done:
-            code = done.code if isinstance(done.code, int) else 1
-    return {"returncode": code, "stdout": stdout.getvalue(), "stderr": stderr.getvalue()}
-
-
-def run_here(recipe: str, *args: str, cwd: Path = ROOT) -> subprocess.CompletedProcess:
-    """One command line run in this process from the folder `cwd`, as its own process would run it; the
-    process's argv, sys.path, working folder and torch threads are as before afterwards."""
-    argv, path, here, threads = sys.argv, list(sys.path), os.getcwd(), torch.get_num_threads()
     sys.path.insert(0, str(ROOT / "recipes"))
     os.chdir(cwd)
     try:
-        done = run(recipe, list(args))
+        with contextlib.redirect_stdout(stdout), contextlib.redirect_stderr(stderr):
+            runpy.run_path(sys.argv[0], run_name="__main__")
+    except SystemExit as done:
+        code = done.code if isinstance(done.code, int) else 1
     finally:
         sys.argv, sys.path[:] = argv, path
         os.chdir(here)
         torch.set_num_threads(threads)
-    return subprocess.CompletedProcess([recipe, *args], done["returncode"], done["stdout"], done["stderr"])
+    return subprocess.CompletedProcess([recipe, *args], code, stdout.getvalue(), stderr.getvalue())
 
 
 def run_recipes(cases: list[tuple[str, list[str]]]) -> list[dict]:

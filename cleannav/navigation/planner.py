@@ -52,7 +52,7 @@ class Planner:
         walks (a binary heap of (distance, row-major index)), read back from SciPy's distances (`parent`)."""
         n, cell = self.space.n, self._nearest_free(*goal)
         source = self._nearest_free(*start)
-        dist = csgraph.dijkstra(self.csgraph, indices=int(source[0]) * n + int(source[1])).reshape(n, n)
+        dist = csgraph.dijkstra(self.graph, indices=int(source[0]) * n + int(source[1])).reshape(n, n)
         if not np.isfinite(dist[cell]):
             return np.zeros((0, 2))
         cells = [cell]
@@ -66,7 +66,7 @@ class Planner:
         whose step reaches `cell`'s distance exactly, the one Dijkstra settles first (least distance, then least
         (row, col)), as its strict improvement keeps the first."""
         n, free, (r, c) = self.space.n, self.space.free, cell
-        best = None
+        best = (math.inf, n * n)
         for dr, dc, cost in _MOVES:
             pr, pc = r - dr, c - dc  # a step (dr, dc) from (pr, pc) reaches the cell
             if not (0 <= pr < n and 0 <= pc < n and free[pr, pc]):
@@ -74,17 +74,13 @@ class Planner:
             if dr and dc and not (free[pr + dr, pc] and free[pr, pc + dc]):
                 continue
             if dist[pr, pc] + cost * self.space.resolution == dist[r, c]:
-                best = min(best or (math.inf, n * n), (dist[pr, pc], pr * n + pc))
+                best = min(best, (dist[pr, pc], pr * n + pc))
         return divmod(best[1], n)
 
     @functools.cached_property
-    def csgraph(self) -> csr_matrix:
-        """`graph()`, built once."""
-        return self.graph()
-
     def graph(self) -> csr_matrix:
         """The free cells' 8-connected grid as a sparse graph (a diagonal step only where both cells beside it are
-        free), weighted by the step's length in metres."""
+        free), weighted by the step's length in metres; built once."""
         n, free = self.space.n, self.space.free
         rows, cols = np.nonzero(free)
         sources, targets, weights = [], [], []
@@ -105,7 +101,7 @@ class Planner:
         n = self.space.n
         cells = [self._nearest_free(x, y) for x, y in points]
         index = [int(r) * n + int(c) for r, c in cells]
-        dist = csgraph.dijkstra(self.csgraph, directed=True, indices=index)
+        dist = csgraph.dijkstra(self.graph, directed=True, indices=index)
         return dist[:, index]
 
 
