@@ -6,12 +6,30 @@ VENV := .venv
 PY := $(VENV)/bin/python
 STAMP := $(VENV)/.installed
 
-.PHONY: demo test lint format reproduce results bench
+# uv installs the pins that pip would, several times faster (it unpacks wheels in parallel into one shared cache);
+# it is given the extra indexes pip is configured with, so a machine with local package mirrors uses them.
+PIP_INDEXES := $(shell $(PYTHON) -m pip config get global.extra-index-url 2>/dev/null)
+UV := $(VENV)/bin/uv
+UV_INSTALL = $(UV) pip install -q --python $(PY) --index-strategy unsafe-best-match \
+	$(addprefix --index ,$(PIP_INDEXES))
 
-$(STAMP): pyproject.toml
+# uv writes no compiled files; Python writes each module's on its first import, unless the environment turns that
+# off, which would make every test process compile the stack anew.
+export PYTHONDONTWRITEBYTECODE =
+
+.PHONY: demo test lint format reproduce results bench distributed
+
+$(UV):
 	$(PYTHON) -m venv $(VENV)
-	$(PY) -m pip install -q -e '.[test]'
+	$(PY) -m pip install -q uv==0.13.15
+
+$(STAMP): pyproject.toml | $(UV)
+	$(UV_INSTALL) -e '.[test]'
 	touch $(STAMP)
+
+# Ray and hydra's submitit launcher, for collector.backend=ray and hydra/launcher=submitit_* (and their tests)
+distributed: $(STAMP)
+	$(UV_INSTALL) -e '.[test,distributed]'
 
 demo: $(STAMP)
 	$(PY) recipes/demo.py
