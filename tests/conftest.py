@@ -31,6 +31,18 @@ TINY_CAMERA = (f"image.height={TINY_IMAGE[0]}", f"image.width={TINY_IMAGE[1]}")
 """The overrides of a run whose Q-network takes the trained fixture's weights."""
 
 
+def oracle_run(world, max_steps: int) -> dict:
+    """The oracle's first run in `world` as an evaluation with the suite's stuck rule runs it (seed 0, the `stop`
+    contact), without the figures and files an evaluation writes: what the tests of a suite's rooms check."""
+    from cleannav.evaluation.protocol import Job, Runner, StuckRule
+
+    runner = Runner()
+    try:
+        return runner(Job("oracle", world, max_steps, (0,), StuckRule()))[0]
+    finally:
+        runner.close()
+
+
 @pytest.fixture
 def tiny_raw() -> dict:
     """A fresh copy of the tiny world's mapping, to edit in a test."""

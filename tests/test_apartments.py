@@ -6,7 +6,6 @@ from __future__ import annotations
 import numpy as np
 import pytest
 
-from cleannav.evaluation.protocol import Protocol, StuckRule, evaluate
 from cleannav.evaluation.suite import ApartmentSuite
 from envs import CleaningEnv, LayoutSchedule, Rules
 from envs.apartments import NEAR_WALL, WALL_HEIGHT, ApartmentSpec, generate_apartment
@@ -14,6 +13,7 @@ from envs.geometry import FreeSpace, signed_distance
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import PASSAGE
 from envs.world import ROBOT_RADIUS, VISIT_RADIUS, Box, Cylinder, Prism, parse_world, world_to_dict
+from tests.conftest import oracle_run
 
 
 def _walls(home) -> list[Box]:
@@ -93,12 +93,11 @@ def test_an_apartment_setting_out_of_range_is_refused_naming_it(field, value):
         ApartmentSpec(**{field: value})
 
 
-def test_the_oracle_finishes_every_home_of_the_apartments_suite(tmp_path):
+def test_the_oracle_finishes_every_home_of_the_apartments_suite():
     suite = ApartmentSuite().worlds()
     assert [w.name for w in suite][:2] == ["apartment_2000000", "apartment_2000001"] and len(suite) == 20
     for home in suite:
-        run = evaluate(home, ["oracle"], tmp_path / home.name, Protocol(1, 20_000, stuck=StuckRule()))["oracle"]
-        assert run["runs"][0]["finished"], home.name
+        assert oracle_run(home, 20_000)["finished"], home.name
 
 
 def test_the_apartments_suite_keeps_clear_of_training_seeds():

@@ -28,6 +28,7 @@ from envs.world import (
     save_world,
     world_to_dict,
 )
+from tests.conftest import oracle_run
 from tests.recipe_runner import run_here
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -85,12 +86,11 @@ def test_the_oracle_finishes_a_generated_room(seed, tmp_path):
     assert run["finished"] and run["dirt_visited"] == len(room.dirt)
 
 
-def test_the_oracle_finishes_every_room_of_the_unseen_suite(tmp_path):
+def test_the_oracle_finishes_every_room_of_the_unseen_suite():
     """With the suite's stuck rule: before the oracle looked ahead for obstacles, it pressed on against one
     in 4 of these 20 rooms (1,000,007, 1,000,014, 1,000,016, 1,000,019) until the rule ended every run."""
     for room in UnseenSuite(with_test=False).worlds():
-        run = evaluate(room, ["oracle"], tmp_path / room.name, Protocol(1, 10_000, stuck=StuckRule()))["oracle"]
-        assert run["runs"][0]["finished"], room.name
+        assert oracle_run(room, 10_000)["finished"], room.name
 
 
 def test_a_room_written_as_a_world_file_reads_back_equal(tmp_path):
