@@ -2,12 +2,17 @@
 forkserver. Its server imports torch and the caller's modules once; each worker after that is a fork of the server,
 ready in under a second, where a spawned worker imports torch, TorchRL and pybullet anew (about 8 s each on a
 2-core machine). The server has imported but never run anything, so its forks start as clean as spawned workers
-(no threads, no CUDA context), which a fork of a busy parent would not."""
+(no threads, no CUDA context), which a fork of a busy parent would not. A pool's workers (`worker_pool`) also
+exit when the process that made the pool dies, where Python's pool would leave a busy one running."""
 
 from __future__ import annotations
 
 import multiprocessing
+import os
+import threading
+from concurrent.futures import ProcessPoolExecutor
 from multiprocessing.context import BaseContext
+from typing import Callable
 
 START_METHOD = "forkserver"
 
@@ -20,3 +25,27 @@ def worker_context(*preload: str) -> BaseContext:
     if multiprocessing.get_start_method(allow_none=True) is None:
         multiprocessing.set_start_method(START_METHOD)
     return multiprocessing.get_context(START_METHOD)
+
+
+def worker_pool(
+    workers: int, preload: tuple[str, ...] = (), initializer: Callable | None = None, initargs: tuple = ()
+) -> ProcessPoolExecutor:
+    """A pool of `workers` forkserver processes (`worker_context(*preload)`), each running `initializer(*initargs)`
+    first, each exiting when the process that made the pool dies, even in the middle of a task."""
+    return ProcessPoolExecutor(
+        workers, mp_context=worker_context(*preload), initializer=_start, initargs=(initializer, initargs)
+    )
+
+
+def _start(initializer: Callable | None, initargs: tuple) -> None:
+    threading.Thread(target=_exit_with_parent, daemon=True).start()
+    if initializer is not None:
+        initializer(*initargs)
+
+
+def _exit_with_parent() -> None:
+    """A pool worker busy with a long task outlives a parent killed by a signal (the pool only stops idle workers):
+    it waits on its parent's sentinel (a pipe that the pool's process holds open while it lives; the forkserver,
+    the worker's parent by pid, outlives it) and exits once the pipe closes."""
+    multiprocessing.parent_process().join()
+    os._exit(1)

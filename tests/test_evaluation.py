@@ -338,8 +338,8 @@ def test_a_trained_robot_runs_with_ground_truth_in_place_of_its_fcrno2(trained_r
 
 POOL_SCRIPT = """
 import time
-from cleannav.evaluation.protocol import run_pool
-with run_pool(2) as pool:
+from cleannav.processes import worker_pool
+with worker_pool(2) as pool:
     busy = [pool.submit(time.sleep, 120) for _ in range(2)]
     time.sleep(0.5)
     while len(pool._processes) < 2:
@@ -347,9 +347,10 @@ with run_pool(2) as pool:
     print(*pool._processes, flush=True)
     time.sleep(120)
 """
+"""A parent whose pool (`run_pool`'s kind, without the evaluation it imports) is busy with two long tasks."""
 
 
-def test_pool_workers_busy_with_a_run_exit_when_their_parent_is_killed(tmp_path):
+def test_pool_workers_busy_with_a_task_exit_when_their_parent_is_killed():
     """A parent killed by SIGKILL (no clean-up) leaves its busy workers; they notice within seconds and exit."""
     import signal
 

@@ -6,11 +6,8 @@ from __future__ import annotations
 import contextlib
 import copy
 import json
-import multiprocessing
-import os
 import shutil
 import tempfile
-import threading
 from concurrent.futures import ProcessPoolExecutor
 from dataclasses import dataclass
 from pathlib import Path
@@ -26,7 +23,7 @@ from cleannav.evaluation.rows import Variants, checked_rows
 from cleannav.files import atomic_write_bytes, read_png, save_png
 from cleannav.loggers import log_image
 from cleannav.measures import averages, run_measures
-from cleannav.processes import worker_context
+from cleannav.processes import worker_pool
 from cleannav.report.charts import line_chart
 from cleannav.report.route_map import save_route_map
 from cleannav.report.tables import table
@@ -277,15 +274,6 @@ def _start_worker(threads: int) -> None:
     global _WORKER
     torch.set_num_threads(threads)
     _WORKER = Runner()
-    threading.Thread(target=_exit_with_parent, daemon=True).start()
-
-
-def _exit_with_parent() -> None:
-    """A pool worker busy with a long run outlives a parent killed by a signal (the pool only stops idle
-    workers): it waits on its parent's sentinel (a pipe that the pool's process holds open while it lives) and
-    exits once the pipe closes."""
-    multiprocessing.parent_process().join()
-    os._exit(1)
 
 
 def _run_in_worker(job: Job) -> list[dict]:
@@ -301,12 +289,7 @@ def run_pool(workers: int) -> ProcessPoolExecutor | contextlib.nullcontext:
     if workers == 1:
         return contextlib.nullcontext()
     threads = max(1, torch.get_num_threads() // workers)
-    return ProcessPoolExecutor(
-        workers,
-        mp_context=worker_context(__name__),
-        initializer=_start_worker,
-        initargs=(threads,),
-    )
+    return worker_pool(workers, (__name__,), _start_worker, (threads,))
 
 
 def evaluate(
