@@ -56,6 +56,7 @@ class Captions:
     ablation: str = MISSING
     suite: str = MISSING
     heldout: str = MISSING
+    apartments: str = MISSING
 
 
 @dataclass
@@ -63,8 +64,9 @@ class ReportResultsConfig:
     """`recipes/config/report_results.yaml`: where the runs are (`root`, for the paths below) and where to
     write; Table I's configurations, each a list of training runs (run folders, checkpoints or policy files; one
     a seed); Table II's evaluation folders, and the paper's row beside a row of another name (`paper_rows`); the
-    FCRNO2 ablation's folder; the unseen-room suites' folders (`suites`, rows in order) and the held-out suites'
-    (`heldout_suites`: other rooms, compared among themselves); the reward curves' pictures (`figures`, by file
+    FCRNO2 ablation's folder; the unseen-room suites' folders (`suites`, rows in order), the held-out suites'
+    (`heldout_suites`: other rooms, compared among themselves) and the apartments suites' (`apartments_suites`:
+    homes of several rooms, `suite=apartments`); the reward curves' pictures (`figures`, by file
     stem; null: one Fig. 10 of every configuration) and window; the tables' captions."""
 
     root: str = MISSING
@@ -74,6 +76,7 @@ class ReportResultsConfig:
     ablation: Optional[str] = None
     suites: list[str] = field(default_factory=list)
     heldout_suites: list[str] = field(default_factory=list)
+    apartments_suites: list[str] = field(default_factory=list)
     paper_rows: dict[str, str] = field(default_factory=dict)
     figures: Optional[dict[str, Any]] = None  # {title, configurations}, checked by pick_figures
     window: int = ranged(**COUNT)
@@ -337,6 +340,7 @@ SUITE_PROTOCOL = ("rooms", "runs_per_room", "max_steps", "worlds")
 SUITE_SETS = {
     "suites": ("suite", "unseen_suite", "unseen_maps"),
     "heldout_suites": ("heldout", "unseen_suite_heldout", "unseen_maps_heldout"),
+    "apartments_suites": ("apartments", "apartments_suite", "apartments_maps"),
 }
 """Each set of suites compared among themselves: its caption, its table's file stem and its maps folder."""
 
@@ -463,6 +467,7 @@ def write_results(
     figures: dict[str, dict] | None = None,
     suites: list[str] | None = None,
     heldout_suites: list[str] | None = None,
+    apartments_suites: list[str] | None = None,
 ) -> list[Path]:
     """Read every input first (a bad one fails before anything is written), then write the files and every
     input's digest under `out/digests/`; returns them."""
@@ -471,7 +476,8 @@ def write_results(
     runs = read_training(training, digests) if training else None
     evaluated, kept = read_evaluations(evaluations, digests) if evaluations else (None, {})
     ablated = read_ablation(ablation, digests) if ablation else None
-    suited = read_suite_sets({"suites": suites or [], "heldout_suites": heldout_suites or []}, digests)
+    sets = {"suites": suites, "heldout_suites": heldout_suites, "apartments_suites": apartments_suites}
+    suited = read_suite_sets({key: folders or [] for key, folders in sets.items()}, digests)
     fig8 = _path(ablation) / "samples.png" if ablation else None  # a folder gone keeps the committed picture
     samples = _picture(fig8, "ablation") if fig8 is not None and fig8.exists() else None
     check_curves(figures, runs or {})

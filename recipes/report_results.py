@@ -1,5 +1,5 @@
 """Write the committed `results/` (Table I's training figures, Fig. 10, Table II, the FCRNO2 ablation, the
-unseen-room benchmark) from the runs' own outputs named in recipes/config/report_results.yaml
+unseen-room and apartments benchmarks) from the runs' own outputs named in recipes/config/report_results.yaml
 (`cleannav.results`)."""
 
 from __future__ import annotations
@@ -28,6 +28,7 @@ def main(cfg: DictConfig) -> None:
         None if cfg.figures is None else OmegaConf.to_container(cfg.figures),
         OmegaConf.to_container(cfg.suites, resolve=True),
         OmegaConf.to_container(cfg.heldout_suites, resolve=True),
+        OmegaConf.to_container(cfg.apartments_suites, resolve=True),
     )
     print("written: " + ", ".join(str(p) for p in written))
 

@@ -25,6 +25,7 @@ CAPTIONS = {
     "ablation": "ablation caption",
     "suite": "suite caption",
     "heldout": "heldout caption",
+    "apartments": "apartments caption",
 }
 
 
@@ -278,15 +279,17 @@ def test_a_picture_draws_the_seeds_that_kept_their_curves_and_says_so(tmp_path, 
     assert json.loads((out / "table1.json").read_text())["#8"]["minutes"] == {"mean": 40.85, "min": 31.7, "max": 50.0}
 
 
-def _suite(folder: Path, tiny_path: Path, policies: list[str], contact: str = "stop", max_steps: int = 120) -> Path:
-    """A real suite of two rooms (the tiny world, and the same room named `test`), one run each."""
+def _suite(
+    folder: Path, tiny_path: Path, policies: list[str], contact: str = "stop", max_steps: int = 120, second="test"
+) -> Path:
+    """A real suite of two rooms (the tiny world, and the same room named `second`), one run each."""
     from cleannav.evaluation.protocol import Protocol, StuckRule
     from cleannav.evaluation.suite import evaluate_suite
     from envs.world import load_world, parse_world, world_to_dict
 
     tiny = load_world(tiny_path)
     evaluate_suite(
-        [tiny, parse_world({**world_to_dict(tiny), "name": "test"})],
+        [tiny, parse_world({**world_to_dict(tiny), "name": second})],
         policies,
         folder,
         Protocol(1, max_steps, stuck=StuckRule(), contact=contact),
@@ -346,3 +349,15 @@ def test_a_heldout_suite_of_other_rooms_gets_its_own_table_and_maps_folder(tmp_p
     assert (out / "unseen_suite_heldout.md").read_text().startswith("heldout caption\n\n| policy |")
     assert [p.name for p in (out / "unseen_maps_heldout").iterdir()] == ["d3qn.png"]
     assert not (out / "unseen_maps").exists() and (out / "digests" / "suites" / "h.json").is_file()
+
+
+def test_an_apartments_suite_gets_its_own_table_without_the_test_world_columns(tmp_path, tiny_path):
+    a = _suite(tmp_path / "a", tiny_path, ["random"])
+    homes = _suite(tmp_path / "homes", tiny_path, ["bump_turn"], second="home")
+    out = tmp_path / "results"
+    write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(a)], apartments_suites=[str(homes)])
+    assert list(json.loads((out / "apartments_suite.json").read_text())) == ["bump_turn", "oracle"]
+    text = (out / "apartments_suite.md").read_text()
+    headings = "| policy | contact | finished [95 %] | median steps / oracle [95 %] | median bump events a run [95 %] |"
+    assert text.startswith(f"apartments caption\n\n{headings} who drove |\n") and "test world" not in text
+    assert "| test world: finished |" in (out / "unseen_suite.md").read_text()

@@ -99,11 +99,12 @@ def ablation_table(results: dict[str, dict]) -> str:
 
 
 def suite_table(rows: dict[str, dict]) -> str:
-    """The unseen-room benchmark's policies side by side (finished fraction, median steps / oracle, median bump
-    events a run, each with its 95 % interval over rooms where the suites have them, and who drove where they
-    recorded it) and each one's runs in the shipped test world (finished, mean steps of the finished runs)."""
+    """A suite's policies side by side (finished fraction, median steps / oracle, median bump events a run, each
+    with its 95 % interval over rooms where the suites have them, and who drove where they recorded it) and, for a
+    suite with the shipped test world, each one's runs there (finished, mean steps of the finished runs)."""
     intervals = any("finished_interval" in row for row in rows.values())
     shares = any(row.get("who_drove") for row in rows.values())
+    tested = any(row.get("test_world") for row in rows.values())
     mark = " [95 %]" if intervals else ""
     headings = [
         "policy",
@@ -112,19 +113,19 @@ def suite_table(rows: dict[str, dict]) -> str:
         f"median steps / oracle{mark}",
         f"median bump events a run{mark}",
         *(["who drove"] if shares else []),
-        "test world: finished",
-        "test world: avg. steps (finished runs)",
+        *(["test world: finished", "test world: avg. steps (finished runs)"] if tested else []),
     ]
     lines = ["| " + " | ".join(headings) + " |", "|---" * len(headings) + "|"]
     for name, row in rows.items():
-        test = row["test_world"]
-        done = f"{test['outcomes'].count('finished')}/{len(test['outcomes'])}" if test else "-"
+        test = row.get("test_world")
         finished = f"{row['finished_fraction']:.0%}" + _bracket(row.get("finished_interval"), "{:.0%}")
         ratio = _ratio(row["median_steps_over_oracle"]) + _bracket(row.get("median_steps_over_oracle_interval"))
         bumps = f"{row['median_bumps']:g}" + _bracket(row.get("median_bumps_interval"), "{:g}")
         cells = [name, row["contact"], f"{finished} of {row['runs']}", ratio, bumps]
         cells += [shares_cell(row.get("who_drove"))] if shares else []
-        cells += [done, format_steps(test["steps"]) if test else "-"]
+        if tested:
+            done = f"{test['outcomes'].count('finished')}/{len(test['outcomes'])}" if test else "-"
+            cells += [done, format_steps(test["steps"]) if test else "-"]
         lines.append("| " + " | ".join(cells) + " |")
     return "\n".join(lines) + "\n"
 

@@ -87,6 +87,19 @@ captions:
     `generalist_turn` preset, seed 1, on the procedural FCRNO2), greedy, under the sliding contact model it
     trained in, run at 9273188; `reflex=explore`: with its own map beside the network (scripted, not learned); `perception=ground_truth`: the simulator's depth and dirt in place
     of its FCRNO2. Each robot's route maps (first run in every room): `unseen_maps_heldout/`.
+  apartments: >-
+    The apartments benchmark (`python recipes/evaluate.py suite=apartments contact=slide max_steps=10000 ...`, the
+    command in the README): 20 homes of seeds 2,000,000-2,000,019 from `envs/apartments.py` (10-16 m a side, 2-4
+    rooms split by interior walls with doorways, furniture against the walls and in the open; training apartments'
+    seeds are below 1,000,000), 3 runs a home, capped at 10,000 steps a run, the stuck rule for every policy (300
+    steps within 1 m without dirt), every policy under the sliding contact model. Finished, steps / oracle and bump
+    events as in the unseen-room benchmark, each with its 95 % bootstrap interval over homes; who drove: each part's
+    mean share of the steps (the network, `random`'s or `dirt_seeker`'s own choice, each scripted reflex, the
+    guard's vetoes). `generalist`: the shipped `pretrained/generalist.pt`, greedy, its network alone;
+    `reflex=explore`: with the scripted `explore` reflexes (its own map, a frontier explorer, the escape turn, the
+    map guard); `dirt_seeker`: a scripted camera policy that pure-pursues the dirt FCRNO2 shows and drives straight
+    otherwise; `random`: uniformly random actions; both see with the generalist's FCRNO2. Each robot's route maps
+    (first run in every home): `apartments_maps/`.
 training:               # Table I and Fig. 10: configuration -> its training runs, one a seed (a run
                         #   folder, its checkpoint, or a policy file: pretrained/table1_2.pt is seed 0, cleannav.pt 2)
   table1_2: ["${root}/t1_2_s0"]
@@ -141,6 +154,7 @@ suites:                 # the unseen-room benchmark: suite folders (evaluate.py 
   - ${root}/suite_t1_5_s0
 heldout_suites:         # the held-out suites (other rooms than `suites`'), compared among themselves
   - ${root}/suite_generalist_heldout
+apartments_suites: []   # the apartments benchmark's suite folders (evaluate.py suite=apartments out=...), rows in order
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
 
 hydra:
