@@ -3,10 +3,12 @@
 from __future__ import annotations
 
 import copy
+import shutil
 from pathlib import Path
 
 import pytest
 import yaml
+from filelock import FileLock
 
 from cleannav.processes import worker_context
 
@@ -110,10 +112,23 @@ def read_only_dir(tmp_path: Path):
 
 
 @pytest.fixture(scope="session")
-def trained_run(tmp_path_factory) -> Path:
+def trained_run(tmp_path_factory, worker_id) -> Path:
     """A 2-episode FCRNO2-perception run on the tiny world, its camera 80 x 64 and its FCRNO2 random (an eighth of
     the cpu preset's width at the camera's size, written beside it): every evaluation path at a fraction of the
-    shipped robot's arithmetic."""
+    shipped robot's arithmetic. Trained once a session: pytest-xdist's workers share it, the first to ask training
+    it under a file lock (pytest-xdist's way for a session fixture); the tests only read it."""
+    if worker_id == "master":
+        return _train_tiny(tmp_path_factory.mktemp("run"))
+    root = tmp_path_factory.getbasetemp().parent / "trained_run"
+    with FileLock(f"{root}.lock"):
+        if not (root / "trained").is_file():
+            shutil.rmtree(root, ignore_errors=True)  # a worker's attempt that failed part way
+            root.mkdir()
+            (_train_tiny(root) / "trained").touch()
+    return root
+
+
+def _train_tiny(root: Path) -> Path:
     from hydra import compose, initialize_config_dir
 
     from cleannav.checkpoints import save_checkpoint
@@ -121,7 +136,6 @@ def trained_run(tmp_path_factory) -> Path:
     from cleannav.fcrno2.network import model_config_dict
     from modules.fcrn import make_fcrn
 
-    root = tmp_path_factory.mktemp("run")
     (root / "tiny.yaml").write_text(yaml.safe_dump(TINY))
     model = make_fcrn("cpu", L=2, width=0.125, input_size=TINY_IMAGE, output_size=TINY_IMAGE)
     fcrno2 = save_checkpoint(

@@ -29,7 +29,21 @@ def q_values(policy, world) -> torch.Tensor:
         env.close()
 
 
+def _own_copy(trained_run: Path, folder: Path) -> Path:
+    """The trained run copied to `folder`, its checkpoint's paths (out, world, FCRNO2) pointing into the copy: hiding
+    the copy hides every file its config names, and the shared run stays whole."""
+    shutil.copytree(trained_run, folder)
+    path = folder / "d3qn" / "checkpoint.pt"
+    state = torch.load(path, weights_only=True)
+    config = state["config"]
+    config["out"], config["world"] = str(folder / "d3qn"), str(folder / "tiny.yaml")
+    config["perception"]["checkpoint"] = str(folder / "fcrno2" / "checkpoint.pt")
+    torch.save(state, path)
+    return folder
+
+
 def test_export_then_act_from_another_folder_with_the_training_files_gone(trained_run, tmp_path):
+    trained_run = _own_copy(trained_run, tmp_path / "run")
     world = load_world(trained_run / "tiny.yaml")
     torch.manual_seed(0)
     expected = q_values(make_policy(str(trained_run / "d3qn" / "checkpoint.pt")), world)
