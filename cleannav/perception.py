@@ -22,9 +22,9 @@ from modules.d3qn import FRAMES, IMAGE_SIZE, IMAGE_VIEWS, VIEWS, dirt_rows
 
 DEPTH_SCALE_M = 5.0
 """Xie et al. feed depth as metres / 5."""
-BYTE_SCALES = {"depth": 85.0, "dirt": 255.0, "bumper": 1.0, "motion": 1.0}
+BYTE_SCALES = {"depth": 85.0, "dirt": 255.0, "bumper": 1.0, "motion": 1.0, "map": 255.0}
 """Each view's bytes per unit, which the Q-network divides by (`modules.d3qn.D3QNI2`'s `scales`): depth 85 per
-metres / 5, dirt 255 per unit of the 0..1 image, the sensors' flags 1."""
+metres / 5, dirt 255 per unit of the 0..1 image, the sensors' flags 1, the map's layers 255 (0 or 255 a pixel)."""
 DEPTH_M_PER_BYTE = DEPTH_SCALE_M / BYTE_SCALES["depth"]
 """Metres per byte of the depth view."""
 MIN_DEPTH = 0.4

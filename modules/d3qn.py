@@ -9,8 +9,10 @@ paper's two camera views, two of the robot's own sensors (not the paper's) are f
 (no CNN): `bumper`, the last 4 steps' contact flags, the bumper every cleaning robot has; and `motion`, the
 last 4 steps' wheel command (v, w) as 7 flags, one per action, set where the value that action sets is in
 force (2 actions set v and 5 set w, each keeping the other, as Xie et al.'s: the command persists, so a
-camera-only network cannot tell whether it is turning). A new view is one entry in `VIEWS`; a new head is
-one class in `HEADS`, naming the layers that read the features (`reads`).
+camera-only network cannot tell whether it is turning). `map` (not the paper's) is the robot's memory: a
+heading-up crop of its own floor map around it, one channel per layer (`cleannav.navigation.map_view`), read by a
+small CNN of its own (`MapCNN`). A new view is one entry in `VIEWS`; a new head is one class in `HEADS`, naming the
+layers that read the features (`reads`).
 """
 
 from __future__ import annotations
@@ -37,31 +39,41 @@ def dirt_rows(height: int) -> int:
     return height - int(round(DIRT_CROP_TOP * height))
 
 
+MAP_CELLS = 64
+"""The map view's side in cells: 64 x 0.2 m, 12.8 m around the robot, room to room in a home."""
+MAP_LAYERS = 5
+"""The map view's channels: obstacles, seen floor, remembered dirt, the robot's trail, frontiers."""
+
+
 @dataclasses.dataclass(frozen=True)
 class View:
     """A stacked input: its tensordict key and its rows out of a perception image's height (`cropped`), or a fixed
-    (H, W) `size` of its own (not a picture: no CNN)."""
+    (H, W) `size` of its own; `net`, what reads it: `xie` (Xie et al.'s CNN), `flat` (a sensor's flags, no CNN) or
+    `map` (`MapCNN`); `channels`, its channels where they are not the last `FRAMES` frames."""
 
     key: str
     cropped: bool = False
     size: tuple[int, int] | None = None
+    net: str = "xie"
+    channels: int = FRAMES
 
     def shape(self, image_size: tuple[int, int] = IMAGE_SIZE) -> tuple[int, int, int]:
-        """(frames, H, W) of the stack for perception images of (H, W) `image_size`."""
+        """(channels, H, W) of the stack for perception images of (H, W) `image_size`."""
         if self.size is not None:
-            return FRAMES, *self.size
+            return self.channels, *self.size
         h, w = image_size
-        return FRAMES, dirt_rows(h) if self.cropped else h, w
+        return self.channels, dirt_rows(h) if self.cropped else h, w
 
 
 VIEWS = {
     "depth": View("depth_stack"),
     "dirt": View("dirt_stack", cropped=True),
-    "bumper": View("bumper_stack", size=(1, 1)),  # 0 or 1: the step's motion touched an obstacle
-    "motion": View("motion_stack", size=(1, N_ACTIONS)),  # 0 or 1: action i's v or w is in force
+    "bumper": View("bumper_stack", size=(1, 1), net="flat"),  # 0 or 1: the step's motion touched an obstacle
+    "motion": View("motion_stack", size=(1, N_ACTIONS), net="flat"),  # 0 or 1: action i's v or w is in force
+    "map": View("map_stack", size=(MAP_CELLS, MAP_CELLS), net="map", channels=MAP_LAYERS),  # 0 or 255 a layer
 }
 IMAGE_VIEWS = tuple(name for name, view in VIEWS.items() if view.size is None)
-"""The views perception draws (depth, dirt); the rest come from the robot's own sensors."""
+"""The views perception draws (depth, dirt); the rest come from the robot's own sensors and its own map."""
 
 
 def _truncated_normal_(module: nn.Module) -> None:
@@ -123,6 +135,29 @@ class ViewFlat(nn.Module):
         return x.to(torch.float32, copy=True).div_(self.scale).flatten(1)
 
 
+class MapCNN(nn.Module):
+    """The map view's CNN: 32@4x4/2, 64@4x4/2, 64@3x3/2, SAME padding and ReLU (Xie's layers are shaped for a
+    160 x 128 camera frame; a 64 x 64 top-down grid halves three times to 8 x 8), flattened."""
+
+    def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE, scale: float = 1.0) -> None:
+        super().__init__()
+        self.scale = scale
+        channels, h, w = view.shape(image_size)
+        self.net = nn.Sequential(
+            SameConv(channels, 32, (4, 4), (2, 2)),
+            nn.ReLU(),
+            SameConv(32, 64, (4, 4), (2, 2)),
+            nn.ReLU(),
+            SameConv(64, 64, (3, 3), (2, 2)),
+            nn.ReLU(),
+            nn.Flatten(),
+        )
+        self.features = 64 * math.ceil(h / 8) * math.ceil(w / 8)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        return self.net(x.to(torch.float32, copy=True).div_(self.scale))
+
+
 class DuelingHead(nn.Module):
     """Value and advantage streams of 512 units; Q = V + A - mean(A) (Eq. 3)."""
 
@@ -140,6 +175,8 @@ class DuelingHead(nn.Module):
 
 
 HEADS = {"dueling": DuelingHead}
+NETS = {"xie": ViewCNN, "flat": ViewFlat, "map": MapCNN}
+"""What reads a view, by its `View.net`."""
 
 
 class D3QNI2(nn.Module):
@@ -164,12 +201,7 @@ class D3QNI2(nn.Module):
             raise ValueError(f"model.head: unknown head {head!r} (known: {', '.join(HEADS)})")
         self.views = tuple(views)
         scales = scales or {}
-        self.cnns = nn.ModuleList(
-            [
-                (ViewCNN if v in IMAGE_VIEWS else ViewFlat)(VIEWS[v], tuple(image_size), scales.get(v, 1.0))
-                for v in views
-            ]
-        )
+        self.cnns = nn.ModuleList([NETS[VIEWS[v].net](VIEWS[v], tuple(image_size), scales.get(v, 1.0)) for v in views])
         self.head = HEADS[head](sum(cnn.features for cnn in self.cnns))
         self.apply(_truncated_normal_)
 

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import copy
+import os
 import shutil
 from pathlib import Path
 
@@ -112,12 +113,12 @@ def read_only_dir(tmp_path: Path):
 
 
 @pytest.fixture(scope="session")
-def trained_run(tmp_path_factory, worker_id) -> Path:
+def trained_run(tmp_path_factory) -> Path:
     """A 2-episode FCRNO2-perception run on the tiny world, its camera 80 x 64 and its FCRNO2 random (an eighth of
     the cpu preset's width at the camera's size, written beside it): every evaluation path at a fraction of the
     shipped robot's arithmetic. Trained once a session: pytest-xdist's workers share it, the first to ask training
     it under a file lock (pytest-xdist's way for a session fixture); the tests only read it."""
-    if worker_id == "master":
+    if "PYTEST_XDIST_WORKER" not in os.environ:  # one process: its own session folder
         return _train_tiny(tmp_path_factory.mktemp("run"))
     root = tmp_path_factory.getbasetemp().parent / "trained_run"
     with FileLock(f"{root}.lock"):

@@ -181,7 +181,7 @@ def test_a_contact_marks_the_side_the_obstacle_held_the_robot_back_on():
     """Commanded 45 degrees up-right at 0.4 m/s from (0, 0): the step would end at (0.057, 0.057); a wall above
     lets it slide to (0.057, 0) only, so it touched straight up, at its 0.18 m radius (+3 cm): (0.057, 0.21)."""
     explorer = FrontierExplorer(CAMERA)
-    explorer.pose = np.array([0.0, 0.0, math.pi / 4])
+    explorer.memory.pose = np.array([0.0, 0.0, math.pi / 4])
     slid = np.array([0.4 * 0.2 * math.cos(math.pi / 4), 0.0, math.pi / 4])
     td = TensorDict({"velocity": torch.tensor([0.4, 0.0])})
     assert explorer.touched(slid, td) == pytest.approx([0.0566, 0.21], abs=1e-3)
@@ -198,7 +198,7 @@ def test_the_escape_turn_faces_a_corner_robot_to_the_room_the_shorter_way():
     from envs.robot import LEFT, SLOW
 
     explorer = FrontierExplorer(CAMERA, patience=100)
-    explorer.map = open_map()
+    explorer.memory.map = open_map()
     explorer.map.obstacle[0, :] = explorer.map.obstacle[:, 0] = 5
     escape = EscapeTurn(explorer)
     pose = np.array([-1.8, -1.8, -math.pi / 2])

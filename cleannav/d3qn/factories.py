@@ -29,6 +29,7 @@ from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from cleannav.d3qn.replay import FrameStackReplay, time_major
+from cleannav.navigation.map_view import OwnMapView
 from cleannav.navigation.reflexes import BumperTurn
 from cleannav.perception import BYTE_SCALES, Perception, load_perception_model, perception_size
 from cleannav.processes import worker_context
@@ -83,9 +84,12 @@ def make_env(
 
 
 def perceiving(base: EnvBase, perception: Perception, camera: Camera) -> TransformedEnv:
-    """`base` (one CleaningEnv or a batch of them) under `perception`'s chain for `camera`, then TorchRL's
-    `RewardSum` and `StepCounter`: per-episode statistics, kept per env (the env counts bumps and dirt)."""
+    """`base` (one CleaningEnv or a batch of them) under `perception`'s chain for `camera`, the `map` view's own
+    map where its views have it, then TorchRL's `RewardSum` and `StepCounter`: per-episode statistics, kept per env
+    (the env counts bumps and dirt)."""
     chain = perception.transforms((camera.height, camera.width))
+    if "map" in perception.views:
+        chain.append(OwnMapView((camera.height, camera.width)))
     chain.append(RewardSum())
     chain.append(StepCounter())
     return TransformedEnv(base, chain)

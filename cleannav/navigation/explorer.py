@@ -3,15 +3,11 @@ remembered spot or unexplored floor when the camera shows no dirt."""
 
 from __future__ import annotations
 
-import math
-
 import numpy as np
 from tensordict import TensorDictBase
 
 from cleannav.navigation.motion import follow
-from cleannav.navigation.own_map import OwnMap
-from envs.robot import integrate
-from envs.world import ROBOT_RADIUS
+from cleannav.navigation.own_map import MapMemory, OwnMap
 
 
 class FrontierExplorer:
@@ -33,33 +29,31 @@ class FrontierExplorer:
         lookahead: float = 0.5,
         arrive: float = 0.3,
     ) -> None:
-        self.map, self.patience, self.stall, self.replan = OwnMap(camera), patience, stall, replan
+        self.memory = MapMemory(camera)
+        self.patience, self.stall, self.replan = patience, stall, replan
         self.dirt_pixels, self.lookahead, self.arrive = dirt_pixels, lookahead, arrive
         self.quiet = self.idle = self.since_plan = 0
-        self.left = self.contacts = self.pose = None
         self.path, self.goal = np.zeros((0, 2)), ""
+
+    @property
+    def map(self) -> OwnMap:
+        return self.memory.map
+
+    @property
+    def pose(self) -> np.ndarray | None:
+        """The pose the map last saw (the current step's start until this step is observed)."""
+        return self.memory.pose
+
+    def touched(self, pose: np.ndarray, td: TensorDictBase) -> np.ndarray:
+        return self.memory.touched(pose, td)
 
     def _observe(self, td: TensorDictBase) -> tuple[np.ndarray, bool]:
         """Update the map and the counters; the pose, and whether the robot touched an obstacle on this step."""
-        contacts, left = int(td["contact_steps"]), int(td["dirt_left"])
-        pressed = self.contacts is not None and contacts > self.contacts
-        cleaned = self.left is not None and left < self.left
-        pose = td["pose"].double().numpy()
-        touched = self.touched(pose, td) if pressed else None
-        self.contacts, self.left, self.pose = contacts, left, pose
-        self.map.update(pose, td["depth"], td.get("dirt", None), touched, cleaned)
+        pose, pressed, cleaned = self.memory.observe(td)
         sees_dirt = int((td["dirt"] > 127).sum()) >= self.dirt_pixels if "dirt" in td.keys() else False
         self.quiet = 0 if sees_dirt else self.quiet + 1
         self.idle = 0 if cleaned else self.idle + 1
         return pose, pressed
-
-    def touched(self, pose: np.ndarray, td: TensorDictBase) -> np.ndarray:
-        """Where the robot touched: the way the step's (v, w) would have taken it and the obstacle did not let it
-        (straight ahead when it could not tell), at its radius from its centre; `self.pose` is the step's start."""
-        push = integrate(self.pose, *(float(x) for x in td["velocity"]))[:2] - pose[:2]
-        if np.hypot(*push) < 1e-3:
-            push = np.array([math.cos(pose[2]), math.sin(pose[2])])
-        return pose[:2] + push / np.hypot(*push) * (ROBOT_RADIUS + 0.03)
 
     def _plan(self, pose: np.ndarray) -> None:
         self.path, self.goal = self.map.plan(pose)

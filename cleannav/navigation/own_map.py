@@ -12,9 +12,11 @@ import math
 
 import numpy as np
 import torch
+from tensordict import TensorDictBase
 
 from cleannav.perception import DEPTH_M_PER_BYTE
 from envs import VISIT_RADIUS
+from envs.robot import integrate
 from envs.scene import CAMERA_HEIGHT, CAMERA_HFOV
 from envs.world import ROBOT_RADIUS
 
@@ -59,7 +61,8 @@ class OwnMap:
     points: on the floor (within `rise` of the floor a level camera `CAMERA_HEIGHT` m up sees there) or an obstacle
     (higher, or above the horizon), out to `map_range` m; floor seen within `see_range` m is explored (a spot there
     would show in the dirt view), and so is the floor the robot passed within `VISIT_RADIUS` (it cleaned it). Dirt
-    pixels on the floor mark remembered spots until the robot passes within `VISIT_RADIUS`. A cell is an obstacle
+    pixels on the floor mark remembered spots until the robot passes within `VISIT_RADIUS`. `trail`: the cells its
+    body has covered. A cell is an obstacle
     with 2 obstacle points out to `obstacle_range` m and more of them than floor points (FCRNO2's depth is noisy,
     more so far off); a contact step marks the cell it touched, and the floor under the robot counts `BODY_WEIGHT`
     points a step. Paths keep the robot's radius plus `margin` from obstacles, over floor it has seen."""
@@ -83,7 +86,7 @@ class OwnMap:
         self.origin: np.ndarray | None = None
         shape = (self.n, self.n)
         self.floor, self.obstacle, self.dirt = (np.zeros(shape, np.int32) for _ in range(3))
-        self.explored = np.zeros(shape, bool)
+        self.explored, self.trail = np.zeros(shape, bool), np.zeros(shape, bool)
         self._rays: tuple[torch.Tensor, torch.Tensor] | None = None
 
     def cell(self, x: float, y: float) -> tuple[int, int]:
@@ -152,8 +155,9 @@ class OwnMap:
         self.dirt[window][cleared] = 0
         window, body = self.around(x, y, ROBOT_RADIUS)
         self.floor[window][body] += BODY_WEIGHT
+        self.trail[window] |= body
 
-    def _box(self, pad: int = 4) -> tuple[slice, slice]:
+    def box(self, pad: int = 4) -> tuple[slice, slice]:
         """The cells anything was seen in, and `pad` around them: outside it the map holds nothing."""
         rows, cols = np.nonzero(self.floor | self.obstacle)
         return (
@@ -212,7 +216,7 @@ class OwnMap:
         """The shortest path (K, 2) over traversable floor (and the robot's way out onto it, `_way_out`) to the
         nearest remembered spot, or with none reachable to the nearest frontier cell, and which ("spot", "frontier";
         "" and an empty path when neither is)."""
-        box = self._box()
+        box = self.box()
         offset = np.array([box[0].start, box[1].start])
         start = tuple(np.array(self.cell(*pose[:2])) - offset)
         window, near = self.around(pose[0], pose[1], BLIND)
@@ -237,6 +241,35 @@ class OwnMap:
         if not name:
             return np.zeros((0, 2)), ""
         return np.array([self.center(*(rc + offset)) for rc in _backtrack(dist, found[name])]), name
+
+
+class MapMemory:
+    """An `OwnMap` kept step by step from what the robot senses: each step's pose (its odometry), newest depth and
+    dirt frames, its bumper (a rise of `contact_steps`) and its dirt intake (a fall of `dirt_left`, what a
+    vacuum's dirt sensor tells: the robot knows when it has cleaned a spot, not where the others are)."""
+
+    def __init__(self, camera: tuple[int, int]) -> None:
+        self.map = OwnMap(camera)
+        self.contacts = self.left = self.pose = None
+
+    def observe(self, td: TensorDictBase) -> tuple[np.ndarray, bool, bool]:
+        """Add a step's observation `td`: the pose, whether the robot touched an obstacle and whether it cleaned."""
+        contacts, left = int(td["contact_steps"]), int(td["dirt_left"])
+        pressed = self.contacts is not None and contacts > self.contacts
+        cleaned = self.left is not None and left < self.left
+        pose = td["pose"].double().numpy()
+        touched = self.touched(pose, td) if pressed else None
+        self.contacts, self.left, self.pose = contacts, left, pose
+        self.map.update(pose, td["depth"], td.get("dirt", None), touched, cleaned)
+        return pose, pressed, cleaned
+
+    def touched(self, pose: np.ndarray, td: TensorDictBase) -> np.ndarray:
+        """Where the robot touched: the way the step's (v, w) would have taken it and the obstacle did not let it
+        (straight ahead when it could not tell), at its radius from its centre; `self.pose` is the step's start."""
+        push = integrate(self.pose, *(float(x) for x in td["velocity"]))[:2] - pose[:2]
+        if np.hypot(*push) < 1e-3:
+            push = np.array([math.cos(pose[2]), math.sin(pose[2])])
+        return pose[:2] + push / np.hypot(*push) * (ROBOT_RADIUS + 0.03)
 
 
 def _backtrack(dist: np.ndarray, goal: tuple[int, int]) -> list[np.ndarray]:
