@@ -13,10 +13,11 @@ from torchrl.envs import SerialEnv, TransformedEnv
 from torchrl.envs.utils import check_env_specs
 
 from cleannav.d3qn.training import train_d3qn
+from cleannav.evaluation.protocol import Protocol, evaluate
 from cleannav.navigation.map_view import LAYERS, OwnMapView, egocentric
 from cleannav.navigation.own_map import OwnMap
 from cleannav.perception import perception_transforms
-from envs import Camera, CleaningEnv
+from envs import Camera, CleaningEnv, load_world
 from modules.d3qn import MAP_CELLS, MAP_LAYERS, VIEWS
 from tests.test_d3qn import SMALL_IMAGES, config
 
@@ -138,3 +139,6 @@ def test_a_robot_with_the_map_view_trains_and_needs_whole_stacks_in_its_replay(t
     assert len(result["history"]) == 2 and result["history"][-1]["updates"] > 0
     actor = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)["actor"]
     assert any(key.startswith("module.0.module.cnns.2.net") for key in actor)  # the map's CNN
+    checkpoint = str(tmp_path / "run" / "checkpoint.pt")
+    runs = evaluate(load_world(tiny_path), [checkpoint], tmp_path / "eval", Protocol(2, 10, lockstep=0))
+    assert [run["steps"] for run in runs["run"]["runs"]] == [10, 10]  # side by side, a map each
