@@ -49,13 +49,19 @@ MAP_LAYERS = 5
 class View:
     """A stacked input: its tensordict key and its rows out of a perception image's height (`cropped`), or a fixed
     (H, W) `size` of its own; `net`, what reads it: `xie` (Xie et al.'s CNN), `flat` (a sensor's flags, no CNN) or
-    `map` (`MapCNN`); `channels`, its channels where they are not the last `FRAMES` frames."""
+    `map` (`MapCNN`); `channels`, its channels where they are not the last `FRAMES` frames (then the view is one
+    picture a step, not `stacked` over steps)."""
 
     key: str
     cropped: bool = False
     size: tuple[int, int] | None = None
     net: str = "xie"
     channels: int = FRAMES
+
+    @property
+    def stacked(self) -> bool:
+        """Whether the view is the last `FRAMES` frames of one picture (CatFrames' stack), or one picture a step."""
+        return self.net != "map"
 
     def shape(self, image_size: tuple[int, int] = IMAGE_SIZE) -> tuple[int, int, int]:
         """(channels, H, W) of the stack for perception images of (H, W) `image_size`."""

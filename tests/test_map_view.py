@@ -6,7 +6,6 @@ from __future__ import annotations
 import math
 
 import numpy as np
-import pytest
 import torch
 from tensordict import TensorDict
 from torchrl.envs import SerialEnv, TransformedEnv
@@ -118,7 +117,7 @@ def test_the_transform_keeps_one_map_an_env_of_a_batch(tiny_path):
     assert env.transform[-1].memories[1] is kept and env.transform[-1].memories[0] is not first
 
 
-def test_a_robot_with_the_map_view_trains_and_needs_whole_stacks_in_its_replay(tiny_path, tmp_path):
+def test_a_robot_with_the_map_view_trains_and_acts(tiny_path, tmp_path):
     common = (
         "perception=ground_truth",
         *SMALL_IMAGES,
@@ -132,10 +131,7 @@ def test_a_robot_with_the_map_view_trains_and_needs_whole_stacks_in_its_replay(t
         "max_episode_steps=12",
         "optim.batch_size=4",
     )
-    with pytest.raises(ValueError, match="replay.store: the map view is one picture a step"):
-        train_d3qn(config(*common, f"out={tmp_path / 'frames'}", "replay.store=frames"))
-    assert not (tmp_path / "frames").exists()
-    result = train_d3qn(config(*common, f"out={tmp_path / 'run'}", "replay.store=stacks"))
+    result = train_d3qn(config(*common, f"out={tmp_path / 'run'}"))  # the frame store, the map kept whole
     assert len(result["history"]) == 2 and result["history"][-1]["updates"] > 0
     actor = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)["actor"]
     assert any(key.startswith("module.0.module.cnns.2.net") for key in actor)  # the map's CNN

@@ -173,17 +173,20 @@ def test_frames_per_batch_must_split_over_the_workers(tiny_path, tmp_path):
         train_d3qn(config(*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "collector.frames_per_batch=3"))
 
 
-def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, tmp_path):
+@pytest.mark.parametrize("views", ["[depth,dirt]", "[depth,dirt,map]"])
+def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, tmp_path, views):
     """Two workers, episodes ended by bumps and by a 7-step cap, batches of 3 steps and a buffer that wraps:
     every transition re-stacked from single frames equals the one the stacked buffer stored (its next stack
-    too, but after a termination, whose next stack no target uses)."""
+    too, but after a termination, whose next stack no target uses); the map view, one picture a step, kept
+    whole."""
     from torchrl.collectors import Collector
 
-    from cleannav.d3qn.factories import replay_from_config, replay_keys, store
+    from cleannav.d3qn.factories import replay_from_config, replay_keys, stack_keys, store
 
     tiny_raw["start"] = {"x": 1.8, "y": 0.0, "yaw": "random"}  # near a wall: some episodes end on a bump
     world = write_world(tiny_raw)
     common = [*WORKERS, f"world={world}", "max_episode_steps=7", "replay.capacity=40", "collector.frames_per_batch=6"]
+    common.append(f"model.views={views}")
     frames = replay_from_config(config(*common, "replay.store=frames"), tmp_path / "frames")
     stacks = replay_from_config(config(*common, "replay.store=stacks"), tmp_path / "stacks")
     env = env_from_config(config(*common), None, workers=2)
@@ -199,7 +202,7 @@ def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, t
             stored = frames._stored(frames._history(rows["row"], rows["step_count"])).all(-1)
             assert (~stored).sum() <= 3 * 2
             rebuilt, truth = frames.restack(rows[stored]), stacks.storage[torch.arange(len(stacks))][stored]
-            for key in ("depth_stack", "dirt_stack"):
+            for key in stack_keys(config(*common).model.views):
                 assert torch.equal(rebuilt[key], truth[key])
                 live = ~truth["next", "terminated"].reshape(-1)
                 assert torch.equal(rebuilt["next", key][live], truth["next", key][live])

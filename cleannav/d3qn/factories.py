@@ -386,10 +386,12 @@ def make_replay(
     stack_keys: list[str],
     workers: int = 1,
     episode_steps: int = 500,
+    whole_keys: tuple[str, ...] = (),
 ) -> FrameStackReplay | TensorDictReplayBuffer:
     """The `replay` group's buffer, sampling `batch_size` transitions: prioritized (alpha, beta) or uniform, in RAM
     or memory-mapped on disk under `out/replay`. `store=frames` keeps each frame of the `stack_keys` once and
-    re-stacks at sampling (`FrameStackReplay`, over `workers` envs of episodes up to `episode_steps`),
+    re-stacks at sampling (`FrameStackReplay`, over `workers` envs of episodes up to `episode_steps`; the views of
+    `whole_keys`, one picture a step, kept whole),
     `store=stacks` keeps both uint8 stacks of every transition (TorchRL's buffer as it is).
 
     `out/replay` is scratch space, emptied here; a saved buffer lives in `out/replay_state-<id>`, the folder
@@ -412,15 +414,16 @@ def make_replay(
         raise ValueError(f"replay.name: expected 'prioritized' or 'uniform', got {replay.name!r}")
     if replay.get("store", "stacks") == "stacks":
         return buffer
-    return FrameStackReplay(buffer, list(stack_keys), replay.capacity, batch_size, workers, episode_steps)
+    return FrameStackReplay(buffer, list(stack_keys), replay.capacity, batch_size, workers, episode_steps, whole_keys)
 
 
 def replay_from_config(cfg: DictConfig, out: Path) -> FrameStackReplay | TensorDictReplayBuffer:
     """`make_replay` for the recipe config: its `replay` group, `optim.batch_size`, the `model.views`' stacks,
     `collector.workers` and `max_episode_steps`."""
     views = list(cfg.model.views)
+    whole = tuple(VIEWS[v].key for v in views if not VIEWS[v].stacked)
     return make_replay(
-        cfg.replay, out, cfg.optim.batch_size, stack_keys(views), cfg.collector.workers, cfg.max_episode_steps
+        cfg.replay, out, cfg.optim.batch_size, stack_keys(views), cfg.collector.workers, cfg.max_episode_steps, whole
     )
 
 

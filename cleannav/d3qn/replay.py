@@ -41,7 +41,9 @@ def time_major(batch: TensorDictBase) -> TensorDictBase:
 class FrameStackReplay:
     """Single-frame rows in `buffer` (a TorchRL buffer over a storage of `capacity` rows, drawing
     `batch_size`), re-stacked into `stacks` (each view's stack key) now and next at sampling; `workers` env
-    workers; `max_episode_steps` bounds how many truncated episodes a full buffer can hold."""
+    workers; `max_episode_steps` bounds how many truncated episodes a full buffer can hold. The keys in `whole`
+    are views of one picture a step (the map view), not stacks of frames: a row keeps its picture whole, and the
+    next picture is its successor's."""
 
     def __init__(
         self,
@@ -51,8 +53,10 @@ class FrameStackReplay:
         batch_size: int,
         workers: int,
         max_episode_steps: int,
+        whole: tuple[str, ...] = (),
     ) -> None:
         self.buffer, self.stacks, self.capacity, self.workers = buffer, list(stacks), capacity, workers
+        self.whole = set(whole)
         self.batch_size = batch_size
         self.written = 0
         self.pending: dict[str, torch.Tensor] = {}
@@ -76,7 +80,7 @@ class FrameStackReplay:
         cut = steps["next", "truncated"].reshape(-1) & ~steps["next", "terminated"].reshape(-1)
         for i in cut.nonzero().reshape(-1).tolist():
             end_slot[i] = self._keep_end_frame(steps[i], int(rows[i]))
-        data = {key: steps[key][..., -1:, :, :] for key in self.stacks}
+        data = {key: self._frame(key, steps[key]) for key in self.stacks}
         data.update(
             action=steps["action"],
             step_count=steps["step_count"].reshape(-1),
@@ -86,13 +90,21 @@ class FrameStackReplay:
         )
         self.buffer.extend(TensorDict(data, [n]))
         last = batch[:, -1]
-        self.pending = {key: last["next", key][..., -1:, :, :].clone() for key in self.stacks}
+        self.pending = {key: self._frame(key, last["next", key]).clone() for key in self.stacks}
         self.written += n
+
+    def _frame(self, key: str, stack: torch.Tensor) -> torch.Tensor:
+        """What a row keeps of an observation's `stack`: its newest frame (…, 1, h, w), or a whole view as it is."""
+        return stack if key in self.whole else stack[..., -1:, :, :]
+
+    def _unpack(self, key: str, frames: torch.Tensor) -> torch.Tensor:
+        """Kept frames (…, 1, h, w) as stack entries (…, h, w); whole views as they are."""
+        return frames if key in self.whole else frames.squeeze(-3)
 
     def _keep_end_frame(self, step: TensorDictBase, row: int) -> int:
         slot = self.ends % self.end_slots
         for key in self.stacks:
-            frame = step["next", key][-1:]
+            frame = self._frame(key, step["next", key])
             if key not in self.end_frames:
                 self.end_frames[key] = torch.zeros(self.end_slots, *frame.shape, dtype=frame.dtype)
             self.end_frames[key][slot] = frame
@@ -130,23 +142,24 @@ class FrameStackReplay:
         done = rows["next", "done"].reshape(-1)
         successor = rows["row"] + self.workers
         for key in self.stacks:
-            stack = frames[key].squeeze(-3)  # (B, FRAMES, h, w)
-            newest = stack[:, -1].clone()  # terminated: never used
+            whole = key in self.whole
+            stack = rows[key] if whole else frames[key].squeeze(-3)  # (B, FRAMES, h, w), or a whole view
+            newest = (stack if whole else stack[:, -1]).clone()  # terminated: never used
             written = ~done & (successor < self.written)
             if written.any():
-                newest[written] = storage[successor[written] % self.capacity][key].squeeze(-3)
+                newest[written] = self._unpack(key, storage[successor[written] % self.capacity][key])
             waiting = ~done & (successor >= self.written)
             if waiting.any():
                 workers = rows["row"][waiting] % self.workers
-                newest[waiting] = self.pending[key][workers].squeeze(-3)
+                newest[waiting] = self._unpack(key, self.pending[key][workers])
             cut = rows["end_slot"] >= 0
             if cut.any():
                 slots = rows["end_slot"][cut]
                 if not torch.equal(self.end_rows[slots], rows["row"][cut]):
                     raise RuntimeError("replay: a truncated episode's last frame was overwritten")
-                newest[cut] = self.end_frames[key][slots].squeeze(-3)
+                newest[cut] = self._unpack(key, self.end_frames[key][slots])
             out.set(key, stack)
-            out.set(("next", key), torch.cat([stack[:, 1:], newest.unsqueeze(1)], dim=1))
+            out.set(("next", key), newest if whole else torch.cat([stack[:, 1:], newest.unsqueeze(1)], dim=1))
         return out
 
     def update_tensordict_priority(self, sample: TensorDictBase) -> None:

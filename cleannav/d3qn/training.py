@@ -73,8 +73,8 @@ def env_states(env: TransformedEnv | None) -> list[dict] | None:
 
 
 def check_collector(cfg: DictConfig) -> None:
-    """Each worker steps frames_per_batch / workers times a batch; `backend=ray` needs Ray installed; the `map`
-    view needs the replay to keep whole stacks (checked before any env, model or log is made)."""
+    """Each worker steps frames_per_batch / workers times a batch; `backend=ray` needs Ray installed (checked
+    before any env, model or log is made)."""
     if cfg.collector.frames_per_batch % cfg.collector.workers:
         raise ValueError(
             f"{SOURCE}: collector.frames_per_batch ({cfg.collector.frames_per_batch}) must be a "
@@ -82,11 +82,6 @@ def check_collector(cfg: DictConfig) -> None:
         )
     if cfg.collector.backend == "ray":
         ray_collector_class()
-    if "map" in cfg.model.views and cfg.replay.get("store", "stacks") == "frames":
-        raise ValueError(
-            f"{SOURCE}: replay.store: the map view is one picture a step, not a stack of frames to rebuild at "
-            f"sampling; use replay.store=stacks"
-        )
 
 
 @torch.no_grad()
