@@ -28,15 +28,16 @@ LAYERS = ("obstacle", "floor", "dirt", "trail", "frontier")
 
 
 def layers(own: OwnMap) -> np.ndarray:
-    """(5, n, n) bool: the own map's obstacle cells, seen floor, cells within reach of a remembered spot, the cells
-    its body covered, and its frontier cells."""
-    grids = np.zeros((len(LAYERS), own.n, own.n), bool)
+    """(n, n) uint8, bit k set where layer k of `LAYERS` holds: the own map's obstacle cells, seen floor, cells
+    within reach of a remembered spot, the cells its body covered, and its frontier cells."""
+    packed = np.zeros((own.n, own.n), np.uint8)
     if own.origin is None or not (own.floor | own.obstacle).any():
-        return grids
-    box = own.box()
-    grids[0], grids[1], grids[3] = own.blocked(), own.floor > 0, own.trail
-    grids[2][box], grids[4][box] = own.spots(box), own.frontier(box)
-    return grids
+        return packed
+    box = own.box()  # outside it the map holds nothing but the trail, which lies inside it
+    grids = (own.blocked(box), own.floor[box] > 0, own.spots(box), own.trail[box], own.frontier(box))
+    for bit, grid in enumerate(grids):
+        packed[box] |= grid.astype(np.uint8) << bit
+    return packed
 
 
 def egocentric(own: OwnMap, pose: np.ndarray, cells: int = MAP_CELLS, cell_m: float = MAP_CELL_M) -> np.ndarray:
@@ -44,22 +45,20 @@ def egocentric(own: OwnMap, pose: np.ndarray, cells: int = MAP_CELLS, cell_m: fl
     farthest to its left, the robot at the centre; a pixel samples the own map at 4 points a quarter pixel from its
     centre (what lies outside the map is empty)."""
     x, y, yaw = (float(v) for v in pose)
-    grids = layers(own)
     centre = (cells / 2 - np.arange(cells) - 0.5) * cell_m
-    quarter = np.array([-cell_m / 4, cell_m / 4])
-    ahead = (centre[:, None] + quarter[None, :]).reshape(-1)  # rows, 2 sub-rows each
-    left = ahead.copy()
-    a, b = np.meshgrid(ahead, left, indexing="ij")
-    wx = x + a * math.cos(yaw) - b * math.sin(yaw)
-    wy = y + a * math.sin(yaw) + b * math.cos(yaw)
-    out = np.zeros((len(LAYERS), 2 * cells, 2 * cells), bool)
+    offsets = (centre[:, None] + np.array([-cell_m / 4, cell_m / 4])[None, :]).reshape(-1)  # 2 sub-points a pixel
+    a, b = np.meshgrid(offsets, offsets, indexing="ij")  # metres ahead, metres to the left
+    sampled = np.zeros((2 * cells, 2 * cells), np.uint8)
     if own.origin is not None:
+        wx = x + a * math.cos(yaw) - b * math.sin(yaw)
+        wy = y + a * math.sin(yaw) + b * math.cos(yaw)
         rows = np.floor((wy - own.origin[1]) / own.res).astype(np.int64)
         cols = np.floor((wx - own.origin[0]) / own.res).astype(np.int64)
         inside = (rows >= 0) & (rows < own.n) & (cols >= 0) & (cols < own.n)
-        out[:, inside] = grids[:, rows[inside], cols[inside]]
-    pooled = out.reshape(len(LAYERS), cells, 2, cells, 2).any(axis=(2, 4))
-    return pooled.astype(np.uint8) * 255
+        sampled[inside] = layers(own)[rows[inside], cols[inside]]
+    pooled = np.bitwise_or.reduce(sampled.reshape(cells, 2, cells, 2), axis=(1, 3))
+    bits = (pooled[None] >> np.arange(len(LAYERS), dtype=np.uint8)[:, None, None]) & 1
+    return bits * np.uint8(255)
 
 
 class OwnMapView(Transform):
