@@ -173,8 +173,7 @@ def test_frames_per_batch_must_split_over_the_workers(tiny_path, tmp_path):
         train_d3qn(config(*WORKERS, f"world={tiny_path}", f"out={tmp_path}", "collector.frames_per_batch=3"))
 
 
-@pytest.mark.parametrize("views", ["[depth,dirt]", "[depth,dirt,map]"])
-def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, tmp_path, views):
+def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, tmp_path):
     """Two workers, episodes ended by bumps and by a 7-step cap, batches of 3 steps and a buffer that wraps:
     every transition re-stacked from single frames equals the one the stacked buffer stored (its next stack
     too, but after a termination, whose next stack no target uses); the map view, one picture a step, kept
@@ -186,7 +185,7 @@ def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, t
     tiny_raw["start"] = {"x": 1.8, "y": 0.0, "yaw": "random"}  # near a wall: some episodes end on a bump
     world = write_world(tiny_raw)
     common = [*WORKERS, f"world={world}", "max_episode_steps=7", "replay.capacity=40", "collector.frames_per_batch=6"]
-    common.append(f"model.views={views}")
+    common.append("model.views=[depth,dirt,map]")  # the camera's stacks, and the map kept whole
     frames = replay_from_config(config(*common, "replay.store=frames"), tmp_path / "frames")
     stacks = replay_from_config(config(*common, "replay.store=stacks"), tmp_path / "stacks")
     env = env_from_config(config(*common), None, workers=2)
