@@ -13,7 +13,7 @@ from envs.geometry import FreeSpace, signed_distance
 from envs.layouts import TRAINING_ROOM_SEEDS
 from envs.procedural import PASSAGE
 from envs.world import ROBOT_RADIUS, VISIT_RADIUS, Box, Cylinder, Prism, parse_world, world_to_dict
-from tests.conftest import oracle_run
+from tests.conftest import TINY, oracle_run
 
 
 def _walls(home) -> list[Box]:
@@ -126,3 +126,24 @@ def test_training_moves_to_a_new_home_every_k_episodes_and_resumes_it(kind):
     assert families == ({"apartment"} if kind == "apartments" else {"apartment", "room"}), names
     seeds = [int(name.split("_")[1]) for name in names[1:]]
     assert all(0 <= s < TRAINING_ROOM_SEEDS for s in seeds)
+
+
+@pytest.mark.parametrize("family", ["procedural", "apartments"])
+def test_a_curriculum_grows_the_rooms_from_the_smallest_to_the_largest(family):
+    """Over 20 episodes after a warm-up of 2, a new room every 2 episodes: its side at most 6 + 6 (e - 2) / 20 m for
+    a procedural room (10 + 6 (e - 2) / 20 m for an apartment): the smallest size first, larger ones after."""
+    from envs.layouts import SIZES
+
+    low, high = SIZES[family]
+    schedule = LayoutSchedule(kind=family, warmup=2, every=2, curriculum=20)
+    rng = np.random.default_rng(0)
+    base = parse_world(TINY)
+    sizes = {e: schedule.layout(base, e, rng).size for e in range(2, 30, 2)}
+    assert sizes[2] == low and all(
+        size <= low + (high - low) * min(1, (e - 2) / 20) + 1e-9 for e, size in sizes.items()
+    )
+    assert max(sizes.values()) > low + (high - low) / 2
+    assert schedule.largest(family, 0) == low and schedule.largest(family, 40) == high
+    assert LayoutSchedule(kind=family).largest(family, 0) == high  # no curriculum: every size from the start
+    with pytest.raises(ValueError, match="curriculum >= 0"):
+        LayoutSchedule(kind=family, curriculum=-1)

@@ -121,6 +121,7 @@ class LayoutConfig:
     every: int = ranged(**COUNT)
     n_min: int = ranged(**COUNT)
     n_max: int = ranged(**COUNT)
+    curriculum: int = ranged(0, integer=True)
 
 
 @dataclass

@@ -17,9 +17,11 @@ defaults:
 
 world: train                    # a shipped world name or a path to any world file
 image: {width: 160, height: 128}   # the camera, and what perception hands the Q-network
-layout: {kind: static, warmup: 100, every: 5, n_min: 15, n_max: 25}   # random (dirt layouts), procedural (rooms),
+layout: {kind: static, warmup: 100, every: 5, n_min: 15, n_max: 25, curriculum: 0}   # random (dirt layouts), procedural (rooms),
                                 #   apartments or mixed (rooms and apartments): the world for the run's first `warmup`
                                 #   episodes (ceil(warmup / workers) per env worker), then a new one every `every`
+                                #   episodes; curriculum > 0: generated rooms grow from their family's smallest side
+                                #   to its largest over that many episodes after the warm-up
 episodes: 800
 max_frames: null                # also stop after this many env steps (null: no cap)
 max_minutes: null               # also stop (with a checkpoint) after this much wall time; resume=true goes on
