@@ -11,13 +11,14 @@ last 4 steps' wheel command (v, w) as 7 flags, one per action, set where the val
 force (2 actions set v and 5 set w, each keeping the other, as Xie et al.'s: the command persists, so a
 camera-only network cannot tell whether it is turning). `map` (not the paper's) is the robot's memory: a
 heading-up crop of its own floor map around it, one channel per layer (`cleannav.navigation.map_view`), read by a
-small CNN of its own (`MapCNN`). A new view is one entry in `VIEWS`; a new head is one class in `HEADS`, naming the
+small CNN of its own (`MAP_CONVS`). A new view is one entry in `VIEWS`; a new head is one class in `HEADS`, naming the
 layers that read the features (`reads`).
 """
 
 from __future__ import annotations
 
 import dataclasses
+import functools
 import itertools
 import math
 
@@ -49,19 +50,15 @@ MAP_LAYERS = 5
 class View:
     """A stacked input: its tensordict key and its rows out of a perception image's height (`cropped`), or a fixed
     (H, W) `size` of its own; `net`, what reads it: `xie` (Xie et al.'s CNN), `flat` (a sensor's flags, no CNN) or
-    `map` (`MapCNN`); `channels`, its channels where they are not the last `FRAMES` frames (then the view is one
-    picture a step, not `stacked` over steps)."""
+    `map` (`MAP_CONVS`); `channels`, its channels; `stacked`, whether they are the last `FRAMES` frames of one
+    picture (CatFrames' stack) or one picture a step."""
 
     key: str
     cropped: bool = False
     size: tuple[int, int] | None = None
     net: str = "xie"
     channels: int = FRAMES
-
-    @property
-    def stacked(self) -> bool:
-        """Whether the view is the last `FRAMES` frames of one picture (CatFrames' stack), or one picture a step."""
-        return self.net != "map"
+    stacked: bool = True
 
     def shape(self, image_size: tuple[int, int] = IMAGE_SIZE) -> tuple[int, int, int]:
         """(channels, H, W) of the stack for perception images of (H, W) `image_size`."""
@@ -76,7 +73,7 @@ VIEWS = {
     "dirt": View("dirt_stack", cropped=True),
     "bumper": View("bumper_stack", size=(1, 1), net="flat"),  # 0 or 1: the step's motion touched an obstacle
     "motion": View("motion_stack", size=(1, N_ACTIONS), net="flat"),  # 0 or 1: action i's v or w is in force
-    "map": View("map_stack", size=(MAP_CELLS, MAP_CELLS), net="map", channels=MAP_LAYERS),  # 0 or 255 a layer
+    "map": View("map_stack", size=(MAP_CELLS, MAP_CELLS), net="map", channels=MAP_LAYERS, stacked=False),  # 0 or 255
 }
 IMAGE_VIEWS = tuple(name for name, view in VIEWS.items() if view.size is None)
 """The views perception draws (depth, dirt); the rest come from the robot's own sensors and its own map."""
@@ -106,23 +103,33 @@ class SameConv(nn.Conv2d):
         return F.conv2d(x, self.weight, self.bias, self.stride, [total // 2 for total in pads])
 
 
-class ViewCNN(nn.Module):
-    """Xie et al.'s three conv layers for one stacked view, flattened."""
+XIE_CONVS = ((32, (10, 14), (8, 8)), (64, (4, 4), (2, 2)), (64, (3, 3), (1, 1)))
+"""Xie et al.'s conv layers for a camera view: (out channels, kernel, stride) each."""
+MAP_CONVS = ((32, (4, 4), (2, 2)), (64, (4, 4), (2, 2)), (64, (3, 3), (2, 2)))
+"""The map view's: Xie's are shaped for a 160 x 128 camera frame; a 64 x 64 top-down grid halves three times to
+8 x 8."""
 
-    def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE, scale: float = 1.0) -> None:
+
+class ViewCNN(nn.Module):
+    """A view's conv layers (`convs`: (out channels, kernel, stride) each, SAME padding, ReLU after each), flattened:
+    Xie et al.'s three by default."""
+
+    def __init__(
+        self,
+        view: View,
+        image_size: tuple[int, int] = IMAGE_SIZE,
+        scale: float = 1.0,
+        convs: tuple[tuple[int, tuple[int, int], tuple[int, int]], ...] = XIE_CONVS,
+    ) -> None:
         super().__init__()
         self.scale = scale
-        frames, h, w = view.shape(image_size)
-        self.net = nn.Sequential(
-            SameConv(frames, 32, (10, 14), (8, 8)),
-            nn.ReLU(),
-            SameConv(32, 64, (4, 4), (2, 2)),
-            nn.ReLU(),
-            SameConv(64, 64, (3, 3), (1, 1)),
-            nn.ReLU(),
-            nn.Flatten(),
-        )
-        self.features = 64 * math.ceil(math.ceil(h / 8) / 2) * math.ceil(math.ceil(w / 8) / 2)
+        channels, h, w = view.shape(image_size)
+        layers = []
+        for out, kernel, stride in convs:
+            layers += [SameConv(channels, out, kernel, stride), nn.ReLU()]
+            channels, h, w = out, math.ceil(h / stride[0]), math.ceil(w / stride[1])
+        self.net = nn.Sequential(*layers, nn.Flatten())
+        self.features = channels * h * w
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return self.net(x.to(torch.float32, copy=True).div_(self.scale))
@@ -139,29 +146,6 @@ class ViewFlat(nn.Module):
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
         return x.to(torch.float32, copy=True).div_(self.scale).flatten(1)
-
-
-class MapCNN(nn.Module):
-    """The map view's CNN: 32@4x4/2, 64@4x4/2, 64@3x3/2, SAME padding and ReLU (Xie's layers are shaped for a
-    160 x 128 camera frame; a 64 x 64 top-down grid halves three times to 8 x 8), flattened."""
-
-    def __init__(self, view: View, image_size: tuple[int, int] = IMAGE_SIZE, scale: float = 1.0) -> None:
-        super().__init__()
-        self.scale = scale
-        channels, h, w = view.shape(image_size)
-        self.net = nn.Sequential(
-            SameConv(channels, 32, (4, 4), (2, 2)),
-            nn.ReLU(),
-            SameConv(32, 64, (4, 4), (2, 2)),
-            nn.ReLU(),
-            SameConv(64, 64, (3, 3), (2, 2)),
-            nn.ReLU(),
-            nn.Flatten(),
-        )
-        self.features = 64 * math.ceil(h / 8) * math.ceil(w / 8)
-
-    def forward(self, x: torch.Tensor) -> torch.Tensor:
-        return self.net(x.to(torch.float32, copy=True).div_(self.scale))
 
 
 class DuelingHead(nn.Module):
@@ -181,7 +165,7 @@ class DuelingHead(nn.Module):
 
 
 HEADS = {"dueling": DuelingHead}
-NETS = {"xie": ViewCNN, "flat": ViewFlat, "map": MapCNN}
+NETS = {"xie": ViewCNN, "flat": ViewFlat, "map": functools.partial(ViewCNN, convs=MAP_CONVS)}
 """What reads a view, by its `View.net`."""
 
 
