@@ -69,7 +69,7 @@ class OwnMapView(Transform):
     def __init__(self, camera: tuple[int, int]) -> None:
         super().__init__(in_keys=["pose", "depth", "contact_steps", "dirt_left"], out_keys=[VIEWS["map"].key])
         self.camera = tuple(camera)
-        self.memories: list[MapMemory] = []
+        self.memories: list[MapMemory | None] = []
 
     def _views(self, td: TensorDictBase, observe: torch.Tensor) -> torch.Tensor:
         """Each env's map view, its memory first told the step of each env `observe` marks."""
@@ -87,10 +87,10 @@ class OwnMapView(Transform):
     def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
         """A reset starts the map of each env it resets (`_reset`, where the batch resets part of its envs; all of
         them without it) anew from the reset's observation; the others keep theirs."""
-        mask = td.get("_reset", None)
-        fresh = torch.ones(td_reset.numel(), dtype=torch.bool) if mask is None else mask.reshape(-1).cpu()
-        if len(self.memories) != td_reset.numel():
-            self.memories, fresh = [MapMemory(self.camera) for _ in range(td_reset.numel())], torch.ones_like(fresh)
+        n, mask = td_reset.numel(), td.get("_reset", None)
+        fresh = torch.ones(n, dtype=torch.bool) if mask is None else mask.reshape(-1).cpu()
+        if len(self.memories) != n:  # the first reset, or another batch: every env starts over
+            self.memories, fresh = [None] * n, torch.ones(n, dtype=torch.bool)
         for i in fresh.nonzero().reshape(-1).tolist():
             self.memories[i] = MapMemory(self.camera)
         return td_reset.set(self.out_keys[0], self._views(td_reset, fresh))
