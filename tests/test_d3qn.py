@@ -300,6 +300,8 @@ def test_a_resume_on_another_machine_names_both():
         ("reward.k_c=-1", "reward.k_c"),
         ("model.views=[sonar]", "model.views"),
         ("layout.kind=shuffled", "layout.kind"),
+        ("demonstrations.teacher=oracle", "demonstrations.teacher"),
+        ("demonstrations.margin=-0.1", "demonstrations.margin"),
     ],
 )
 def test_out_of_range_training_values_name_file_and_field(tmp_path, override, field):

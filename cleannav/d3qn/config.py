@@ -14,6 +14,7 @@ from typing import Any, Optional
 from omegaconf import MISSING
 
 from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
+from cleannav.d3qn.demonstrations import TEACHERS
 from cleannav.d3qn.factories import BACKENDS
 from cleannav.fcrno2.network import PRECISIONS
 from cleannav.navigation.registry import TRAINING_REFLEXES
@@ -177,14 +178,31 @@ class LossConfig:
 
 
 @dataclass
+class DemonstrationConfig:
+    """`demonstrations:`, DQfD (Hester et al. 2018): the scripted `teacher` (`cleannav.d3qn.demonstrations.TEACHERS`,
+    or none) drives the `episodes` after the random warm-up and a `share` of the later ones, its steps entering the
+    replay marked; the large-margin loss (`margin` l, times `weight`) on them joins the DQN loss for the whole run."""
+
+    teacher: str = one_of("none", *TEACHERS)
+    episodes: int = ranged(0, integer=True)
+    share: float = ranged(**FRACTION)
+    margin: float = ranged(0)
+    weight: float = ranged(0)
+
+
+@dataclass
 class EvalConfig:
     every: int = ranged(0, integer=True)
 
 
 @dataclass
 class CheckpointConfig:
+    """A checkpoint every `every` episodes (with the replay buffer when `replay`), and a copy of it kept under
+    `snapshots/` every `keep` episodes (0: none), for a learning curve read afterwards."""
+
     every: int = ranged(**COUNT)
     replay: bool = MISSING
+    keep: int = ranged(0, integer=True)
 
 
 @dataclass
@@ -216,6 +234,7 @@ class TrainD3QNConfig(RunConfig):
     exploration: ExplorationConfig = MISSING
     target: Any = MISSING
     loss: LossConfig = MISSING
+    demonstrations: DemonstrationConfig = MISSING
     eval: EvalConfig = MISSING
     checkpoint: CheckpointConfig = MISSING
     init_from: Optional[str] = None

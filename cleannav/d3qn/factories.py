@@ -28,6 +28,7 @@ from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
+from cleannav.d3qn.demonstrations import DEMO_KEY, DQfDLoss, Teacher
 from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.navigation.map_view import OwnMapView
 from cleannav.navigation.reflexes import BumperTurn
@@ -216,24 +217,34 @@ def make_exploration(
     annealing_steps: int,
     reflex: str = "none",
     seed: int = 0,
-) -> tuple[RandomWarmup, EGreedyModule]:
+    teacher: str = "none",
+    camera: tuple[int, int] = IMAGE_SIZE,
+) -> tuple[RandomWarmup | Teacher, EGreedyModule]:
     """Random warm-up episodes, then epsilon-greedy annealed linearly from `eps_init` to `eps_end` over
     `annealing_steps` (Xie: 0.1 -> 0.0001 over 20,000), with `reflex="turn"` the bumper turn over the epsilon-greedy
-    policy (`BumperReflex`, its turns drawn from `seed`; warm-up stays random)."""
+    policy (`BumperReflex`, its turns drawn from `seed`; warm-up stays random). A `teacher` (`TEACHERS`, for a
+    camera of (H, W) `camera`) overrules all of them while it is active (`Teacher`, seeded from `seed`)."""
     greedy = EGreedyModule(
         env.action_spec_unbatched, eps_init=eps_init, eps_end=eps_end, annealing_num_steps=annealing_steps
     )
     explore = TensorDictSequential(actor, greedy)
     if reflex == "turn":
         explore = BumperReflex(explore, seed)
-    return RandomWarmup(explore, env.action_spec_unbatched), greedy
+    warmup = RandomWarmup(explore, env.action_spec_unbatched)
+    return (warmup if teacher == "none" else Teacher(warmup, teacher, camera, seed)), greedy
 
 
 def make_loss(
-    actor: TensorDictSequential, env: TransformedEnv, gamma: float, loss_function: str, target: DictConfig
-) -> tuple[DQNLoss, object]:
+    actor: TensorDictSequential,
+    env: TransformedEnv,
+    gamma: float,
+    loss_function: str,
+    target: DictConfig,
+    demonstrations: DictConfig | None = None,
+) -> tuple[DQNLoss | DQfDLoss, object]:
     """Double DQN loss (`loss_function`, discount `gamma`) with a delayed target, and the `target` group's updater:
-    soft (its `tau`) or hard (every `interval` updates)."""
+    soft (its `tau`) or hard (every `interval` updates). With a teacher in `demonstrations`, DQfD's margin loss on
+    its steps joins it (`DQfDLoss`, its `margin` and `weight`)."""
     loss = DQNLoss(
         actor, loss_function=loss_function, delay_value=True, double_dqn=True, action_space=env.action_spec_unbatched
     )
@@ -244,6 +255,8 @@ def make_loss(
         updater = HardUpdate(loss, value_network_update_interval=target.interval)
     else:
         raise ValueError(f"target.name: expected 'soft' or 'hard', got {target.name!r}")
+    if demonstrations is not None and demonstrations.teacher != "none":
+        return DQfDLoss(loss, demonstrations.margin, demonstrations.weight), updater
     return loss, updater
 
 
@@ -440,7 +453,8 @@ def store(replay: FrameStackReplay | TensorDictReplayBuffer, batch: TensorDictBa
         replay.extend(time_major(batch.select(*keys)).cpu())
 
 
-def replay_keys(views: list[str]) -> list:
-    """What a transition keeps in the buffer: the `views`' stacks now and next, action, reward, flags."""
+def replay_keys(views: list[str], demo: bool = False) -> list:
+    """What a transition keeps in the buffer: the `views`' stacks now and next, action, reward, flags, and with
+    `demo` whether a teacher chose the action."""
     stacks = stack_keys(views)
-    return stacks + [("next", key) for key in stacks] + REPLAY_KEYS
+    return stacks + [("next", key) for key in stacks] + REPLAY_KEYS + ([DEMO_KEY] if demo else [])

@@ -23,7 +23,9 @@ from tqdm import tqdm
 from cleannav.checkpoints import CheckpointError, check_same_config, load_checkpoint, refuse_overwrite, save_checkpoint
 from cleannav.configs import check_config
 from cleannav.d3qn.config import SOURCE
+from cleannav.d3qn.demonstrations import Teacher
 from cleannav.d3qn.factories import (
+    RandomWarmup,
     collector_from_config,
     env_from_config,
     make_exploration,
@@ -82,6 +84,11 @@ def check_collector(cfg: DictConfig) -> None:
         )
     if cfg.collector.backend == "ray":
         ray_collector_class()
+    if cfg.demonstrations.teacher != "none" and cfg.collector.backend != "local":
+        raise ValueError(
+            f"{SOURCE}: demonstrations.teacher ({cfg.demonstrations.teacher}) drives local envs only, but "
+            f"collector.backend is {cfg.collector.backend}"
+        )
 
 
 @torch.no_grad()
@@ -137,6 +144,28 @@ def init_weights(cfg: DictConfig, actor: TensorDictSequential) -> None:
         qnet.load_grown({k[len(name) + 1 :]: v for k, v in robot.actor.items() if k.startswith(f"{name}.")}, views)
     except (RuntimeError, KeyError) as err:
         raise CheckpointError(f"{cfg.init_from}: field 'actor' does not fit this run's Q-network ({err})") from err
+
+
+def keep_snapshot(out: Path, episodes: int) -> Path:
+    """A copy of the run's checkpoint as `snapshots/checkpoint_<episodes>.pt` (a temp name, then a rename)."""
+    path = out / "snapshots" / f"checkpoint_{episodes:05d}.pt"
+    path.parent.mkdir(exist_ok=True)
+    tmp = path.with_suffix(".tmp")
+    shutil.copyfile(out / "checkpoint.pt", tmp)
+    tmp.replace(path)
+    return path
+
+
+def set_drivers(explore: RandomWarmup | Teacher, cfg: DictConfig, episodes: int) -> None:
+    """Who drives the training envs after `episodes` episodes: random actions for the first `random_episodes`, then
+    the teacher (if any) in every episode of the next `demonstrations.episodes` and in a `demonstrations.share` of
+    the rest, the epsilon-greedy network in the others."""
+    teaching = isinstance(explore, Teacher)
+    warmup = explore.policy if teaching else explore
+    warmup.set_active(episodes < cfg.random_episodes)
+    if teaching:
+        d, taught = cfg.demonstrations, episodes - cfg.random_episodes
+        explore.set_share(0.0 if taught < 0 else 1.0 if taught < d.episodes else d.share)
 
 
 def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> float:
@@ -199,16 +228,17 @@ def _train(
     actor(specs.reset().to(device))
     if cfg.init_from and state is None:
         init_weights(cfg, actor)  # before make_loss: the target network starts as a copy
-    e = cfg.exploration
+    e, demos = cfg.exploration, cfg.demonstrations
+    camera = (cfg.image.height, cfg.image.width)
     explore, egreedy = make_exploration(
-        actor, specs, e.eps_init, e.eps_end, e.annealing_steps, cfg.get("reflex", "none"), cfg.seed
+        actor, specs, e.eps_init, e.eps_end, e.annealing_steps, cfg.reflex, cfg.seed, demos.teacher, camera
     )
-    loss_module, target = make_loss(actor, specs, cfg.gamma, cfg.loss.function, cfg.target)
+    loss_module, target = make_loss(actor, specs, cfg.gamma, cfg.loss.function, cfg.target, demos)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)
 
     # --- replay, and a resumed run's state restored into all of the above
     replay = replay_from_config(cfg, out)
-    keys = replay_keys(cfg.model.views)
+    keys = replay_keys(cfg.model.views, demos.teacher != "none")
     progress = Progress()
     if state is not None:
         progress = _restore(state, out, loss_module, optimizer, egreedy, (env, eval_env), replay)
@@ -262,7 +292,7 @@ def _train(
         )
 
     # --- the loop: collect, store, learn, record each ended episode, evaluate and checkpoint on schedule
-    explore.set_active(episodes < cfg.random_episodes)
+    set_drivers(explore, cfg, episodes)
     for batches, batch in enumerate(collector, start=1):
         store(replay, batch, keys)
         frames += batch.numel()
@@ -285,7 +315,7 @@ def _train(
                 minutes=trained_seconds() / 60,
             )
             history.append(record)
-            explore.set_active(episodes < cfg.random_episodes)
+            set_drivers(explore, cfg, episodes)
             bar.update(1)
             bar.set_postfix(reward=f"{record['reward']:.2f}", dirt=record["dirt_visited"])
             if logger is not None:
@@ -299,8 +329,11 @@ def _train(
                 )
             if cfg.eval.every and episodes % cfg.eval.every == 0:
                 _log_evaluation(logger, out, eval_env, actor, episodes, frames)
-            if episodes % cfg.checkpoint.every == 0 or episodes == cfg.episodes:
+            kept = cfg.checkpoint.keep and episodes % cfg.checkpoint.keep == 0
+            if kept or episodes % cfg.checkpoint.every == 0 or episodes == cfg.episodes:
                 save()
+            if kept:
+                keep_snapshot(out, episodes)
         if ended:
             losses = []
         if episodes >= cfg.episodes:
@@ -399,6 +432,7 @@ MAY_CHANGE = (
     "max_minutes",
     "eval",
     "checkpoint.every",
+    "checkpoint.keep",
     "logger",
     "device",
     "device_resolved",
@@ -409,7 +443,13 @@ MAY_CHANGE = (
     "ray",
 )
 """Settings a resume may set anew; every other one must be the run's own (shapes, rewards, schedules)."""
-ADDED = {"init_from": None, "stuck": {"steps": 0, "distance": 1.0}, "collector": {"sub_threads": 1}}
+ADDED = {
+    "init_from": None,
+    "stuck": {"steps": 0, "distance": 1.0},
+    "collector": {"sub_threads": 1},
+    "checkpoint": {"keep": 0},
+    "demonstrations": {"teacher": "none", "episodes": 0, "share": 0.0, "margin": 0.8, "weight": 1.0},
+}
 """Settings newer than some checkpoints, at the value those runs had (they resume with it)."""
 
 

@@ -55,11 +55,17 @@ ray:
   memory_gb: 2                  # memory each remote collector reserves
 exploration: {eps_init: 0.1, eps_end: 0.0001, annealing_steps: 20000}
 loss: {function: l2}
+demonstrations: {teacher: none, episodes: 0, share: 0.0, margin: 0.8, weight: 1.0}   # DQfD (Hester et al. 2018):
+                                #   the teacher (seeker_explore: dirt_seeker reflex=explore) drives the `episodes`
+                                #   after the random ones and a `share` of the later ones, its steps marked in the
+                                #   replay; the large-margin loss (l = margin, times weight) on them joins the TD loss.
+                                #   A training aid: no evaluation runs it
 eval:
   every: 50                     # a greedy episode with its route map and video every N episodes (0: never)
 checkpoint:
   every: 50
   replay: false                 # also save the replay buffer (large) for an exact resume
+  keep: 0                       # keep a copy of the checkpoint every N episodes under out/snapshots (0: none)
 logger: {backend: wandb, mode: offline, project: cleannav, name: d3qni2}
 device: auto
 threads: null                   # torch CPU threads (null: one per core)

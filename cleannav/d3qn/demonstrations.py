@@ -1,0 +1,112 @@
+"""Learning from demonstrations (DQfD, Hester et al. 2018): a scripted teacher drives a share of the training
+episodes and its steps enter the replay marked `demo`; the large-margin supervised loss
+`max_a [Q(s, a) + l(a_E, a)] - Q(s, a_E)` on those steps joins the double-DQN loss. The teacher is a training aid
+only: an evaluated robot never runs it."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from dataclasses import dataclass
+
+import numpy as np
+import torch
+from tensordict import TensorDictBase
+from tensordict.nn import TensorDictModuleBase
+from torchrl.objectives import DQNLoss
+
+from cleannav.d3qn.replay import DEMO_KEY
+from cleannav.navigation.contract import ReflexSet
+from cleannav.navigation.registry import make_reflexes
+from cleannav.navigation.seeker import DirtSeeker
+
+
+@dataclass
+class Driver:
+    """One env's teacher: its reflexes (sources and guards) and its own choice where none acts."""
+
+    reflexes: ReflexSet
+    choose: Callable[[TensorDictBase], tuple[int, str]]
+
+    def __call__(self, td: TensorDictBase) -> int:
+        return self.reflexes.drive(td, self.choose)[0]
+
+
+def _seeker_explore(rng: np.random.Generator, camera: tuple[int, int]) -> Driver:
+    seeker = DirtSeeker()
+    return Driver(make_reflexes("explore", rng, camera), lambda td: (seeker(td), "dirt_seeker"))
+
+
+TEACHERS: dict[str, Callable[[np.random.Generator, tuple[int, int]], Driver]] = {
+    "seeker_explore": _seeker_explore,
+}
+"""Teachers by name: `seeker_explore` is `dirt_seeker reflex=explore` of the evaluations (steer at the dirt it
+sees; EscapeTurn, FrontierExplorer and MapGuard on its own map of what its perception shows), so it chooses from
+what the robot perceives and remembers, as the network must."""
+
+
+class Teacher(TensorDictModuleBase):
+    """`policy`, overruled by the teacher `name` (`TEACHERS`) in a `share` of the episodes: each env draws at its
+    episode's first step (`step_count` 0) whether the teacher drives that episode; a taught step's action is the one
+    the env executes and the replay stores, with `demo` set (False wherever the policy chose). `share` is a buffer,
+    as `RandomWarmup`'s `active` is; a share set mid-episode applies from each env's next episode."""
+
+    def __init__(self, policy: TensorDictModuleBase, name: str, camera: tuple[int, int], seed: int) -> None:
+        super().__init__()
+        self.policy, self.build, self.camera = policy, TEACHERS[name], tuple(camera)
+        self.rng = np.random.default_rng(seed)
+        self.drivers: list[Driver | None] = []
+        self.register_buffer("share", torch.tensor(0.0))
+        self.in_keys, self.out_keys = policy.in_keys, [*policy.out_keys, DEMO_KEY]
+
+    def set_share(self, share: float) -> None:
+        self.share.fill_(share)
+
+    def forward(self, td: TensorDictBase) -> TensorDictBase:
+        td = self.policy(td)
+        action = td["action"]
+        flat = td.reshape(-1)
+        if len(self.drivers) != flat.numel():
+            self.drivers = [None] * flat.numel()
+        chosen, taught = action.reshape(-1).tolist(), [False] * flat.numel()
+        for i in range(flat.numel()):
+            step = flat[i].cpu()
+            if int(step["step_count"]) == 0:
+                teach = self.rng.random() < float(self.share)
+                self.drivers[i] = self.build(self.rng, self.camera) if teach else None
+            if self.drivers[i] is not None:
+                chosen[i], taught[i] = self.drivers[i](step), True
+        actions = torch.tensor(chosen, dtype=action.dtype, device=action.device).reshape(action.shape)
+        demo = torch.tensor(taught, device=action.device).reshape(action.shape)
+        return td.set("action", actions).set(DEMO_KEY, demo)
+
+
+def margin_loss(action_value: torch.Tensor, action: torch.Tensor, margin: float) -> torch.Tensor:
+    """DQfD's large-margin supervised loss per step: `max_a [Q(s, a) + l(a_E, a)] - Q(s, a_E)`, l = `margin` for
+    a != a_E and 0 for a_E. (B, A) action values, (B,) teacher actions."""
+    chosen = action_value.gather(-1, action.unsqueeze(-1)).squeeze(-1)
+    bonus = torch.full_like(action_value, margin).scatter(-1, action.unsqueeze(-1), 0.0)
+    return (action_value + bonus).max(-1).values - chosen
+
+
+class DQfDLoss(torch.nn.Module):
+    """TorchRL's double-DQN loss plus `weight` x DQfD's large-margin loss averaged over the batch, counting only
+    the demonstration steps (`demo`); writes `loss` (the sum), `loss_td` and `loss_margin`. The margin loss reads
+    the online network's Q-values with the same parameters the DQN loss trains."""
+
+    def __init__(self, dqn: DQNLoss, margin: float = 0.8, weight: float = 1.0) -> None:
+        super().__init__()
+        self.dqn, self.margin, self.weight = dqn, margin, weight
+
+    def forward(self, sample: TensorDictBase) -> TensorDictBase:
+        out = self.dqn(sample)
+        demo = sample[DEMO_KEY].reshape(-1).float()
+        td = sample.select(*self.dqn.value_network.in_keys).clone(False)
+        with self.dqn.value_network_params.to_module(self.dqn.value_network):
+            values = self.dqn.value_network(td)["action_value"]
+        action = sample["action"].reshape(-1).long()
+        if action.shape[0] != values.shape[0]:  # one-hot actions
+            action = sample["action"].argmax(-1).reshape(-1)
+        margins = margin_loss(values.reshape(action.shape[0], -1), action, self.margin)
+        out.set("loss_td", out["loss"].detach())
+        out.set("loss_margin", (margins * demo).mean().detach())
+        return out.set("loss", out["loss"] + self.weight * (margins * demo).mean())

@@ -1,0 +1,160 @@
+"""DQfD's pieces: the large-margin loss against a hand computation, the teacher that drives and marks its steps, the
+replay that keeps the marks, and a tiny navigator run that learns from a teacher and resumes."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import torch
+from omegaconf import OmegaConf
+from torchrl.envs import TransformedEnv
+
+from cleannav.d3qn.demonstrations import TEACHERS, Teacher, margin_loss
+from cleannav.d3qn.factories import RandomWarmup, make_loss, perceiving, replay_from_config, replay_keys, store
+from cleannav.d3qn.training import set_drivers, train_d3qn
+from cleannav.perception import Perception
+from envs import Camera, CleaningEnv, DirtReward, Rules
+from tests.conftest import model_of
+from tests.test_d3qn import config
+
+CAMERA = ("image.width=80", "image.height=64")
+"""The camera of `seeing_env`: the map view's rays need a camera of some size."""
+DEMOS = OmegaConf.create({"teacher": "seeker_explore", "episodes": 1, "margin": 0.8, "weight": 0.5})
+
+
+def seeing_env(world, views=("depth", "dirt")) -> TransformedEnv:
+    """The ground-truth chain of `views` with the step counter, as training builds it."""
+    camera = Camera(80, 64, depth_gt=True, dirt_gt=True)
+    env = CleaningEnv(world, camera, Rules(max_steps=50), DirtReward())
+    return perceiving(env, Perception("ground_truth", views=tuple(views)), camera)
+
+
+def test_the_margin_loss_is_the_best_margined_value_less_the_teachers():
+    q = torch.tensor([[1.0, 2.0, 0.5], [1.0, 2.0, 0.5], [3.0, 0.0, 2.5]])
+    teacher = torch.tensor([0, 1, 0])
+    # row 0: max(1, 2.8, 1.3) - 1; row 1: max(1.8, 2, 1.3) - 2; row 2: max(3, 0.8, 3.3) - 3
+    assert margin_loss(q, teacher, 0.8).tolist() == pytest.approx([1.8, 0.0, 0.3])
+
+
+def test_dqfd_adds_the_margin_of_demonstration_steps_only_and_trains_the_online_network(tiny_path):
+    cfg = config("perception=ground_truth", "model.views=[depth]", *CAMERA)
+    env = seeing_env(tiny_path, ("depth",))
+    actor = model_of(cfg, env)
+    actor(env.reset())
+    dqfd, _ = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target, DEMOS)
+    torch.manual_seed(0)
+    batch = env.rollout(6, break_when_any_done=False)
+    batch["demo"] = torch.tensor([True, False, True, True, False, False])
+    td_only = dqfd.dqn(batch.clone())["loss"]
+    out = dqfd(batch.clone())
+    with torch.no_grad():
+        q = actor[0].module(batch["depth_stack"])
+    margins = margin_loss(q, batch["action"], 0.8) * batch["demo"].float()
+    assert out["loss"].item() == pytest.approx(td_only.item() + 0.5 * margins.mean().item(), rel=1e-5)
+    assert out["loss_margin"].item() == pytest.approx(margins.mean().item(), rel=1e-5)
+    batch["demo"] = torch.zeros(6, dtype=torch.bool)
+    assert dqfd(batch.clone())["loss"].item() == pytest.approx(td_only.item(), rel=1e-6)
+    batch["demo"] = torch.ones(6, dtype=torch.bool)
+    dqfd(batch.clone())["loss"].backward()
+    assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in actor[0].module.parameters())
+
+
+def test_the_teacher_drives_while_active_and_marks_its_steps(tiny_path):
+    env = seeing_env(tiny_path)
+    cfg = config("perception=ground_truth", *CAMERA)
+    actor = model_of(cfg, env)
+    teacher = Teacher(actor, "seeker_explore", (64, 80), seed=3)
+    assert cfg.demonstrations.teacher == "none"
+    network = env.rollout(5, teacher)  # share 0: no episode is taught
+    assert not network["demo"].any()
+    assert torch.equal(network["action"], actor(network.exclude("action", "action_value"))["action"])
+    teacher.set_share(1.0)
+    taught = env.rollout(25, teacher)
+    assert taught["demo"].all()
+    driver = TEACHERS["seeker_explore"](np.random.default_rng(3), (64, 80))
+    assert [driver(taught[i]) for i in range(len(taught))] == taught["action"].tolist()
+
+
+@pytest.mark.parametrize("store_as", ["frames", "stacks"])
+def test_the_replay_keeps_which_steps_the_teacher_chose(tiny_path, tmp_path, store_as):
+    cfg = config(
+        "perception=ground_truth",
+        "model.views=[depth,map]",
+        "replay.storage=memory",
+        "replay.capacity=16",
+        "optim.batch_size=32",
+        f"replay.store={store_as}",
+        "replay=uniform",
+    )
+    env = seeing_env(tiny_path, ("depth", "map"))
+    batch = env.rollout(8, break_when_any_done=False)
+    batch["demo"] = torch.arange(8) % 3 == 0
+    replay = replay_from_config(cfg, tmp_path)
+    store(replay, batch, replay_keys(cfg.model.views, demo=True))
+    sample = replay.sample()
+    assert sample["demo"].dtype == torch.bool
+    assert torch.equal(sample["demo"], batch["demo"][sample["index"]])  # one env: row i is step i
+
+
+def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tiny_path, tmp_path):
+    common = [
+        "perception=ground_truth",
+        *CAMERA,
+        "model.views=[depth,dirt,map]",
+        f"world={tiny_path}",
+        f"out={tmp_path}",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "random_episodes=0",
+        "demonstrations.teacher=seeker_explore",
+        "demonstrations.episodes=1",
+        "eval.every=0",
+        "checkpoint.every=1",
+        "max_episode_steps=15",
+        "optim.batch_size=4",
+    ]
+    first = train_d3qn(config(*common, "episodes=2", "checkpoint.keep=2"))
+    assert [h["episode"] for h in first["history"]] == [1, 2] and first["history"][-1]["updates"] > 0
+    kept = torch.load(tmp_path / "snapshots" / "checkpoint_00002.pt", weights_only=True)
+    assert kept["counters"]["episodes"] == 2
+    second = train_d3qn(config(*common, "episodes=3", "resume=true"))
+    assert second["episodes"] == 3 and second["history"][-1]["frames"] > first["frames"]
+
+
+def test_a_teacher_on_remote_collectors_is_refused_before_anything_is_written(tiny_path, tmp_path):
+    cfg = config(
+        "perception=ground_truth",
+        f"world={tiny_path}",
+        f"out={tmp_path / 'run'}",
+        "demonstrations.teacher=seeker_explore",
+        "collector.backend=async",
+    )
+    with pytest.raises(ValueError, match="demonstrations.teacher"):
+        train_d3qn(cfg)
+    assert not (tmp_path / "run").exists()
+
+
+def test_the_teacher_drives_every_episode_of_its_own_then_a_share_of_the_rest(tiny_path):
+    env = seeing_env(tiny_path)
+    cfg = config(
+        "perception=ground_truth",
+        *CAMERA,
+        "random_episodes=2",
+        "demonstrations.teacher=seeker_explore",
+        "demonstrations.episodes=3",
+        "demonstrations.share=0.25",
+    )
+    teacher = Teacher(RandomWarmup(model_of(cfg, env), env.action_spec_unbatched), "seeker_explore", (64, 80), 0)
+    schedule = []
+    for episodes in range(7):
+        set_drivers(teacher, cfg, episodes)
+        schedule.append((bool(teacher.policy.active), float(teacher.share)))
+    assert schedule == [
+        (True, 0.0),
+        (True, 0.0),
+        (False, 1.0),
+        (False, 1.0),
+        (False, 1.0),
+        (False, 0.25),
+        (False, 0.25),
+    ]
