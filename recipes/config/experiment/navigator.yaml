@@ -5,9 +5,9 @@
 #   `map`, an egocentric crop of the map it builds from them and its odometry (obstacles, seen floor, remembered
 #   dirt, its trail, frontiers);
 # - its Q-network starts from the generalist's (`init_from`; the map CNN's inputs at zero weight);
-# - DQfD: the scripted `dirt_seeker reflex=explore` teaches the first 60 episodes and a quarter of the later ones,
+# - DQfD: the scripted `dirt_seeker reflex=explore` teaches the first 24 episodes (3 a worker) and a quarter of the later ones,
 #   the large-margin loss on its steps beside the TD loss;
-# - rooms of both families (`layout.kind=mixed`) growing from the smallest to the largest over 400 episodes, a new
+# - rooms of both families (`layout.kind=mixed`) growing from the smallest to the largest over 100 episodes, a new
 #   one every 2 episodes, half the episodes from a random free start;
 # - 1,000-step episodes that go on through bumps (-10 a contact step, sliding along the surface as the evaluations
 #   do, so a taught episode shows a whole room and not only its way to the first bump) and end on the stuck rule;
@@ -22,21 +22,21 @@ perception: {checkpoint: pretrained/generalist.pt}
 init_from: pretrained/generalist.pt
 bump: continue
 contact: slide
-layout: {kind: mixed, warmup: 0, every: 2, curriculum: 400}
+layout: {kind: mixed, warmup: 0, every: 2, curriculum: 100}
 random_starts: 0.5
 stuck: {steps: 100}
 reward: {k_c: 2.0, k_f: 1.0, k_a: -1}
 max_episode_steps: 1000
 random_episodes: 0
-demonstrations: {teacher: seeker_explore, episodes: 60, share: 0.25, margin: 0.8, weight: 1.0}
+demonstrations: {teacher: seeker_explore, episodes: 24, share: 0.25, margin: 0.8, weight: 1.0}
 episodes: 3000
 max_minutes: 180
 collector: {frames_per_batch: 16, workers: 8}
 optim: {batch_size: 32}
 target: {tau: 0.005}
 replay: {capacity: 50000}
-exploration: {eps_init: 0.1, eps_end: 0.01, annealing_steps: 100000}
+exploration: {eps_init: 0.1, eps_end: 0.01, annealing_steps: 50000}
 eval: {every: 100}
-checkpoint: {every: 10, keep: 50}
+checkpoint: {every: 10, keep: 20}
 logger: {name: navigator}
 out: runs/navigator
