@@ -105,9 +105,10 @@ class SameConv(nn.Conv2d):
 
 XIE_CONVS = ((32, (10, 14), (8, 8)), (64, (4, 4), (2, 2)), (64, (3, 3), (1, 1)))
 """Xie et al.'s conv layers for a camera view: (out channels, kernel, stride) each."""
-MAP_CONVS = ((32, (4, 4), (2, 2)), (64, (4, 4), (2, 2)), (64, (3, 3), (2, 2)))
-"""The map view's: Xie's are shaped for a 160 x 128 camera frame; a 64 x 64 top-down grid halves three times to
-8 x 8."""
+MAP_CONVS = ((32, (4, 4), (2, 2)), (64, (4, 4), (2, 2)), (64, (3, 3), (2, 2)), (64, (3, 3), (2, 2)))
+"""The map view's: Xie's are shaped for a 160 x 128 camera frame; a 64 x 64 top-down grid halves four times to
+4 x 4, 1,024 features (a quarter of what 8 x 8 would feed each dueling layer, which keeps a navigator's policy file
+under 20 MB)."""
 
 
 class ViewCNN(nn.Module):

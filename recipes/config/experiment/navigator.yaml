@@ -5,7 +5,8 @@
 #   `map`, an egocentric crop of the map it builds from them and its odometry (obstacles, seen floor, remembered
 #   dirt, its trail, frontiers);
 # - its Q-network starts from the generalist's (`init_from`; the map CNN's inputs at zero weight);
-# - DQfD: the scripted `dirt_seeker reflex=explore` teaches the first 24 episodes (3 a worker) and a quarter of the later ones,
+# - DQfD: the scripted `dirt_seeker reflex=explore` teaches the first 24 episodes (3 a worker) and a quarter of the
+#   later ones,
 #   the large-margin loss on its steps beside the TD loss;
 # - rooms of both families (`layout.kind=mixed`) growing from the smallest to the largest over 100 episodes, a new
 #   one every 2 episodes, half the episodes from a random free start;
