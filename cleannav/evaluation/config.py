@@ -16,6 +16,7 @@ SOURCE = "recipes/config/evaluate.yaml (with its overrides)"
 RANDOM_EPISODE_SOURCE = "recipes/config/random_episode.yaml (with its overrides)"
 AGGREGATE_SOURCE = "recipes/config/aggregate.yaml (with its overrides)"
 COMPARE_SOURCE = "recipes/config/compare.yaml (with its overrides)"
+CURVE_SOURCE = "recipes/config/learning_curve.yaml (with its overrides)"
 
 
 @dataclass
@@ -105,7 +106,34 @@ class CompareConfig:
     out: Optional[str] = None
 
 
+@dataclass
+class ValidationConfig:
+    """The validation suite (`cleannav.evaluation.suite.ValidationSuite`): procedural rooms and as many apartments,
+    from a training seed."""
+
+    rooms: int = ranged(**COUNT)
+    first_seed: int = ranged(0, integer=True)
+
+
+@dataclass
+class LearningCurveConfig:
+    """`recipes/config/learning_curve.yaml`: a training run (its folder, with snapshots) validated snapshot by
+    snapshot by the protocol's settings, written to `out`."""
+
+    run: str = MISSING
+    out: str = MISSING
+    validation: ValidationConfig = MISSING
+    runs: int = ranged(**COUNT)
+    max_steps: int = ranged(**COUNT)
+    seed: int = ranged(0, integer=True)
+    stuck_steps: int = ranged(0, integer=True)
+    stuck_distance: float = ranged(0)
+    contact: str = one_of(*CONTACT_MODELS)
+    workers: int = ranged(**COUNT)
+
+
 register(EvaluateConfig, "evaluate_schema")
+register(LearningCurveConfig, "learning_curve_schema")
 register(CompareConfig, "compare_schema")
 register(AggregateConfig, "aggregate_schema")
 register(RandomEpisodeConfig, "random_episode_schema")

@@ -70,6 +70,30 @@ class ApartmentSuite:
         return [generate_apartment(self.first_seed + k) for k in range(self.rooms)]
 
 
+VALIDATION_SEEDS = 990_000
+"""The validation suite's first seed: training rooms' and apartments' seeds (below `TRAINING_ROOM_SEEDS`) that a run
+draws with odds of about one in a thousand over a thousand episodes."""
+
+
+@dataclass(frozen=True)
+class ValidationSuite:
+    """`rooms` procedural rooms and `rooms` apartments of the training seeds `first_seed`, `first_seed + 1`, ...: the
+    rooms a learning curve is measured in while the unseen suites stay unseen."""
+
+    rooms: int = 3
+    first_seed: int = VALIDATION_SEEDS
+
+    def worlds(self) -> list[World]:
+        if not 0 <= self.first_seed <= TRAINING_ROOM_SEEDS - self.rooms:
+            raise ValueError(
+                f"validation.first_seed: {self.first_seed} gives rooms outside the training seeds "
+                f"(0 .. {TRAINING_ROOM_SEEDS - 1})"
+            )
+        seeds = range(self.first_seed, self.first_seed + self.rooms)
+        rooms = [generate_room(seed, name=f"validation_room_{seed}") for seed in seeds]
+        return rooms + [generate_apartment(seed, name=f"validation_apartment_{seed}") for seed in seeds]
+
+
 def suite_worlds(suite: str, unseen: UnseenSuite, apartments: ApartmentSuite = ApartmentSuite()) -> list[World]:
     """`unseen` or `apartments` (the fixed suites), or a folder: every world file in it, by name."""
     if suite == "unseen":
