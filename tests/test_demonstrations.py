@@ -96,12 +96,18 @@ def test_the_replay_keeps_which_steps_the_teacher_chose(tiny_path, tmp_path, sto
     assert torch.equal(sample["demo"], batch["demo"][sample["index"]])  # one env: row i is step i
 
 
-def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tiny_path, tmp_path):
+def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
+    """Every ingredient of the navigator preset at once: the map view, the teacher and its margin loss, n-step
+    returns, and generated rooms of both families growing by the curriculum."""
     common = [
+        "layout.kind=mixed",
+        "layout.warmup=0",
+        "layout.every=1",
+        "layout.curriculum=2",
+        "n_steps=3",
         "perception=ground_truth",
         *CAMERA,
         "model.views=[depth,dirt,map]",
-        f"world={tiny_path}",
         f"out={tmp_path}",
         "logger.backend=none",
         "replay.storage=memory",

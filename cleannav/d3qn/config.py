@@ -227,6 +227,7 @@ class TrainD3QNConfig(RunConfig):
     reflex: str = one_of(*TRAINING_REFLEXES)
     stuck: StuckConfig = MISSING
     gamma: float = ranged(0, 1, open_low=True)
+    n_steps: int = ranged(**COUNT)
     optim: OptimConfig = MISSING
     collector: CollectorConfig = MISSING
     ray: RayConfig = MISSING

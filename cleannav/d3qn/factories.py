@@ -400,12 +400,14 @@ def make_replay(
     workers: int = 1,
     episode_steps: int = 500,
     whole_keys: tuple[str, ...] = (),
+    n_steps: int = 1,
+    gamma: float = 0.99,
 ) -> FrameStackReplay | TensorDictReplayBuffer:
     """The `replay` group's buffer, sampling `batch_size` transitions: prioritized (alpha, beta) or uniform, in RAM
     or memory-mapped on disk under `out/replay`. `store=frames` keeps each frame of the `stack_keys` once and
     re-stacks at sampling (`FrameStackReplay`, over `workers` envs of episodes up to `episode_steps`; the views of
-    `whole_keys`, one picture a step, kept whole),
-    `store=stacks` keeps both uint8 stacks of every transition (TorchRL's buffer as it is).
+    `whole_keys`, one picture a step, kept whole; `n_steps`-step returns discounted by `gamma`),
+    `store=stacks` keeps both uint8 stacks of every transition (TorchRL's buffer as it is; 1-step only).
 
     `out/replay` is scratch space, emptied here; a saved buffer lives in `out/replay_state-<id>`, the folder
     its checkpoint names.
@@ -426,17 +428,29 @@ def make_replay(
     else:
         raise ValueError(f"replay.name: expected 'prioritized' or 'uniform', got {replay.name!r}")
     if replay.get("store", "stacks") == "stacks":
+        if n_steps > 1:
+            raise ValueError(f"n_steps: {n_steps}-step returns need replay.store=frames, which rebuilds them")
         return buffer
-    return FrameStackReplay(buffer, list(stack_keys), replay.capacity, batch_size, workers, episode_steps, whole_keys)
+    return FrameStackReplay(
+        buffer, list(stack_keys), replay.capacity, batch_size, workers, episode_steps, whole_keys, n_steps, gamma
+    )
 
 
 def replay_from_config(cfg: DictConfig, out: Path) -> FrameStackReplay | TensorDictReplayBuffer:
     """`make_replay` for the recipe config: its `replay` group, `optim.batch_size`, the `model.views`' stacks,
-    `collector.workers` and `max_episode_steps`."""
+    `collector.workers`, `max_episode_steps`, `n_steps` and `gamma`."""
     views = list(cfg.model.views)
     whole = tuple(VIEWS[v].key for v in views if not VIEWS[v].stacked)
     return make_replay(
-        cfg.replay, out, cfg.optim.batch_size, stack_keys(views), cfg.collector.workers, cfg.max_episode_steps, whole
+        cfg.replay,
+        out,
+        cfg.optim.batch_size,
+        stack_keys(views),
+        cfg.collector.workers,
+        cfg.max_episode_steps,
+        whole,
+        cfg.n_steps,
+        cfg.gamma,
     )
 
 

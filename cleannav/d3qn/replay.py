@@ -46,7 +46,10 @@ class FrameStackReplay:
     `batch_size`), re-stacked into `stacks` (each view's stack key) now and next at sampling; `workers` env
     workers; `max_episode_steps` bounds how many truncated episodes a full buffer can hold. The keys in `whole`
     are views of one picture a step (the map view), not stacks of frames: a row keeps its picture whole, and the
-    next picture is its successor's."""
+    next picture is its successor's. `n_steps` > 1: each sampled transition looks up to `n_steps` steps ahead in
+    its worker's episode (`_ahead`), its reward their sum discounted by `gamma`, its next observation and flags
+    those after the last of them, and `steps_to_next_obs` their count, which TorchRL's TD(0) estimator raises
+    `gamma` to (n-step returns, Sutton and Barto 7.1)."""
 
     def __init__(
         self,
@@ -57,8 +60,11 @@ class FrameStackReplay:
         workers: int,
         max_episode_steps: int,
         whole: tuple[str, ...] = (),
+        n_steps: int = 1,
+        gamma: float = 0.99,
     ) -> None:
         self.buffer, self.stacks, self.capacity, self.workers = buffer, list(stacks), capacity, workers
+        self.n_steps, self.gamma = n_steps, gamma
         self.whole = set(whole)
         self.batch_size = batch_size
         self.written = 0
@@ -136,7 +142,39 @@ class FrameStackReplay:
             keep = rows[self._stored(self._history(rows["row"], rows["step_count"])).all(-1)][:size]
             parts.append(keep)
             size -= keep.numel()
-        return self.restack(torch.cat(parts))
+        rows = torch.cat(parts)
+        out = self.restack(rows)
+        return out if self.n_steps == 1 else self._n_step(rows, out)
+
+    def _ahead(self, rows: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """For each row, the id of the last step within `n_steps` of it in its worker's episode (it stops at the
+        episode's end and at the newest row written), how many steps that is, and their rewards summed with
+        discount `gamma`."""
+        last, steps = rows["row"].clone(), torch.ones_like(rows["row"])
+        rewards = rows["next", "reward"].reshape(-1).clone()
+        going = ~rows["next", "done"].reshape(-1)
+        for k in range(1, self.n_steps):
+            ahead = rows["row"] + k * self.workers
+            going &= ahead < self.written
+            if not going.any():
+                break
+            step = self.buffer.storage[ahead[going] % self.capacity]
+            last[going], steps[going] = ahead[going], k + 1
+            rewards[going] += self.gamma**k * step["next", "reward"].reshape(-1)
+            going[going.clone()] = ~step["next", "done"].reshape(-1)
+        return last, steps, rewards
+
+    def _n_step(self, rows: TensorDictBase, out: TensorDictBase) -> TensorDictBase:
+        """`out` (the rows' 1-step transitions) turned into n-step ones (`_ahead`)."""
+        last, steps, rewards = self._ahead(rows)
+        after = self.restack(self.buffer.storage[last % self.capacity])
+        for key in self.stacks:
+            out.set(("next", key), after["next", key])
+        for flag in FLAGS:
+            out.set(("next", flag), after["next", flag])
+        reward = out["next", "reward"]
+        out.set(("next", "reward"), rewards.reshape(reward.shape).to(reward.dtype))
+        return out.set("steps_to_next_obs", steps.reshape(reward.shape))
 
     def restack(self, rows: TensorDictBase) -> TensorDictBase:
         """The stacked transitions of stored rows (as `buffer.sample()` or `buffer.storage` returns them)."""

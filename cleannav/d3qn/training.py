@@ -448,6 +448,7 @@ ADDED = {
     "stuck": {"steps": 0, "distance": 1.0},
     "collector": {"sub_threads": 1},
     "checkpoint": {"keep": 0},
+    "n_steps": 1,
     "demonstrations": {"teacher": "none", "episodes": 0, "share": 0.0, "margin": 0.8, "weight": 1.0},
 }
 """Settings newer than some checkpoints, at the value those runs had (they resume with it)."""
