@@ -386,7 +386,7 @@ def test_bump_continue_and_random_starts_train(tiny_path, tmp_path):
 
 def test_the_stuck_rule_ends_training_episodes(tiny_path, tmp_path):
     """The untrained greedy network (no exploration) presses or circles: with `bump=continue` its episodes run
-    to the 100-step cap, and `stuck.steps=20` ends each of them early."""
+    to the 40-step cap, and `stuck.steps=10` ends each of them early."""
     common = (
         "perception=ground_truth",
         *SMALL_IMAGES,
@@ -397,16 +397,16 @@ def test_the_stuck_rule_ends_training_episodes(tiny_path, tmp_path):
         "episodes=2",
         "random_episodes=0",
         "eval.every=0",
-        "max_episode_steps=100",
+        "max_episode_steps=40",
         "optim.batch_size=4",
         "exploration.eps_init=0",
         "exploration.eps_end=0",
         "stuck.distance=1.0",
     )
     free = train_d3qn(config(*common, f"out={tmp_path / 'free'}"))
-    assert [h["length"] for h in free["history"]] == [100, 100]
-    stuck = train_d3qn(config(*common, f"out={tmp_path / 'stuck'}", "stuck.steps=20"))
-    assert all(h["length"] < 100 for h in stuck["history"])
+    assert [h["length"] for h in free["history"]] == [40, 40]
+    stuck = train_d3qn(config(*common, f"out={tmp_path / 'stuck'}", "stuck.steps=10"))
+    assert all(h["length"] < 40 for h in stuck["history"])
 
 
 def test_a_robot_with_a_bumper_trains_and_resumes(tiny_path, tmp_path):
