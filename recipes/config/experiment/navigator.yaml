@@ -6,7 +6,8 @@
 #   dirt, its trail, frontiers);
 # - its Q-network starts from the generalist's (`init_from`; the map CNN's inputs at zero weight);
 # - DQfD: the scripted `dirt_seeker reflex=explore` teaches the first 24 episodes (3 a worker) and a quarter of the
-#   later ones, the large-margin loss on its steps beside a 10-step TD loss (DQfD's n);
+#   later ones, the large-margin loss on its steps beside a 10-step TD loss (DQfD's n), Huber (`smooth_l1`) so that
+#   the TD term's gradient, whose targets reach -100 where the robot scrapes a wall, stays on the margin's scale;
 # - rooms of both families (`layout.kind=mixed`) growing from the smallest to the largest over 100 episodes, a new
 #   one every 2 episodes, half the episodes from a random free start;
 # - 1,000-step episodes that go on through bumps (-10 a contact step, sliding along the surface as the evaluations
@@ -27,6 +28,7 @@ random_starts: 0.5
 stuck: {steps: 100}
 reward: {k_c: 2.0, k_f: 1.0, k_a: -1}
 n_steps: 10
+loss: {function: smooth_l1}
 max_episode_steps: 1000
 random_episodes: 0
 demonstrations: {teacher: seeker_explore, episodes: 24, share: 0.25, margin: 0.8, weight: 1.0}
