@@ -121,6 +121,7 @@ def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
     ]
     first = train_d3qn(config(*common, "episodes=2", "checkpoint.keep=2"))
     assert [h["episode"] for h in first["history"]] == [1, 2] and first["history"][-1]["updates"] > 0
+    assert first["history"][-1]["loss_margin"] >= 0.0  # the margin part of the loss, recorded beside it
     kept = torch.load(tmp_path / "snapshots" / "checkpoint_00002.pt", weights_only=True)
     assert kept["counters"]["episodes"] == 2
     second = train_d3qn(config(*common, "episodes=3", "resume=true"))

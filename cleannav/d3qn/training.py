@@ -168,17 +168,25 @@ def set_drivers(explore: RandomWarmup | Teacher, cfg: DictConfig, episodes: int)
         explore.set_share(0.0 if taught < 0 else 1.0 if taught < d.episodes else d.share)
 
 
-def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> float:
+def mean_losses(losses: list[dict]) -> dict:
+    """The mean of each loss part over a batch's updates; `loss` NaN when there were none yet."""
+    if not losses:
+        return {"loss": float("nan")}
+    return {key: float(np.mean([step[key] for step in losses])) for key in losses[0]}
+
+
+def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> dict:
     """One double-DQN update on a sampled batch: loss, Adam step, new priorities (prioritized replay),
-    target update; returns the loss."""
+    target update; returns the loss and, with demonstrations, its margin part (`loss_margin`)."""
     sample = replay.sample().to(device)
-    loss = loss_module(sample)["loss"]
+    out = loss_module(sample)
+    loss = out["loss"]
     optimizer.zero_grad(set_to_none=True)
     loss.backward()
     optimizer.step()
     replay.update_tensordict_priority(sample)  # a uniform buffer ignores it
     target.step()
-    return float(loss.detach())
+    return {key: float(out[key].detach()) for key in ("loss", "loss_margin") if key in out.keys()}
 
 
 def train_d3qn(cfg: DictConfig) -> dict:
@@ -310,7 +318,7 @@ def _train(
                 frames=frames,
                 epsilon=float(egreedy.eps),
                 updates=updates,
-                loss=float(np.mean(losses)) if losses else float("nan"),
+                **mean_losses(losses),
                 steps_per_second=(frames - start_frames) / (time.perf_counter() - began),
                 minutes=trained_seconds() / 60,
             )
