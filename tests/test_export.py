@@ -12,9 +12,10 @@ import torch
 from cleannav.checkpoints import CheckpointError, save_checkpoint
 from cleannav.d3qn.policy_file import export_policy, load_robot
 from cleannav.evaluation.policies import make_policy
-from cleannav.fcrno2.network import load_fcrno2
+from cleannav.fcrno2.network import load_fcrno2, model_config_dict
 from cleannav.policy_format import FORMAT_VERSION, INT8_MIN_ELEMENTS, POLICY_KIND, decode, encode
 from envs import load_world
+from modules.fcrn import make_fcrn
 from tests.recipe_runner import run_here
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -124,6 +125,35 @@ def test_export_recipe_writes_a_small_file(trained_run, tmp_path):
     assert done.returncode == 0, done.stderr[-2000:]
     assert "(compact); trained 2 episodes" in done.stdout
     assert (tmp_path / "robot.pt").stat().st_size < (trained_run / "d3qn" / "checkpoint.pt").stat().st_size / 3
+
+
+def test_a_robot_trained_on_ground_truth_acts_on_the_eyes_it_is_exported_with(trained_run, tmp_path):
+    """The same Q-network relabelled as trained on ground-truth views, exported with the run's FCRNO2 as its eyes,
+    acts as the FCRNO2 robot does, and its file keeps the perception it trained with."""
+    state = torch.load(trained_run / "d3qn" / "checkpoint.pt", weights_only=True)
+    eyes = state["config"]["perception"]["checkpoint"]
+    state["config"]["perception"] = {"name": "ground_truth"}
+    truth = save_checkpoint(tmp_path / "truth.pt", state)
+    assert load_robot(truth).fcrno2 is None
+    seeing = export_policy(truth, tmp_path / "seeing.pt", "fp32", eyes=eyes)
+    robot = load_robot(seeing)
+    assert robot.config["perception"] == {"name": "fcrno2", "checkpoint": eyes, "precision": "auto"}
+    assert robot.training["perception"] == {"name": "ground_truth"} and robot.fcrno2 is not None
+    world = load_world(trained_run / "tiny.yaml")
+    torch.manual_seed(0)
+    expected = q_values(make_policy(str(trained_run / "d3qn" / "checkpoint.pt")), world)
+    torch.manual_seed(0)
+    assert torch.equal(q_values(make_policy(str(seeing)), world), expected)
+
+
+def test_eyes_of_another_image_size_are_refused_before_anything_is_written(trained_run, tmp_path):
+    wide = make_fcrn("cpu", L=2, width=0.125, input_size=(64, 80), output_size=(32, 40))
+    other = save_checkpoint(
+        tmp_path / "wide.pt", {"kind": "fcrno2", "model": wide.state_dict(), "model_config": model_config_dict(wide)}
+    )
+    with pytest.raises(CheckpointError, match=r"eyes: .*wide\.pt hands on \(32, 40\) \(H, W\) images"):
+        export_policy(trained_run / "d3qn", tmp_path / "robot.pt", "fp32", eyes=other)
+    assert not (tmp_path / "robot.pt").exists()
 
 
 @pytest.fixture

@@ -258,6 +258,7 @@ class ExportConfig:
     run: str = MISSING
     out: str = MISSING
     encoding: str = one_of(*ENCODINGS)
+    eyes: Optional[str] = None
 
 
 register(TrainD3QNConfig, "train_d3qn_schema")

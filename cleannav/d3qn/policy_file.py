@@ -88,27 +88,32 @@ def _commit() -> str | None:
         return None
 
 
-def export_policy(run: str | Path, out: str | Path, encoding: str = "compact") -> Path:
+def export_policy(run: str | Path, out: str | Path, encoding: str = "compact", eyes: str | Path | None = None) -> Path:
     """Write the policy file of a D3QNI2 training run (its folder or its checkpoint.pt; its FCRNO2 read from the
     path its config names, an FCRNO2 checkpoint or another policy file) to `out`, or write a policy file again
-    in another encoding (its provenance kept under `provenance.source`)."""
+    in another encoding (its provenance kept under `provenance.source`).
+
+    `eyes` (an FCRNO2 checkpoint or policy file) is the FCRNO2 the robot perceives with in the file in place of the
+    one it trained with: a robot trained on ground-truth views, the cheaper training, then acts on what its camera
+    and FCRNO2 see; the trained-with perception stays in `training.perception`."""
     source = Path(run) / "checkpoint.pt" if Path(run).is_dir() else Path(run)
     robot = load_robot(source)
-    fcrno2 = (
-        None
-        if robot.fcrno2 is None
-        else {"model_config": model_config_dict(robot.fcrno2), "model": encode(robot.fcrno2.state_dict(), encoding)}
-    )
+    config, fcrno2, training = robot.config, robot.fcrno2, robot.training
+    if eyes is not None:
+        config, fcrno2 = _with_eyes(config, Path(eyes))
+        training = {**training, "perception": training.get("perception", robot.config["perception"])}
     return save_checkpoint(
         out,
         {
             "kind": POLICY_KIND,
             "format_version": FORMAT_VERSION,
             "encoding": encoding,
-            "config": robot.config,
+            "config": config,
             "actor": encode(robot.actor, encoding),
-            "fcrno2": fcrno2,
-            "training": robot.training,
+            "fcrno2": None
+            if fcrno2 is None
+            else {"model_config": model_config_dict(fcrno2), "model": encode(fcrno2.state_dict(), encoding)},
+            "training": training,
             "provenance": {
                 "exported_from": str(source.resolve()),
                 "commit": _commit(),
@@ -117,6 +122,19 @@ def export_policy(run: str | Path, out: str | Path, encoding: str = "compact") -
             },
         },
     )
+
+
+def _with_eyes(config: dict, eyes: Path) -> tuple[dict, torch.nn.Module]:
+    """The config perceiving with the FCRNO2 in `eyes`, and that FCRNO2; refused where its images are not the size
+    the Q-network was trained on."""
+    fcrno2 = load_fcrno2(eyes)
+    trained = (config["image"]["height"], config["image"]["width"])
+    if tuple(fcrno2.config.output_size) != trained:
+        raise CheckpointError(
+            f"eyes: {eyes} hands on {tuple(fcrno2.config.output_size)} (H, W) images; the robot's Q-network was "
+            f"trained on {trained} (config.image)"
+        )
+    return {**config, "perception": {"name": "fcrno2", "checkpoint": str(eyes), "precision": "auto"}}, fcrno2
 
 
 def load_robot(path: str | Path, device: str | torch.device = "cpu", with_fcrno2: bool = True) -> Robot:

@@ -1,13 +1,16 @@
 # @package _global_
 # The learned navigator (issue "the network, not scripted code, cleans rooms it has never seen"): the network reads
 # a map of its own beside its camera views and is evaluated alone (`reflexes=[none]`).
-# - views: depth and dirt from its FCRNO2 (the shipped generalist's, so the scripted baselines see what it sees), and
-#   `map`, an egocentric crop of the map it builds from them and its odometry (obstacles, seen floor, remembered
-#   dirt, its trail, frontiers);
+# - views: depth and dirt, and `map`, an egocentric crop of the map it builds from them and its odometry (obstacles,
+#   seen floor, remembered dirt, its trail, frontiers); in training the simulator's depth and dirt truth
+#   (`perception=ground_truth`, 3.2x the frames a second of FCRNO2's views with 8 workers on 2 cores); exported
+#   with the generalist's FCRNO2 as its eyes (`recipes/export.py eyes=pretrained/generalist.pt`), it is evaluated on
+#   what its camera and FCRNO2 see, the gap measured by `perceptions=[own,ground_truth]`;
 # - its Q-network starts from the generalist's (`init_from`; the map CNN's inputs at zero weight);
 # - DQfD: the scripted `dirt_seeker reflex=explore` teaches the first 24 episodes (3 a worker) and a quarter of the
 #   later ones, the large-margin loss on its steps beside a 10-step TD loss (DQfD's n), Huber (`smooth_l1`) so that
-#   the TD term's gradient, whose targets reach -100 where the robot scrapes a wall, stays on the margin's scale;
+#   the TD term's gradient, whose targets reach -100 where the robot scrapes a wall, stays on the margin's
+#   scale;
 # - rooms of both families (`layout.kind=mixed`) growing from the smallest to the largest over 100 episodes, a new
 #   one every 2 episodes, half the episodes from a random free start;
 # - 1,000-step episodes that go on through bumps (-10 a contact step, sliding along the surface as the evaluations
@@ -18,8 +21,8 @@
 defaults:
   - override /reward: paper
   - override /model: d3qni2
+  - override /perception: ground_truth
 model: {views: [depth, dirt, map]}
-perception: {checkpoint: pretrained/generalist.pt}
 init_from: pretrained/generalist.pt
 bump: continue
 contact: slide
