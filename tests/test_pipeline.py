@@ -15,6 +15,13 @@ def test_reproduce_pipeline_end_to_end_and_rerun(tiny_path, tmp_path):
     args = [
         f"out={tmp_path}",
         "dataset.frames=24",
+        "+dataset.width=80",  # a quarter of the camera's pixels: the pipeline's every stage at a fraction of its cost
+        "+dataset.height=64",
+        "+dataset.label_width=80",
+        "+dataset.label_height=64",
+        "+fcrno2.fcrn.input_size=[64,80]",
+        "+d3qn.image.width=80",
+        "+d3qn.image.height=64",
         f"+dataset.train_world={tiny_path}",
         f"+dataset.test_world={tiny_path}",
         "+dataset.trajectory_steps=8",

@@ -188,6 +188,7 @@ def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, t
     common.append("model.views=[depth,dirt,map]")  # the camera's stacks, and the map kept whole
     frames = replay_from_config(config(*common, "replay.store=frames"), tmp_path / "frames")
     stacks = replay_from_config(config(*common, "replay.store=stacks"), tmp_path / "stacks")
+    views = config(*common).model.views
     env = env_from_config(config(*common), None, workers=2)
     torch.manual_seed(0)
     collector = Collector(env, None, frames_per_batch=6, total_frames=90)
@@ -196,12 +197,12 @@ def test_single_frame_replay_rebuilds_the_stored_stacks(write_world, tiny_raw, t
         for batch in collector:
             ends.append(batch["next"].select("terminated", "truncated").reshape(-1))
             for replay in (frames, stacks):
-                store(replay, batch, replay_keys(config(*common).model.views))
+                store(replay, batch, replay_keys(views))
             rows = frames.buffer.storage[torch.arange(len(frames))]
             stored = frames._stored(frames._history(rows["row"], rows["step_count"])).all(-1)
             assert (~stored).sum() <= 3 * 2
             rebuilt, truth = frames.restack(rows[stored]), stacks.storage[torch.arange(len(stacks))][stored]
-            for key in stack_keys(config(*common).model.views):
+            for key in stack_keys(views):
                 assert torch.equal(rebuilt[key], truth[key])
                 live = ~truth["next", "terminated"].reshape(-1)
                 assert torch.equal(rebuilt["next", key][live], truth["next", key][live])
