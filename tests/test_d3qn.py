@@ -203,6 +203,13 @@ def test_double_dqn_target_by_hand(tiny_path):
             p.add_(torch.randn_like(p) * 0.05)
     batch = tiny_batch(env)
     out = loss_module(batch.clone())
+    q_sa, target = double_dqn_by_hand(loss_module, actor, batch, 0.99)
+    assert out["loss"].item() == pytest.approx(((q_sa - target) ** 2).mean().item(), rel=1e-4)
+
+
+def double_dqn_by_hand(loss_module, actor, batch, discount) -> tuple[torch.Tensor, torch.Tensor]:
+    """Q(s, a) and the double-DQN target r + discount x not-done x Q_target(s', argmax_a Q_online(s', a)), from
+    the depth-only network's own forward passes."""
     net = actor[0].module
     with torch.no_grad():
         q_s = net(batch["depth_stack"])
@@ -211,9 +218,8 @@ def test_double_dqn_target_by_hand(tiny_path):
             q_next_target = net(batch["next", "depth_stack"])
     a_star = q_next_online.argmax(-1, keepdim=True)
     not_done = (~batch["next", "terminated"]).float()
-    target = batch["next", "reward"] + 0.99 * not_done * q_next_target.gather(-1, a_star)
-    q_sa = q_s.gather(-1, batch["action"].unsqueeze(-1))
-    assert out["loss"].item() == pytest.approx(((q_sa - target) ** 2).mean().item(), rel=1e-4)
+    target = batch["next", "reward"] + discount * not_done * q_next_target.gather(-1, a_star)
+    return q_s.gather(-1, batch["action"].unsqueeze(-1)), target
 
 
 @pytest.mark.parametrize("store_as", ["frames", "stacks"])

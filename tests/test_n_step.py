@@ -10,7 +10,7 @@ from torchrl.data import LazyTensorStorage, RandomSampler, TensorDictReplayBuffe
 from cleannav.d3qn.factories import make_loss
 from cleannav.d3qn.replay import FrameStackReplay
 from tests.conftest import model_of
-from tests.test_d3qn import config, gt_env, tiny_batch
+from tests.test_d3qn import config, double_dqn_by_hand, gt_env, tiny_batch
 
 TERMINAL = 100
 """The value of the frame after a terminated step (an observation no later step starts from)."""
@@ -81,17 +81,7 @@ def test_the_dqn_target_discounts_the_bootstrap_by_gamma_to_the_steps_taken(tiny
     batch = tiny_batch(env)
     batch["steps_to_next_obs"] = torch.tensor([1, 2, 3, 4, 5, 10])[:, None]
     out = loss_module(batch.clone())
-    net = actor[0].module
-    with torch.no_grad():
-        q_s = net(batch["depth_stack"])
-        q_next_online = net(batch["next", "depth_stack"])
-        with loss_module.target_value_network_params.to_module(actor):
-            q_next_target = net(batch["next", "depth_stack"])
-    a_star = q_next_online.argmax(-1, keepdim=True)
-    not_done = (~batch["next", "terminated"]).float()
-    discount = 0.99 ** batch["steps_to_next_obs"].float()
-    target = batch["next", "reward"] + discount * not_done * q_next_target.gather(-1, a_star)
-    q_sa = q_s.gather(-1, batch["action"].unsqueeze(-1))
+    q_sa, target = double_dqn_by_hand(loss_module, actor, batch, 0.99 ** batch["steps_to_next_obs"].float())
     assert out["loss"].item() == pytest.approx(((q_sa - target) ** 2).mean().item(), rel=1e-4)
 
 

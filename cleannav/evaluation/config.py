@@ -39,17 +39,24 @@ class ApartmentsConfig:
 
 
 @dataclass
-class ProtocolConfig:
-    """The test protocol's settings, shared by `evaluate.yaml` and `aggregate.yaml`: the world, runs, step cap,
-    first seed, the stuck rule and the contact model."""
+class RunsConfig:
+    """How each run of a protocol goes, in whatever rooms: runs, step cap, first seed, the stuck rule and the contact
+    model (`learning_curve.yaml`'s, and the test protocol's below)."""
 
-    world: str = MISSING
     runs: int = ranged(**COUNT)
     max_steps: int = ranged(**COUNT)
     seed: int = ranged(0, integer=True)
     stuck_steps: int = ranged(0, integer=True)
     stuck_distance: float = ranged(0)
     contact: str = one_of(*CONTACT_MODELS)
+
+
+@dataclass
+class ProtocolConfig(RunsConfig):
+    """The test protocol's settings, shared by `evaluate.yaml` and `aggregate.yaml`: the world, and how each run
+    goes (`RunsConfig`)."""
+
+    world: str = MISSING
 
 
 @dataclass
@@ -116,19 +123,13 @@ class ValidationConfig:
 
 
 @dataclass
-class LearningCurveConfig:
+class LearningCurveConfig(RunsConfig):
     """`recipes/config/learning_curve.yaml`: a training run (its folder, with snapshots) validated snapshot by
-    snapshot by the protocol's settings, written to `out`."""
+    snapshot by the protocol's settings (`RunsConfig`), written to `out`."""
 
     run: str = MISSING
     out: str = MISSING
     validation: ValidationConfig = MISSING
-    runs: int = ranged(**COUNT)
-    max_steps: int = ranged(**COUNT)
-    seed: int = ranged(0, integer=True)
-    stuck_steps: int = ranged(0, integer=True)
-    stuck_distance: float = ranged(0)
-    contact: str = one_of(*CONTACT_MODELS)
     workers: int = ranged(**COUNT)
 
 
