@@ -107,6 +107,7 @@ class DQfDLoss(torch.nn.Module):
         if action.shape[0] != values.shape[0]:  # one-hot actions
             action = sample["action"].argmax(-1).reshape(-1)
         margins = margin_loss(values.reshape(action.shape[0], -1), action, self.margin)
+        margin = (margins * demo).mean()
         out.set("loss_td", out["loss"].detach())
-        out.set("loss_margin", (margins * demo).mean().detach())
-        return out.set("loss", out["loss"] + self.weight * (margins * demo).mean())
+        out.set("loss_margin", margin.detach())
+        return out.set("loss", out["loss"] + self.weight * margin)

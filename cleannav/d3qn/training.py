@@ -41,7 +41,7 @@ from cleannav.d3qn.factories import (
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND, load_robot, reward_ends
 from cleannav.d3qn.replay import by_worker, time_major
 from cleannav.device import describe_machine, pick_device, set_threads
-from cleannav.files import atomic_write_dir
+from cleannav.files import atomic_write, atomic_write_dir
 from cleannav.loggers import log_image, log_video_file, make_logger
 from cleannav.perception import DEPTH_M_PER_BYTE, load_perception_model
 from cleannav.report.route_map import draw_route_map, route_from_rollout
@@ -147,13 +147,10 @@ def init_weights(cfg: DictConfig, actor: TensorDictSequential) -> None:
 
 
 def keep_snapshot(out: Path, episodes: int) -> Path:
-    """A copy of the run's checkpoint as `snapshots/checkpoint_<episodes>.pt` (a temp name, then a rename)."""
+    """A copy of the run's checkpoint as `snapshots/checkpoint_<episodes>.pt`, written atomically."""
     path = out / "snapshots" / f"checkpoint_{episodes:05d}.pt"
     path.parent.mkdir(exist_ok=True)
-    tmp = path.with_suffix(".tmp")
-    shutil.copyfile(out / "checkpoint.pt", tmp)
-    tmp.replace(path)
-    return path
+    return atomic_write(path, lambda tmp: shutil.copyfile(out / "checkpoint.pt", tmp))
 
 
 def set_drivers(explore: RandomWarmup | Teacher, cfg: DictConfig, episodes: int) -> None:
