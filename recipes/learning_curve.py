@@ -13,13 +13,12 @@ from cleannav.evaluation.config import CURVE_SOURCE
 from cleannav.evaluation.curve import learning_curve
 from cleannav.evaluation.protocol import Protocol, run_pool
 from cleannav.evaluation.suite import ValidationSuite
-from envs.stuck import StuckRule
 
 
 @hydra.main(config_path="config", config_name="learning_curve", version_base=None)
 def main(cfg: DictConfig) -> None:
     check_config(cfg, CURVE_SOURCE)
-    protocol = Protocol(cfg.runs, cfg.max_steps, cfg.seed, StuckRule(cfg.stuck_steps, cfg.stuck_distance), cfg.contact)
+    protocol = Protocol.from_config(cfg)
     suite = ValidationSuite(**cfg.validation)
     out = Path(cfg.out)
     with run_pool(cfg.workers) as pool:

@@ -17,6 +17,7 @@ from cleannav.evaluation.rows import Variants
 from cleannav.evaluation.suite import ValidationSuite, evaluate_suite
 from cleannav.files import atomic_write_bytes, save_png
 from cleannav.report.charts import line_chart, moving_average, reward_chart
+from envs import World
 
 SNAPSHOT = re.compile(r"checkpoint_(\d+)\.pt")
 
@@ -31,18 +32,19 @@ def snapshots(run: Path) -> list[tuple[int, Path]]:
     return found
 
 
-def validate(path: Path, out: Path, suite: ValidationSuite, protocol: Protocol, pool=None, progress=None) -> dict:
-    """One snapshot's network alone on the validation suite (its rooms resume from `out`): its summary row."""
-    summary = evaluate_suite(suite.worlds(), [str(path)], out, protocol, Variants(), pool=pool, progress=progress)
+def validate(path: Path, out: Path, worlds: list[World], protocol: Protocol, pool=None, progress=None) -> dict:
+    """One snapshot's network alone in the validation suite's `worlds` (its rooms resume from `out`): its summary
+    row."""
+    summary = evaluate_suite(worlds, [str(path)], out, protocol, Variants(), pool=pool, progress=progress)
     return next(row for name, row in summary["policies"].items() if name != "oracle")
 
 
 def learning_curve(run: Path, out: Path, suite: ValidationSuite, protocol: Protocol, pool=None, progress=None) -> dict:
     """Every snapshot of `run` validated (`validate`, each under `out/episode_<n>`), and the run's rewards from its
     latest checkpoint; writes `curve.json`, `curve.png` (validation) and `reward.png` under `out`."""
-    points = []
+    points, worlds = [], suite.worlds()
     for episodes, path in snapshots(run):
-        row = validate(path, out / f"episode_{episodes:05d}", suite, protocol, pool, progress)
+        row = validate(path, out / f"episode_{episodes:05d}", worlds, protocol, pool, progress)
         keys = ("finished_fraction", "finished_interval", "median_steps_over_oracle", "median_bumps")
         points.append({"episodes": episodes, **{k: row[k] for k in keys}})
     state = load_checkpoint(run / "checkpoint.pt", CHECKPOINT_KIND, ("history",))
@@ -50,7 +52,7 @@ def learning_curve(run: Path, out: Path, suite: ValidationSuite, protocol: Proto
     minutes = state["history"][-1]["minutes"] if state["history"] else 0.0
     curve = {
         "run": str(run),
-        "rooms": len(suite.worlds()),
+        "rooms": len(worlds),
         "runs_per_room": protocol.runs,
         "max_steps": protocol.max_steps,
         "training_minutes": minutes,
@@ -58,7 +60,7 @@ def learning_curve(run: Path, out: Path, suite: ValidationSuite, protocol: Proto
         "reward_mean_20": moving_average(rewards, 20).tolist(),
     }
     atomic_write_bytes(out / "curve.json", json.dumps(curve, indent=2).encode())
-    save_png(out / "curve.png", curve_chart(points, len(suite.worlds()), protocol.runs))
+    save_png(out / "curve.png", curve_chart(points, len(worlds), protocol.runs))
     save_png(out / "reward.png", reward_chart(rewards, f"{run.name}: training reward per episode", window=20))
     return curve
 
