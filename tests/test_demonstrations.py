@@ -97,8 +97,8 @@ def test_the_replay_keeps_which_steps_the_teacher_chose(tiny_path, tmp_path, sto
 
 
 def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
-    """Every ingredient of the navigator preset at once: the map view, the teacher and its margin loss, n-step
-    returns, and generated rooms of both families growing by the curriculum."""
+    """Every ingredient of the navigator preset at once: the map view, the teacher, pre-training on its episode and
+    its margin loss, n-step returns, and generated rooms of both families growing by the curriculum."""
     common = [
         "layout.kind=mixed",
         "layout.warmup=0",
@@ -114,6 +114,7 @@ def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
         "random_episodes=0",
         "demonstrations.teacher=seeker_explore",
         "demonstrations.episodes=1",
+        "demonstrations.pretrain=3",
         "eval.every=0",
         "checkpoint.every=1",
         "max_episode_steps=15",
@@ -122,6 +123,9 @@ def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
     first = train_d3qn(config(*common, "episodes=2", "checkpoint.keep=2"))
     assert [h["episode"] for h in first["history"]] == [1, 2] and first["history"][-1]["updates"] > 0
     assert first["history"][-1]["loss_margin"] >= 0.0  # the margin part of the loss, recorded beside it
+    taught, alone = first["history"]
+    assert taught["pretrain_updates"] == 3 and taught["pretrain_loss_margin"] >= 0.0
+    assert alone["updates"] - taught["updates"] == 3 + alone["frames"] - taught["frames"]  # one update a frame
     kept = torch.load(tmp_path / "snapshots" / "checkpoint_00002.pt", weights_only=True)
     assert kept["counters"]["episodes"] == 2
     second = train_d3qn(config(*common, "episodes=3", "resume=true"))
@@ -137,6 +141,20 @@ def test_a_teacher_on_remote_collectors_is_refused_before_anything_is_written(ti
         "collector.backend=async",
     )
     with pytest.raises(ValueError, match="demonstrations.teacher"):
+        train_d3qn(cfg)
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize(
+    "demos",
+    [
+        ["demonstrations.pretrain=5"],
+        ["demonstrations.pretrain=5", "demonstrations.teacher=seeker_explore", "demonstrations.episodes=0"],
+    ],
+)
+def test_pre_training_without_the_teachers_episodes_is_refused_before_anything_is_written(tiny_path, tmp_path, demos):
+    cfg = config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path / 'run'}", *demos)
+    with pytest.raises(ValueError, match="demonstrations.pretrain"):
         train_d3qn(cfg)
     assert not (tmp_path / "run").exists()
 

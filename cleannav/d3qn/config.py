@@ -181,13 +181,16 @@ class LossConfig:
 class DemonstrationConfig:
     """`demonstrations:`, DQfD (Hester et al. 2018): the scripted `teacher` (`cleannav.d3qn.demonstrations.TEACHERS`,
     or none) drives the `episodes` after the random warm-up and a `share` of the later ones, its steps entering the
-    replay marked; the large-margin loss (`margin` l, times `weight`) on them joins the DQN loss for the whole run."""
+    replay marked; the large-margin loss (`margin` l, times `weight`) on them joins the DQN loss for the whole run.
+    `pretrain` gradient steps on the replay as the teacher's own episodes end, before the network drives any (DQfD's
+    pre-training phase; 0: none)."""
 
     teacher: str = one_of("none", *TEACHERS)
     episodes: int = ranged(0, integer=True)
     share: float = ranged(**FRACTION)
     margin: float = ranged(0)
     weight: float = ranged(0)
+    pretrain: int = ranged(0, integer=True)
 
 
 @dataclass

@@ -91,6 +91,16 @@ def check_collector(cfg: DictConfig) -> None:
         )
 
 
+def check_demonstrations(cfg: DictConfig) -> None:
+    """Pre-training needs the teacher's own episodes to train on (checked before anything is written)."""
+    d = cfg.demonstrations
+    if d.pretrain and (d.teacher == "none" or not d.episodes):
+        raise ValueError(
+            f"{SOURCE}: demonstrations.pretrain ({d.pretrain}) trains on the teacher's own episodes, but "
+            f"demonstrations.teacher is {d.teacher} and demonstrations.episodes {d.episodes}"
+        )
+
+
 @torch.no_grad()
 def greedy_episode(env: TransformedEnv, actor) -> TensorDictBase:
     """One greedy episode (the env's rules end it)."""
@@ -186,6 +196,17 @@ def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target,
     return {key: float(out[key].detach()) for key in ("loss", "loss_margin") if key in out.keys()}
 
 
+def pretrain(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device, steps: int) -> dict:
+    """DQfD's pre-training phase (Hester et al. 2018, Sec. 3): `steps` updates on the replay, then holding the
+    teacher's episodes (and any random ones before them), before the network drives; their mean loss parts, under
+    `pretrain_` names, and their number."""
+    losses = [
+        gradient_step(replay, loss_module, optimizer, target, device)
+        for _ in tqdm(range(steps), desc="pre-training on the teacher's episodes", unit="update", leave=False)
+    ]
+    return {"pretrain_updates": steps, **{f"pretrain_{k}": v for k, v in mean_losses(losses).items()}}
+
+
 def train_d3qn(cfg: DictConfig) -> dict:
     """Train D3QNI2 by `cfg`; returns the per-episode history and the wall time.
 
@@ -198,6 +219,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     """
     check_config(cfg, SOURCE)
     check_collector(cfg)
+    check_demonstrations(cfg)
     out = Path(cfg.out)
     path = out / "checkpoint.pt"
     refuse_overwrite(path, cfg.resume)
@@ -319,6 +341,9 @@ def _train(
                 steps_per_second=(frames - start_frames) / (time.perf_counter() - began),
                 minutes=trained_seconds() / 60,
             )
+            if demos.pretrain and episodes == cfg.random_episodes + demos.episodes:
+                record.update(pretrain(replay, loss_module, optimizer, target, device, demos.pretrain))
+                updates += demos.pretrain
             history.append(record)
             set_drivers(explore, cfg, episodes)
             bar.update(1)
@@ -454,7 +479,7 @@ ADDED = {
     "collector": {"sub_threads": 1},
     "checkpoint": {"keep": 0},
     "n_steps": 1,
-    "demonstrations": {"teacher": "none", "episodes": 0, "share": 0.0, "margin": 0.8, "weight": 1.0},
+    "demonstrations": {"teacher": "none", "episodes": 0, "share": 0.0, "margin": 0.8, "weight": 1.0, "pretrain": 0},
 }
 """Settings newer than some checkpoints, at the value those runs had (they resume with it)."""
 

@@ -7,8 +7,9 @@
 #   with the generalist's FCRNO2 as its eyes (`recipes/export.py eyes=pretrained/generalist.pt`), it is evaluated on
 #   what its camera and FCRNO2 see, the gap measured by `perceptions=[own,ground_truth]`;
 # - its Q-network starts from the generalist's (`init_from`; the map CNN's inputs at zero weight);
-# - DQfD: the scripted `dirt_seeker reflex=explore` teaches the first 24 episodes (3 a worker) and a quarter of the
-#   later ones, the large-margin loss on its steps beside a 10-step TD loss (DQfD's n), Huber (`smooth_l1`) so that
+# - DQfD: the scripted `dirt_seeker reflex=explore` teaches the first 40 episodes (5 a worker) and a quarter of the
+#   later ones; 10,000 updates on its episodes alone before the network drives (DQfD's pre-training), then the
+#   large-margin loss on its steps beside a 10-step TD loss (DQfD's n), Huber (`smooth_l1`) so that
 #   the TD term's gradient, whose targets reach -100 where the robot scrapes a wall, stays on the margin's
 #   scale;
 # - rooms of both families (`layout.kind=mixed`) growing from the smallest to the largest over 100 episodes, a new
@@ -34,7 +35,7 @@ n_steps: 10
 loss: {function: smooth_l1}
 max_episode_steps: 1000
 random_episodes: 0
-demonstrations: {teacher: seeker_explore, episodes: 24, share: 0.25, margin: 0.8, weight: 1.0}
+demonstrations: {teacher: seeker_explore, episodes: 40, share: 0.25, margin: 0.8, weight: 1.0, pretrain: 10000}
 episodes: 3000
 max_minutes: 180
 collector: {frames_per_batch: 16, workers: 8}
