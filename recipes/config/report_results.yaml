@@ -57,27 +57,30 @@ captions:
     there from a new collection of the same dataset, every metric in `fcrno2_ablation.json` is the same, to the
     last digit, as the run of before 2026-12-17 on the earlier 2-core CPU (the same frames, seed and steps).
   suite: >-
-    The unseen-room benchmark (`python recipes/evaluate.py suite=unseen max_steps=10000 ...`, the command of each
-    suite in the README): 20 procedural rooms of seeds 1,000,000-1,000,019 (training rooms' seeds are below
-    1,000,000) and the shipped test world, 3 runs a room, the full protocol capped at 10,000 steps a run, the stuck
-    rule for every policy, the blind floors too (300 steps within 1 m without dirt). Finished: the fraction of the
-    63 runs that visited every spot; steps / oracle: each run's steps over the map-knowing oracle's mean in the same
-    room (a run that did not finish counts as infinitely long, so the median "did not finish" when half did not);
-    bump events: the first step of each contact. `perception=ground_truth`: the same robot with the simulator's
-    depth and dirt in place of its FCRNO2 (an upper bound). `gen_turn reflex=turn`: the `generalist_turn` preset
-    (the shipped cleannav_2 fine-tuned in procedural rooms with the bumper turn in the loop), seed 1, on the
-    procedural FCRNO2 (`fcrno2_proc_13ep`), run with the turn it was trained with, under the sliding contact model
-    it was trained in (on an Intel Xeon; its checkpoint was lost with that machine); `generalist`: the shipped
-    `pretrained/generalist.pt`, the same preset, seed and FCRNO2 commands trained again on an AMD EPYC (another
-    network: the run is seeded, not the same across CPUs), compact, run at 9273188 (its own map's plans start
-    from the cells under the robot and those its body fits in within 0.5 m, chosen on 12 crowded training rooms:
-    the first 12 seeds from 500,000 with at least 17 obstacles per 100 m2, 500,001-500,062); `gen_turn
-    reflex=explore`: the first robot with the `explore` reflexes (a floor map of its own
-    from its FCRNO2's depth and dirt and its odometry: a turn towards the way out on a press, a frontier explorer
-    that drives to the nearest spot it saw or floor it has not looked at when no dirt shows, and a guard over every
-    action; scripted, not learned); `gen_s0`: the `generalist` preset, seed 0, on the same FCRNO2; `table1_2`: the shipped #2 (static layout, test world); `t1_5_s0`: Table
-    I's #5 (random layouts in the test world); `bump_turn` and `random`: the blind floors. Each robot's route maps
-    (first run in every room): `unseen_maps/`.
+    The unseen-room benchmark (`python recipes/evaluate.py suite=unseen contact=slide max_steps=10000 runs=3
+    workers=2 ...`, the command of each row in the README): 20 procedural rooms of seeds 1,000,000-1,000,019
+    (training rooms' seeds are below 1,000,000) and the shipped test world, 3 runs a room, the full protocol capped at
+    10,000 steps a run, the stuck rule for every policy, the blind floors too (300 steps within 1 m without dirt).
+    Finished: the fraction of the 63 runs that visited every spot; steps / oracle: each run's steps over the
+    map-knowing oracle's mean in the same room (a run that did not finish counts as infinitely long, so the median
+    "did not finish" when half did not); bump events: the first step of each contact; [95 %]: the bootstrap interval
+    over rooms, where the suite recorded one; who drove: each part's mean share of the steps (the network,
+    `random`'s or `dirt_seeker`'s own choice, each scripted reflex, the guard's vetoes). The first rows, run at
+    d26f368 on an AMD EPYC of 2 cores under the sliding contact model, one suite folder a row:
+    `generalist reflex=explore`: the shipped `pretrained/generalist.pt` (the `generalist_turn` preset, seed 1, on
+    the procedural FCRNO2), greedy, with the scripted `explore` reflexes (its own map from its FCRNO2's depth and
+    dirt and its odometry, a frontier explorer that drives to the nearest spot it saw or floor it has not looked at
+    when no dirt shows, a turn towards the way out on a press, and a guard over every action); `dirt_seeker
+    reflex=explore`: a scripted camera policy that pure-pursues the mean column of the dirt FCRNO2 shows and drives
+    straight otherwise, with the same reflexes; `random reflex=explore`: uniformly random actions between the same
+    reflexes; both see with the generalist's FCRNO2; `oracle`: the map-knowing planner. The rows below them are
+    earlier robots, without intervals or shares (their suites are read from digests of before both):
+    `gen_turn`: the first `generalist_turn` robot (seed 1 on an Intel Xeon; its checkpoint was lost with that
+    machine), with the `explore` reflexes, with the bumper turn it was trained with (`reflex=turn`), and with the
+    simulator's depth and dirt in place of its FCRNO2 (`perception=ground_truth`, an upper bound); `gen_s0`: the
+    `generalist` preset, seed 0, on the same FCRNO2; `table1_2`: the shipped #2 (static layout, test world);
+    `t1_5_s0`: Table I's #5 (random layouts in the test world); `bump_turn` and `random`: the blind floors. Each
+    robot's route maps (first run in every room): `unseen_maps/`.
   heldout: >-
     The held-out unseen-room suite (`python recipes/evaluate.py suite=unseen unseen.first_seed=1000020
     max_steps=10000 ...`, the command in the README): 20 procedural rooms of seeds 1,000,020-1,000,039, which no
@@ -146,7 +149,9 @@ figures:                # reward-curve pictures (file stem: {title, configuratio
     configurations: [table1_2, table1_2_uniform, table1_3, table1_4, table1_5, table1_6, table1_7, table1_8]
   generalist_rewards: {title: "the generalist presets in procedural rooms", configurations: [generalist, generalist_turn]}
 suites:                 # the unseen-room benchmark: suite folders (evaluate.py suite=unseen out=...), rows in order
-  - ${root}/suite_generalist
+  - ${root}/suites/unseen_gen_explore
+  - ${root}/suites/unseen_dirt_seeker_explore
+  - ${root}/suites/unseen_random_explore
   - ${root}/suite_gen_explore
   - ${root}/suite_gen_turn
   - ${root}/suite_gen_s0
