@@ -84,16 +84,17 @@ def check_collector(cfg: DictConfig) -> None:
         )
     if cfg.collector.backend == "ray":
         ray_collector_class()
-    if cfg.demonstrations.teacher != "none" and cfg.collector.backend != "local":
-        raise ValueError(
-            f"{SOURCE}: demonstrations.teacher ({cfg.demonstrations.teacher}) drives local envs only, but "
-            f"collector.backend is {cfg.collector.backend}"
-        )
 
 
 def check_demonstrations(cfg: DictConfig) -> None:
-    """Pre-training needs the teacher's own episodes to train on (checked before anything is written)."""
+    """The teacher drives local envs only, and pre-training needs its own episodes to train on (checked before
+    anything is written)."""
     d = cfg.demonstrations
+    if d.teacher != "none" and cfg.collector.backend != "local":
+        raise ValueError(
+            f"{SOURCE}: demonstrations.teacher ({d.teacher}) drives local envs only, but "
+            f"collector.backend is {cfg.collector.backend}"
+        )
     if d.pretrain and (d.teacher == "none" or not d.episodes):
         raise ValueError(
             f"{SOURCE}: demonstrations.pretrain ({d.pretrain}) trains on the teacher's own episodes, but "
