@@ -18,10 +18,8 @@ from typing import Any
 from hydra import compose
 from omegaconf import MISSING, DictConfig, OmegaConf
 
-from cleannav.checkpoints import load_checkpoint
 from cleannav.configs import COUNT, POSITIVE, check_config, ranged, register
 from cleannav.d3qn.config import SOURCE as D3QN_SOURCE
-from cleannav.d3qn.policy_file import CHECKPOINT_KIND
 from cleannav.d3qn.training import train_d3qn, training_summary
 from cleannav.evaluation.config import SOURCE as EVALUATE_SOURCE
 from cleannav.evaluation.protocol import Protocol, Variants, evaluate
@@ -162,25 +160,17 @@ def ensure_fcrno2(settings: dict | DictConfig, **extra: Any) -> tuple[Path, dict
 
 def ensure_d3qn(*settings: dict | DictConfig, budget_minutes: float | None = None, **extra: Any) -> Path:
     """Train (or resume) a D3QNI2 (`stage_config`'s settings) to its episode count or, with `budget_minutes`, to that
-    many training minutes over all its starts; returns its checkpoint."""
+    many training minutes over all its starts (`train_d3qn`'s own `budget_minutes`); returns its checkpoint."""
     cfg = stage_config("train_d3qn", *settings, **extra)
     out = Path(cfg.out)
     done = out / "training.json"
     if not done.exists():
         cfg.resume = (out / "checkpoint.pt").exists()
         if budget_minutes is not None:
-            cfg.max_minutes = remaining_minutes(out / "checkpoint.pt", budget_minutes)
+            cfg.budget_minutes = budget_minutes
         summary = training_summary(train_d3qn(cfg))
         atomic_write_bytes(done, json.dumps(summary, indent=2).encode())
     return out / "checkpoint.pt"
-
-
-def remaining_minutes(checkpoint: Path, budget: float) -> float:
-    """The training minutes left of `budget` after the starts a D3QNI2 checkpoint records (all of it if none)."""
-    if not checkpoint.exists():
-        return budget
-    seconds = load_checkpoint(checkpoint, CHECKPOINT_KIND, ("counters",))["counters"].get("seconds", 0.0)
-    return max(budget - seconds / 60, 0.01)  # a start past its budget saves and stops after its first batch
 
 
 def evaluate_and_report(

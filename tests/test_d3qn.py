@@ -281,6 +281,18 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
     assert load_robot(tmp_path / "checkpoint.pt", with_fcrno2=False).training["summary"]["machine"] == machine
 
 
+def test_a_budget_of_training_minutes_counts_every_start_and_a_spent_run_trains_no_more(tiny_path, tmp_path):
+    common = ["perception=ground_truth", *SMALL_IMAGES, f"world={tiny_path}", f"out={tmp_path}", "logger.backend=csv"]
+    common += ["replay.storage=memory", "replay.capacity=400", "random_episodes=1", "max_episode_steps=30"]
+    first = train_d3qn(config(*common, "episodes=50", "budget_minutes=0.0001"))  # 6 ms: spent in the first batch
+    assert first["episodes"] < 50 and first["frames"] > 0
+    again = train_d3qn(config(*common, "episodes=50", "budget_minutes=0.0001", "resume=true"))
+    assert again["frames"] == first["frames"] and again["wall_seconds"] < first["wall_seconds"]
+    raised = train_d3qn(config(*common, "episodes=2", "budget_minutes=5", "resume=true"))
+    assert raised["episodes"] == 2 and raised["frames"] > first["frames"]
+    assert raised["total_seconds"] > first["total_seconds"]
+
+
 def test_a_resume_on_another_machine_names_both():
     one = with_machine([], "CPU A", 0)
     assert with_machine(one, "CPU A", 25) == one == [{"machine": "CPU A", "from_episode": 0}]
@@ -301,6 +313,7 @@ def test_a_resume_on_another_machine_names_both():
         ("optim.lr=0", "optim.lr"),
         ("exploration.eps_init=2", "exploration.eps_init"),
         ("max_minutes=-3", "max_minutes"),
+        ("budget_minutes=0", "budget_minutes"),
         ("replay.beta=1.5", "replay.beta"),
         ("target.interval=0", "target.interval"),
         ("reward.k_c=-1", "reward.k_c"),

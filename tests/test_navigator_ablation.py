@@ -1,17 +1,17 @@
 """The navigator's ablation (`recipes/ablate_navigator.py`): each variant removes the ingredient it names from the
-navigator preset and nothing else; a tiny ablation trains, exports and evaluates every variant alone, then resumes
-without training again; its budget is counted over a variant's starts; bad settings are refused before any write."""
+navigator preset and nothing else; a tiny ablation trains (each variant under the ablation's budget of minutes),
+exports and evaluates every variant alone, then resumes without training again; bad settings are refused before
+any write."""
 
 from __future__ import annotations
 
 import pytest
+import torch
 import yaml
 from hydra import initialize_config_dir
 from omegaconf import OmegaConf
 
-from cleannav.checkpoints import CheckpointError, save_checkpoint
-from cleannav.d3qn.policy_file import CHECKPOINT_KIND
-from cleannav.pipeline import remaining_minutes, stage_config
+from cleannav.pipeline import stage_config
 from tests.conftest import TINY_CAMERA
 from tests.recipe_runner import ROOT, run_here
 
@@ -42,16 +42,6 @@ def test_each_variant_changes_exactly_the_settings_it_names_of_the_navigator_pre
     preset, variant = navigator_leaves(), navigator_leaves(CONFIG["variants"][name])
     changed = {key for key in preset if preset[key] != variant[key]}
     assert changed == set(leaves(CONFIG["variants"][name]))  # each named setting differs, and nothing else
-
-
-def test_the_budget_left_to_a_variant_is_its_budget_less_the_minutes_its_checkpoint_records(tmp_path):
-    assert remaining_minutes(tmp_path / "none.pt", 30.0) == 30.0
-    path = save_checkpoint(tmp_path / "checkpoint.pt", {"kind": CHECKPOINT_KIND, "counters": {"seconds": 600.0}})
-    assert remaining_minutes(path, 30.0) == pytest.approx(20.0)
-    assert remaining_minutes(path, 5.0) == pytest.approx(0.01)
-    save_checkpoint(tmp_path / "fcrno2.pt", {"kind": "fcrno2", "counters": {"seconds": 1.0}})
-    with pytest.raises(CheckpointError, match="fcrno2.pt: kind is 'fcrno2'"):
-        remaining_minutes(tmp_path / "fcrno2.pt", 5.0)
 
 
 TINY = [
@@ -90,6 +80,8 @@ def test_a_tiny_ablation_trains_exports_and_evaluates_each_variant_alone_then_re
         assert (tmp_path / name / "training.json").is_file() and (tmp_path / "robots" / f"{name}.pt").is_file()
         row = next(line for line in table.splitlines() if line.startswith(f"| {name} "))
         assert "network 100%" in row  # reflexes=[none]: the network chose every action
+        saved = torch.load(tmp_path / name / "checkpoint.pt", weights_only=True)["config"]
+        assert saved["budget_minutes"] == CONFIG["budget_minutes"]  # train_d3qn counts it over the variant's starts
     trained = {n: (tmp_path / n / "checkpoint.pt").stat().st_mtime for n in ("navigator", "no_map")}
     again = run_here("ablate_navigator", *args)
     assert again.returncode == 0, again.stderr[-2000:]

@@ -221,6 +221,7 @@ class TrainD3QNConfig(RunConfig):
     episodes: int = ranged(**COUNT)
     max_frames: Optional[int] = ranged(1, integer=True, optional=True)
     max_minutes: Optional[float] = ranged(0, open_low=True, optional=True)
+    budget_minutes: Optional[float] = ranged(0, open_low=True, optional=True)
     random_episodes: int = ranged(0, integer=True)
     learn_after_episodes: int = ranged(0, integer=True)
     max_episode_steps: int = ranged(**COUNT)

@@ -321,7 +321,8 @@ def _train(
 
     # --- the loop: collect, store, learn, record each ended episode, evaluate and checkpoint on schedule
     set_drivers(explore, cfg, episodes)
-    for batches, batch in enumerate(collector, start=1):
+    spent_before = bool(cfg.budget_minutes) and seconds >= 60 * cfg.budget_minutes  # a resume past it trains no more
+    for batches, batch in enumerate(() if spent_before else collector, start=1):
         store(replay, batch, keys)
         frames += batch.numel()
         egreedy.step(batch.numel())
@@ -370,7 +371,8 @@ def _train(
         if episodes >= cfg.episodes:
             break
         out_of_time = cfg.max_minutes and time.perf_counter() - began > 60 * cfg.max_minutes
-        if out_of_time or (cfg.max_frames and frames >= cfg.max_frames):  # a budget ends it: a last checkpoint
+        spent = cfg.budget_minutes and trained_seconds() >= 60 * cfg.budget_minutes
+        if out_of_time or spent or (cfg.max_frames and frames >= cfg.max_frames):  # a budget ends it: a checkpoint
             save()
             break
     wall = time.perf_counter() - began
@@ -461,6 +463,7 @@ MAY_CHANGE = (
     "episodes",
     "max_frames",
     "max_minutes",
+    "budget_minutes",
     "eval",
     "checkpoint.every",
     "checkpoint.keep",
@@ -476,6 +479,7 @@ MAY_CHANGE = (
 """Settings a resume may set anew; every other one must be the run's own (shapes, rewards, schedules)."""
 ADDED = {
     "init_from": None,
+    "budget_minutes": None,
     "stuck": {"steps": 0, "distance": 1.0},
     "collector": {"sub_threads": 1},
     "checkpoint": {"keep": 0},

@@ -25,6 +25,8 @@ layout: {kind: static, warmup: 100, every: 5, n_min: 15, n_max: 25, curriculum: 
 episodes: 800
 max_frames: null                # also stop after this many env steps (null: no cap)
 max_minutes: null               # also stop (with a checkpoint) after this much wall time; resume=true goes on
+budget_minutes: null            # also stop once the run's training minutes over all its starts (its history's) reach
+                                #   this; a resume of a run past it trains no more
 random_episodes: 10             # the paper: the first 10 episodes act randomly
 learn_after_episodes: 0         # gradient steps start once the buffer holds a batch and this many episodes ran
 max_episode_steps: 500

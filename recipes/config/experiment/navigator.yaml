@@ -17,8 +17,8 @@
 # - 1,000-step episodes that go on through bumps (-10 a contact step, sliding along the surface as the evaluations
 #   do, so a taught episode shows a whole room and not only its way to the first bump) and end on the stuck rule;
 #   the generalist's reward and optimizer settings.
-# Each start trains at most `max_minutes` (the budget is 180 training minutes in all, the sum in the run's history);
-# `resume=true` goes on.
+# The budget: 180 training minutes in all (`budget_minutes`, the sum over the run's starts, from its history);
+# `resume=true` goes on after a stop, and a run past its budget trains no more.
 defaults:
   - override /reward: paper
   - override /model: d3qni2
@@ -37,7 +37,7 @@ max_episode_steps: 1000
 random_episodes: 0
 demonstrations: {teacher: seeker_explore, episodes: 40, share: 0.25, margin: 0.8, weight: 1.0, pretrain: 10000}
 episodes: 3000
-max_minutes: 180
+budget_minutes: 180
 collector: {frames_per_batch: 16, workers: 8}
 optim: {batch_size: 32}
 target: {tau: 0.005}
