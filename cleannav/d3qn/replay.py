@@ -133,18 +133,25 @@ class FrameStackReplay:
         """Whether each row id is still in the storage (not yet overwritten)."""
         return ids >= max(self.written - self.capacity, 0)
 
+    def stackable(self, rows: TensorDictBase) -> torch.Tensor:
+        """Whether each stored row's observation stack can be rebuilt (its earlier frames not yet overwritten)."""
+        return self._stored(self._history(rows["row"], rows["step_count"])).all(-1)
+
+    def transitions(self, rows: TensorDictBase) -> TensorDictBase:
+        """The transitions of stackable stored rows, stacks rebuilt, n-step when `n_steps` > 1."""
+        out = self.restack(rows)
+        return out if self.n_steps == 1 else self._n_step(rows, out)
+
     def sample(self) -> TensorDictBase:
         """A batch of transitions with their stacks rebuilt, drawn by the buffer's sampler; rows whose
         history is gone are drawn again."""
         size, parts = self.batch_size, []
         while size > 0:
             rows = self.buffer.sample()
-            keep = rows[self._stored(self._history(rows["row"], rows["step_count"])).all(-1)][:size]
+            keep = rows[self.stackable(rows)][:size]
             parts.append(keep)
             size -= keep.numel()
-        rows = torch.cat(parts)
-        out = self.restack(rows)
-        return out if self.n_steps == 1 else self._n_step(rows, out)
+        return self.transitions(torch.cat(parts))
 
     def _ahead(self, rows: TensorDictBase) -> tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
         """For each row, the id of the last step within `n_steps` of it in its worker's episode (it stops at the

@@ -1,0 +1,129 @@
+"""How far D3QNI2 can fit a teacher's choices: the share of held-out teacher steps whose action is the Q-network's
+argmax, after N updates on the others by DQfD's loss (`dqfd`: the run's double-DQN loss plus the large-margin
+loss), the margin loss alone (`margin`) or cross-entropy over the Q-values as logits (`ce`, plain behaviour
+cloning: an upper reference, not a training mode). It reads a run whose teacher drove every episode and whose
+checkpoint saved its replay; the first env worker's steps train, the second's (other rooms) are held out:
+
+    python recipes/train_d3qn.py experiment=navigator out=OUT episodes=8 demonstrations.episodes=8 \\
+        demonstrations.pretrain=0 learn_after_episodes=8 collector.workers=2 checkpoint.replay=true \\
+        checkpoint.every=8 logger.backend=none eval.every=0
+    python bench/teacher_fit.py --run OUT --loss dqfd --updates 400 [--views depth,dirt] [--scratch]
+
+Prints the teacher's action shares (the majority share is the accuracy of always choosing its commonest action)
+and, every quarter of the updates, the accuracy and mean margin loss on both parts.
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import time
+from collections import Counter
+from pathlib import Path
+
+import torch
+from omegaconf import OmegaConf
+
+from cleannav.d3qn.demonstrations import margin_loss
+from cleannav.d3qn.factories import env_from_config, make_loss, make_model, model_image_size, replay_from_config
+from cleannav.d3qn.training import init_weights
+from cleannav.device import set_threads
+
+EVAL_BATCH = 64
+
+
+def load_run(run: Path, views: list[str] | None, scratch: bool):
+    """The run's config, its Q-network (from its `init_from` unless `scratch`), loss, target and replay."""
+    state = torch.load(run / "checkpoint.pt", weights_only=True)
+    cfg = OmegaConf.create(state["config"])
+    if state.get("replay") is None:
+        raise SystemExit(f"{run / 'checkpoint.pt'}: field 'replay' is empty: train with checkpoint.replay=true")
+    if views:
+        cfg.model.views = views
+    env = env_from_config(cfg, None, world=cfg.world)
+    actor = make_model(env, list(cfg.model.views), cfg.model.head, model_image_size(cfg, None))
+    actor(env.reset())
+    if cfg.init_from and not scratch:
+        init_weights(cfg, actor)
+    loss_module, target = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target, cfg.demonstrations)
+    replay = replay_from_config(cfg, run)
+    replay.loads(run / state["replay"]["dir"])
+    env.close()
+    return cfg, actor, loss_module, target, replay
+
+
+def teacher_actions(rows) -> torch.Tensor:
+    action = rows["action"].reshape(rows.shape[0], -1)
+    return action.argmax(-1) if action.shape[-1] > 1 else action.reshape(-1)
+
+
+def scores(actor, replay, ids: torch.Tensor, actions: torch.Tensor, margin: float) -> tuple[float, float]:
+    """Accuracy of the greedy action and the mean margin loss over the rows `ids`."""
+    hits, loss = 0, 0.0
+    with torch.no_grad():
+        for start in range(0, len(ids), EVAL_BATCH):
+            batch = ids[start : start + EVAL_BATCH]
+            values = q_values(actor, replay.transitions(replay.buffer.storage[batch]))
+            hits += int((values.argmax(-1) == actions[batch]).sum())
+            loss += float(margin_loss(values, actions[batch], margin).sum())
+    return hits / len(ids), loss / len(ids)
+
+
+def q_values(actor, sample) -> torch.Tensor:
+    qnet = actor[0]
+    return qnet(sample.select(*qnet.in_keys).clone(False))["action_value"]
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("--run", type=Path, required=True, help="a train_d3qn folder with its replay saved")
+    parser.add_argument("--loss", choices=("dqfd", "margin", "ce"), default="dqfd")
+    parser.add_argument("--updates", type=int, default=400)
+    parser.add_argument("--views", help="comma-separated views in place of the run's (e.g. depth,dirt)")
+    parser.add_argument("--scratch", action="store_true", help="random initial weights, not the run's init_from")
+    parser.add_argument("--eval-rows", type=int, default=2048, help="held-out and training rows scored")
+    parser.add_argument("--seed", type=int, default=0)
+    parser.add_argument("--json", action="store_true")
+    args = parser.parse_args()
+    set_threads(1)
+    torch.manual_seed(args.seed)
+    views = args.views.split(",") if args.views else None
+    cfg, actor, loss_module, target, replay = load_run(args.run, views, args.scratch)
+    optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr)
+    rows = replay.buffer.storage[torch.arange(len(replay))]
+    actions, margin = teacher_actions(rows), cfg.demonstrations.margin
+    ids = torch.arange(len(replay))[replay.stackable(rows)]
+    worker = rows["row"][ids] % replay.workers
+    fit, held = ids[worker == 0], ids[worker == 1]
+    shares = {int(a): n / len(actions) for a, n in sorted(Counter(actions.tolist()).items())}
+    record = {"rows": len(replay), "fit_rows": len(fit), "held_out_rows": len(held), "teacher_shares": shares}
+    record["majority_share"] = max(shares.values())
+    print(json.dumps(record) if args.json else record, flush=True)
+    scored = (fit[: args.eval_rows], held[: args.eval_rows])
+    began = time.perf_counter()
+    for update in range(1, args.updates + 1):
+        batch = fit[torch.randint(len(fit), (cfg.optim.batch_size,))]
+        sample = replay.transitions(replay.buffer.storage[batch])
+        if args.loss == "dqfd":
+            loss = loss_module(sample)["loss"]
+        else:
+            values = q_values(actor, sample)
+            ce = torch.nn.functional.cross_entropy
+            loss = (
+                margin_loss(values, actions[batch], margin).mean()
+                if args.loss == "margin"
+                else ce(values, actions[batch])
+            )
+        optimizer.zero_grad(set_to_none=True)
+        loss.backward()
+        optimizer.step()
+        target.step()
+        if update % max(args.updates // 4, 1) == 0 or update == args.updates:
+            (fit_acc, fit_margin), (held_acc, held_margin) = (scores(actor, replay, s, actions, margin) for s in scored)
+            point = {"updates": update, "seconds": round(time.perf_counter() - began, 1), "fit_accuracy": fit_acc}
+            point.update(fit_margin=fit_margin, held_out_accuracy=held_acc, held_out_margin=held_margin)
+            print(json.dumps(point) if args.json else point, flush=True)
+
+
+if __name__ == "__main__":
+    main()
