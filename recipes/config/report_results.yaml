@@ -66,14 +66,18 @@ captions:
     "did not finish" when half did not); bump events: the first step of each contact; [95 %]: the bootstrap interval
     over rooms, where the suite recorded one; who drove: each part's mean share of the steps (the network,
     `random`'s or `dirt_seeker`'s own choice, each scripted reflex, the guard's vetoes). The first rows, run at
-    d26f368 on an AMD EPYC of 2 cores under the sliding contact model, one suite folder a row:
+    d26f368 (`dirt_seeker`'s again and the navigator's at 2149318, the same evaluation code; the rerun gave every
+    figure of the first) on an AMD EPYC of 2 cores under the sliding contact model, one suite folder a row:
     `generalist reflex=explore`: the shipped `pretrained/generalist.pt` (the `generalist_turn` preset, seed 1, on
     the procedural FCRNO2), greedy, with the scripted `explore` reflexes (its own map from its FCRNO2's depth and
     dirt and its odometry, a frontier explorer that drives to the nearest spot it saw or floor it has not looked at
     when no dirt shows, a turn towards the way out on a press, and a guard over every action); `dirt_seeker
     reflex=explore`: a scripted camera policy that pure-pursues the mean column of the dirt FCRNO2 shows and drives
     straight otherwise, with the same reflexes; `random reflex=explore`: uniformly random actions between the same
-    reflexes; both see with the generalist's FCRNO2; `oracle`: the map-knowing planner. The rows below them are
+    reflexes; both see with the generalist's FCRNO2; `navigator`: the shipped `pretrained/navigator.pt` (the
+    `navigator` preset after 100 of its 180 training minutes), greedy and alone (`reflexes=[none]`: every action its
+    network's, no scripted source and no veto), seeing with the generalist's FCRNO2; `oracle`: the map-knowing
+    planner. The rows below them are
     earlier robots, without intervals or shares (their suites are read from digests of before both):
     `gen_turn`: the first `generalist_turn` robot (seed 1 on an Intel Xeon; its checkpoint was lost with that
     machine), with the `explore` reflexes, with the bumper turn it was trained with (`reflex=turn`), and with the
@@ -152,6 +156,7 @@ suites:                 # the unseen-room benchmark: suite folders (evaluate.py 
   - ${root}/suites/unseen_gen_explore
   - ${root}/suites/unseen_dirt_seeker_explore
   - ${root}/suites/unseen_random_explore
+  - ${root}/suites/unseen_navigator
   - ${root}/suite_gen_explore
   - ${root}/suite_gen_turn
   - ${root}/suite_gen_s0
