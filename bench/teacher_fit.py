@@ -2,7 +2,7 @@
 argmax, after N updates on the others by DQfD's loss (`dqfd`: the run's double-DQN loss plus the large-margin
 loss), the margin loss alone (`margin`) or cross-entropy over the Q-values as logits (`ce`, plain behaviour
 cloning: an upper reference, not a training mode). It reads a run whose teacher drove every episode and whose
-checkpoint saved its replay; the first env worker's steps train, the second's (other rooms) are held out:
+checkpoint saved its replay; the first env worker's steps train, the others' (other rooms) are held out:
 
     python recipes/train_d3qn.py experiment=navigator out=OUT episodes=8 demonstrations.episodes=8 \\
         demonstrations.pretrain=0 learn_after_episodes=8 collector.workers=2 checkpoint.replay=true \\
@@ -22,11 +22,14 @@ from collections import Counter
 from pathlib import Path
 
 import torch
+import torch.nn.functional as F
 from omegaconf import OmegaConf
 
-from cleannav.d3qn.demonstrations import margin_loss
+from cleannav.checkpoints import load_checkpoint
+from cleannav.d3qn.demonstrations import action_indices, margin_loss
 from cleannav.d3qn.factories import env_from_config, make_loss, make_model, model_image_size, replay_from_config
-from cleannav.d3qn.training import init_weights
+from cleannav.d3qn.policy_file import CHECKPOINT_KIND
+from cleannav.d3qn.training import init_weights, load_replay
 from cleannav.device import set_threads
 
 EVAL_BATCH = 64
@@ -34,10 +37,13 @@ EVAL_BATCH = 64
 
 def load_run(run: Path, views: list[str] | None, scratch: bool):
     """The run's config, its Q-network (from its `init_from` unless `scratch`), loss, target and replay."""
-    state = torch.load(run / "checkpoint.pt", weights_only=True)
+    path = run / "checkpoint.pt"
+    state = load_checkpoint(path, CHECKPOINT_KIND, ("config", "replay"))
     cfg = OmegaConf.create(state["config"])
-    if state.get("replay") is None:
-        raise SystemExit(f"{run / 'checkpoint.pt'}: field 'replay' is empty: train with checkpoint.replay=true")
+    if state["replay"] is None:
+        raise SystemExit(f"{path}: field 'replay' is empty: train with checkpoint.replay=true")
+    if cfg.collector.workers < 2:
+        raise SystemExit(f"{path}: field 'config.collector.workers' is 1: a held-out worker needs at least 2")
     if views:
         cfg.model.views = views
     env = env_from_config(cfg, None, world=cfg.world)
@@ -47,14 +53,9 @@ def load_run(run: Path, views: list[str] | None, scratch: bool):
         init_weights(cfg, actor)
     loss_module, target = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target, cfg.demonstrations)
     replay = replay_from_config(cfg, run)
-    replay.loads(run / state["replay"]["dir"])
+    load_replay(replay, run, path, state["replay"])
     env.close()
     return cfg, actor, loss_module, target, replay
-
-
-def teacher_actions(rows) -> torch.Tensor:
-    action = rows["action"].reshape(rows.shape[0], -1)
-    return action.argmax(-1) if action.shape[-1] > 1 else action.reshape(-1)
 
 
 def scores(actor, replay, ids: torch.Tensor, actions: torch.Tensor, margin: float) -> tuple[float, float]:
@@ -91,10 +92,10 @@ def main() -> None:
     cfg, actor, loss_module, target, replay = load_run(args.run, views, args.scratch)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr)
     rows = replay.buffer.storage[torch.arange(len(replay))]
-    actions, margin = teacher_actions(rows), cfg.demonstrations.margin
+    actions, margin = action_indices(rows["action"], len(replay)), cfg.demonstrations.margin
     ids = torch.arange(len(replay))[replay.stackable(rows)]
     worker = rows["row"][ids] % replay.workers
-    fit, held = ids[worker == 0], ids[worker == 1]
+    fit, held = ids[worker == 0], ids[worker != 0]
     shares = {int(a): n / len(actions) for a, n in sorted(Counter(actions.tolist()).items())}
     record = {"rows": len(replay), "fit_rows": len(fit), "held_out_rows": len(held), "teacher_shares": shares}
     record["majority_share"] = max(shares.values())
@@ -106,14 +107,10 @@ def main() -> None:
         sample = replay.transitions(replay.buffer.storage[batch])
         if args.loss == "dqfd":
             loss = loss_module(sample)["loss"]
+        elif args.loss == "margin":
+            loss = margin_loss(q_values(actor, sample), actions[batch], margin).mean()
         else:
-            values = q_values(actor, sample)
-            ce = torch.nn.functional.cross_entropy
-            loss = (
-                margin_loss(values, actions[batch], margin).mean()
-                if args.loss == "margin"
-                else ce(values, actions[batch])
-            )
+            loss = F.cross_entropy(q_values(actor, sample), actions[batch])
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()

@@ -80,6 +80,12 @@ class Teacher(TensorDictModuleBase):
         return td.set("action", actions).set(DEMO_KEY, demo)
 
 
+def action_indices(action: torch.Tensor, steps: int) -> torch.Tensor:
+    """The (steps,) action indices of `steps` stored actions, indices or one-hot."""
+    flat = action.reshape(-1).long()
+    return flat if flat.shape[0] == steps else action.argmax(-1).reshape(-1)
+
+
 def margin_loss(action_value: torch.Tensor, action: torch.Tensor, margin: float) -> torch.Tensor:
     """DQfD's large-margin supervised loss per step: `max_a [Q(s, a) + l(a_E, a)] - Q(s, a_E)`, l = `margin` for
     a != a_E and 0 for a_E. (B, A) action values, (B,) teacher actions."""
@@ -103,9 +109,7 @@ class DQfDLoss(torch.nn.Module):
         td = sample.select(*self.dqn.value_network.in_keys).clone(False)
         with self.dqn.value_network_params.to_module(self.dqn.value_network):
             values = self.dqn.value_network(td)["action_value"]
-        action = sample["action"].reshape(-1).long()
-        if action.shape[0] != values.shape[0]:  # one-hot actions
-            action = sample["action"].argmax(-1).reshape(-1)
+        action = action_indices(sample["action"], values.shape[0])
         margins = margin_loss(values.reshape(action.shape[0], -1), action, self.margin)
         margin = (margins * demo).mean()
         out.set("loss_td", out["loss"].detach())

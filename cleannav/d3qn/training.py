@@ -298,6 +298,9 @@ def _train(
     def trained_seconds() -> float:
         return seconds + time.perf_counter() - began
 
+    def budget_spent() -> bool:  # `budget_minutes` over all the run's starts; a resume past it trains no more
+        return bool(cfg.budget_minutes) and trained_seconds() >= 60 * cfg.budget_minutes
+
     def save() -> None:
         _checkpoint(
             cfg,
@@ -321,8 +324,7 @@ def _train(
 
     # --- the loop: collect, store, learn, record each ended episode, evaluate and checkpoint on schedule
     set_drivers(explore, cfg, episodes)
-    spent_before = bool(cfg.budget_minutes) and seconds >= 60 * cfg.budget_minutes  # a resume past it trains no more
-    for batches, batch in enumerate(() if spent_before else collector, start=1):
+    for batches, batch in enumerate(() if budget_spent() else collector, start=1):
         store(replay, batch, keys)
         frames += batch.numel()
         egreedy.step(batch.numel())
@@ -371,8 +373,8 @@ def _train(
         if episodes >= cfg.episodes:
             break
         out_of_time = cfg.max_minutes and time.perf_counter() - began > 60 * cfg.max_minutes
-        spent = cfg.budget_minutes and trained_seconds() >= 60 * cfg.budget_minutes
-        if out_of_time or spent or (cfg.max_frames and frames >= cfg.max_frames):  # a budget ends it: a checkpoint
+        # a budget ends it: a last checkpoint
+        if out_of_time or budget_spent() or (cfg.max_frames and frames >= cfg.max_frames):
             save()
             break
     wall = time.perf_counter() - began
@@ -412,7 +414,7 @@ def _restore(state: dict, out: Path, loss_module, optimizer, egreedy, envs: tupl
     if env is not None:
         env.base_env.load_resume_state(state["rng"]["env"])  # a list: each worker takes its own
     eval_env.base_env.load_resume_state(state["rng"]["eval_env"])
-    _load_replay(replay, out, out / "checkpoint.pt", state.get("replay"))
+    load_replay(replay, out, out / "checkpoint.pt", state.get("replay"))
     counters = state["counters"]
     return Progress(
         counters["episodes"],
@@ -496,7 +498,7 @@ def _load_resume(path: Path, cfg: DictConfig) -> dict:
     return state
 
 
-def _load_replay(replay, out: Path, path: Path, saved: dict | None) -> None:
+def load_replay(replay, out: Path, path: Path, saved: dict | None) -> None:
     """Load the replay buffer the checkpoint names, and check that it is the one saved with it."""
     if saved is None:
         return
