@@ -2,12 +2,16 @@
 argmax, after N updates on the others by DQfD's loss (`dqfd`: the run's double-DQN loss plus the large-margin
 loss), the margin loss alone (`margin`) or cross-entropy over the Q-values as logits (`ce`, plain behaviour
 cloning: an upper reference, not a training mode). It reads a run whose teacher drove every episode and whose
-checkpoint saved its replay; the first env worker's steps train, the others' (other rooms) are held out:
+checkpoint saved its replay (the steps it labelled, `demonstrations.label`); the first env worker's steps train,
+the others' (other rooms) are held out:
 
     python recipes/train_d3qn.py experiment=navigator out=OUT episodes=8 demonstrations.episodes=8 \\
         demonstrations.pretrain=0 learn_after_episodes=8 collector.workers=2 checkpoint.replay=true \\
         checkpoint.every=8 logger.backend=none eval.every=0
     python bench/teacher_fit.py --run OUT --loss dqfd --updates 400 [--views depth,dirt] [--scratch]
+
+Add `demonstrations.teacher=seeker_plan` and `'model.views=[depth,dirt,map,motion]'` to the first command for the
+teacher that replans at every step and the wheel command's view.
 
 Prints the teacher's action shares (the majority share is the accuracy of always choosing its commonest action)
 and, every quarter of the updates, the accuracy and mean margin loss on both parts.
@@ -29,6 +33,7 @@ from cleannav.checkpoints import load_checkpoint
 from cleannav.d3qn.demonstrations import action_indices, margin_loss
 from cleannav.d3qn.factories import env_from_config, make_loss, make_model, model_image_size, replay_from_config
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND
+from cleannav.d3qn.replay import DEMO_KEY, EXPERT_KEY
 from cleannav.d3qn.training import init_weights, load_replay
 from cleannav.device import set_threads
 
@@ -92,8 +97,9 @@ def main() -> None:
     cfg, actor, loss_module, target, replay = load_run(args.run, views, args.scratch)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr)
     rows = replay.buffer.storage[torch.arange(len(replay))]
-    actions, margin = action_indices(rows["action"], len(replay)), cfg.demonstrations.margin
-    ids = torch.arange(len(replay))[replay.stackable(rows)]
+    labels = rows[EXPERT_KEY] if EXPERT_KEY in rows.keys() else rows["action"]
+    actions, margin = action_indices(labels, len(replay)), cfg.demonstrations.margin
+    ids = torch.arange(len(replay))[replay.stackable(rows) & rows[DEMO_KEY].reshape(-1)]
     worker = rows["row"][ids] % replay.workers
     fit, held = ids[worker == 0], ids[worker != 0]
     shares = {int(a): n / len(actions) for a, n in sorted(Counter(actions.tolist()).items())}

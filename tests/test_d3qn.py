@@ -321,6 +321,7 @@ def test_a_resume_on_another_machine_names_both():
         ("layout.kind=shuffled", "layout.kind"),
         ("demonstrations.teacher=oracle", "demonstrations.teacher"),
         ("demonstrations.margin=-0.1", "demonstrations.margin"),
+        ("demonstrations.label=sometimes", "demonstrations.label"),
     ],
 )
 def test_out_of_range_training_values_name_file_and_field(tmp_path, override, field):

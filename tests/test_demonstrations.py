@@ -3,6 +3,8 @@ replay that keeps the marks, and a tiny navigator run that learns from a teacher
 
 from __future__ import annotations
 
+import copy
+
 import numpy as np
 import pytest
 import torch
@@ -52,6 +54,9 @@ def test_dqfd_adds_the_margin_of_demonstration_steps_only_and_trains_the_online_
     margins = margin_loss(q, batch["action"], 0.8) * batch["demo"].float()
     assert out["loss"].item() == pytest.approx(td_only.item() + 0.5 * margins.mean().item(), rel=1e-5)
     assert out["loss_margin"].item() == pytest.approx(margins.mean().item(), rel=1e-5)
+    batch["expert_action"] = (batch["action"] + 1) % 7  # a teacher that rode along: its own choice, not the taken one
+    relabelled = margin_loss(q, batch["expert_action"], 0.8) * batch["demo"].float()
+    assert dqfd(batch.clone())["loss_margin"].item() == pytest.approx(relabelled.mean().item(), rel=1e-5)
     batch["demo"] = torch.zeros(6, dtype=torch.bool)
     assert dqfd(batch.clone())["loss"].item() == pytest.approx(td_only.item(), rel=1e-6)
     batch["demo"] = torch.ones(6, dtype=torch.bool)
@@ -75,8 +80,41 @@ def test_the_teacher_drives_while_active_and_marks_its_steps(tiny_path):
     assert [driver(taught[i]) for i in range(len(taught))] == taught["action"].tolist()
 
 
+def test_a_teacher_labelling_every_step_leaves_the_wheels_to_the_policy_and_records_its_own_choice(tiny_path):
+    env = seeing_env(tiny_path)
+    actor = model_of(config("perception=ground_truth", *CAMERA), env)
+    steps = env.rollout(25, Teacher(actor, "seeker_plan", (64, 80), seed=3, label="every"))  # share 0
+    assert steps["demo"].all()
+    assert torch.equal(steps["action"], actor(steps.exclude("action", "action_value"))["action"])
+    driver = TEACHERS["seeker_plan"](np.random.default_rng(3), (64, 80))
+    assert [driver(steps[i]) for i in range(len(steps))] == steps["expert_action"].tolist()
+    assert not torch.equal(steps["expert_action"], steps["action"])
+
+
+def test_a_label_the_teacher_does_not_know_is_refused(tiny_path):
+    env = seeing_env(tiny_path)
+    with pytest.raises(ValueError, match="demonstrations.label"):
+        Teacher(model_of(config("perception=ground_truth", *CAMERA), env), "seeker_plan", (64, 80), 0, "sometimes")
+
+
+def test_the_plan_teacher_chooses_from_its_map_pose_and_wheels_and_holds_no_path(tiny_path):
+    env = seeing_env(tiny_path)
+    teacher = Teacher(model_of(config("perception=ground_truth", *CAMERA), env), "seeker_plan", (64, 80), seed=5)
+    teacher.set_share(1.0)
+    taught = env.rollout(30, teacher)
+    driver = TEACHERS["seeker_plan"](np.random.default_rng(5), (64, 80))
+    explorer = driver.reflexes.sources[0]
+    planned = 0
+    for i in range(len(taught)):
+        forgetful = copy.deepcopy(driver)  # the same map, its held path and counters dropped
+        forgetful.reflexes.sources[0].path, forgetful.reflexes.sources[0].since_plan = np.zeros((0, 2)), 0
+        assert forgetful(taught[i]) == driver(taught[i]) == taught["action"][i].item()
+        planned += explorer.goal != ""
+    assert planned == len(taught)  # a goal on every step: the explorer, not the seeker, drove
+
+
 @pytest.mark.parametrize("store_as", ["frames", "stacks"])
-def test_the_replay_keeps_which_steps_the_teacher_chose(tiny_path, tmp_path, store_as):
+def test_the_replay_keeps_which_steps_the_teacher_labelled_and_its_actions(tiny_path, tmp_path, store_as):
     cfg = config(
         "perception=ground_truth",
         "model.views=[depth,map]",
@@ -89,11 +127,13 @@ def test_the_replay_keeps_which_steps_the_teacher_chose(tiny_path, tmp_path, sto
     env = seeing_env(tiny_path, ("depth", "map"))
     batch = env.rollout(8, break_when_any_done=False)
     batch["demo"] = torch.arange(8) % 3 == 0
+    batch["expert_action"] = (batch["action"] + 3) % 7
     replay = replay_from_config(cfg, tmp_path)
     store(replay, batch, replay_keys(cfg.model.views, demo=True))
     sample = replay.sample()
     assert sample["demo"].dtype == torch.bool
     assert torch.equal(sample["demo"], batch["demo"][sample["index"]])  # one env: row i is step i
+    assert torch.equal(sample["expert_action"], batch["expert_action"][sample["index"]])
 
 
 def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
@@ -130,6 +170,28 @@ def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
     assert kept["counters"]["episodes"] == 2
     second = train_d3qn(config(*common, "episodes=3", "resume=true"))
     assert second["episodes"] == 3 and second["history"][-1]["frames"] > first["frames"]
+
+
+@pytest.mark.parametrize("label, margin", [("taught", "zero"), ("every", "positive")])
+def test_with_every_step_labelled_the_margin_loss_trains_where_the_teacher_never_drove(tmp_path, label, margin):
+    run = config(
+        "perception=ground_truth",
+        *CAMERA,
+        "model.views=[depth,dirt,map,motion]",
+        f"out={tmp_path}",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "random_episodes=0",
+        "demonstrations.teacher=seeker_plan",
+        f"demonstrations.label={label}",
+        "eval.every=0",
+        "episodes=2",
+        "max_episode_steps=12",
+        "learn_after_episodes=1",
+        "optim.batch_size=4",
+    )
+    losses = [h["loss_margin"] for h in train_d3qn(run)["history"] if "loss_margin" in h]
+    assert losses and all((loss > 0) == (margin == "positive") for loss in losses)
 
 
 def test_a_teacher_on_remote_collectors_is_refused_before_anything_is_written(tiny_path, tmp_path):

@@ -69,7 +69,7 @@ def test_a_reflex_registered_in_the_table_runs_by_name_and_its_views_are_checked
 
 def test_the_training_reflexes_are_those_the_table_marks():
     assert registry.TRAINING_REFLEXES == ("none", "turn")
-    assert set(registry.REFLEXES) == {"none", "turn", "walk", "shield", "explore"}
+    assert set(registry.REFLEXES) == {"none", "turn", "walk", "shield", "explore", "plan"}
 
 
 def test_the_carrot_is_the_first_waypoint_past_the_lookahead_after_the_nearest():

@@ -14,7 +14,7 @@ from typing import Any, Optional
 from omegaconf import MISSING
 
 from cleannav.configs import COUNT, POSITIVE, RunConfig, one_of, ranged, register
-from cleannav.d3qn.demonstrations import TEACHERS
+from cleannav.d3qn.demonstrations import LABELS, TEACHERS
 from cleannav.d3qn.factories import BACKENDS
 from cleannav.fcrno2.network import PRECISIONS
 from cleannav.navigation.registry import TRAINING_REFLEXES
@@ -183,7 +183,8 @@ class DemonstrationConfig:
     or none) drives the `episodes` after the random warm-up and a `share` of the later ones, its steps entering the
     replay marked; the large-margin loss (`margin` l, times `weight`) on them joins the DQN loss for the whole run.
     `pretrain` gradient steps on the replay as the teacher's own episodes end, before the network drives any (DQfD's
-    pre-training phase; 0: none)."""
+    pre-training phase; 0: none). `label`: the steps the margin loss counts, the teacher's own (`taught`) or every
+    step, the teacher riding along where the network drives (`every`, DAgger's labels)."""
 
     teacher: str = one_of("none", *TEACHERS)
     episodes: int = ranged(0, integer=True)
@@ -191,6 +192,7 @@ class DemonstrationConfig:
     margin: float = ranged(0)
     weight: float = ranged(0)
     pretrain: int = ranged(0, integer=True)
+    label: str = one_of(*LABELS)
 
 
 @dataclass

@@ -1,7 +1,9 @@
 """Learning from demonstrations (DQfD, Hester et al. 2018): a scripted teacher drives a share of the training
 episodes and its steps enter the replay marked `demo`; the large-margin supervised loss
-`max_a [Q(s, a) + l(a_E, a)] - Q(s, a_E)` on those steps joins the double-DQN loss. The teacher is a training aid
-only: an evaluated robot never runs it."""
+`max_a [Q(s, a) + l(a_E, a)] - Q(s, a_E)` on those steps joins the double-DQN loss. With `label="every"` the
+teacher also rides along where the network drives and labels each step with the action it would have taken (DAgger,
+Ross et al. 2011: supervision on the states the learner itself reaches, where a taught episode never goes). The
+teacher is a training aid only: an evaluated robot never runs it."""
 
 from __future__ import annotations
 
@@ -14,7 +16,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from torchrl.objectives import DQNLoss
 
-from cleannav.d3qn.replay import DEMO_KEY
+from cleannav.d3qn.replay import DEMO_KEY, EXPERT_KEY
 from cleannav.navigation.contract import ReflexSet
 from cleannav.navigation.registry import make_reflexes
 from cleannav.navigation.seeker import DirtSeeker
@@ -31,53 +33,76 @@ class Driver:
         return self.reflexes.drive(td, self.choose)[0]
 
 
-def _seeker_explore(rng: np.random.Generator, camera: tuple[int, int]) -> Driver:
-    seeker = DirtSeeker()
-    return Driver(make_reflexes("explore", rng, camera), lambda td: (seeker(td), "dirt_seeker"))
+def _seeker_with(reflex: str) -> Callable[[np.random.Generator, tuple[int, int]], Driver]:
+    def build(rng: np.random.Generator, camera: tuple[int, int]) -> Driver:
+        seeker = DirtSeeker()
+        return Driver(make_reflexes(reflex, rng, camera), lambda td: (seeker(td), "dirt_seeker"))
+
+    return build
 
 
 TEACHERS: dict[str, Callable[[np.random.Generator, tuple[int, int]], Driver]] = {
-    "seeker_explore": _seeker_explore,
+    "seeker_explore": _seeker_with("explore"),
+    "seeker_plan": _seeker_with("plan"),
 }
-"""Teachers by name: `seeker_explore` is `dirt_seeker reflex=explore` of the evaluations (steer at the dirt it
-sees; EscapeTurn, FrontierExplorer and MapGuard on its own map of what its perception shows), so it chooses from
-what the robot perceives and remembers, as the network must."""
+"""Teachers by name, each a `dirt_seeker reflex=...` of the evaluations, so each chooses from what the robot
+perceives and remembers, as the network must: `seeker_explore` (steer at the dirt it sees; EscapeTurn,
+FrontierExplorer and MapGuard on its own map) and `seeker_plan` (the frontier explorer at every step, replanning
+each, under MapGuard: a choice its map, pose and wheel command determine, so the `map` and `motion` views hold what
+it decides by)."""
+
+
+LABELS = ("taught", "every")
+"""Which steps the teacher labels: those it drives (DQfD), or every step of every episode (DAgger)."""
 
 
 class Teacher(TensorDictModuleBase):
     """`policy`, overruled by the teacher `name` (`TEACHERS`) in a `share` of the episodes: each env draws at its
     episode's first step (`step_count` 0) whether the teacher drives that episode; a taught step's action is the one
-    the env executes and the replay stores, with `demo` set (False wherever the policy chose). `share` is a buffer,
-    as `RandomWarmup`'s `active` is; a share set mid-episode applies from each env's next episode."""
+    the env executes and the replay stores. `label` "taught" marks those steps `demo`; "every" runs a teacher in
+    every episode and marks every step, its action stored as `expert_action` wherever the policy drove. `share` is a
+    buffer, as `RandomWarmup`'s `active` is; a share set mid-episode applies from each env's next episode."""
 
-    def __init__(self, policy: TensorDictModuleBase, name: str, camera: tuple[int, int], seed: int) -> None:
+    def __init__(
+        self, policy: TensorDictModuleBase, name: str, camera: tuple[int, int], seed: int, label: str = "taught"
+    ) -> None:
         super().__init__()
-        self.policy, self.build, self.camera = policy, TEACHERS[name], tuple(camera)
+        if label not in LABELS:
+            raise ValueError(f"demonstrations.label: expected one of {', '.join(LABELS)}, got {label!r}")
+        self.policy, self.build, self.camera, self.every = policy, TEACHERS[name], tuple(camera), label == "every"
         self.rng = np.random.default_rng(seed)
         self.drivers: list[Driver | None] = []
+        self.driving: list[bool] = []
         self.register_buffer("share", torch.tensor(0.0))
-        self.in_keys, self.out_keys = policy.in_keys, [*policy.out_keys, DEMO_KEY]
+        self.in_keys, self.out_keys = policy.in_keys, [*policy.out_keys, DEMO_KEY, EXPERT_KEY]
 
     def set_share(self, share: float) -> None:
         self.share.fill_(share)
+
+    def _start(self, i: int) -> None:
+        """Env `i`'s new episode: whether the teacher drives it, and a fresh teacher where one drives or labels."""
+        self.driving[i] = bool(self.rng.random() < float(self.share))
+        self.drivers[i] = self.build(self.rng, self.camera) if self.driving[i] or self.every else None
 
     def forward(self, td: TensorDictBase) -> TensorDictBase:
         td = self.policy(td)
         action = td["action"]
         flat = td.reshape(-1)
         if len(self.drivers) != flat.numel():
-            self.drivers = [None] * flat.numel()
-        chosen, taught = action.reshape(-1).tolist(), [False] * flat.numel()
+            self.drivers, self.driving = [None] * flat.numel(), [False] * flat.numel()
+        chosen = action.reshape(-1).tolist()
+        expert, labelled = list(chosen), [False] * flat.numel()
         for i in range(flat.numel()):
             step = flat[i].cpu()
             if int(step["step_count"]) == 0:
-                teach = self.rng.random() < float(self.share)
-                self.drivers[i] = self.build(self.rng, self.camera) if teach else None
+                self._start(i)
             if self.drivers[i] is not None:
-                chosen[i], taught[i] = self.drivers[i](step), True
-        actions = torch.tensor(chosen, dtype=action.dtype, device=action.device).reshape(action.shape)
-        demo = torch.tensor(taught, device=action.device).reshape(action.shape)
-        return td.set("action", actions).set(DEMO_KEY, demo)
+                expert[i], labelled[i] = self.drivers[i](step), True
+                chosen[i] = expert[i] if self.driving[i] else chosen[i]
+        shaped = {"dtype": action.dtype, "device": action.device}
+        td.set("action", torch.tensor(chosen, **shaped).reshape(action.shape))
+        td.set(EXPERT_KEY, torch.tensor(expert, **shaped).reshape(action.shape))
+        return td.set(DEMO_KEY, torch.tensor(labelled, device=action.device).reshape(action.shape))
 
 
 def action_indices(action: torch.Tensor, steps: int) -> torch.Tensor:
@@ -96,8 +121,9 @@ def margin_loss(action_value: torch.Tensor, action: torch.Tensor, margin: float)
 
 class DQfDLoss(torch.nn.Module):
     """TorchRL's double-DQN loss plus `weight` x DQfD's large-margin loss averaged over the batch, counting only
-    the demonstration steps (`demo`); writes `loss` (the sum), `loss_td` and `loss_margin`. The margin loss reads
-    the online network's Q-values with the same parameters the DQN loss trains."""
+    the labelled steps (`demo`), the teacher's action `expert_action` (the stored action where a batch lacks it);
+    writes `loss` (the sum), `loss_td` and `loss_margin`. The margin loss reads the online network's Q-values with
+    the same parameters the DQN loss trains."""
 
     def __init__(self, dqn: DQNLoss, margin: float = 0.8, weight: float = 1.0) -> None:
         super().__init__()
@@ -109,7 +135,8 @@ class DQfDLoss(torch.nn.Module):
         td = sample.select(*self.dqn.value_network.in_keys).clone(False)
         with self.dqn.value_network_params.to_module(self.dqn.value_network):
             values = self.dqn.value_network(td)["action_value"]
-        action = action_indices(sample["action"], values.shape[0])
+        expert = sample[EXPERT_KEY] if EXPERT_KEY in sample.keys() else sample["action"]
+        action = action_indices(expert, values.shape[0])
         margins = margin_loss(values.reshape(action.shape[0], -1), action, self.margin)
         margin = (margins * demo).mean()
         out.set("loss_td", out["loss"].detach())

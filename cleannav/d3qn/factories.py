@@ -28,7 +28,7 @@ from torchrl.modules import EGreedyModule, QValueModule
 from torchrl.objectives import DQNLoss, HardUpdate, SoftUpdate
 from torchrl.weight_update import SharedMemWeightSyncScheme
 
-from cleannav.d3qn.demonstrations import DEMO_KEY, DQfDLoss, Teacher
+from cleannav.d3qn.demonstrations import DEMO_KEY, EXPERT_KEY, DQfDLoss, Teacher
 from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.navigation.map_view import OwnMapView
 from cleannav.navigation.reflexes import BumperTurn
@@ -219,11 +219,13 @@ def make_exploration(
     seed: int = 0,
     teacher: str = "none",
     camera: tuple[int, int] = IMAGE_SIZE,
+    label: str = "taught",
 ) -> tuple[RandomWarmup | Teacher, EGreedyModule]:
     """Random warm-up episodes, then epsilon-greedy annealed linearly from `eps_init` to `eps_end` over
     `annealing_steps` (Xie: 0.1 -> 0.0001 over 20,000), with `reflex="turn"` the bumper turn over the epsilon-greedy
     policy (`BumperReflex`, its turns drawn from `seed`; warm-up stays random). A `teacher` (`TEACHERS`, for a
-    camera of (H, W) `camera`) overrules all of them while it is active (`Teacher`, seeded from `seed`)."""
+    camera of (H, W) `camera`) overrules all of them while it is active (`Teacher`, seeded from `seed`), and labels
+    the steps `label` says."""
     greedy = EGreedyModule(
         env.action_spec_unbatched, eps_init=eps_init, eps_end=eps_end, annealing_num_steps=annealing_steps
     )
@@ -231,7 +233,7 @@ def make_exploration(
     if reflex == "turn":
         explore = BumperReflex(explore, seed)
     warmup = RandomWarmup(explore, env.action_spec_unbatched)
-    return (warmup if teacher == "none" else Teacher(warmup, teacher, camera, seed)), greedy
+    return (warmup if teacher == "none" else Teacher(warmup, teacher, camera, seed, label)), greedy
 
 
 def make_loss(
@@ -469,6 +471,6 @@ def store(replay: FrameStackReplay | TensorDictReplayBuffer, batch: TensorDictBa
 
 def replay_keys(views: list[str], demo: bool = False) -> list:
     """What a transition keeps in the buffer: the `views`' stacks now and next, action, reward, flags, and with
-    `demo` whether a teacher chose the action."""
+    `demo` whether and how a teacher labelled the step."""
     stacks = stack_keys(views)
-    return stacks + [("next", key) for key in stacks] + REPLAY_KEYS + ([DEMO_KEY] if demo else [])
+    return stacks + [("next", key) for key in stacks] + REPLAY_KEYS + ([DEMO_KEY, EXPERT_KEY] if demo else [])

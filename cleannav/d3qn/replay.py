@@ -25,7 +25,9 @@ from torchrl.data import TensorDictReplayBuffer
 from modules.d3qn import FRAMES
 
 DEMO_KEY = "demo"
-"""A row's flag of a step a teacher chose (`cleannav.d3qn.demonstrations`), kept when the batch has it."""
+"""A row's flag of a step the teacher labelled (`cleannav.d3qn.demonstrations`), kept when the batch has it."""
+EXPERT_KEY = "expert_action"
+"""A row's teacher action where `demo` is set (the action taken where it is not), kept when the batch has it."""
 
 FLAGS = ("done", "terminated", "truncated")
 STATE_FILE = "frame_stacks.pt"
@@ -97,8 +99,9 @@ class FrameStackReplay:
             end_slot=end_slot,
             next={key: steps["next", key] for key in ("reward", *FLAGS)},
         )
-        if DEMO_KEY in steps.keys():
-            data[DEMO_KEY] = steps[DEMO_KEY].reshape(-1)
+        for key in (DEMO_KEY, EXPERT_KEY):
+            if key in steps.keys():
+                data[key] = steps[key].reshape(-1)
         self.buffer.extend(TensorDict(data, [n]))
         last = batch[:, -1]
         self.pending = {key: self._frame(key, last["next", key]).clone() for key in self.stacks}

@@ -259,7 +259,7 @@ def _train(
     e, demos = cfg.exploration, cfg.demonstrations
     camera = (cfg.image.height, cfg.image.width)
     explore, egreedy = make_exploration(
-        actor, specs, e.eps_init, e.eps_end, e.annealing_steps, cfg.reflex, cfg.seed, demos.teacher, camera
+        actor, specs, e.eps_init, e.eps_end, e.annealing_steps, cfg.reflex, cfg.seed, demos.teacher, camera, demos.label
     )
     loss_module, target = make_loss(actor, specs, cfg.gamma, cfg.loss.function, cfg.target, demos)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr, fused=True)
@@ -486,7 +486,15 @@ ADDED = {
     "collector": {"sub_threads": 1},
     "checkpoint": {"keep": 0},
     "n_steps": 1,
-    "demonstrations": {"teacher": "none", "episodes": 0, "share": 0.0, "margin": 0.8, "weight": 1.0, "pretrain": 0},
+    "demonstrations": {
+        "teacher": "none",
+        "episodes": 0,
+        "share": 0.0,
+        "margin": 0.8,
+        "weight": 1.0,
+        "pretrain": 0,
+        "label": "taught",
+    },
 }
 """Settings newer than some checkpoints, at the value those runs had (they resume with it)."""
 

@@ -35,6 +35,14 @@ def _explore(rng: np.random.Generator, camera: CameraSize) -> ReflexSet:
     return ReflexSet([escape, explorer], [MapGuard(explorer.map, escape)])
 
 
+def _plan(rng: np.random.Generator, camera: CameraSize) -> ReflexSet:
+    """explore's map and guard with the frontier explorer at the wheel on every step, replanning each step and no
+    escape turn: its choice follows from its map, pose and wheel command alone (no counters, no held path), which
+    the `map` and `motion` views show a Q-network."""
+    explorer = FrontierExplorer(camera, patience=0, stall=0, replan=1)
+    return ReflexSet([explorer], [MapGuard(explorer.map)])
+
+
 REFLEXES = {
     "none": Reflex("its network alone", lambda rng, camera: ReflexSet(), trains=True),
     "turn": Reflex(
@@ -56,6 +64,12 @@ REFLEXES = {
         "(EscapeTurn), when no dirt shows it drives to the nearest remembered spot or unexplored floor "
         "(FrontierExplorer), and its map vetoes any action that runs into an obstacle (MapGuard)",
         _explore,
+        ("depth",),
+    ),
+    "plan": Reflex(
+        "explore's own map and guard, its frontier explorer driving on every step to the nearest remembered spot "
+        "or unexplored floor and replanning at each (no escape turn; its policy drives only where it has no goal)",
+        _plan,
         ("depth",),
     ),
 }

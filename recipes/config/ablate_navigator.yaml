@@ -10,10 +10,12 @@ budget_minutes: 180              # training minutes of each variant, summed over
 eyes: pretrained/generalist.pt   # the FCRNO2 every exported variant perceives with (they train on ground truth)
 variants:                        # name: its own overrides of train_d3qn.yaml with experiment=navigator
   navigator: {}
-  no_map: {model: {views: [depth, dirt]}}
+  no_map: {model: {views: [depth, dirt, motion]}}
+  no_motion: {model: {views: [depth, dirt, map]}}
   one_step: {n_steps: 1}
   no_teacher: {demonstrations: {teacher: none, episodes: 0, share: 0.0, pretrain: 0}}
   no_pretraining: {demonstrations: {pretrain: 0}}
+  taught_labels: {demonstrations: {label: taught}}
   no_margin: {demonstrations: {weight: 0.0}}
   l2_loss: {loss: {function: l2}}
   no_curriculum: {layout: {curriculum: 0}}

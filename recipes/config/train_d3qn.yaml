@@ -59,7 +59,7 @@ ray:
   memory_gb: 2                  # memory each remote collector reserves
 exploration: {eps_init: 0.1, eps_end: 0.0001, annealing_steps: 20000}
 loss: {function: l2}
-demonstrations: {teacher: none, episodes: 0, share: 0.0, margin: 0.8, weight: 1.0, pretrain: 0}   # DQfD
+demonstrations: {teacher: none, episodes: 0, share: 0.0, margin: 0.8, weight: 1.0, pretrain: 0, label: taught}   # DQfD; label=every: DAgger
                                 #   (Hester et al. 2018): the teacher (seeker_explore: dirt_seeker reflex=explore)
                                 #   drives the `episodes` after the random ones and a `share` of the later ones, its
                                 #   steps marked in the replay; the large-margin loss (l = margin, times weight) on

@@ -1,17 +1,19 @@
 # @package _global_
 # The learned navigator (issue "the network, not scripted code, cleans rooms it has never seen"): the network reads
 # a map of its own beside its camera views and is evaluated alone (`reflexes=[none]`).
-# - views: depth and dirt, and `map`, an egocentric crop of the map it builds from them and its odometry (obstacles,
-#   seen floor, remembered dirt, its trail, frontiers); in training the simulator's depth and dirt truth
+# - views: depth and dirt, `map`, an egocentric crop of the map it builds from them and its odometry (obstacles,
+#   seen floor, remembered dirt, its trail, frontiers), and `motion`, its wheel command (which of the 7 actions are
+#   in force: the teacher's pure pursuit chooses by it); in training the simulator's depth and dirt truth
 #   (`perception=ground_truth`, 3.2x the frames a second of FCRNO2's views with 8 workers on 2 cores); exported
 #   with the generalist's FCRNO2 as its eyes (`recipes/export.py eyes=pretrained/generalist.pt`), it is evaluated on
 #   what its camera and FCRNO2 see, the gap measured by `perceptions=[own,ground_truth]`;
-# - its Q-network starts from the generalist's (`init_from`; the map CNN's inputs at zero weight);
-# - DQfD: the scripted `dirt_seeker reflex=explore` teaches the first 40 episodes (5 a worker) and a quarter of the
-#   later ones; 10,000 updates on its episodes alone before the network drives (DQfD's pre-training), then the
-#   large-margin loss on its steps beside a 10-step TD loss (DQfD's n), Huber (`smooth_l1`) so that
-#   the TD term's gradient, whose targets reach -100 where the robot scrapes a wall, stays on the margin's
-#   scale;
+# - its Q-network starts from the generalist's (`init_from`; the map and motion views' inputs at zero weight);
+# - DQfD with DAgger's labels: the scripted `dirt_seeker reflex=explore` teaches the first 40 episodes (5 a worker)
+#   and a quarter of the later ones, and rides along in the others, labelling each step the network drives with its
+#   own choice (`label: every`); 2,000 updates on its episodes alone before the network drives (DQfD's
+#   pre-training), then the large-margin loss on every labelled step beside a 10-step TD loss (DQfD's n), Huber
+#   (`smooth_l1`) so that the TD term's gradient, whose targets reach -100 where the robot scrapes a wall, stays
+#   on the margin's scale;
 # - rooms of both families (`layout.kind=mixed`) growing from the smallest to the largest over 100 episodes, a new
 #   one every 2 episodes, half the episodes from a random free start;
 # - 1,000-step episodes that go on through bumps (-10 a contact step, sliding along the surface as the evaluations
@@ -23,7 +25,7 @@ defaults:
   - override /reward: paper
   - override /model: d3qni2
   - override /perception: ground_truth
-model: {views: [depth, dirt, map]}
+model: {views: [depth, dirt, map, motion]}
 init_from: pretrained/generalist.pt
 bump: continue
 contact: slide
@@ -35,7 +37,7 @@ n_steps: 10
 loss: {function: smooth_l1}
 max_episode_steps: 1000
 random_episodes: 0
-demonstrations: {teacher: seeker_explore, episodes: 40, share: 0.25, margin: 0.8, weight: 1.0, pretrain: 10000}
+demonstrations: {teacher: seeker_explore, episodes: 40, share: 0.25, margin: 0.8, weight: 1.0, pretrain: 2000, label: every}
 episodes: 3000
 budget_minutes: 180
 collector: {frames_per_batch: 16, workers: 8}
