@@ -1,9 +1,9 @@
 """How far D3QNI2 can fit a teacher's choices: the share of held-out teacher steps whose action is the Q-network's
 argmax, after N updates on the others by DQfD's loss (`dqfd`: the run's double-DQN loss plus the large-margin
 loss), the margin loss alone (`margin`) or cross-entropy over the Q-values as logits (`ce`, plain behaviour
-cloning: an upper reference, not a training mode). It reads a run whose teacher drove every episode and whose
-checkpoint saved its replay (the steps it labelled, `demonstrations.label`); the first env worker's steps train,
-the others' (other rooms) are held out:
+cloning: an upper reference, not a training mode). It reads a run whose checkpoint saved its replay and scores the
+steps the teacher labelled (those it drove, or every step with `demonstrations.label=every`); the first env
+worker's steps train, the others' (other rooms) are held out:
 
     python recipes/train_d3qn.py experiment=navigator out=OUT episodes=8 demonstrations.episodes=8 \\
         demonstrations.pretrain=0 learn_after_episodes=8 collector.workers=2 checkpoint.replay=true \\

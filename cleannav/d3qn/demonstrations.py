@@ -98,7 +98,8 @@ class Teacher(TensorDictModuleBase):
                 self._start(i)
             if self.drivers[i] is not None:
                 expert[i], labelled[i] = self.drivers[i](step), True
-                chosen[i] = expert[i] if self.driving[i] else chosen[i]
+                if self.driving[i]:
+                    chosen[i] = expert[i]
         shaped = {"dtype": action.dtype, "device": action.device}
         td.set("action", torch.tensor(chosen, **shaped).reshape(action.shape))
         td.set(EXPERT_KEY, torch.tensor(expert, **shaped).reshape(action.shape))

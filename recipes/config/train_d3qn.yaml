@@ -59,13 +59,14 @@ ray:
   memory_gb: 2                  # memory each remote collector reserves
 exploration: {eps_init: 0.1, eps_end: 0.0001, annealing_steps: 20000}
 loss: {function: l2}
-demonstrations: {teacher: none, episodes: 0, share: 0.0, margin: 0.8, weight: 1.0, pretrain: 0, label: taught}   # DQfD; label=every: DAgger
-                                #   (Hester et al. 2018): the teacher (seeker_explore: dirt_seeker reflex=explore)
-                                #   drives the `episodes` after the random ones and a `share` of the later ones, its
-                                #   steps marked in the replay; the large-margin loss (l = margin, times weight) on
-                                #   them joins the TD loss; `pretrain` updates on the replay when its own episodes
-                                #   end, before the network drives (DQfD's pre-training). A training aid: no
-                                #   evaluation runs it
+demonstrations: {teacher: none, episodes: 0, share: 0.0, margin: 0.8, weight: 1.0, pretrain: 0, label: taught}
+                                #   DQfD (Hester et al. 2018): the teacher (seeker_explore: dirt_seeker
+                                #   reflex=explore; seeker_plan: dirt_seeker reflex=plan) drives the `episodes` after
+                                #   the random ones and a `share` of the later ones, its steps marked in the replay;
+                                #   the large-margin loss (l = margin, times weight) on them joins the TD loss;
+                                #   `pretrain` updates on the replay when its own episodes end, before the network
+                                #   drives (DQfD's pre-training); `label: every` also marks the network's steps with
+                                #   the teacher's choice (DAgger). A training aid: no evaluation runs it
 eval:
   every: 50                     # a greedy episode with its route map and video every N episodes (0: never)
 checkpoint:
