@@ -8,13 +8,16 @@ worker's steps train, the others' (other rooms) are held out:
     python recipes/train_d3qn.py experiment=navigator out=OUT episodes=8 demonstrations.episodes=8 \\
         demonstrations.pretrain=0 learn_after_episodes=8 collector.workers=2 checkpoint.replay=true \\
         checkpoint.every=8 logger.backend=none eval.every=0
-    python bench/teacher_fit.py --run OUT --loss dqfd --updates 400 [--views depth,dirt] [--scratch]
+    python bench/teacher_fit.py --run OUT --loss dqfd --updates 400 [--views depth,dirt] [--scratch] [--lr 1e-3] \\
+        [--mirror]
 
 Add `demonstrations.teacher=seeker_plan` and `'model.views=[depth,dirt,map,motion]'` to the first command for the
 teacher that replans at every step and the wheel command's view.
 
 Prints the teacher's action shares (the majority share is the accuracy of always choosing its commonest action)
-and, every quarter of the updates, the accuracy and mean margin loss on both parts.
+and, every quarter of the updates, on both parts: the accuracy, the share of steps whose greedy action leaves the
+same wheel command as the teacher's (with the `motion` view stored: an action already in force changes nothing, so
+two such actions drive alike) and the mean margin loss.
 """
 
 from __future__ import annotations
@@ -30,6 +33,7 @@ import torch.nn.functional as F
 from omegaconf import OmegaConf
 
 from cleannav.checkpoints import load_checkpoint
+from cleannav.d3qn.augment import MIRRORED, mirror
 from cleannav.d3qn.demonstrations import action_indices, margin_loss
 from cleannav.d3qn.factories import env_from_config, make_loss, make_model, model_image_size, replay_from_config
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND
@@ -63,16 +67,31 @@ def load_run(run: Path, views: list[str] | None, scratch: bool):
     return cfg, actor, loss_module, target, replay
 
 
-def scores(actor, replay, ids: torch.Tensor, actions: torch.Tensor, margin: float) -> tuple[float, float]:
-    """Accuracy of the greedy action and the mean margin loss over the rows `ids`."""
-    hits, loss = 0, 0.0
+def scores(actor, replay, ids: torch.Tensor, actions: torch.Tensor, margin: float) -> tuple[float, float, float]:
+    """Over the rows `ids`: the accuracy of the greedy action, the share whose greedy action leaves the same wheel
+    command as the teacher's (`same_command`; NaN where the replay holds no `motion` view) and the mean margin
+    loss."""
+    hits = same = 0
+    loss, motion = 0.0, True
     with torch.no_grad():
         for start in range(0, len(ids), EVAL_BATCH):
             batch = ids[start : start + EVAL_BATCH]
-            values = q_values(actor, replay.transitions(replay.buffer.storage[batch]))
-            hits += int((values.argmax(-1) == actions[batch]).sum())
+            sample = replay.transitions(replay.buffer.storage[batch])
+            values = q_values(actor, sample)
+            chosen = values.argmax(-1)
+            hits += int((chosen == actions[batch]).sum())
+            motion = "motion_stack" in sample.keys()
+            same += int(same_command(sample, chosen, actions[batch]).sum()) if motion else 0
             loss += float(margin_loss(values, actions[batch], margin).sum())
-    return hits / len(ids), loss / len(ids)
+    return hits / len(ids), same / len(ids) if motion else float("nan"), loss / len(ids)
+
+
+def same_command(sample, chosen: torch.Tensor, taught: torch.Tensor) -> torch.Tensor:
+    """Where `chosen` and `taught` leave the same (v, w): the same action, or two actions both in force already
+    (the newest `motion` frame's flags: FAST and STRAIGHT at (0.4, 0) both change nothing)."""
+    in_force = sample["motion_stack"][:, -1].reshape(len(chosen), -1).bool()
+    rows = torch.arange(len(chosen))
+    return (chosen == taught) | (in_force[rows, chosen] & in_force[rows, taught])
 
 
 def q_values(actor, sample) -> torch.Tensor:
@@ -88,6 +107,8 @@ def main() -> None:
     parser.add_argument("--views", help="comma-separated views in place of the run's (e.g. depth,dirt)")
     parser.add_argument("--scratch", action="store_true", help="random initial weights, not the run's init_from")
     parser.add_argument("--eval-rows", type=int, default=2048, help="held-out and training rows scored")
+    parser.add_argument("--lr", type=float, help="Adam's learning rate in place of the run's optim.lr")
+    parser.add_argument("--mirror", action="store_true", help="mirror each fitted transition with probability 1/2")
     parser.add_argument("--seed", type=int, default=0)
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
@@ -95,7 +116,7 @@ def main() -> None:
     torch.manual_seed(args.seed)
     views = args.views.split(",") if args.views else None
     cfg, actor, loss_module, target, replay = load_run(args.run, views, args.scratch)
-    optimizer = torch.optim.Adam(loss_module.parameters(), lr=cfg.optim.lr)
+    optimizer = torch.optim.Adam(loss_module.parameters(), lr=args.lr or cfg.optim.lr)
     rows = replay.buffer.storage[torch.arange(len(replay))]
     labels = rows[EXPERT_KEY] if EXPERT_KEY in rows.keys() else rows["action"]
     actions, margin = action_indices(labels, len(replay)), cfg.demonstrations.margin
@@ -110,21 +131,27 @@ def main() -> None:
     began = time.perf_counter()
     for update in range(1, args.updates + 1):
         batch = fit[torch.randint(len(fit), (cfg.optim.batch_size,))]
-        sample = replay.transitions(replay.buffer.storage[batch])
+        sample, taught = replay.transitions(replay.buffer.storage[batch]), actions[batch]
+        if args.mirror:
+            flip = torch.rand(len(batch)) < 0.5
+            sample, taught = mirror(sample, flip), torch.where(flip, MIRRORED[taught], taught)
         if args.loss == "dqfd":
             loss = loss_module(sample)["loss"]
         elif args.loss == "margin":
-            loss = margin_loss(q_values(actor, sample), actions[batch], margin).mean()
+            loss = margin_loss(q_values(actor, sample), taught, margin).mean()
         else:
-            loss = F.cross_entropy(q_values(actor, sample), actions[batch])
+            loss = F.cross_entropy(q_values(actor, sample), taught)
         optimizer.zero_grad(set_to_none=True)
         loss.backward()
         optimizer.step()
         target.step()
         if update % max(args.updates // 4, 1) == 0 or update == args.updates:
-            (fit_acc, fit_margin), (held_acc, held_margin) = (scores(actor, replay, s, actions, margin) for s in scored)
+            (fit_acc, fit_same, fit_margin), (held_acc, held_same, held_margin) = (
+                scores(actor, replay, s, actions, margin) for s in scored
+            )
             point = {"updates": update, "seconds": round(time.perf_counter() - began, 1), "fit_accuracy": fit_acc}
-            point.update(fit_margin=fit_margin, held_out_accuracy=held_acc, held_out_margin=held_margin)
+            point.update(fit_same_command=fit_same, fit_margin=fit_margin, held_out_accuracy=held_acc)
+            point.update(held_out_same_command=held_same, held_out_margin=held_margin)
             print(json.dumps(point) if args.json else point, flush=True)
 
 

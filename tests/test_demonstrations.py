@@ -138,7 +138,8 @@ def test_the_replay_keeps_which_steps_the_teacher_labelled_and_its_actions(tiny_
 
 def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
     """Every ingredient of the navigator preset at once: the map view, the teacher, pre-training on its episode and
-    its margin loss, n-step returns, and generated rooms of both families growing by the curriculum."""
+    its margin loss, n-step returns, mirrored samples, and generated rooms of both families growing by the
+    curriculum."""
     common = [
         "layout.kind=mixed",
         "layout.warmup=0",
@@ -159,6 +160,7 @@ def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
         "checkpoint.every=1",
         "max_episode_steps=15",
         "optim.batch_size=4",
+        "optim.mirror=true",
     ]
     first = train_d3qn(config(*common, "episodes=2", "checkpoint.keep=2"))
     assert [h["episode"] for h in first["history"]] == [1, 2] and first["history"][-1]["updates"] > 0

@@ -136,9 +136,13 @@ class StuckConfig:
 
 @dataclass
 class OptimConfig:
+    """Adam's `lr`, the sampled `batch_size`, gradient steps a collected batch, and `mirror`: each sampled
+    transition seen left-right mirrored with probability 1/2 (`cleannav.d3qn.augment`)."""
+
     lr: float = ranged(**POSITIVE)
     batch_size: int = ranged(**COUNT)
     updates_per_batch: int = ranged(**COUNT)
+    mirror: bool = MISSING
 
 
 @dataclass

@@ -22,6 +22,7 @@ from tqdm import tqdm
 
 from cleannav.checkpoints import CheckpointError, check_same_config, load_checkpoint, refuse_overwrite, save_checkpoint
 from cleannav.configs import check_config
+from cleannav.d3qn.augment import mirror_half
 from cleannav.d3qn.config import SOURCE
 from cleannav.d3qn.demonstrations import Teacher
 from cleannav.d3qn.factories import (
@@ -183,10 +184,14 @@ def mean_losses(losses: list[dict]) -> dict:
     return {key: float(np.mean([step[key] for step in losses])) for key in losses[0]}
 
 
-def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device) -> dict:
-    """One double-DQN update on a sampled batch: loss, Adam step, new priorities (prioritized replay),
-    target update; returns the loss and, with demonstrations, its margin part (`loss_margin`)."""
-    sample = replay.sample().to(device)
+def gradient_step(
+    replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device, mirror: bool = False
+) -> dict:
+    """One double-DQN update on a sampled batch (half of it mirrored with `mirror`): loss, Adam step, new priorities
+    (prioritized replay), target update; returns the loss and, with demonstrations, its margin part
+    (`loss_margin`)."""
+    sample = replay.sample()
+    sample = (mirror_half(sample) if mirror else sample).to(device)
     out = loss_module(sample)
     loss = out["loss"]
     optimizer.zero_grad(set_to_none=True)
@@ -197,12 +202,14 @@ def gradient_step(replay, loss_module, optimizer: torch.optim.Optimizer, target,
     return {key: float(out[key].detach()) for key in ("loss", "loss_margin") if key in out.keys()}
 
 
-def pretrain(replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device, steps: int) -> dict:
+def pretrain(
+    replay, loss_module, optimizer: torch.optim.Optimizer, target, device: torch.device, steps: int, mirror: bool
+) -> dict:
     """DQfD's pre-training phase (Hester et al. 2018, Sec. 3): `steps` updates on the replay, then holding the
     teacher's episodes (and any random ones before them), before the network drives; their mean loss parts, under
     `pretrain_` names, and their number."""
     losses = [
-        gradient_step(replay, loss_module, optimizer, target, device)
+        gradient_step(replay, loss_module, optimizer, target, device, mirror)
         for _ in tqdm(range(steps), desc="pre-training on the teacher's episodes", unit="update", leave=False)
     ]
     return {"pretrain_updates": steps, **{f"pretrain_{k}": v for k, v in mean_losses(losses).items()}}
@@ -330,7 +337,7 @@ def _train(
         egreedy.step(batch.numel())
         if len(replay) >= cfg.optim.batch_size and episodes >= cfg.learn_after_episodes:
             for _ in range(cfg.optim.updates_per_batch):
-                losses.append(gradient_step(replay, loss_module, optimizer, target, device))
+                losses.append(gradient_step(replay, loss_module, optimizer, target, device, cfg.optim.mirror))
                 updates += 1
         update_weights(collector, explore, batches, cfg.collector.backend, cfg.collector.weight_update_interval)
         ended = episode_records(batch)[: cfg.episodes - episodes]
@@ -346,7 +353,9 @@ def _train(
                 minutes=trained_seconds() / 60,
             )
             if demos.pretrain and episodes == cfg.random_episodes + demos.episodes:
-                record.update(pretrain(replay, loss_module, optimizer, target, device, demos.pretrain))
+                record.update(
+                    pretrain(replay, loss_module, optimizer, target, device, demos.pretrain, cfg.optim.mirror)
+                )
                 updates += demos.pretrain
             history.append(record)
             set_drivers(explore, cfg, episodes)

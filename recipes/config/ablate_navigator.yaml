@@ -18,6 +18,8 @@ variants:                        # name: its own overrides of train_d3qn.yaml wi
   taught_labels: {demonstrations: {label: taught}}
   no_margin: {demonstrations: {weight: 0.0}}
   l2_loss: {loss: {function: l2}}
+  slow_lr: {optim: {lr: 1.0e-4}}
+  no_mirror: {optim: {mirror: false}}
   no_curriculum: {layout: {curriculum: 0}}
   rooms_only: {layout: {kind: procedural}}
   no_random_starts: {random_starts: 0.0}

@@ -46,6 +46,8 @@ optim:
   lr: 1.0e-4
   batch_size: 8
   updates_per_batch: 1          # gradient steps per collected batch
+  mirror: false                 # see each sampled transition left-right mirrored with probability 1/2 (pictures
+                                #   flipped, turns swapped: the base, camera and reward are symmetric)
 collector:
   frames_per_batch: 1           # Xie: one gradient step per env step
   workers: 1                    # env workers (ParallelEnv processes, or remote collectors); frames_per_batch a multiple

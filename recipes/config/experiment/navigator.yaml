@@ -18,7 +18,9 @@
 #   one every 2 episodes, half the episodes from a random free start;
 # - 1,000-step episodes that go on through bumps (-10 a contact step, sliding along the surface as the evaluations
 #   do, so a taught episode shows a whole room and not only its way to the first bump) and end on the stuck rule;
-#   the generalist's reward and optimizer settings.
+#   the generalist's reward; Adam at 10x its learning rate (1e-3: on a teacher's steps its greedy action fits the
+#   teacher's markedly better and sooner than at 1e-4, `bench/teacher_fit.py`), each sampled transition mirrored
+#   left-right with probability 1/2 (`optim.mirror`: twice the teacher's states, the same room seen in a mirror).
 # The budget: 180 training minutes in all (`budget_minutes`, the sum over the run's starts, from its history);
 # `resume=true` goes on after a stop, and a run past its budget trains no more.
 defaults:
@@ -41,7 +43,7 @@ demonstrations: {teacher: seeker_explore, episodes: 40, share: 0.25, margin: 0.8
 episodes: 3000
 budget_minutes: 180
 collector: {frames_per_batch: 16, workers: 8}
-optim: {batch_size: 32}
+optim: {batch_size: 32, lr: 1.0e-3, mirror: true}
 target: {tau: 0.005}
 replay: {capacity: 50000}
 exploration: {eps_init: 0.1, eps_end: 0.01, annealing_steps: 50000}
