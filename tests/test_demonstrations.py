@@ -166,6 +166,7 @@ def test_a_navigator_learns_from_its_teacher_then_alone_and_resumes(tmp_path):
     assert [h["episode"] for h in first["history"]] == [1, 2] and first["history"][-1]["updates"] > 0
     assert first["history"][-1]["loss_margin"] >= 0.0  # the margin part of the loss, recorded beside it
     taught, alone = first["history"]
+    assert taught["taught"] and not alone["taught"]  # who drove each episode, in its record
     assert taught["pretrain_updates"] == 3 and taught["pretrain_loss_margin"] >= 0.0
     assert alone["updates"] - taught["updates"] == 3 + alone["frames"] - taught["frames"]  # one update a frame
     kept = torch.load(tmp_path / "snapshots" / "checkpoint_00002.pt", weights_only=True)

@@ -16,7 +16,7 @@ from tensordict import TensorDictBase
 from tensordict.nn import TensorDictModuleBase
 from torchrl.objectives import DQNLoss
 
-from cleannav.d3qn.replay import DEMO_KEY, EXPERT_KEY
+from cleannav.d3qn.replay import DEMO_KEY, EXPERT_KEY, TAUGHT_KEY
 from cleannav.navigation.contract import ReflexSet
 from cleannav.navigation.registry import make_reflexes
 from cleannav.navigation.seeker import DirtSeeker
@@ -60,7 +60,8 @@ class Teacher(TensorDictModuleBase):
     """`policy`, overruled by the teacher `name` (`TEACHERS`) in a `share` of the episodes: each env draws at its
     episode's first step (`step_count` 0) whether the teacher drives that episode; a taught step's action is the one
     the env executes and the replay stores. `label` "taught" marks those steps `demo`; "every" runs a teacher in
-    every episode and marks every step, its action stored as `expert_action` wherever the policy drove. `share` is a
+    every episode and marks every step, its action stored as `expert_action` wherever the policy drove; `taught`
+    flags the steps the teacher drove. `share` is a
     buffer, as `RandomWarmup`'s `active` is; a share set mid-episode applies from each env's next episode."""
 
     def __init__(
@@ -74,7 +75,7 @@ class Teacher(TensorDictModuleBase):
         self.drivers: list[Driver | None] = []
         self.driving: list[bool] = []
         self.register_buffer("share", torch.tensor(0.0))
-        self.in_keys, self.out_keys = policy.in_keys, [*policy.out_keys, DEMO_KEY, EXPERT_KEY]
+        self.in_keys, self.out_keys = policy.in_keys, [*policy.out_keys, DEMO_KEY, EXPERT_KEY, TAUGHT_KEY]
 
     def set_share(self, share: float) -> None:
         self.share.fill_(share)
@@ -103,6 +104,7 @@ class Teacher(TensorDictModuleBase):
         shaped = {"dtype": action.dtype, "device": action.device}
         td.set("action", torch.tensor(chosen, **shaped).reshape(action.shape))
         td.set(EXPERT_KEY, torch.tensor(expert, **shaped).reshape(action.shape))
+        td.set(TAUGHT_KEY, torch.tensor(self.driving, device=action.device).reshape(action.shape))
         return td.set(DEMO_KEY, torch.tensor(labelled, device=action.device).reshape(action.shape))
 
 

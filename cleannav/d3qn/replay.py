@@ -28,6 +28,8 @@ DEMO_KEY = "demo"
 """A row's flag of a step the teacher labelled (`cleannav.d3qn.demonstrations`), kept when the batch has it."""
 EXPERT_KEY = "expert_action"
 """A row's teacher action where `demo` is set (the action taken where it is not), kept when the batch has it."""
+TAUGHT_KEY = "taught"
+"""A step's flag: the teacher drove it (its episode's record says so); the replay does not keep it."""
 
 FLAGS = ("done", "terminated", "truncated")
 STATE_FILE = "frame_stacks.pt"

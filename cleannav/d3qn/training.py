@@ -40,7 +40,7 @@ from cleannav.d3qn.factories import (
     update_weights,
 )
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND, load_robot, reward_ends
-from cleannav.d3qn.replay import by_worker, time_major
+from cleannav.d3qn.replay import TAUGHT_KEY, by_worker, time_major
 from cleannav.device import describe_machine, pick_device, set_threads
 from cleannav.files import atomic_write, atomic_write_dir
 from cleannav.loggers import log_image, log_video_file, make_logger
@@ -56,12 +56,15 @@ EPISODE_KEYS = {"reward": "episode_reward", "length": "step_count", "dirt_visite
 
 def episode_records(batch: TensorDictBase) -> list[dict]:
     """A record per episode that ended in a collector batch, read from its last step, in the order they
-    ended, with the `worker` that ran it (RewardSum, StepCounter and the env's counts are per worker)."""
+    ended, with the `worker` that ran it (RewardSum, StepCounter and the env's counts are per worker) and, with a
+    teacher, whether it drove the episode (`taught`)."""
     batch = by_worker(batch)
     steps = time_major(batch)  # episodes in the order they ended
     ended = steps["next", "done"].reshape(-1)
     last = steps[ended]
     columns = {field: last["next", key].reshape(-1).tolist() for field, key in EPISODE_KEYS.items()}
+    if TAUGHT_KEY in last.keys():
+        columns[TAUGHT_KEY] = last[TAUGHT_KEY].reshape(-1).tolist()
     workers = torch.arange(batch.shape[0]).repeat(batch.shape[1])  # time-major: 0, 1, ..., N-1, 0, 1, ...
     columns["worker"] = workers[ended].tolist()
     return [{field: values[i] for field, values in columns.items()} for i in range(int(ended.sum()))]
