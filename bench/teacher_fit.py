@@ -33,7 +33,7 @@ import torch.nn.functional as F
 from omegaconf import OmegaConf
 
 from cleannav.checkpoints import load_checkpoint
-from cleannav.d3qn.augment import MIRRORED, mirror
+from cleannav.d3qn.augment import mirror_half
 from cleannav.d3qn.demonstrations import action_indices, margin_loss
 from cleannav.d3qn.factories import env_from_config, make_loss, make_model, model_image_size, replay_from_config
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND
@@ -94,6 +94,12 @@ def same_command(sample, chosen: torch.Tensor, taught: torch.Tensor) -> torch.Te
     return (chosen == taught) | (in_force[rows, chosen] & in_force[rows, taught])
 
 
+def taught_actions(td) -> torch.Tensor:
+    """The teacher's action of each stored row or sampled transition: `expert_action` where the replay keeps it,
+    else the action taken."""
+    return action_indices(td[EXPERT_KEY] if EXPERT_KEY in td.keys() else td["action"], td.shape[0])
+
+
 def q_values(actor, sample) -> torch.Tensor:
     qnet = actor[0]
     return qnet(sample.select(*qnet.in_keys).clone(False))["action_value"]
@@ -118,8 +124,7 @@ def main() -> None:
     cfg, actor, loss_module, target, replay = load_run(args.run, views, args.scratch)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=args.lr or cfg.optim.lr)
     rows = replay.buffer.storage[torch.arange(len(replay))]
-    labels = rows[EXPERT_KEY] if EXPERT_KEY in rows.keys() else rows["action"]
-    actions, margin = action_indices(labels, len(replay)), cfg.demonstrations.margin
+    actions, margin = taught_actions(rows), cfg.demonstrations.margin
     ids = torch.arange(len(replay))[replay.stackable(rows) & rows[DEMO_KEY].reshape(-1)]
     worker = rows["row"][ids] % replay.workers
     fit, held = ids[worker == 0], ids[worker != 0]
@@ -131,10 +136,9 @@ def main() -> None:
     began = time.perf_counter()
     for update in range(1, args.updates + 1):
         batch = fit[torch.randint(len(fit), (cfg.optim.batch_size,))]
-        sample, taught = replay.transitions(replay.buffer.storage[batch]), actions[batch]
-        if args.mirror:
-            flip = torch.rand(len(batch)) < 0.5
-            sample, taught = mirror(sample, flip), torch.where(flip, MIRRORED[taught], taught)
+        sample = replay.transitions(replay.buffer.storage[batch])
+        sample = mirror_half(sample) if args.mirror else sample
+        taught = taught_actions(sample)  # mirrored with the transition
         if args.loss == "dqfd":
             loss = loss_module(sample)["loss"]
         elif args.loss == "margin":

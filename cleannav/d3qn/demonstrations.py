@@ -61,8 +61,8 @@ class Teacher(TensorDictModuleBase):
     episode's first step (`step_count` 0) whether the teacher drives that episode; a taught step's action is the one
     the env executes and the replay stores. `label` "taught" marks those steps `demo`; "every" runs a teacher in
     every episode and marks every step, its action stored as `expert_action` wherever the policy drove; `taught`
-    flags the steps the teacher drove. `share` is a
-    buffer, as `RandomWarmup`'s `active` is; a share set mid-episode applies from each env's next episode."""
+    flags the steps the teacher drove. `share` is a buffer, as `RandomWarmup`'s `active` is; a share set
+    mid-episode applies from each env's next episode."""
 
     def __init__(
         self, policy: TensorDictModuleBase, name: str, camera: tuple[int, int], seed: int, label: str = "taught"
