@@ -17,7 +17,8 @@ teacher that replans at every step and the wheel command's view.
 Prints the teacher's action shares (the majority share is the accuracy of always choosing its commonest action)
 and, every quarter of the updates, on both parts: the accuracy, the share of steps whose greedy action leaves the
 same wheel command as the teacher's (with the `motion` view stored: an action already in force changes nothing, so
-two such actions drive alike) and the mean margin loss.
+two such actions drive alike) and the mean margin loss; on the held-out part also the share of the advantage
+stream's hidden units active on a step (`--head dueling_leaky` for the head whose units cannot die).
 """
 
 from __future__ import annotations
@@ -40,12 +41,14 @@ from cleannav.d3qn.policy_file import CHECKPOINT_KIND
 from cleannav.d3qn.replay import DEMO_KEY, EXPERT_KEY
 from cleannav.d3qn.training import init_weights, load_replay
 from cleannav.device import set_threads
+from modules.d3qn import DuelingHead
 
 EVAL_BATCH = 64
 
 
-def load_run(run: Path, views: list[str] | None, scratch: bool):
-    """The run's config, its Q-network (from its `init_from` unless `scratch`), loss, target and replay."""
+def load_run(run: Path, views: list[str] | None, scratch: bool, head: str | None = None):
+    """The run's config, its Q-network (from its `init_from` unless `scratch`; `head` in place of its
+    `model.head`), loss, target and replay."""
     path = run / "checkpoint.pt"
     state = load_checkpoint(path, CHECKPOINT_KIND, ("config", "replay"))
     cfg = OmegaConf.create(state["config"])
@@ -55,6 +58,8 @@ def load_run(run: Path, views: list[str] | None, scratch: bool):
         raise SystemExit(f"{path}: field 'config.collector.workers' is 1: a held-out worker needs at least 2")
     if views:
         cfg.model.views = views
+    if head:
+        cfg.model.head = head
     env = env_from_config(cfg, None, world=cfg.world)
     actor = make_model(env, list(cfg.model.views), cfg.model.head, model_image_size(cfg, None))
     actor(env.reset())
@@ -67,12 +72,14 @@ def load_run(run: Path, views: list[str] | None, scratch: bool):
     return cfg, actor, loss_module, target, replay
 
 
-def scores(actor, replay, ids: torch.Tensor, actions: torch.Tensor, margin: float) -> tuple[float, float, float]:
+def scores(actor, replay, ids: torch.Tensor, actions: torch.Tensor, margin: float) -> tuple[float, ...]:
     """Over the rows `ids`: the accuracy of the greedy action, the share whose greedy action leaves the same wheel
-    command as the teacher's (`same_command`; NaN where the replay holds no `motion` view) and the mean margin
-    loss."""
+    command as the teacher's (`same_command`; NaN where the replay holds no `motion` view), the mean margin
+    loss and the share of the advantage stream's hidden units active (above 0) on a row, the mean over rows."""
     hits = same = 0
-    loss, motion = 0.0, True
+    loss, active, motion = 0.0, 0.0, True
+    advantage = next(m for m in actor.modules() if isinstance(m, DuelingHead)).advantage
+    hook = advantage[1].register_forward_hook(lambda _m, _i, out: setattr(hook, "out", out))
     with torch.no_grad():
         for start in range(0, len(ids), EVAL_BATCH):
             batch = ids[start : start + EVAL_BATCH]
@@ -83,7 +90,9 @@ def scores(actor, replay, ids: torch.Tensor, actions: torch.Tensor, margin: floa
             motion = "motion_stack" in sample.keys()
             same += int(same_command(sample, chosen, actions[batch]).sum()) if motion else 0
             loss += float(margin_loss(values, actions[batch], margin).sum())
-    return hits / len(ids), same / len(ids) if motion else float("nan"), loss / len(ids)
+            active += float((hook.out > 0).float().mean(-1).sum())
+    hook.remove()
+    return hits / len(ids), same / len(ids) if motion else float("nan"), loss / len(ids), active / len(ids)
 
 
 def same_command(sample, chosen: torch.Tensor, taught: torch.Tensor) -> torch.Tensor:
@@ -111,6 +120,7 @@ def main() -> None:
     parser.add_argument("--loss", choices=("dqfd", "margin", "ce"), default="dqfd")
     parser.add_argument("--updates", type=int, default=400)
     parser.add_argument("--views", help="comma-separated views in place of the run's (e.g. depth,dirt)")
+    parser.add_argument("--head", help="model.head in place of the run's (e.g. dueling_leaky)")
     parser.add_argument("--scratch", action="store_true", help="random initial weights, not the run's init_from")
     parser.add_argument("--eval-rows", type=int, default=2048, help="held-out and training rows scored")
     parser.add_argument("--lr", type=float, help="Adam's learning rate in place of the run's optim.lr")
@@ -121,7 +131,7 @@ def main() -> None:
     set_threads(1)
     torch.manual_seed(args.seed)
     views = args.views.split(",") if args.views else None
-    cfg, actor, loss_module, target, replay = load_run(args.run, views, args.scratch)
+    cfg, actor, loss_module, target, replay = load_run(args.run, views, args.scratch, args.head)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=args.lr or cfg.optim.lr)
     rows = replay.buffer.storage[torch.arange(len(replay))]
     actions, margin = taught_actions(rows), cfg.demonstrations.margin
@@ -150,12 +160,12 @@ def main() -> None:
         optimizer.step()
         target.step()
         if update % max(args.updates // 4, 1) == 0 or update == args.updates:
-            (fit_acc, fit_same, fit_margin), (held_acc, held_same, held_margin) = (
+            (fit_acc, fit_same, fit_margin, _), (held_acc, held_same, held_margin, active) = (
                 scores(actor, replay, s, actions, margin) for s in scored
             )
             point = {"updates": update, "seconds": round(time.perf_counter() - began, 1), "fit_accuracy": fit_acc}
             point.update(fit_same_command=fit_same, fit_margin=fit_margin, held_out_accuracy=held_acc)
-            point.update(held_out_same_command=held_same, held_out_margin=held_margin)
+            point.update(held_out_same_command=held_same, held_out_margin=held_margin, advantage_active=active)
             print(json.dumps(point) if args.json else point, flush=True)
 
 

@@ -154,18 +154,28 @@ class DuelingHead(nn.Module):
 
     reads = ("value.0", "advantage.0")
     """The layers that read the views' features (what `D3QNI2.load_grown` rearranges); every head names its own."""
+    activation: type[nn.Module] = nn.ReLU
 
     def __init__(self, features: int, actions: int = N_ACTIONS, hidden: int = 512) -> None:
         super().__init__()
-        self.value = nn.Sequential(nn.Linear(features, hidden), nn.ReLU(), nn.Linear(hidden, 1))
-        self.advantage = nn.Sequential(nn.Linear(features, hidden), nn.ReLU(), nn.Linear(hidden, actions))
+        self.value = nn.Sequential(nn.Linear(features, hidden), self.activation(), nn.Linear(hidden, 1))
+        self.advantage = nn.Sequential(nn.Linear(features, hidden), self.activation(), nn.Linear(hidden, actions))
 
     def forward(self, features: torch.Tensor) -> torch.Tensor:
         advantage = self.advantage(features)
         return self.value(features) + advantage - advantage.mean(dim=-1, keepdim=True)
 
 
-HEADS = {"dueling": DuelingHead}
+class LeakyDuelingHead(DuelingHead):
+    """The dueling head with leaky ReLUs (slope 0.01) in both streams: a unit whose input is negative on every
+    state still gets a gradient and can come back. Deep RL's value networks lose units to inputs that stay negative
+    (dormant neurons, Sokar et al. 2023); in the advantage stream that leaves every action the same Q-value. The
+    same parameters as `DuelingHead`, so a ReLU robot's weights start it."""
+
+    activation = nn.LeakyReLU
+
+
+HEADS = {"dueling": DuelingHead, "dueling_leaky": LeakyDuelingHead}
 NETS = {"xie": ViewCNN, "flat": ViewFlat, "map": functools.partial(ViewCNN, convs=MAP_CONVS)}
 """What reads a view, by its `View.net`."""
 
@@ -197,9 +207,9 @@ class D3QNI2(nn.Module):
         self.apply(_truncated_normal_)
 
     def load_grown(self, state: dict[str, torch.Tensor], views: tuple[str, ...] | list[str]) -> None:
-        """Load the weights `state` of a D3QNI2 of the same head and image size but fewer `views` (each one of
-        this network's): each shared view's CNN as it is, the head as it is with zero weights on the inputs of
-        the views it lacks, so that this network starts with exactly the other's Q-values (a sensor added to
+        """Load the weights `state` of a D3QNI2 of the same head parameters and image size but fewer `views` (each
+        one of this network's): each shared view's CNN as it is, the head as it is with zero weights on the inputs
+        of the views it lacks, so that this network starts with exactly the other's Q-values (a sensor added to
         a trained robot, as Net2Net widens a trained layer; not in TorchRL, hence here)."""
         extra = [v for v in views if v not in self.views]
         if extra or len(set(views)) != len(views):

@@ -125,6 +125,17 @@ def test_dueling_identity():
     assert torch.allclose(q.mean(-1, keepdim=True), value, atol=1e-6)
 
 
+@pytest.mark.parametrize("head,learns", [("dueling", False), ("dueling_leaky", True)])
+def test_an_advantage_unit_off_on_every_state_learns_only_in_the_leaky_head(head, learns):
+    net = D3QNI2(["depth"], head)
+    with torch.no_grad():
+        net.head.advantage[0].bias[0] = -1e6  # unit 0's input is negative whatever the state
+    x = torch.randint(0, 255, (3, 4, 128, 160), dtype=torch.uint8)
+    net(x)[:, 2].sum().backward()
+    assert bool(net.head.advantage[0].weight.grad[0].abs().sum() > 0) is learns
+    assert net.head.advantage[0].weight.grad[1:].abs().sum() > 0  # the other units learn in both
+
+
 @pytest.mark.parametrize("views,flat", [(["depth", "dirt"], 5120 + 3200), (["dirt"], 3200), (["depth"], 5120)])
 def test_each_view_preset(views, flat):
     net = D3QNI2(views)
@@ -671,6 +682,10 @@ def test_init_from_starts_from_another_robots_weights_and_refuses_other_shapes(t
     second = torch.load(tmp_path / "b" / "checkpoint.pt", weights_only=True)
     assert second["counters"]["updates"] == 0 and second["config"]["init_from"].endswith("checkpoint.pt")
     assert all(torch.equal(first["actor"][k], second["actor"][k]) for k in first["actor"])
+    leaky = [f"out={tmp_path / 'd'}", "episodes=1", "learn_after_episodes=5", "model.head=dueling_leaky"]
+    train_d3qn(config(*common, *leaky, f"init_from={tmp_path / 'a' / 'checkpoint.pt'}", "bump=continue"))
+    third = torch.load(tmp_path / "d" / "checkpoint.pt", weights_only=True)  # a ReLU head's weights start a leaky one
+    assert all(torch.equal(first["actor"][k], third["actor"][k]) for k in first["actor"])
     with pytest.raises(CheckpointError, match=r"checkpoint\.pt: field 'config\.model\.views' is \['depth', 'dirt'\]"):
         train_d3qn(
             config(

@@ -130,15 +130,16 @@ def _log_evaluation(logger, out: Path, env: TransformedEnv, actor, episode: int,
     return stats
 
 
-INIT_FIELDS = ("model.head", "image.width", "image.height")
-"""What a run started from another robot's weights (`init_from`) must share with it: the Q-network's shapes
-(its views may be fewer: they grow into this run's)."""
+INIT_FIELDS = ("image.width", "image.height")
+"""What a run started from another robot's weights (`init_from`) must share with it: the image size its views'
+shapes follow (its views may be fewer: they grow into this run's; its head's parameters must fit this run's, a
+ReLU head's those of a leaky one)."""
 
 
 def init_weights(cfg: DictConfig, actor: TensorDictSequential) -> None:
     """Start `actor`'s Q-network from the robot `init_from` names (a training checkpoint or a policy file),
-    checked against this run's head and image size; a robot of fewer views grows into this run's (the new
-    views' inputs start at zero weight, `D3QNI2.load_grown`). The optimizer, replay and counters start afresh."""
+    checked against this run's image size and head parameters; a robot of fewer views grows into this run's (the
+    new views' inputs start at zero weight, `D3QNI2.load_grown`). The optimizer, replay and counters start afresh."""
     robot = load_robot(cfg.init_from, with_fcrno2=False)  # its perception is this run's own business
     theirs_all = OmegaConf.create(robot.config)
     for key in INIT_FIELDS:
