@@ -18,13 +18,12 @@ from pathlib import Path
 
 import torch
 from omegaconf import OmegaConf
-from teacher_fit import load_run, q_values, taught_actions
+from teacher_fit import head_hidden, load_run, q_values, taught_actions
 
 from cleannav.checkpoints import load_checkpoint
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND
 from cleannav.d3qn.training import init_weights
 from cleannav.device import set_threads
-from modules.d3qn import DuelingHead
 
 
 def sample_rows(replay, rows: int, seed: int):
@@ -38,20 +37,12 @@ def sample_rows(replay, rows: int, seed: int):
 
 def spread(actor, sample, taught: torch.Tensor) -> dict[str, float]:
     """The action values' spread, the greedy action's agreement with the teacher and each stream's active units."""
-    head = next(m for m in actor.modules() if isinstance(m, DuelingHead))
-    hidden = {}
-    hooks = [
-        getattr(head, stream)[1].register_forward_hook(lambda _m, _i, out, s=stream: hidden.__setitem__(s, out))
-        for stream in ("value", "advantage")
-    ]
-    with torch.no_grad():
+    with torch.no_grad(), head_hidden(actor) as hidden:
         values = q_values(actor, sample)
-    for hook in hooks:
-        hook.remove()
     gap = values.max(-1).values - values.min(-1).values
     record = {"spread_median": float(gap.median()), "spread_p90": float(gap.quantile(0.9))}
     record["greedy_is_teacher"] = float((values.argmax(-1) == taught).float().mean())
-    record.update({f"{s}_active": float((hidden[s] > 0).float().mean()) for s in ("value", "advantage")})
+    record.update({f"{s}_active": float((out > 0).float().mean()) for s, out in hidden.items()})
     return record
 
 
@@ -67,16 +58,17 @@ def main() -> None:
     set_threads(1)
     cfg, actor, *_, replay = load_run(args.replay, None, scratch=True)
     sample, taught = sample_rows(replay, args.rows, args.seed)
-    scored = []
+    actors, scored = {cfg.model.head: actor}, []  # one Q-network a head, the run and its replay loaded once each
     if args.init:
         init_weights(cfg, actor)
         scored.append({"checkpoint": str(cfg.init_from), **spread(actor, sample, taught)})
     for path in args.checkpoints:
         state = load_checkpoint(path, CHECKPOINT_KIND, ("config", "actor"))
         head = OmegaConf.create(state["config"]).model.head
-        mine = actor if head == cfg.model.head else load_run(args.replay, None, scratch=True, head=head)[1]
-        mine.load_state_dict(state["actor"])
-        scored.append({"checkpoint": str(path), **spread(mine, sample, taught)})
+        if head not in actors:
+            actors[head] = load_run(args.replay, None, scratch=True, head=head)[1]
+        actors[head].load_state_dict(state["actor"])
+        scored.append({"checkpoint": str(path), **spread(actors[head], sample, taught)})
     for record in scored:
         print(json.dumps(record) if args.json else record)
 

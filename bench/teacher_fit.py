@@ -27,6 +27,7 @@ import argparse
 import json
 import time
 from collections import Counter
+from contextlib import contextmanager
 from pathlib import Path
 
 import torch
@@ -78,9 +79,7 @@ def scores(actor, replay, ids: torch.Tensor, actions: torch.Tensor, margin: floa
     loss and the share of the advantage stream's hidden units active (above 0) on a row, the mean over rows."""
     hits = same = 0
     loss, active, motion = 0.0, 0.0, True
-    advantage = next(m for m in actor.modules() if isinstance(m, DuelingHead)).advantage
-    hook = advantage[1].register_forward_hook(lambda _m, _i, out: setattr(hook, "out", out))
-    with torch.no_grad():
+    with torch.no_grad(), head_hidden(actor) as hidden:
         for start in range(0, len(ids), EVAL_BATCH):
             batch = ids[start : start + EVAL_BATCH]
             sample = replay.transitions(replay.buffer.storage[batch])
@@ -90,9 +89,25 @@ def scores(actor, replay, ids: torch.Tensor, actions: torch.Tensor, margin: floa
             motion = "motion_stack" in sample.keys()
             same += int(same_command(sample, chosen, actions[batch]).sum()) if motion else 0
             loss += float(margin_loss(values, actions[batch], margin).sum())
-            active += float((hook.out > 0).float().mean(-1).sum())
-    hook.remove()
+            active += float((hidden["advantage"] > 0).float().mean(-1).sum())
     return hits / len(ids), same / len(ids) if motion else float("nan"), loss / len(ids), active / len(ids)
+
+
+@contextmanager
+def head_hidden(actor):
+    """A dict that each forward of `actor` fills with its dueling head's hidden activations, by stream (`value`,
+    `advantage`), for as long as the context lasts."""
+    head = next(m for m in actor.modules() if isinstance(m, DuelingHead))
+    hidden = {}
+    hooks = [
+        getattr(head, stream)[1].register_forward_hook(lambda _m, _i, out, s=stream: hidden.__setitem__(s, out))
+        for stream in ("value", "advantage")
+    ]
+    try:
+        yield hidden
+    finally:
+        for hook in hooks:
+            hook.remove()
 
 
 def same_command(sample, chosen: torch.Tensor, taught: torch.Tensor) -> torch.Tensor:
