@@ -13,7 +13,7 @@ from __future__ import annotations
 import json
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import Any, Optional
 
 from hydra import compose
 from omegaconf import MISSING, DictConfig, OmegaConf
@@ -64,10 +64,12 @@ class DemoUnseenConfig:
 
 @dataclass
 class DemoConfig:
-    """`recipes/config/demo.yaml`: the shipped robot to show, where to write, the evaluate stage's overrides,
-    the video and the unseen rooms."""
+    """`recipes/config/demo.yaml`: the shipped robot to show, the learned navigator shown alone beside it (every
+    action its network's; null: none), where to write, the evaluate stage's overrides, the video and the unseen
+    rooms."""
 
     policy: str = MISSING
+    navigator: Optional[str] = None
     out: str = MISSING
     evaluate: Any = field(default_factory=dict)
     video: VideoConfig = MISSING

@@ -1,6 +1,6 @@
-"""The main job (`make demo`): the shipped robot cleaning the test world, beside dirt_seeker, random, bump_turn and
-the oracle, then in rooms it has never seen, as tables and a report page (`outputs/demo/report.html`). Trains
-nothing: `make reproduce` does."""
+"""The main job (`make demo`): the shipped robot cleaning the test world, beside the learned navigator alone,
+dirt_seeker, random, bump_turn and the oracle, then in rooms it has never seen, as tables and a report page
+(`outputs/demo/report.html`). Trains nothing: `make reproduce` does."""
 
 from __future__ import annotations
 
@@ -46,16 +46,16 @@ class GifRecorder:
             self.written = True
 
 
-def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Path, pool) -> str:
-    """The robot in the first rooms of the unseen suite beside dirt_seeker, random, bump_turn and the oracle, as
-    Markdown."""
+def unseen_section(cfg: DictConfig, rows: dict[str, str], evaluation: DictConfig, out: Path, pool) -> str:
+    """The robot and the rest of the test world's `rows` but the oracle (the suite runs its own) in the first rooms
+    of the unseen suite beside the oracle, as Markdown."""
     rooms = UnseenSuite(rooms=cfg.unseen.rooms, with_test=False).worlds()
     protocol = dataclasses.replace(
         Protocol.from_config(evaluation), runs=cfg.unseen.runs, max_steps=cfg.unseen.max_steps
     )
     summary = evaluate_suite(
         rooms,
-        [policy, "dirt_seeker", "random reflex=none", "bump_turn"],
+        [spec for name, spec in rows.items() if name != "oracle"],
         out / "unseen",
         protocol,
         Variants.from_config(evaluation),
@@ -84,6 +84,18 @@ def how_it_runs(evaluation: DictConfig) -> str:
     return f"its network {words}, every robot under the `{evaluation.contact}` contact model"
 
 
+def demo_rows(policy: str, navigator: str | None) -> dict[str, str]:
+    """The demo's rows, name: policy spec: the shipped robot as the evaluate stage runs it, the navigator pinned to
+    no reflex (every action its network's), then the baselines."""
+    rows = {"cleannav": policy} | ({"navigator": f"{Path(navigator).expanduser()} reflex=none"} if navigator else {})
+    return rows | {
+        "dirt_seeker": "dirt_seeker",
+        "random": "random reflex=none",
+        "bump_turn": "bump_turn",
+        "oracle": "oracle",
+    }
+
+
 @hydra.main(config_path="config", config_name="demo", version_base=None)
 def main(cfg: DictConfig) -> None:
     check_stages(cfg, SOURCE)
@@ -99,6 +111,10 @@ def main(cfg: DictConfig) -> None:
         f"{s['reward_last_50']:+.2f}) in the `{evaluation.world}` world, "
         f"{evaluation.runs} run{'s' * (evaluation.runs != 1)} capped at "
         f"{evaluation.max_steps:,} steps, {how_it_runs(evaluation)}; `pretrained/README.md` is its model card."
+    ) + (
+        f" The `navigator` row is `{cfg.navigator}` alone: every action its network's greedy choice."
+        if cfg.navigator
+        else ""
     )
     sections = (
         "## The robot's first test run\n\nRGB | FCRNO2 depth | FCRNO2 dirt (bottom 60 %) | route from above, "
@@ -106,21 +122,16 @@ def main(cfg: DictConfig) -> None:
         "![video of the first run](video.gif)\n\n"
         "## Its training\n\n![reward chart](reward.png)\n"
     )
+    rows = demo_rows(policy, cfg.navigator)
     with run_pool(evaluation.workers) as pool, ThreadPoolExecutor(1) as side:
         unseen = None
         if cfg.unseen.rooms and pool is not None:  # the unseen rooms' runs share the pool with the test world's
-            unseen = side.submit(unseen_section, cfg, policy, evaluation, out, pool).result
+            unseen = side.submit(unseen_section, cfg, rows, evaluation, out, pool).result
         elif cfg.unseen.rooms:
-            unseen = functools.partial(unseen_section, cfg, policy, evaluation, out, None)
+            unseen = functools.partial(unseen_section, cfg, rows, evaluation, out, None)
         page = evaluate_and_report(
             cfg.evaluate,
-            {
-                "cleannav": policy,
-                "dirt_seeker": "dirt_seeker",
-                "random": "random reflex=none",
-                "bump_turn": "bump_turn",
-                "oracle": "oracle",
-            },
+            rows,
             out,
             "CleanNav demo",
             notes,

@@ -17,6 +17,8 @@ variants:                        # name: its own overrides of train_d3qn.yaml wi
   no_pretraining: {demonstrations: {pretrain: 0}}
   taught_labels: {demonstrations: {label: taught}}
   no_margin: {demonstrations: {weight: 0.0}}
+  margin_weight_1: {demonstrations: {weight: 1.0}}
+  relu_head: {model: {head: dueling}}
   l2_loss: {loss: {function: l2}}
   slow_lr: {optim: {lr: 1.0e-4}}
   no_mirror: {optim: {mirror: false}}

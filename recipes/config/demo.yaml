@@ -1,8 +1,8 @@
 # `make demo`: the shipped generalist (pretrained/generalist.pt, greedy, with the scripted explore reflexes) in the
-# test world by the paper's protocol, beside dirt_seeker (the steer-at-dirt rule, with the same reflexes), random,
-# bump_turn and the map-knowing oracle, then in 3 rooms of the unseen suite; writes
-# outputs/demo/report.html and report.md (Table II, route maps, dirt visited over steps, the robot's training reward
-# curve, a video). Show another robot:
+# test world by the paper's protocol, beside the learned navigator alone (pretrained/navigator.pt), dirt_seeker (the
+# steer-at-dirt rule, with the same reflexes), random, bump_turn and the map-knowing oracle, then in 3 rooms of the
+# unseen suite; writes outputs/demo/report.html and report.md (Table II, route maps, dirt visited over steps, the
+# robot's training reward curve, a video). Show another robot:
 #   python recipes/demo.py policy=pretrained/cleannav_2.pt 'evaluate.reflexes=[none]' 'evaluate.epsilons=[0.0,0.05]' out=outputs/demo_cleannav_2
 defaults:
   - demo_schema
@@ -11,6 +11,7 @@ defaults:
   - override hydra/hydra_logging: none
 
 policy: pretrained/generalist.pt          # a policy file (recipes/export.py) or a D3QNI2 training checkpoint
+navigator: pretrained/navigator.pt        # shown alone (reflex=none: every action its network's); null: no row
 out: outputs/demo
 evaluate:                                  # recipes/config/evaluate.yaml
   world: test

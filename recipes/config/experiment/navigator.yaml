@@ -7,11 +7,15 @@
 #   (`perception=ground_truth`, 3.2x the frames a second of FCRNO2's views with 8 workers on 2 cores); exported
 #   with the generalist's FCRNO2 as its eyes (`recipes/export.py eyes=pretrained/generalist.pt`), it is evaluated on
 #   what its camera and FCRNO2 see, the gap measured by `perceptions=[own,ground_truth]`;
-# - its Q-network starts from the generalist's (`init_from`; the map and motion views' inputs at zero weight);
+# - its Q-network starts from the generalist's (`init_from`; the map and motion views' inputs at zero weight) with
+#   leaky ReLUs in the dueling head (`model.head=dueling_leaky`, the same parameters): under ReLUs the advantage
+#   stream's units go dormant within 20-40 episodes of this training (Sokar et al. 2023; `bench/q_spread.py`),
+#   every action then about the same value and the greedy choice no longer the teacher's;
 # - DQfD with DAgger's labels: the scripted `dirt_seeker reflex=explore` teaches the first 40 episodes (5 a worker)
 #   and a quarter of the later ones, and rides along in the others, labelling each step the network drives with its
 #   own choice (`label: every`); 2,000 updates on its episodes alone before the network drives (DQfD's
-#   pre-training), then the large-margin loss on every labelled step beside a 10-step TD loss (DQfD's n), Huber
+#   pre-training), then the large-margin loss on every labelled step, weighted 10 (it keeps the actions apart
+#   where the TD loss alone lets them collapse), beside a 10-step TD loss (DQfD's n), Huber
 #   (`smooth_l1`) so that the TD term's gradient, whose targets reach -100 where the robot scrapes a wall, stays
 #   on the margin's scale;
 # - rooms of both families (`layout.kind=mixed`) growing from the smallest to the largest over 100 episodes, a new
@@ -27,7 +31,7 @@ defaults:
   - override /reward: paper
   - override /model: d3qni2
   - override /perception: ground_truth
-model: {views: [depth, dirt, map, motion]}
+model: {views: [depth, dirt, map, motion], head: dueling_leaky}
 init_from: pretrained/generalist.pt
 bump: continue
 contact: slide
@@ -39,7 +43,7 @@ n_steps: 10
 loss: {function: smooth_l1}
 max_episode_steps: 1000
 random_episodes: 0
-demonstrations: {teacher: seeker_explore, episodes: 40, share: 0.25, margin: 0.8, weight: 1.0, pretrain: 2000, label: every}
+demonstrations: {teacher: seeker_explore, episodes: 40, share: 0.25, margin: 0.8, weight: 10.0, pretrain: 2000, label: every}
 episodes: 3000
 budget_minutes: 180
 collector: {frames_per_batch: 16, workers: 8}
