@@ -47,15 +47,15 @@ class GifRecorder:
 
 
 def unseen_section(cfg: DictConfig, rows: dict[str, str], evaluation: DictConfig, out: Path, pool) -> str:
-    """The robot and the rest of the test world's `rows` but the oracle (the suite runs its own) in the first rooms
-    of the unseen suite beside the oracle, as Markdown."""
+    """The test world's `rows` in the first rooms of the unseen suite beside the oracle (the suite runs its own), as
+    Markdown; the navigator's row stays in the test world alone (its runs there cost as much as all of these)."""
     rooms = UnseenSuite(rooms=cfg.unseen.rooms, with_test=False).worlds()
     protocol = dataclasses.replace(
         Protocol.from_config(evaluation), runs=cfg.unseen.runs, max_steps=cfg.unseen.max_steps
     )
     summary = evaluate_suite(
         rooms,
-        [spec for name, spec in rows.items() if name != "oracle"],
+        [spec for name, spec in rows.items() if name not in ("oracle", "navigator")],
         out / "unseen",
         protocol,
         Variants.from_config(evaluation),

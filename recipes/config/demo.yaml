@@ -11,7 +11,8 @@ defaults:
   - override hydra/hydra_logging: none
 
 policy: pretrained/generalist.pt          # a policy file (recipes/export.py) or a D3QNI2 training checkpoint
-navigator: pretrained/navigator.pt        # shown alone (reflex=none: every action its network's); null: no row
+navigator: pretrained/navigator.pt        # shown alone in the test world (reflex=none: every action its network's);
+                                          #   null: no row
 out: outputs/demo
 evaluate:                                  # recipes/config/evaluate.yaml
   world: test
