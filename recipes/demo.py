@@ -15,6 +15,7 @@ from omegaconf import DictConfig
 
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.evaluation.protocol import Protocol, Variants, file_stem, run_pool
+from cleannav.evaluation.rows import checked_rows
 from cleannav.evaluation.suite import UnseenSuite, evaluate_suite, summary_table
 from cleannav.files import save_png
 from cleannav.navigation.registry import REFLEXES
@@ -46,16 +47,20 @@ class GifRecorder:
             self.written = True
 
 
-def unseen_section(cfg: DictConfig, rows: dict[str, str], evaluation: DictConfig, out: Path, pool) -> str:
-    """The test world's `rows` in the first rooms of the unseen suite beside the oracle (the suite runs its own), as
-    Markdown; the navigator's row stays in the test world alone (its runs there cost as much as all of these)."""
+BASELINES = {"dirt_seeker": "dirt_seeker", "random": "random reflex=none", "bump_turn": "bump_turn"}
+"""The scripted rows beside the shipped robot in the test world and the unseen rooms, name: policy spec."""
+
+
+def unseen_section(cfg: DictConfig, policy: str, evaluation: DictConfig, out: Path, pool) -> str:
+    """The robot in the first rooms of the unseen suite beside the baselines and the oracle, as Markdown; the
+    navigator's row stays in the test world (its runs there cost as much as all of these)."""
     rooms = UnseenSuite(rooms=cfg.unseen.rooms, with_test=False).worlds()
     protocol = dataclasses.replace(
         Protocol.from_config(evaluation), runs=cfg.unseen.runs, max_steps=cfg.unseen.max_steps
     )
     summary = evaluate_suite(
         rooms,
-        [spec for name, spec in rows.items() if name not in ("oracle", "navigator")],
+        [policy, *BASELINES.values()],
         out / "unseen",
         protocol,
         Variants.from_config(evaluation),
@@ -85,15 +90,10 @@ def how_it_runs(evaluation: DictConfig) -> str:
 
 
 def demo_rows(policy: str, navigator: str | None) -> dict[str, str]:
-    """The demo's rows, name: policy spec: the shipped robot as the evaluate stage runs it, the navigator pinned to
-    no reflex (every action its network's), then the baselines."""
-    rows = {"cleannav": policy} | ({"navigator": f"{Path(navigator).expanduser()} reflex=none"} if navigator else {})
-    return rows | {
-        "dirt_seeker": "dirt_seeker",
-        "random": "random reflex=none",
-        "bump_turn": "bump_turn",
-        "oracle": "oracle",
-    }
+    """The test world's rows, name: policy spec: the shipped robot as the evaluate stage runs it, the navigator
+    pinned to no reflex (every action its network's), the baselines and the oracle."""
+    alone = {"navigator": f"{Path(navigator).expanduser()} reflex=none"} if navigator else {}
+    return {"cleannav": policy} | alone | BASELINES | {"oracle": "oracle"}
 
 
 @hydra.main(config_path="config", config_name="demo", version_base=None)
@@ -103,6 +103,8 @@ def main(cfg: DictConfig) -> None:
     training = load_robot(policy).training
     evaluation = stage_config("evaluate", cfg.evaluate)
     world = load_world(evaluation.world)
+    rows = demo_rows(policy, cfg.navigator)
+    checked_rows(list(rows.values()), Variants.from_config(evaluation), Protocol.from_config(evaluation).eyes)
     save_png(out / "reward.png", reward_chart(training["rewards"], "the shipped robot's training reward"))
     s = training["summary"]
     notes = (
@@ -122,13 +124,12 @@ def main(cfg: DictConfig) -> None:
         "![video of the first run](video.gif)\n\n"
         "## Its training\n\n![reward chart](reward.png)\n"
     )
-    rows = demo_rows(policy, cfg.navigator)
     with run_pool(evaluation.workers) as pool, ThreadPoolExecutor(1) as side:
         unseen = None
         if cfg.unseen.rooms and pool is not None:  # the unseen rooms' runs share the pool with the test world's
-            unseen = side.submit(unseen_section, cfg, rows, evaluation, out, pool).result
+            unseen = side.submit(unseen_section, cfg, policy, evaluation, out, pool).result
         elif cfg.unseen.rooms:
-            unseen = functools.partial(unseen_section, cfg, rows, evaluation, out, None)
+            unseen = functools.partial(unseen_section, cfg, policy, evaluation, out, None)
         page = evaluate_and_report(
             cfg.evaluate,
             rows,
