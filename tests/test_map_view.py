@@ -6,6 +6,7 @@ from __future__ import annotations
 import math
 
 import numpy as np
+import pytest
 import torch
 from tensordict import TensorDict
 from torchrl.envs import SerialEnv, TransformedEnv
@@ -13,7 +14,7 @@ from torchrl.envs.utils import check_env_specs
 
 from cleannav.d3qn.training import train_d3qn
 from cleannav.evaluation.protocol import Protocol, evaluate
-from cleannav.navigation.map_view import LAYERS, OwnMapView, egocentric
+from cleannav.navigation.map_view import EXPLORED_KEY, LAYERS, CoverageReward, OwnMapView, egocentric
 from cleannav.navigation.own_map import OwnMap
 from cleannav.perception import perception_transforms
 from envs import Camera, CleaningEnv, load_world
@@ -117,6 +118,30 @@ def test_the_transform_keeps_one_map_an_env_of_a_batch(tiny_path):
     assert env.transform[-1].memories[1] is kept and env.transform[-1].memories[0] is not first
 
 
+def test_the_transform_writes_the_floor_its_map_counts_explored_in_square_metres(tiny_path):
+    env = _mapped_env(tiny_path)
+    rollout = env.rollout(4)
+    explored = rollout["next", EXPLORED_KEY]
+    assert explored.shape == (4, 1) and explored.dtype == torch.float32
+    own = env.transform[-1].memories[0].map
+    assert float(explored[-1]) == pytest.approx(own.explored.sum() * 0.1 * 0.1)  # cells of 0.1 m
+    assert (explored.diff(dim=0) >= 0).all() and float(explored[-1]) > 0
+
+
+def test_the_coverage_reward_pays_k_e_a_square_metre_newly_explored():
+    now = TensorDict({EXPLORED_KEY: torch.tensor([[2.0], [5.0]])}, [2])
+    after = TensorDict({EXPLORED_KEY: torch.tensor([[2.5], [5.0]]), "reward": torch.tensor([[-0.01], [0.07]])}, [2])
+    paid = CoverageReward(0.2)._step(now, after)["reward"]
+    torch.testing.assert_close(paid, torch.tensor([[-0.01 + 0.2 * 0.5], [0.07]]))  # circling over seen floor: 0
+
+
+def test_the_coverage_reward_asks_for_the_map_view(tiny_path, tmp_path):
+    cfg = config("perception=ground_truth", *SMALL_IMAGES, f"world={tiny_path}", "coverage=0.2", f"out={tmp_path}/r")
+    with pytest.raises(ValueError, match=r"coverage \(0.2\) reads the robot's own map, but model.views has no 'map'"):
+        train_d3qn(cfg)
+    assert not (tmp_path / "r").exists()
+
+
 def test_a_robot_with_the_map_view_trains_and_acts(tiny_path, tmp_path):
     common = (
         "perception=ground_truth",
@@ -133,6 +158,8 @@ def test_a_robot_with_the_map_view_trains_and_acts(tiny_path, tmp_path):
     )
     result = train_d3qn(config(*common, f"out={tmp_path / 'run'}"))  # the frame store, the map kept whole
     assert len(result["history"]) == 2 and result["history"][-1]["updates"] > 0
+    paid = train_d3qn(config(*common, "coverage=1.0", f"out={tmp_path / 'paid'}"))["history"]
+    assert paid[0]["reward"] > result["history"][0]["reward"]  # the same random episode, its new floor paid
     actor = torch.load(tmp_path / "run" / "checkpoint.pt", weights_only=True)["actor"]
     assert any(key.startswith("module.0.module.cnns.2.net") for key in actor)  # the map's CNN
     checkpoint = str(tmp_path / "run" / "checkpoint.pt")

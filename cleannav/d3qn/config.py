@@ -238,6 +238,7 @@ class TrainD3QNConfig(RunConfig):
     stuck: StuckConfig = MISSING
     gamma: float = ranged(0, 1, open_low=True)
     n_steps: int = ranged(**COUNT)
+    coverage: float = ranged(0)
     optim: OptimConfig = MISSING
     collector: CollectorConfig = MISSING
     ray: RayConfig = MISSING

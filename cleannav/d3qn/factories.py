@@ -30,7 +30,7 @@ from torchrl.weight_update import SharedMemWeightSyncScheme
 
 from cleannav.d3qn.demonstrations import DEMO_KEY, EXPERT_KEY, DQfDLoss, Teacher
 from cleannav.d3qn.replay import FrameStackReplay, time_major
-from cleannav.navigation.map_view import OwnMapView
+from cleannav.navigation.map_view import CoverageReward, OwnMapView
 from cleannav.navigation.reflexes import BumperTurn
 from cleannav.perception import BYTE_SCALES, Perception, load_perception_model, perception_size
 from cleannav.processes import worker_context
@@ -56,9 +56,11 @@ def make_env(
     seed: int = 0,
     workers: int = 1,
     worker: int = 0,
+    coverage: float = 0.0,
 ) -> TransformedEnv:
-    """The CleaningEnv of `world`, `camera`, `rules` and `reward` with `perception`'s chain on top, then TorchRL's
-    `RewardSum` and `StepCounter` for the per-episode reward and length.
+    """The CleaningEnv of `world`, `camera`, `rules` and `reward` with `perception`'s chain on top (and with
+    `coverage` > 0 its `CoverageReward`), then TorchRL's `RewardSum` and `StepCounter` for the per-episode reward
+    and length.
 
     `workers` > 1: TorchRL's `ParallelEnv` of that many CleaningEnvs, one process each (their renders run side
     by side, each with its own copy of `layout` and worker i seeded `seed + i * WORKER_SEED_STRIDE`); the chain
@@ -81,16 +83,20 @@ def make_env(
             mp_start_method=worker_context(__name__).get_start_method(),
         )
     )
-    return perceiving(base, perception, camera)
+    return perceiving(base, perception, camera, coverage)
 
 
-def perceiving(base: EnvBase, perception: Perception, camera: Camera) -> TransformedEnv:
+def perceiving(base: EnvBase, perception: Perception, camera: Camera, coverage: float = 0.0) -> TransformedEnv:
     """`base` (one CleaningEnv or a batch of them) under `perception`'s chain for `camera`, the `map` view's own
-    map where its views have it, then TorchRL's `RewardSum` and `StepCounter`: per-episode statistics, kept per env
-    (the env counts bumps and dirt)."""
+    map where its views have it (and `coverage` > 0: the reward for the floor it newly explores), then TorchRL's
+    `RewardSum` and `StepCounter`: per-episode statistics, kept per env (the env counts bumps and dirt)."""
     chain = perception.transforms((camera.height, camera.width))
     if "map" in perception.views:
         chain.append(OwnMapView((camera.height, camera.width)))
+    if coverage:
+        if "map" not in perception.views:
+            raise ValueError("coverage: the coverage reward reads the robot's own map; model.views has no 'map'")
+        chain.append(CoverageReward(coverage))
     chain.append(RewardSum())
     chain.append(StepCounter())
     return TransformedEnv(base, chain)
@@ -147,6 +153,7 @@ def env_settings(
         "perception": perception,
         "layout": layout,
         "seed": cfg.seed,
+        "coverage": cfg.coverage if mode == "train" else 0.0,
     }
 
 

@@ -106,6 +106,13 @@ def check_demonstrations(cfg: DictConfig) -> None:
         )
 
 
+def check_coverage(cfg: DictConfig) -> None:
+    """The coverage reward reads the robot's own map, which only the `map` view builds (checked before anything is
+    written)."""
+    if cfg.coverage and "map" not in cfg.model.views:
+        raise ValueError(f"{SOURCE}: coverage ({cfg.coverage}) reads the robot's own map, but model.views has no 'map'")
+
+
 @torch.no_grad()
 def greedy_episode(env: TransformedEnv, actor) -> TensorDictBase:
     """One greedy episode (the env's rules end it)."""
@@ -232,6 +239,7 @@ def train_d3qn(cfg: DictConfig) -> dict:
     check_config(cfg, SOURCE)
     check_collector(cfg)
     check_demonstrations(cfg)
+    check_coverage(cfg)
     out = Path(cfg.out)
     path = out / "checkpoint.pt"
     refuse_overwrite(path, cfg.resume)

@@ -14,7 +14,7 @@ import math
 import numpy as np
 import torch
 from tensordict import TensorDictBase
-from torchrl.data import Bounded, Composite
+from torchrl.data import Bounded, Composite, Unbounded
 from torchrl.envs import Transform
 
 from cleannav.navigation.own_map import MapMemory, OwnMap
@@ -25,6 +25,9 @@ MAP_CELL_M = 0.2
 wall 0.1 m thick still shows)."""
 LAYERS = ("obstacle", "floor", "dirt", "trail", "frontier")
 """The map view's channels in order (`modules.d3qn.MAP_LAYERS` of them)."""
+EXPLORED_KEY = "explored_m2"
+"""The floor area, in m², that the robot's own map counts as explored (`OwnMap.explored`), written beside the map
+view for `CoverageReward`."""
 
 
 def layers(own: OwnMap) -> np.ndarray:
@@ -63,26 +66,32 @@ def egocentric(own: OwnMap, pose: np.ndarray, cells: int = MAP_CELLS, cell_m: fl
 
 class OwnMapView(Transform):
     """Writes `map_stack` (5, 64, 64) uint8, the map view, from each step's pose, newest depth and dirt frames
-    (after `ToBytes` and the crop), bumper and dirt intake (`MapMemory`); the maps of a batch of envs apart, each
-    started anew when its env resets. `camera`: the (H, W) the depth frames' rays are taken over."""
+    (after `ToBytes` and the crop), bumper and dirt intake (`MapMemory`), and `explored_m2` (1,), the floor its map
+    counts as explored; the maps of a batch of envs apart, each started anew when its env resets. `camera`: the
+    (H, W) the depth frames' rays are taken over."""
 
     def __init__(self, camera: tuple[int, int]) -> None:
-        super().__init__(in_keys=["pose", "depth", "contact_steps", "dirt_left"], out_keys=[VIEWS["map"].key])
+        super().__init__(
+            in_keys=["pose", "depth", "contact_steps", "dirt_left"], out_keys=[VIEWS["map"].key, EXPLORED_KEY]
+        )
         self.camera = tuple(camera)
         self.memories: list[MapMemory | None] = []
 
-    def _views(self, td: TensorDictBase, observe: torch.Tensor) -> torch.Tensor:
-        """Each env's map view, its memory first told the step of each env `observe` marks."""
+    def _write(self, td: TensorDictBase, observe: torch.Tensor) -> TensorDictBase:
+        """Each env's map view and explored area into `td`, its memory first told the step of each env `observe`
+        marks."""
         flat = td.reshape(-1)
-        views = []
+        views, explored = [], []
         for i, memory in enumerate(self.memories):
             if bool(observe[i]):
                 memory.observe(flat[i])
             views.append(torch.from_numpy(egocentric(memory.map, memory.pose)))
-        return torch.stack(views).reshape(*td.shape, MAP_LAYERS, MAP_CELLS, MAP_CELLS)
+            explored.append(float(memory.map.explored.sum()) * memory.map.res**2)
+        td.set(self.out_keys[0], torch.stack(views).reshape(*td.shape, MAP_LAYERS, MAP_CELLS, MAP_CELLS))
+        return td.set(self.out_keys[1], torch.tensor(explored, dtype=torch.float32).reshape(*td.shape, 1))
 
     def _call(self, td: TensorDictBase) -> TensorDictBase:
-        return td.set(self.out_keys[0], self._views(td, torch.ones(td.numel(), dtype=torch.bool)))
+        return self._write(td, torch.ones(td.numel(), dtype=torch.bool))
 
     def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
         """A reset starts the map of each env it resets (`_reset`, where the batch resets part of its envs; all of
@@ -93,9 +102,29 @@ class OwnMapView(Transform):
             self.memories, fresh = [None] * n, torch.ones(n, dtype=torch.bool)
         for i in fresh.nonzero().reshape(-1).tolist():
             self.memories[i] = MapMemory(self.camera)
-        return td_reset.set(self.out_keys[0], self._views(td_reset, fresh))
+        return self._write(td_reset, fresh)
 
     def transform_observation_spec(self, spec: Composite) -> Composite:
         shape = (*spec.shape, MAP_LAYERS, MAP_CELLS, MAP_CELLS)
         spec[self.out_keys[0]] = Bounded(0, 255, shape, dtype=torch.uint8, device=spec.device)
+        spec[self.out_keys[1]] = Unbounded((*spec.shape, 1), dtype=torch.float32, device=spec.device)
         return spec
+
+
+class CoverageReward(Transform):
+    """Adds `k_e` per m² of floor the robot's own map newly explores on the step to its reward: the coverage reward
+    of Active Neural SLAM's exploration policy (Chaplot et al. 2020), read from the robot's own map (its
+    `explored_m2` before and after the step), so that driving on into floor it has not seen pays and circling over
+    seen floor does not. Training only; it follows `OwnMapView` in the chain."""
+
+    def __init__(self, k_e: float) -> None:
+        super().__init__(in_keys=[EXPLORED_KEY], out_keys=["reward"])
+        self.k_e = float(k_e)
+
+    def _step(self, td: TensorDictBase, next_td: TensorDictBase) -> TensorDictBase:
+        reward = next_td.get("reward")
+        gain = (next_td.get(EXPLORED_KEY) - td.get(EXPLORED_KEY)).reshape(reward.shape)
+        return next_td.set("reward", reward + self.k_e * gain.to(reward.dtype))
+
+    def _reset(self, td: TensorDictBase, td_reset: TensorDictBase) -> TensorDictBase:
+        return td_reset

@@ -40,6 +40,8 @@ random_starts: 0.0              # share of training episodes that start from a r
 stuck: {steps: 0, distance: 1.0}   # steps > 0: a training episode that stays within distance m of one point for
                                 #   steps steps with no dirt visited ends with the -10 of a bump (0: never, the paper)
 gamma: 0.99
+coverage: 0.0                   # reward per m² of floor the robot's own map newly explores on a step (Active Neural
+                                #   SLAM's coverage reward); needs the `map` view; training only
 n_steps: 1                      # n-step returns (DQfD's n = 10): the frame-store replay sums up to n rewards of
                                 #   the episode ahead and bootstraps from the state after them with gamma ** n
 optim:
