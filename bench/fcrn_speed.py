@@ -3,9 +3,11 @@
 Both presets run in this process (channels-last fp32 on the CPU, as the training recipe uses), so
 the `cpu` preset is also given as a speed-up over the `paper` preset; the `cpu` preset's inference at batch 8
 and training are also timed in bf16 autocast (`precision=bf16`), beside what `precision=auto` picks on this
-machine (bf16 only where it is native). Target: `cpu` at <= 15 ms per image at batch 1.
+machine (bf16 only where it is native). Each preset's inference is also timed as perception runs it, folded
+(`modules.fcrn.folded`: BNs in the convs, the up-projections' kernels run together), against the plain network in
+turn, at batch 1 and 8. Target: `cpu` at <= 15 ms per image at batch 1.
 
-    python bench/fcrn_speed.py [--presets cpu paper] [--repeats 20] [--train-steps 5]
+    python bench/fcrn_speed.py [--presets cpu paper] [--repeats 20] [--train-steps 5] [--threads N]
 """
 
 from __future__ import annotations
@@ -16,7 +18,7 @@ import time
 import torch
 
 from cleannav.fcrno2.network import forward_at, native_bf16, resolve_precision
-from modules.fcrn import PRESETS, make_fcrn
+from modules.fcrn import PRESETS, folded, make_fcrn
 
 
 def _inputs(preset: str, batch: int, device: torch.device) -> torch.Tensor:
@@ -40,6 +42,25 @@ def inference_ms(preset: str, batch: int, repeats: int, device: torch.device, pr
     if device.type == "cuda":
         torch.cuda.synchronize()
     return (time.perf_counter() - began) / repeats / batch * 1e3
+
+
+@torch.no_grad()
+def folded_ms(preset: str, batch: int, repeats: int, device: torch.device) -> tuple[float, float]:
+    """ms per image of the plain and the folded network, timed in alternating rounds (the median round each)."""
+    plain = _model(preset, device).eval()
+    memory = torch.channels_last if device.type == "cpu" else torch.contiguous_format
+    models, x = (plain, folded(plain).to(memory_format=memory)), _inputs(preset, batch, device)
+    rounds: tuple[list[float], list[float]] = ([], [])
+    for _ in range(5):
+        for model, times in zip(models, rounds):
+            model(x)
+            began = time.perf_counter()
+            for _ in range(max(1, repeats // 5)):
+                model(x)
+            if device.type == "cuda":
+                torch.cuda.synchronize()
+            times.append((time.perf_counter() - began) / max(1, repeats // 5) / batch * 1e3)
+    return tuple(sorted(times)[len(times) // 2] for times in rounds)
 
 
 def train_images_per_s(preset: str, steps: int, device: torch.device, precision: str = "fp32") -> float:
@@ -68,7 +89,10 @@ def main() -> None:
     parser.add_argument("--repeats", type=int, default=20)
     parser.add_argument("--train-steps", type=int, default=5)
     parser.add_argument("--device", default="cpu")
+    parser.add_argument("--threads", type=int, default=None, help="torch threads (default: torch's)")
     args = parser.parse_args()
+    if args.threads:
+        torch.set_num_threads(args.threads)
     device = torch.device(args.device)
     print(f"device {device}, {torch.get_num_threads()} threads")
     rows = {}
@@ -84,6 +108,13 @@ def main() -> None:
             f"{preset:6s} infer {b1:7.1f} ms/image (batch 1) {b8:7.1f} ms/image (batch 8)   "
             f"train {train:6.1f} images/s (batch 16)"
         )
+    for preset in rows:
+        for batch in (1, 8):
+            plain, fold = folded_ms(preset, batch, args.repeats if preset == "cpu" else 5, device)
+            print(
+                f"{preset:6s} folded {fold:7.1f} ms/image against plain {plain:7.1f} (batch {batch}): "
+                f"x{plain / fold:.2f}"
+            )
     if "cpu" in rows and "paper" in rows:
         print(
             f"cpu preset speed-up over paper: inference x{rows['paper'][0] / rows['cpu'][0]:.1f} (batch 1), "

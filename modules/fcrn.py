@@ -14,6 +14,7 @@ import dataclasses
 import torch
 import torch.nn.functional as F
 from torch import nn
+from torch.nn.utils.fusion import fuse_conv_bn_eval
 from torchvision.models.resnet import BasicBlock, Bottleneck, conv1x1
 
 IMAGENET_MEAN = (0.485, 0.456, 0.406)
@@ -186,6 +187,108 @@ class FCRNO2(nn.Module):
     def predict(self, rgb: torch.Tensor) -> dict[str, torch.Tensor]:
         """`forward` then `activate`, without gradients."""
         return self.activate(self(rgb))
+
+
+class FoldedResidual(nn.Module):
+    """A torchvision `BasicBlock` or `Bottleneck` in eval mode with each BN folded into the conv before it."""
+
+    def __init__(self, block: BasicBlock | Bottleneck) -> None:
+        super().__init__()
+        names = [k for k in ("1", "2", "3") if hasattr(block, f"conv{k}")]
+        self.convs = nn.ModuleList(
+            fuse_conv_bn_eval(getattr(block, f"conv{k}"), getattr(block, f"bn{k}")) for k in names
+        )
+        self.downsample = None if block.downsample is None else fuse_conv_bn_eval(*block.downsample)
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        identity = x if self.downsample is None else self.downsample(x)
+        for conv in self.convs[:-1]:
+            x = F.relu(conv(x))
+        return F.relu(self.convs[-1](x) + identity)
+
+
+def _bn_folded(weight: torch.Tensor, bias: torch.Tensor, bn: nn.BatchNorm2d) -> tuple[torch.Tensor, torch.Tensor]:
+    """A conv's (out, ...) weight and bias with the eval-mode BN after it folded in."""
+    scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
+    return weight * scale.view(-1, *[1] * (weight.dim() - 1)), (bias - bn.running_mean) * scale + bn.bias
+
+
+_UPCONV_PADS = {"a": (1, 1, 1, 1), "c": (1, 0, 1, 1), "b": (1, 1, 1, 0), "d": (1, 0, 1, 0)}
+"""`FastUpConv`'s kernels in `pixel_shuffle`'s order of a 2x2 output cell (top left, top right, bottom left, bottom
+right) and the padding each is run with."""
+
+
+class FoldedUpProjection(nn.Module):
+    """An `UpProjection` in eval mode, BNs folded, its main and projection branches' fast up-convolutions run
+    together and interleaved by `pixel_shuffle`. Where the input has at most `SINGLE_KERNEL_CHANNELS` channels, the
+    eight kernels are one 3x3 conv (each smaller kernel set where its padding places it: 36/25 the multiply-adds, but
+    one kernel launch, which is what costs at those sizes); otherwise four convs, each of the two branches' kernels
+    of one shape (no extra multiply-adds). At batch 1 on one CPU thread: the `cpu` preset's blocks 1.5-2.5x faster,
+    the `paper` preset's about as fast (`bench/fcrn_speed.py`)."""
+
+    SINGLE_KERNEL_CHANNELS = 64
+
+    def __init__(self, block: UpProjection) -> None:
+        super().__init__()
+        bridge = block.bridge
+        self.bridge = fuse_conv_bn_eval(*bridge) if isinstance(bridge, nn.Sequential) else nn.Identity()
+        self.out_ch = out_ch = block.main[3].out_channels
+        in_ch = block.main[0].a.in_channels
+        self.single = in_ch <= self.SINGLE_KERNEL_CHANNELS
+        kernels = []  # (2 out, in, kh, kw) weight and bias per kernel of `_UPCONV_PADS`, main's channels first
+        for name in _UPCONV_PADS:
+            parts = [
+                _bn_folded(getattr(up, name).weight, getattr(up, name).bias, bn)
+                for up, bn in ((block.main[0], block.main[1]), (block.project[0], block.project[1]))
+            ]
+            kernels.append((torch.cat([parts[0][0], parts[1][0]]), torch.cat([parts[0][1], parts[1][1]])))
+        if self.single:
+            weight = kernels[0][0].new_zeros(2 * out_ch, 4, in_ch, 3, 3)
+            for k, (w, _) in enumerate(kernels):
+                weight[:, k, :, : w.shape[-2], : w.shape[-1]] = w
+            conv = nn.Conv2d(in_ch, 8 * out_ch, 3, padding=1)
+            conv.weight.data = weight.reshape(8 * out_ch, in_ch, 3, 3)
+            conv.bias.data = torch.stack([b for _, b in kernels], 1).reshape(-1)
+            self.ups = nn.ModuleList([conv])
+        else:
+            self.ups = nn.ModuleList(nn.Conv2d(in_ch, 2 * out_ch, tuple(w.shape[-2:])) for w, _ in kernels)
+            for conv, (w, b) in zip(self.ups, kernels):
+                conv.weight.data, conv.bias.data = w, b
+        self.conv = fuse_conv_bn_eval(block.main[3], block.main[4])
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = self.bridge(x)
+        if self.single:
+            cells = self.ups[0](x)
+        else:
+            outs = [conv(F.pad(x, pad)) for conv, pad in zip(self.ups, _UPCONV_PADS.values())]
+            n, c, h, w = outs[0].shape
+            cells = torch.stack(outs, 2).reshape(n, 4 * c, h, w)
+        up = F.pixel_shuffle(cells, 2)
+        return F.relu(self.conv(F.relu(up[:, : self.out_ch])) + up[:, self.out_ch :])
+
+
+def _folded_block(block: nn.Module) -> nn.Module:
+    if isinstance(block, (BasicBlock, Bottleneck)):
+        return FoldedResidual(block)
+    if isinstance(block, UpProjection):
+        return FoldedUpProjection(block)
+    if isinstance(block, nn.Sequential) and isinstance(block[0], nn.Conv2d) and isinstance(block[1], nn.BatchNorm2d):
+        return nn.Sequential(fuse_conv_bn_eval(block[0], block[1]), *block[2:])  # the stem
+    return copy.deepcopy(block)  # the prediction conv
+
+
+def folded(model: FCRNO2) -> FCRNO2:
+    """A copy of a trained FCRNO2 for inference: every BN folded into its conv and each up-projection's eight
+    up-convolution kernels as one (torchvision and torch fold conv + BN, `fuse_conv_bn_eval`; no library knows
+    Laina's up-projection). The same function within float rounding (about 1e-6 of the outputs' scale); the `cpu`
+    preset 1.6x faster at batch 1 on one CPU thread (`bench/fcrn_speed.py`). Eval mode only: its BNs are gone."""
+    copied = copy.deepcopy(model).eval()
+    copied.shared = nn.Sequential(*[_folded_block(b) for b in copied.shared])
+    copied.branches = nn.ModuleDict(
+        {t: nn.Sequential(*[_folded_block(b) for b in br]) for t, br in copied.branches.items()}
+    )
+    return copied.requires_grad_(False)
 
 
 def make_fcrn(preset: str = "cpu", **overrides) -> FCRNO2:

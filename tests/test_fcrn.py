@@ -1,11 +1,11 @@
-"""FCRNO2: shapes for every preset and L, shared vs duplicated parameters, the up-projection."""
+"""FCRNO2: shapes for every preset and L, shared vs duplicated parameters, the up-projection, the folded form."""
 
 from __future__ import annotations
 
 import pytest
 import torch
 
-from modules.fcrn import PRESETS, FastUpConv, UpProjection, make_fcrn
+from modules.fcrn import PRESETS, FastUpConv, FoldedUpProjection, UpProjection, folded, make_fcrn
 
 
 @pytest.mark.parametrize(
@@ -83,6 +83,40 @@ def test_fast_up_convolution_interleaves_its_four_convs():
         torch.nn.init.constant_(conv.bias, value)
     y = up(torch.zeros(1, 1, 2, 2))[0, 0]
     assert y.tolist() == [[1, 3, 1, 3], [2, 4, 2, 4], [1, 3, 1, 3], [2, 4, 2, 4]]
+
+
+def _trained_like(model: torch.nn.Module) -> torch.nn.Module:
+    """Random BN statistics and affine parameters, as training leaves them (fresh ones fold to the identity)."""
+    generator = torch.Generator().manual_seed(0)
+    for bn in model.modules():
+        if isinstance(bn, torch.nn.BatchNorm2d):
+            for tensor, low, high in ((bn.running_mean, -0.5, 0.5), (bn.running_var, 0.5, 2.0), (bn.weight, 0.5, 1.5)):
+                tensor.data = low + (high - low) * torch.rand(tensor.shape, generator=generator)
+            bn.bias.data = torch.rand(bn.bias.shape, generator=generator) - 0.5
+    return model.eval()
+
+
+@pytest.mark.parametrize("preset,L", [("cpu", 0), ("cpu", 2), ("cpu", 13), ("paper", 2)])
+def test_the_folded_network_computes_the_same_maps(preset, L):
+    model = _trained_like(make_fcrn(preset, L=L))
+    fast = folded(model)
+    x = torch.rand(2, 3, *PRESETS[preset].input_size)
+    with torch.no_grad():
+        want, got = model(x), fast(x)
+    for task in want:
+        assert torch.allclose(got[task], want[task], rtol=1e-4, atol=1e-4 * float(want[task].abs().max()))
+    assert not any(isinstance(m, torch.nn.BatchNorm2d) for m in fast.modules())
+    assert any(isinstance(m, torch.nn.BatchNorm2d) for m in model.modules())  # the original is left as it was
+
+
+@pytest.mark.parametrize("in_ch", [8, 128])
+def test_a_folded_up_projection_runs_its_kernels_together_and_interleaves_them_the_same(in_ch):
+    block = _trained_like(UpProjection(in_ch, 4))
+    fast = FoldedUpProjection(block)
+    assert len(fast.ups) == (1 if in_ch <= FoldedUpProjection.SINGLE_KERNEL_CHANNELS else 4)
+    x = torch.rand(1, in_ch, 3, 5)
+    with torch.no_grad():
+        assert torch.allclose(fast(x), block(x), atol=1e-5)
 
 
 def test_bad_model_settings_are_clear():
