@@ -223,8 +223,7 @@ class FoldedUpProjection(nn.Module):
     together and interleaved by `pixel_shuffle`. Where the input has at most `SINGLE_KERNEL_CHANNELS` channels, the
     eight kernels are one 3x3 conv (each smaller kernel set where its padding places it: 36/25 the multiply-adds, but
     one kernel launch, which is what costs at those sizes); otherwise four convs, each of the two branches' kernels
-    of one shape (no extra multiply-adds). At batch 1 on one CPU thread: the `cpu` preset's blocks 1.5-2.5x faster,
-    the `paper` preset's about as fast (`bench/fcrn_speed.py`)."""
+    of one shape (no extra multiply-adds: the `paper` preset's wide blocks ran slower as one conv on a CPU)."""
 
     SINGLE_KERNEL_CHANNELS = 64
 
@@ -282,7 +281,8 @@ def folded(model: FCRNO2) -> FCRNO2:
     """A copy of a trained FCRNO2 for inference: every BN folded into its conv and each up-projection's eight
     up-convolution kernels as one (torchvision and torch fold conv + BN, `fuse_conv_bn_eval`; no library knows
     Laina's up-projection). The same function within float rounding (about 1e-6 of the outputs' scale); the `cpu`
-    preset 1.6x faster at batch 1 on one CPU thread (`bench/fcrn_speed.py`). Eval mode only: its BNs are gone."""
+    preset 1.35x faster at batch 1 on one CPU thread (`bench/fcrn_speed.py --threads 1`). Eval mode only: its BNs
+    are gone."""
     copied = copy.deepcopy(model).eval()
     copied.shared = nn.Sequential(*[_folded_block(b) for b in copied.shared])
     copied.branches = nn.ModuleDict(
