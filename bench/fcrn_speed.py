@@ -21,14 +21,16 @@ from cleannav.fcrno2.network import forward_at, native_bf16, resolve_precision
 from modules.fcrn import PRESETS, folded, make_fcrn
 
 
+def _memory(device: torch.device) -> torch.memory_format:
+    return torch.channels_last if device.type == "cpu" else torch.contiguous_format
+
+
 def _inputs(preset: str, batch: int, device: torch.device) -> torch.Tensor:
-    memory = torch.channels_last if device.type == "cpu" else torch.contiguous_format
-    return torch.rand(batch, 3, *PRESETS[preset].input_size, device=device).to(memory_format=memory)
+    return torch.rand(batch, 3, *PRESETS[preset].input_size, device=device).to(memory_format=_memory(device))
 
 
 def _model(preset: str, device: torch.device) -> torch.nn.Module:
-    model = make_fcrn(preset, L=2).to(device)
-    return model.to(memory_format=torch.channels_last) if device.type == "cpu" else model
+    return make_fcrn(preset, L=2).to(device, memory_format=_memory(device))
 
 
 @torch.no_grad()
@@ -48,18 +50,18 @@ def inference_ms(preset: str, batch: int, repeats: int, device: torch.device, pr
 def folded_ms(preset: str, batch: int, repeats: int, device: torch.device) -> tuple[float, float]:
     """ms per image of the plain and the folded network, timed in alternating rounds (the median round each)."""
     plain = _model(preset, device).eval()
-    memory = torch.channels_last if device.type == "cpu" else torch.contiguous_format
-    models, x = (plain, folded(plain).to(memory_format=memory)), _inputs(preset, batch, device)
+    models, x = (plain, folded(plain).to(memory_format=_memory(device))), _inputs(preset, batch, device)
     rounds: tuple[list[float], list[float]] = ([], [])
+    per_round = max(1, repeats // 5)
     for _ in range(5):
         for model, times in zip(models, rounds):
             model(x)
             began = time.perf_counter()
-            for _ in range(max(1, repeats // 5)):
+            for _ in range(per_round):
                 model(x)
             if device.type == "cuda":
                 torch.cuda.synchronize()
-            times.append((time.perf_counter() - began) / max(1, repeats // 5) / batch * 1e3)
+            times.append((time.perf_counter() - began) / per_round / batch * 1e3)
     return tuple(sorted(times)[len(times) // 2] for times in rounds)
 
 

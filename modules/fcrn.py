@@ -207,12 +207,6 @@ class FoldedResidual(nn.Module):
         return F.relu(self.convs[-1](x) + identity)
 
 
-def _bn_folded(weight: torch.Tensor, bias: torch.Tensor, bn: nn.BatchNorm2d) -> tuple[torch.Tensor, torch.Tensor]:
-    """A conv's (out, ...) weight and bias with the eval-mode BN after it folded in."""
-    scale = bn.weight / torch.sqrt(bn.running_var + bn.eps)
-    return weight * scale.view(-1, *[1] * (weight.dim() - 1)), (bias - bn.running_mean) * scale + bn.bias
-
-
 _UPCONV_PADS = {"a": (1, 1, 1, 1), "c": (1, 0, 1, 1), "b": (1, 1, 1, 0), "d": (1, 0, 1, 0)}
 """`FastUpConv`'s kernels in `pixel_shuffle`'s order of a 2x2 output cell (top left, top right, bottom left, bottom
 right) and the padding each is run with."""
@@ -236,11 +230,8 @@ class FoldedUpProjection(nn.Module):
         self.single = in_ch <= self.SINGLE_KERNEL_CHANNELS
         kernels = []  # (2 out, in, kh, kw) weight and bias per kernel of `_UPCONV_PADS`, main's channels first
         for name in _UPCONV_PADS:
-            parts = [
-                _bn_folded(getattr(up, name).weight, getattr(up, name).bias, bn)
-                for up, bn in ((block.main[0], block.main[1]), (block.project[0], block.project[1]))
-            ]
-            kernels.append((torch.cat([parts[0][0], parts[1][0]]), torch.cat([parts[0][1], parts[1][1]])))
+            parts = [fuse_conv_bn_eval(getattr(up, name), bn) for up, bn in (block.main[:2], block.project[:2])]
+            kernels.append((torch.cat([p.weight for p in parts]), torch.cat([p.bias for p in parts])))
         if self.single:
             weight = kernels[0][0].new_zeros(2 * out_ch, 4, in_ch, 3, 3)
             for k, (w, _) in enumerate(kernels):
@@ -278,9 +269,9 @@ def _folded_block(block: nn.Module) -> nn.Module:
 
 
 def folded(model: FCRNO2) -> FCRNO2:
-    """A copy of a trained FCRNO2 for inference: every BN folded into its conv and each up-projection's eight
-    up-convolution kernels as one (torchvision and torch fold conv + BN, `fuse_conv_bn_eval`; no library knows
-    Laina's up-projection). The same function within float rounding (about 1e-6 of the outputs' scale); the `cpu`
+    """A copy of a trained FCRNO2 for inference: every BN folded into its conv (torch's `fuse_conv_bn_eval`) and each
+    up-projection's eight up-convolution kernels run together (`FoldedUpProjection`: no library knows Laina's
+    up-projection). The same function within float rounding (about 1e-6 of the outputs' scale); the `cpu`
     preset 1.35x faster at batch 1 on one CPU thread (`bench/fcrn_speed.py --threads 1`). Eval mode only: its BNs
     are gone."""
     copied = copy.deepcopy(model).eval()
