@@ -9,10 +9,13 @@ from __future__ import annotations
 
 import multiprocessing
 import os
+import signal
+import sys
 import threading
+from collections.abc import Callable, Iterator
 from concurrent.futures import ProcessPoolExecutor
+from contextlib import contextmanager
 from multiprocessing.context import BaseContext
-from typing import Callable
 
 START_METHOD = "forkserver"
 
@@ -49,3 +52,35 @@ def _exit_with_parent() -> None:
     the worker's parent by pid, outlives it) and exits once the pipe closes."""
     multiprocessing.parent_process().join()
     os._exit(1)
+
+
+def leave_interrupts_to_parent() -> None:
+    """In a worker process: ignore Ctrl-C (SIGINT), which the terminal sends to every process of its group, so
+    that the parent alone decides how to stop (`interruptible`) and asks its workers to close; in the main process
+    nothing changes."""
+    if multiprocessing.parent_process() is not None:
+        signal.signal(signal.SIGINT, signal.SIG_IGN)
+
+
+@contextmanager
+def interruptible(what: str) -> Iterator[Callable[[], bool]]:
+    """A flag that a first Ctrl-C sets, for a long loop to read between its steps and stop at a clean point (for
+    training: a checkpoint) instead of in the middle of an update; a second Ctrl-C interrupts at once. Outside the
+    main thread (where Python takes no signal handler) the flag never sets. `what`: the clean stop, for the
+    message."""
+    if threading.current_thread() is not threading.main_thread():
+        yield lambda: False
+        return
+    hit = threading.Event()
+
+    def handler(signum, frame) -> None:
+        if hit.is_set():
+            raise KeyboardInterrupt
+        hit.set()
+        print(f"\nCtrl-C: {what} (Ctrl-C again to stop at once)", file=sys.stderr, flush=True)
+
+    previous = signal.signal(signal.SIGINT, handler)
+    try:
+        yield hit.is_set
+    finally:
+        signal.signal(signal.SIGINT, previous)

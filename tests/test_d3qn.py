@@ -3,7 +3,12 @@ priorities; view presets; a training smoke run with resume; a bad preset's error
 
 from __future__ import annotations
 
+import os
 import re
+import signal
+import subprocess
+import sys
+import time
 from pathlib import Path
 
 import pytest
@@ -290,6 +295,32 @@ def test_training_smoke_run_and_resume(tiny_path, tmp_path):
     assert training_summary(second)["training_minutes_total"] == pytest.approx(second["total_seconds"] / 60)
     machine = describe_machine(torch.device("cpu"))  # the same machine twice: named once, from episode 0
     assert load_robot(tmp_path / "checkpoint.pt", with_fcrno2=False).training["summary"]["machine"] == machine
+
+
+def test_ctrl_c_stops_training_at_a_checkpoint_that_resumes(tiny_path, tmp_path):
+    """The terminal sends Ctrl-C to the recipe and its env workers alike (one process group): the recipe saves a
+    checkpoint at the end of its batch, says how to go on and exits 0; the workers leave the stop to it."""
+    args = ["perception=ground_truth", *SMALL_IMAGES, f"world={tiny_path}", f"out={tmp_path}", "logger.backend=none"]
+    args += ["replay.storage=memory", "replay.capacity=400", "random_episodes=1", "max_episode_steps=30"]
+    args += ["collector.workers=2", "collector.frames_per_batch=2", "checkpoint.every=1", "eval.every=0"]
+    command = [sys.executable, str(ROOT / "recipes" / "train_d3qn.py"), *args, "episodes=100000"]
+    run = subprocess.Popen(
+        command, cwd=ROOT, start_new_session=True, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env={**os.environ, "OMP_NUM_THREADS": "1"},
+    )  # fmt: skip
+    deadline = time.monotonic() + 300
+    while not (tmp_path / "checkpoint.pt").exists():
+        assert run.poll() is None and time.monotonic() < deadline, run.communicate()[1][-2000:]
+        time.sleep(0.2)
+    os.killpg(run.pid, signal.SIGINT)
+    stdout, stderr = run.communicate(timeout=180)
+    assert run.returncode == 0, stderr[-2000:]
+    assert "Traceback" not in stderr and "KeyboardInterrupt" not in stderr
+    assert "Ctrl-C: stopping at the end of this batch" in stderr and "resume=true" in stdout
+    saved = torch.load(tmp_path / "checkpoint.pt", weights_only=True)["counters"]["episodes"]
+    assert saved >= 1
+    resumed = train_d3qn(config(*args, f"episodes={saved + 1}", "resume=true"))
+    assert resumed["episodes"] == saved + 1 and not resumed["interrupted"]
 
 
 def test_a_budget_of_training_minutes_counts_every_start_and_a_spent_run_trains_no_more(tiny_path, tmp_path):

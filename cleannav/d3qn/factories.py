@@ -33,7 +33,7 @@ from cleannav.d3qn.replay import FrameStackReplay, time_major
 from cleannav.navigation.map_view import CoverageReward, OwnMapView
 from cleannav.navigation.reflexes import BumperTurn
 from cleannav.perception import BYTE_SCALES, Perception, load_perception_model, perception_size
-from cleannav.processes import worker_context
+from cleannav.processes import leave_interrupts_to_parent, worker_context
 from envs import Camera, CleaningEnv, LayoutSchedule, Rules, World, make_reward
 from envs.reward import StepRecord
 from envs.stuck import StuckRule
@@ -69,6 +69,7 @@ def make_env(
     """
 
     def cleaning_env(i: int) -> CleaningEnv:
+        leave_interrupts_to_parent()  # a ParallelEnv worker: Ctrl-C stops the run from this process
         return CleaningEnv(world, camera, rules, reward, layout, seed + i * WORKER_SEED_STRIDE, worker=i)
 
     # ParallelEnv would drop this process to max(1, threads - workers) torch threads; FCRNO2 and the gradient

@@ -9,6 +9,7 @@ import math
 import secrets
 import shutil
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
 from pathlib import Path
 
@@ -45,6 +46,7 @@ from cleannav.device import describe_machine, pick_device, set_threads
 from cleannav.files import atomic_write, atomic_write_dir
 from cleannav.loggers import log_image, log_video_file, make_logger
 from cleannav.perception import DEPTH_M_PER_BYTE, load_perception_model
+from cleannav.processes import interruptible
 from cleannav.report.route_map import draw_route_map, route_from_rollout
 from cleannav.report.video import episode_video, save_video
 from cleannav.seeding import rng_states, seed_everything, set_rng_states
@@ -253,7 +255,8 @@ def train_d3qn(cfg: DictConfig) -> dict:
     env = env_from_config(cfg, fcrno2, workers=cfg.collector.workers) if cfg.collector.backend == "local" else None
     eval_env = env_from_config(cfg, fcrno2, world=cfg.world)
     try:
-        return _train(cfg, out, state, device, env, eval_env, model_image_size(cfg, fcrno2))
+        with interruptible("stopping at the end of this batch, with a checkpoint") as interrupted:
+            return _train(cfg, out, state, device, env, eval_env, model_image_size(cfg, fcrno2), interrupted)
     finally:
         for opened in (env, eval_env):
             if opened is not None:
@@ -268,6 +271,7 @@ def _train(
     env: TransformedEnv | None,
     eval_env: TransformedEnv,
     image_size: tuple[int, int],
+    interrupted: Callable[[], bool] = lambda: False,
 ) -> dict:
     # --- components: the Q-network, exploration, loss, target updates, optimizer
     specs = env if env is not None else eval_env  # remote collectors' envs have the eval env's specs
@@ -394,8 +398,8 @@ def _train(
         if episodes >= cfg.episodes:
             break
         out_of_time = cfg.max_minutes and time.perf_counter() - began > 60 * cfg.max_minutes
-        # a budget ends it: a last checkpoint
-        if out_of_time or budget_spent() or (cfg.max_frames and frames >= cfg.max_frames):
+        # a budget or Ctrl-C ends it: a last checkpoint
+        if interrupted() or out_of_time or budget_spent() or (cfg.max_frames and frames >= cfg.max_frames):
             save()
             break
     wall = time.perf_counter() - began
@@ -409,6 +413,7 @@ def _train(
         "total_seconds": seconds + wall,
         "episodes": episodes,
         "frames": frames,
+        "interrupted": interrupted(),
     }
 
 
