@@ -71,7 +71,9 @@ captions:
     `generalist reflex=explore`: the shipped `pretrained/generalist.pt` (the `generalist_turn` preset, seed 1, on
     the procedural FCRNO2), greedy, with the scripted `explore` reflexes (its own map from its FCRNO2's depth and
     dirt and its odometry, a frontier explorer that drives to the nearest spot it saw or floor it has not looked at
-    when no dirt shows, a turn towards the way out on a press, and a guard over every action); `dirt_seeker
+    when no dirt shows, a turn towards the way out on a press, and a guard over every action); `generalist`: the
+    same robot alone (`reflexes=[none]`: every action its network's), run at 9875c57 (FCRNO2 folded for inference,
+    which gave the `reflex=explore` row every run step for step as before); `dirt_seeker
     reflex=explore`: a scripted camera policy that pure-pursues the mean column of the dirt FCRNO2 shows and drives
     straight otherwise, with the same reflexes; `random reflex=explore`: uniformly random actions between the same
     reflexes; both see with the generalist's FCRNO2; `navigator`: the shipped `pretrained/navigator.pt` (the
@@ -154,6 +156,7 @@ figures:                # reward-curve pictures (file stem: {title, configuratio
   generalist_rewards: {title: "the generalist presets in procedural rooms", configurations: [generalist, generalist_turn]}
 suites:                 # the unseen-room benchmark: suite folders (evaluate.py suite=unseen out=...), rows in order
   - ${root}/suites/unseen_gen_explore
+  - ${root}/suites/unseen_gen_alone
   - ${root}/suites/unseen_dirt_seeker_explore
   - ${root}/suites/unseen_random_explore
   - ${root}/suites/unseen_navigator
