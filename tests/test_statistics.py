@@ -79,6 +79,14 @@ def test_a_paired_comparison_reports_the_median_ratio_the_rooms_each_wins_and_th
     assert "| steps a / b (per run) | 1.00 [" in compare_markdown(result)
 
 
+def test_a_row_whose_median_run_did_not_finish_reads_as_infinitely_many_times_the_others_steps():
+    a = {room: {"x": {"runs": [_run(10_000, finished=False)] * 2}} for room in ("r1", "r2")}
+    b = {room: {"y": {"runs": [_run(500), _run(600)]}} for room in ("r1", "r2")}
+    result = compare_rows(a, "x", b, "y")
+    assert result["steps"]["median_ratio"] is None and result["steps"]["rooms_b_better"] == 2
+    assert "| steps a / b (per run) | inf [inf, inf] | 0 | 2 | 0 |" in compare_markdown(result)
+
+
 def test_rows_that_share_no_room_are_refused_naming_both():
     a = {"r1": {"x": {"runs": [_run(100)]}}}
     b = {"r2": {"y": {"runs": [_run(100)]}}}

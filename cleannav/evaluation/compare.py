@@ -85,7 +85,7 @@ def compare_rows(rooms_a: dict, row_a: str, rooms_b: dict, row_b: str, seed: int
 def compare_markdown(result: dict) -> str:
     """The comparison as a Markdown table."""
     s, b = result["steps"], result["bumps"]
-    ratio = "-" if s["median_ratio"] is None else f"{s['median_ratio']:.2f}"
+    ratio = "inf" if s["median_ratio"] is None else f"{s['median_ratio']:.2f}"  # None: a's median run did not finish
     ends = ", ".join("inf" if x is None else f"{x:.2f}" for x in s["interval"])
     a_name, b_name = result["a"], result["b"]
     return (
