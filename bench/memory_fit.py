@@ -5,8 +5,8 @@ Behaviour cloning first fits D3QNI2 to the teacher's actions (cross-entropy over
 `teacher_fit.py --loss ce`) on the first env worker's steps. Its dueling head's hidden units (both streams, 1,024
 a step) are then each step's features, frozen. Two small heads learn the teacher's action from them, on the same
 fitted steps: `mlp`, from the step's features alone, and `lstm`, an LSTM over the episode's steps so far
-(R2D2-style: chunks of `--chunk` steps from a zero state, the loss on those after the first `--burn_in`). Both
-are scored on the held-out workers' episodes (other rooms), the LSTM run over each whole episode from its start.
+(R2D2-style: windows of `--chunk` steps from a zero state, the loss on those after the first `--burn-in`). Both
+are scored on the fitted and the held-out workers' episodes (other rooms), read in windows as training reads them.
 Where the LSTM scores above the MLP, the teacher's choice depends on the past in a way the views do not show (the
 explorer's held goal and path, the escape turn's phase), and a recurrent core could learn it. Read a run that
 saved its replay (`teacher_fit.py`'s collection command):
@@ -24,11 +24,10 @@ from pathlib import Path
 
 import torch
 import torch.nn.functional as F
-from teacher_fit import head_hidden, load_run, q_values, taught_actions
+from teacher_fit import head_hidden, load_run, q_values, taught_actions, taught_rows
 from torch import nn
 
 from cleannav.d3qn.augment import mirror_half
-from cleannav.d3qn.replay import DEMO_KEY
 from cleannav.device import set_threads
 from cleannav.files import atomic_write
 from envs.robot import N_ACTIONS
@@ -71,8 +70,9 @@ def frozen_features(actor, replay, ids, fit, args, batch_size: int) -> tuple[tor
             raise SystemExit(f"{path}: field 'key' is {saved['key']}, not this fit's {key}")
         return saved["features"], saved["greedy"]
     fit_cnn(actor, replay, fit, args.cnn_updates, args.lr, batch_size)
-    feats, greedy = torch.zeros(len(replay), 2 * 512), torch.zeros(len(replay), dtype=torch.long)
-    feats[ids], greedy[ids] = features(actor, replay, ids)
+    taught, chosen = features(actor, replay, ids)
+    feats, greedy = taught.new_zeros(len(replay), taught.shape[1]), chosen.new_zeros(len(replay))
+    feats[ids], greedy[ids] = taught, chosen
     if path is not None:
         atomic_write(path, lambda tmp: torch.save({"key": key, "features": feats, "greedy": greedy}, tmp))
     return feats, greedy
@@ -174,10 +174,8 @@ def main() -> None:
     torch.manual_seed(args.seed)
     show = (lambda r: print(json.dumps(r), flush=True)) if args.json else (lambda r: print(r, flush=True))
     cfg, actor, _loss, _target, replay = load_run(Path(args.run), None, True, args.head)
-    rows = replay.buffer.storage[torch.arange(len(replay))]
-    ids = torch.arange(len(replay))[replay.stackable(rows) & rows[DEMO_KEY].reshape(-1)]
-    labels = torch.zeros(len(replay), dtype=torch.long)
-    labels[ids] = taught_actions(rows[ids])
+    rows, ids = taught_rows(replay)
+    labels = taught_actions(rows)
     seqs = episodes(rows, ids, replay.workers)
     fit_seqs = [s for s in seqs if int(rows["row"][s[0]]) % replay.workers == 0]
     held_seqs = [s for s in seqs if int(rows["row"][s[0]]) % replay.workers != 0]

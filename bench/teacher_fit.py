@@ -124,6 +124,12 @@ def taught_actions(td) -> torch.Tensor:
     return action_indices(td[EXPERT_KEY] if EXPERT_KEY in td.keys() else td["action"], td.shape[0])
 
 
+def taught_rows(replay) -> tuple:
+    """Every stored row of the replay, and the ids of those that can be stacked and that the teacher labelled."""
+    rows = replay.buffer.storage[torch.arange(len(replay))]
+    return rows, torch.arange(len(replay))[replay.stackable(rows) & rows[DEMO_KEY].reshape(-1)]
+
+
 def q_values(actor, sample) -> torch.Tensor:
     qnet = actor[0]
     return qnet(sample.select(*qnet.in_keys).clone(False))["action_value"]
@@ -148,9 +154,8 @@ def main() -> None:
     views = args.views.split(",") if args.views else None
     cfg, actor, loss_module, target, replay = load_run(args.run, views, args.scratch, args.head)
     optimizer = torch.optim.Adam(loss_module.parameters(), lr=args.lr or cfg.optim.lr)
-    rows = replay.buffer.storage[torch.arange(len(replay))]
+    rows, ids = taught_rows(replay)
     actions, margin = taught_actions(rows), cfg.demonstrations.margin
-    ids = torch.arange(len(replay))[replay.stackable(rows) & rows[DEMO_KEY].reshape(-1)]
     worker = rows["row"][ids] % replay.workers
     fit, held = ids[worker == 0], ids[worker != 0]
     shares = {int(a): n / len(actions) for a, n in sorted(Counter(actions.tolist()).items())}

@@ -55,11 +55,9 @@ def _exit_with_parent() -> None:
 
 
 def leave_interrupts_to_parent() -> None:
-    """In a worker process: ignore Ctrl-C (SIGINT), which the terminal sends to every process of its group, so
-    that the parent alone decides how to stop (`interruptible`) and asks its workers to close; in the main process
-    nothing changes."""
-    if multiprocessing.parent_process() is not None:
-        signal.signal(signal.SIGINT, signal.SIG_IGN)
+    """For a worker process: ignore Ctrl-C (SIGINT), which the terminal sends to every process of its group, so
+    that the parent alone decides how to stop (`interruptible`) and asks its workers to close."""
+    signal.signal(signal.SIGINT, signal.SIG_IGN)
 
 
 @contextmanager

@@ -69,8 +69,11 @@ def make_env(
     """
 
     def cleaning_env(i: int) -> CleaningEnv:
-        leave_interrupts_to_parent()  # a ParallelEnv worker: Ctrl-C stops the run from this process
         return CleaningEnv(world, camera, rules, reward, layout, seed + i * WORKER_SEED_STRIDE, worker=i)
+
+    def worker_env(i: int) -> CleaningEnv:  # in a ParallelEnv worker: Ctrl-C stops the run from this process
+        leave_interrupts_to_parent()
+        return cleaning_env(i)
 
     # ParallelEnv would drop this process to max(1, threads - workers) torch threads; FCRNO2 and the gradient
     # step run here, so it keeps its own
@@ -79,7 +82,7 @@ def make_env(
         if workers == 1
         else ParallelEnv(
             workers,
-            [functools.partial(cleaning_env, i) for i in range(workers)],
+            [functools.partial(worker_env, i) for i in range(workers)],
             num_threads=torch.get_num_threads(),
             mp_start_method=worker_context(__name__).get_start_method(),
         )

@@ -271,7 +271,7 @@ def _train(
     env: TransformedEnv | None,
     eval_env: TransformedEnv,
     image_size: tuple[int, int],
-    interrupted: Callable[[], bool] = lambda: False,
+    interrupted: Callable[[], bool],
 ) -> dict:
     # --- components: the Q-network, exploration, loss, target updates, optimizer
     specs = env if env is not None else eval_env  # remote collectors' envs have the eval env's specs
