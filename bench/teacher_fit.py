@@ -40,7 +40,7 @@ from cleannav.d3qn.demonstrations import action_indices, margin_loss
 from cleannav.d3qn.factories import env_from_config, make_loss, make_model, model_image_size, replay_from_config
 from cleannav.d3qn.policy_file import CHECKPOINT_KIND
 from cleannav.d3qn.replay import DEMO_KEY, EXPERT_KEY
-from cleannav.d3qn.training import init_weights, load_replay
+from cleannav.d3qn.training import ADDED, init_weights, load_replay
 from cleannav.device import set_threads
 from modules.d3qn import DuelingHead
 
@@ -52,7 +52,7 @@ def load_run(run: Path, views: list[str] | None, scratch: bool, head: str | None
     `model.head`), loss, target and replay."""
     path = run / "checkpoint.pt"
     state = load_checkpoint(path, CHECKPOINT_KIND, ("config", "replay"))
-    cfg = OmegaConf.create(state["config"])
+    cfg = OmegaConf.merge(ADDED, state["config"])  # a run older than a setting reads that setting's old value
     if state["replay"] is None:
         raise SystemExit(f"{path}: field 'replay' is empty: train with checkpoint.replay=true")
     if cfg.collector.workers < 2:

@@ -21,7 +21,7 @@ from tests.test_d3qn import config
 
 CAMERA = ("image.width=80", "image.height=64")
 """The camera of `seeing_env`: the map view's rays need a camera of some size."""
-DEMOS = OmegaConf.create({"teacher": "seeker_explore", "episodes": 1, "margin": 0.8, "weight": 0.5})
+DEMOS = OmegaConf.create({"teacher": "seeker_explore", "episodes": 1, "margin": 0.8, "weight": 0.5, "td_weight": 1.0})
 
 
 def seeing_env(world, views=("depth", "dirt")) -> TransformedEnv:
@@ -62,6 +62,28 @@ def test_dqfd_adds_the_margin_of_demonstration_steps_only_and_trains_the_online_
     batch["demo"] = torch.ones(6, dtype=torch.bool)
     dqfd(batch.clone())["loss"].backward()
     assert all(p.grad is not None and p.grad.abs().sum() > 0 for p in actor[0].module.parameters())
+
+
+def test_a_td_weight_scales_the_td_part_and_zero_leaves_the_margin_loss_alone(tiny_path):
+    cfg = config("perception=ground_truth", "model.views=[depth]", *CAMERA)
+    env = seeing_env(tiny_path, ("depth",))
+    actor = model_of(cfg, env)
+    actor(env.reset())
+    torch.manual_seed(0)
+    batch = env.rollout(6, break_when_any_done=False)
+    batch["demo"] = torch.tensor([True, False, True, True, False, False])
+    parts = {}
+    for td_weight in (1.0, 0.25, 0.0):
+        dqfd, _ = make_loss(
+            actor, env, cfg.gamma, cfg.loss.function, cfg.target, OmegaConf.merge(DEMOS, {"td_weight": td_weight})
+        )
+        out = dqfd(batch.clone())
+        parts[td_weight] = (out["loss"].item(), out["loss_td"].item(), out["loss_margin"].item())
+    (full, td, margin), (quarter, td_q, _), (alone, td_0, _) = parts[1.0], parts[0.25], parts[0.0]
+    assert td_q == pytest.approx(td) and td_0 == pytest.approx(td)  # the TD loss is recorded before its weight
+    assert full == pytest.approx(td + 0.5 * margin, rel=1e-5)
+    assert quarter == pytest.approx(0.25 * td + 0.5 * margin, rel=1e-5)
+    assert alone == pytest.approx(0.5 * margin, rel=1e-5)
 
 
 def test_the_teacher_drives_while_active_and_marks_its_steps(tiny_path):
@@ -197,6 +219,32 @@ def test_with_every_step_labelled_the_margin_loss_trains_where_the_teacher_never
     assert losses and all((loss > 0) == (margin == "positive") for loss in losses)
 
 
+def test_imitation_alone_trains_on_the_margin_of_every_labelled_step(tmp_path):
+    """`td_weight=0`: DAgger's learner, the network driving after the teacher's episode, every step labelled and the
+    loss its margin part alone."""
+    run = config(
+        "perception=ground_truth",
+        *CAMERA,
+        "model.views=[depth,dirt,map]",
+        f"out={tmp_path}",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "random_episodes=0",
+        "demonstrations.teacher=seeker_explore",
+        "demonstrations.episodes=1",
+        "demonstrations.label=every",
+        "demonstrations.td_weight=0",
+        "demonstrations.weight=2",
+        "eval.every=0",
+        "episodes=2",
+        "max_episode_steps=12",
+        "learn_after_episodes=1",
+        "optim.batch_size=4",
+    )
+    trained = [h for h in train_d3qn(run)["history"] if h["updates"]]
+    assert trained and all(h["loss"] == pytest.approx(2 * h["loss_margin"], rel=1e-5) for h in trained)
+
+
 def test_a_teacher_on_remote_collectors_is_refused_before_anything_is_written(tiny_path, tmp_path):
     cfg = config(
         "perception=ground_truth",
@@ -220,6 +268,20 @@ def test_a_teacher_on_remote_collectors_is_refused_before_anything_is_written(ti
 def test_pre_training_without_the_teachers_episodes_is_refused_before_anything_is_written(tiny_path, tmp_path, demos):
     cfg = config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path / 'run'}", *demos)
     with pytest.raises(ValueError, match="demonstrations.pretrain"):
+        train_d3qn(cfg)
+    assert not (tmp_path / "run").exists()
+
+
+@pytest.mark.parametrize(
+    "demos",
+    [
+        ["demonstrations.td_weight=0"],
+        ["demonstrations.td_weight=0", "demonstrations.teacher=seeker_explore", "demonstrations.weight=0"],
+    ],
+)
+def test_a_td_weight_without_a_margin_loss_beside_it_is_refused_before_anything_is_written(tiny_path, tmp_path, demos):
+    cfg = config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path / 'run'}", *demos)
+    with pytest.raises(ValueError, match="demonstrations.td_weight"):
         train_d3qn(cfg)
     assert not (tmp_path / "run").exists()
 

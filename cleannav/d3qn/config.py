@@ -185,7 +185,8 @@ class LossConfig:
 class DemonstrationConfig:
     """`demonstrations:`, DQfD (Hester et al. 2018): the scripted `teacher` (`cleannav.d3qn.demonstrations.TEACHERS`,
     or none) drives the `episodes` after the random warm-up and a `share` of the later ones, its steps entering the
-    replay marked; the large-margin loss (`margin` l, times `weight`) on them joins the DQN loss for the whole run.
+    replay marked; the large-margin loss (`margin` l, times `weight`) on them joins the DQN loss, times `td_weight`,
+    for the whole run (`td_weight` 0: imitation alone, the margin loss on the labelled steps and no RL).
     `pretrain` gradient steps on the replay as the teacher's own episodes end, before the network drives any (DQfD's
     pre-training phase; 0: none). `label`: the steps the margin loss counts, the teacher's own (`taught`) or every
     step, the teacher riding along where the network drives (`every`, DAgger's labels)."""
@@ -195,6 +196,7 @@ class DemonstrationConfig:
     share: float = ranged(**FRACTION)
     margin: float = ranged(0)
     weight: float = ranged(0)
+    td_weight: float = ranged(0)
     pretrain: int = ranged(0, integer=True)
     label: str = one_of(*LABELS)
 

@@ -123,14 +123,16 @@ def margin_loss(action_value: torch.Tensor, action: torch.Tensor, margin: float)
 
 
 class DQfDLoss(torch.nn.Module):
-    """TorchRL's double-DQN loss plus `weight` x DQfD's large-margin loss averaged over the batch, counting only
-    the labelled steps (`demo`), the teacher's action `expert_action` (the stored action where a batch lacks it);
-    writes `loss` (the sum), `loss_td` and `loss_margin`. The margin loss reads the online network's Q-values with
-    the same parameters the DQN loss trains."""
+    """`td_weight` x TorchRL's double-DQN loss plus `weight` x DQfD's large-margin loss averaged over the batch,
+    counting only the labelled steps (`demo`), the teacher's action `expert_action` (the stored action where a batch
+    lacks it); writes `loss` (the sum), `loss_td` (the DQN loss before its weight) and `loss_margin`. The margin loss
+    reads the online network's Q-values with the same parameters the DQN loss trains. `td_weight` 0 leaves imitation
+    alone (DAgger's supervised learner with `label="every"`); the DQN loss still writes each sample's TD error, so a
+    prioritized replay keeps its priorities."""
 
-    def __init__(self, dqn: DQNLoss, margin: float = 0.8, weight: float = 1.0) -> None:
+    def __init__(self, dqn: DQNLoss, margin: float = 0.8, weight: float = 1.0, td_weight: float = 1.0) -> None:
         super().__init__()
-        self.dqn, self.margin, self.weight = dqn, margin, weight
+        self.dqn, self.margin, self.weight, self.td_weight = dqn, margin, weight, td_weight
 
     def forward(self, sample: TensorDictBase) -> TensorDictBase:
         out = self.dqn(sample)
@@ -144,4 +146,4 @@ class DQfDLoss(torch.nn.Module):
         margin = (margins * demo).mean()
         out.set("loss_td", out["loss"].detach())
         out.set("loss_margin", margin.detach())
-        return out.set("loss", out["loss"] + self.weight * margin)
+        return out.set("loss", self.td_weight * out["loss"] + self.weight * margin)

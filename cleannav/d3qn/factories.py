@@ -257,7 +257,7 @@ def make_loss(
 ) -> tuple[DQNLoss | DQfDLoss, object]:
     """Double DQN loss (`loss_function`, discount `gamma`) with a delayed target, and the `target` group's updater:
     soft (its `tau`) or hard (every `interval` updates). With a teacher in `demonstrations`, DQfD's margin loss on
-    its steps joins it (`DQfDLoss`, its `margin` and `weight`)."""
+    its steps joins it (`DQfDLoss`, its `margin`, `weight` and `td_weight`)."""
     loss = DQNLoss(
         actor, loss_function=loss_function, delay_value=True, double_dqn=True, action_space=env.action_spec_unbatched
     )
@@ -269,7 +269,7 @@ def make_loss(
     else:
         raise ValueError(f"target.name: expected 'soft' or 'hard', got {target.name!r}")
     if demonstrations is not None and demonstrations.teacher != "none":
-        return DQfDLoss(loss, demonstrations.margin, demonstrations.weight), updater
+        return DQfDLoss(loss, demonstrations.margin, demonstrations.weight, demonstrations.td_weight), updater
     return loss, updater
 
 

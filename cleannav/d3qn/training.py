@@ -93,9 +93,14 @@ def check_collector(cfg: DictConfig) -> None:
 
 
 def check_demonstrations(cfg: DictConfig) -> None:
-    """The teacher drives local envs only, and pre-training needs its own episodes to train on (checked before
-    anything is written)."""
+    """The teacher drives local envs only, pre-training needs its own episodes to train on, and a TD loss weighed
+    other than 1 needs a margin loss beside it (checked before anything is written)."""
     d = cfg.demonstrations
+    if d.td_weight != 1.0 and (d.teacher == "none" or not d.weight):
+        raise ValueError(
+            f"{SOURCE}: demonstrations.td_weight ({d.td_weight}) weighs the TD loss against the margin loss, but "
+            f"demonstrations.teacher is {d.teacher} and demonstrations.weight {d.weight}"
+        )
     if d.teacher != "none" and cfg.collector.backend != "local":
         raise ValueError(
             f"{SOURCE}: demonstrations.teacher ({d.teacher}) drives local envs only, but "
@@ -518,6 +523,7 @@ ADDED = {
         "share": 0.0,
         "margin": 0.8,
         "weight": 1.0,
+        "td_weight": 1.0,
         "pretrain": 0,
         "label": "taught",
     },

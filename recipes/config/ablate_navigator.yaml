@@ -17,6 +17,7 @@ variants:                        # name: its own overrides of train_d3qn.yaml wi
   no_pretraining: {demonstrations: {pretrain: 0}}
   taught_labels: {demonstrations: {label: taught}}
   no_margin: {demonstrations: {weight: 0.0}}
+  no_td: {demonstrations: {td_weight: 0.0}}        # imitation alone: DAgger on the margin loss, no RL
   margin_weight_1: {demonstrations: {weight: 1.0}}
   relu_head: {model: {head: dueling}}
   l2_loss: {loss: {function: l2}}
