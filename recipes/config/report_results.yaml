@@ -169,6 +169,7 @@ heldout_suites:         # the held-out suites (other rooms than `suites`'), comp
   - ${root}/suite_generalist_heldout
 apartments_suites:      # the apartments benchmark's suite folders (evaluate.py suite=apartments out=...), rows in order
   - ${root}/suites/apartments_gen_explore
+  - ${root}/suites/apartments_gen_alone
   - ${root}/suites/apartments_dirt_seeker_explore
   - ${root}/suites/apartments_random_explore
 ablation: ${root}/ablate_4ep   # the FCRNO2 ablation's folder (recipes/ablate_fcrno2.py out=...)
