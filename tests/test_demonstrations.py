@@ -38,15 +38,21 @@ def test_the_margin_loss_is_the_best_margined_value_less_the_teachers():
     assert margin_loss(q, teacher, 0.8).tolist() == pytest.approx([1.8, 0.0, 0.3])
 
 
-def test_dqfd_adds_the_margin_of_demonstration_steps_only_and_trains_the_online_network(tiny_path):
+def depth_batch(world):
+    """A depth-view run's config, env and actor, and a batch of 6 steps of it, the 1st, 3rd and 4th labelled."""
     cfg = config("perception=ground_truth", "model.views=[depth]", *CAMERA)
-    env = seeing_env(tiny_path, ("depth",))
+    env = seeing_env(world, ("depth",))
     actor = model_of(cfg, env)
     actor(env.reset())
-    dqfd, _ = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target, DEMOS)
     torch.manual_seed(0)
     batch = env.rollout(6, break_when_any_done=False)
     batch["demo"] = torch.tensor([True, False, True, True, False, False])
+    return cfg, env, actor, batch
+
+
+def test_dqfd_adds_the_margin_of_demonstration_steps_only_and_trains_the_online_network(tiny_path):
+    cfg, env, actor, batch = depth_batch(tiny_path)
+    dqfd, _ = make_loss(actor, env, cfg.gamma, cfg.loss.function, cfg.target, DEMOS)
     td_only = dqfd.dqn(batch.clone())["loss"]
     out = dqfd(batch.clone())
     with torch.no_grad():
@@ -65,13 +71,7 @@ def test_dqfd_adds_the_margin_of_demonstration_steps_only_and_trains_the_online_
 
 
 def test_a_td_weight_scales_the_td_part_and_zero_leaves_the_margin_loss_alone(tiny_path):
-    cfg = config("perception=ground_truth", "model.views=[depth]", *CAMERA)
-    env = seeing_env(tiny_path, ("depth",))
-    actor = model_of(cfg, env)
-    actor(env.reset())
-    torch.manual_seed(0)
-    batch = env.rollout(6, break_when_any_done=False)
-    batch["demo"] = torch.tensor([True, False, True, True, False, False])
+    cfg, env, actor, batch = depth_batch(tiny_path)
     parts = {}
     for td_weight in (1.0, 0.25, 0.0):
         dqfd, _ = make_loss(
@@ -259,29 +259,26 @@ def test_a_teacher_on_remote_collectors_is_refused_before_anything_is_written(ti
 
 
 @pytest.mark.parametrize(
-    "demos",
+    "field, demos",
     [
-        ["demonstrations.pretrain=5"],
-        ["demonstrations.pretrain=5", "demonstrations.teacher=seeker_explore", "demonstrations.episodes=0"],
+        ("pretrain", ["demonstrations.pretrain=5"]),
+        (
+            "pretrain",
+            ["demonstrations.pretrain=5", "demonstrations.teacher=seeker_explore", "demonstrations.episodes=0"],
+        ),
+        ("td_weight", ["demonstrations.td_weight=0"]),
+        (
+            "td_weight",
+            ["demonstrations.td_weight=0", "demonstrations.teacher=seeker_explore", "demonstrations.weight=0"],
+        ),
     ],
 )
-def test_pre_training_without_the_teachers_episodes_is_refused_before_anything_is_written(tiny_path, tmp_path, demos):
+def test_a_demonstrations_setting_without_what_it_needs_is_refused_before_anything_is_written(
+    tiny_path, tmp_path, field, demos
+):
+    """Pre-training without the teacher's episodes to train on; a TD weight without a margin loss beside it."""
     cfg = config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path / 'run'}", *demos)
-    with pytest.raises(ValueError, match="demonstrations.pretrain"):
-        train_d3qn(cfg)
-    assert not (tmp_path / "run").exists()
-
-
-@pytest.mark.parametrize(
-    "demos",
-    [
-        ["demonstrations.td_weight=0"],
-        ["demonstrations.td_weight=0", "demonstrations.teacher=seeker_explore", "demonstrations.weight=0"],
-    ],
-)
-def test_a_td_weight_without_a_margin_loss_beside_it_is_refused_before_anything_is_written(tiny_path, tmp_path, demos):
-    cfg = config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path / 'run'}", *demos)
-    with pytest.raises(ValueError, match="demonstrations.td_weight"):
+    with pytest.raises(ValueError, match=f"demonstrations.{field}"):
         train_d3qn(cfg)
     assert not (tmp_path / "run").exists()
 
