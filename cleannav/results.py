@@ -37,6 +37,7 @@ from omegaconf import MISSING
 from cleannav.checkpoints import CheckpointError, load_checkpoint, require
 from cleannav.configs import COUNT, ranged, register
 from cleannav.d3qn.policy_file import load_robot
+from cleannav.evaluation.compare import paired_runs_of, suite_rows
 from cleannav.evaluation.policies import BUILTIN
 from cleannav.evaluation.protocol import file_stem
 from cleannav.fcrno2.network import CHECKPOINT_KIND as FCRNO2_KIND
@@ -411,7 +412,12 @@ def _suite_folder(folder: Path, label: str) -> dict:
             f"suite_settings.json: {err})"
         ) from err
     settings.pop("room", None)
-    return {"summary": summary, "rooms": rooms, "settings": settings}
+    return {
+        "summary": summary,
+        "rooms": rooms,
+        "settings": settings,
+        "runs": paired_runs_of(suite_rows(folder, label)[0]),
+    }
 
 
 def _picture(path: Path, label: str) -> np.ndarray:

@@ -1,6 +1,7 @@
-"""Compare two rows of finished suites run for run over the same rooms and seeds: the median per-run ratio of
-their steps and the median difference of their bump events, each with a 95 % bootstrap interval over rooms, and
-the rooms where each row is better; writes compare.json and compare.md."""
+"""Compare two rows of finished suites (their folders, or their digests under results/digests/suites/) run for run
+over the same rooms and seeds: the median per-run ratio of their steps and the median difference of their bump
+events, each with a 95 % bootstrap interval over rooms, and the rooms where each row is better; writes compare.json
+and compare.md."""
 
 from __future__ import annotations
 
@@ -19,6 +20,8 @@ from cleannav.files import atomic_write_bytes
 @hydra.main(config_path="config", config_name="compare", version_base=None)
 def main(cfg: DictConfig) -> None:
     check_config(cfg, COMPARE_SOURCE)
+    if not cfg.out and Path(cfg.suite).suffix == ".json":
+        raise ValueError(f"out: suite={cfg.suite} is a digest, not a folder to write into; give out=")
     rooms_a, seed_a = suite_rows(Path(cfg.suite), "suite")
     rooms_b, seed_b = suite_rows(Path(cfg.b_suite), "b_suite") if cfg.b_suite else (rooms_a, seed_a)
     if seed_a != seed_b:

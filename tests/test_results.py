@@ -13,6 +13,7 @@ import pytest
 import torch
 
 from cleannav.checkpoints import save_checkpoint
+from cleannav.evaluation.compare import compare_rows, suite_rows
 from cleannav.files import read_png, save_png
 from cleannav.report.tables import paper_table, table
 from cleannav.results import pick_figures, read_evaluations, table1, table1_markdown, write_results
@@ -324,6 +325,27 @@ def test_suites_side_by_side_with_the_oracle_once_and_the_test_world_then_from_t
     shutil.copytree(out / "digests", again / "digests")
     write_results(again, {}, [], None, 50, CAPTIONS, suites=[str(a), str(b)])
     assert (again / "unseen_suite.md").read_text() == text and not (again / "unseen_maps").exists()
+
+
+def test_a_suites_digest_keeps_each_run_so_a_lost_folder_still_pairs_and_an_older_digest_is_refused(
+    tmp_path, tiny_path
+):
+    a = _suite(tmp_path / "a", tiny_path, ["random", "bump_turn"])
+    out = tmp_path / "results"
+    write_results(out, {}, [], None, 50, CAPTIONS, suites=[str(a)])
+    folder_rooms = suite_rows(a, "suite")[0]
+    from_folder = compare_rows(folder_rooms, "random", folder_rooms, "bump_turn")
+    digest = out / "digests" / "suites" / "a.json"
+    kept = json.loads(digest.read_text())
+    room = json.loads((a / "rooms" / "test" / "results.json").read_text())["random"]["runs"][0]
+    assert kept["runs"]["test"]["random"] == [{k: room[k] for k in ("steps", "finished", "bumps")}]
+    shutil.rmtree(a)
+    rooms, seed = suite_rows(digest, "suite")
+    assert seed == 0 and compare_rows(rooms, "random", rooms, "bump_turn") == from_folder
+    del kept["runs"]
+    digest.write_text(json.dumps(kept))
+    with pytest.raises(ValueError, match=r"suite: .*a\.json: no field 'runs' \(a digest written before"):
+        suite_rows(digest, "suite")
 
 
 def test_a_suite_of_another_step_cap_is_a_clear_error_before_anything_is_written(tmp_path, tiny_path):

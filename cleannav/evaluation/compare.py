@@ -11,19 +11,48 @@ import numpy as np
 
 from cleannav.statistics import finite_or_none, room_bootstrap
 
+PAIRED_FIELDS = ("steps", "finished", "bumps")
+"""What a paired comparison reads of each run, and what a suite's digest keeps of each (`paired_runs_of`)."""
 
-def suite_rows(folder: Path, label: str) -> tuple[dict[str, dict], int]:
-    """Every room's rows of a finished suite (`rooms/<room>/results.json`, in summary.json's order) and its first
-    seed; errors name `label` and the file."""
+
+def suite_rows(source: Path, label: str) -> tuple[dict[str, dict], int]:
+    """Every room's rows of a finished suite and its first seed, from the suite's folder (`rooms/<room>/results.json`,
+    in summary.json's order) or from its digest (`results/digests/suites/<name>.json`, whose `runs` keep each run's
+    `PAIRED_FIELDS`: a suite whose folder is gone still pairs); errors name `label` and the file."""
+    if source.suffix == ".json":
+        return _digest_rows(source, label)
     try:
-        summary = json.loads((folder / "summary.json").read_text())
-        rooms = {room: json.loads((folder / "rooms" / room / "results.json").read_text()) for room in summary["worlds"]}
-        stamp = json.loads((folder / "rooms" / summary["worlds"][0] / "suite_settings.json").read_text())
+        summary = json.loads((source / "summary.json").read_text())
+        rooms = {room: json.loads((source / "rooms" / room / "results.json").read_text()) for room in summary["worlds"]}
+        stamp = json.loads((source / "rooms" / summary["worlds"][0] / "suite_settings.json").read_text())
     except (OSError, ValueError, KeyError, IndexError, TypeError) as err:
         raise ValueError(
-            f"{label}: {folder} is not a finished suite (summary.json and its rooms' files: {err})"
+            f"{label}: {source} is not a finished suite (summary.json and its rooms' files: {err})"
         ) from err
     return rooms, int(stamp.get("seed", 0))
+
+
+def _digest_rows(digest: Path, label: str) -> tuple[dict[str, dict], int]:
+    """`suite_rows` of a suite's digest: its `runs` as rooms' rows, and its settings' seed."""
+    try:
+        kept = json.loads(digest.read_text())
+        runs, seed = kept["runs"], int(kept["settings"].get("seed", 0))
+    except (OSError, ValueError, TypeError, AttributeError) as err:
+        raise ValueError(f"{label}: {digest}: not a readable suite digest ({err})") from err
+    except KeyError as err:
+        raise ValueError(
+            f"{label}: {digest}: no field {err} (a digest written before digests kept each run; compare the suite's "
+            f"folder, or run it again)"
+        ) from None
+    return {room: {policy: {"runs": r} for policy, r in rows.items()} for room, rows in runs.items()}, seed
+
+
+def paired_runs_of(rooms: dict[str, dict]) -> dict[str, dict[str, list[dict]]]:
+    """Of each room's rows (`suite_rows`), each policy's runs reduced to `PAIRED_FIELDS`: what a digest keeps."""
+    return {
+        room: {policy: [{k: run[k] for k in PAIRED_FIELDS} for run in row["runs"]] for policy, row in rows.items()}
+        for room, rows in rooms.items()
+    }
 
 
 def run_steps(run: dict) -> float:

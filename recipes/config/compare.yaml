@@ -7,11 +7,12 @@ defaults:
   - override hydra/job_logging: none
   - override hydra/hydra_logging: none
 
-suite: outputs/evaluate       # a finished suite's folder (recipes/evaluate.py suite=...): row a's
+suite: outputs/evaluate       # a finished suite's folder (recipes/evaluate.py suite=...), or its digest
+                              #   (results/digests/suites/<name>.json, which keeps each run): row a's
 a: generalist reflex=explore  # a row of its summary.md
 b: dirt_seeker reflex=explore # a row of b_suite's
 b_suite: null                 # null: the same suite; else another suite of the same rooms and seeds
-out: null                     # null: <suite>/compare
+out: null                     # null: <suite>/compare (a digest needs one)
 
 hydra:
   run:
