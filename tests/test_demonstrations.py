@@ -14,6 +14,7 @@ from torchrl.envs import TransformedEnv
 from cleannav.d3qn.demonstrations import TEACHERS, Teacher, margin_loss
 from cleannav.d3qn.factories import RandomWarmup, make_loss, perceiving, replay_from_config, replay_keys, store
 from cleannav.d3qn.training import set_drivers, train_d3qn
+from cleannav.navigation.view_seeker import ViewSeeker
 from cleannav.perception import Perception
 from envs import Camera, CleaningEnv, DirtReward, Rules
 from tests.conftest import model_of
@@ -133,6 +134,34 @@ def test_the_plan_teacher_chooses_from_its_map_pose_and_wheels_and_holds_no_path
         assert forgetful(taught[i]) == driver(taught[i]) == taught["action"][i].item()
         planned += explorer.goal != ""
     assert planned == len(taught)  # a goal on every step: the explorer, not the seeker, drove
+
+
+def test_the_view_teacher_chooses_from_the_steps_views_alone_and_a_navigator_learns_from_it(tiny_path, tmp_path):
+    views = "model.views=[depth,dirt,map,motion,bumper]"
+    env = seeing_env(tiny_path, ("depth", "dirt", "map", "motion", "bumper"))
+    teacher = Teacher(model_of(config("perception=ground_truth", *CAMERA, views), env), "view_seeker", (64, 80), 5)
+    teacher.set_share(1.0)
+    taught = env.rollout(30, teacher)
+    assert [ViewSeeker()(taught[i]) for i in range(len(taught))] == taught["action"].reshape(-1).tolist()
+    run = config(
+        "perception=ground_truth",
+        *CAMERA,
+        views,
+        f"out={tmp_path}",
+        "logger.backend=none",
+        "replay.storage=memory",
+        "random_episodes=0",
+        "demonstrations.teacher=view_seeker",
+        "demonstrations.episodes=1",
+        "demonstrations.label=every",
+        "eval.every=0",
+        "episodes=2",
+        "max_episode_steps=12",
+        "learn_after_episodes=1",
+        "optim.batch_size=4",
+    )
+    history = train_d3qn(run)["history"]
+    assert history[0]["taught"] and [h["loss_margin"] > 0 for h in history if h["updates"]] == [True]
 
 
 @pytest.mark.parametrize("store_as", ["frames", "stacks"])
@@ -267,6 +296,7 @@ def test_a_teacher_on_remote_collectors_is_refused_before_anything_is_written(ti
             ["demonstrations.pretrain=5", "demonstrations.teacher=seeker_explore", "demonstrations.episodes=0"],
         ),
         ("td_weight", ["demonstrations.td_weight=0"]),
+        ("teacher", ["demonstrations.teacher=view_seeker", "model.views=[depth,dirt,map,motion]"]),
         (
             "td_weight",
             ["demonstrations.td_weight=0", "demonstrations.teacher=seeker_explore", "demonstrations.weight=0"],
@@ -276,7 +306,8 @@ def test_a_teacher_on_remote_collectors_is_refused_before_anything_is_written(ti
 def test_a_demonstrations_setting_without_what_it_needs_is_refused_before_anything_is_written(
     tiny_path, tmp_path, field, demos
 ):
-    """Pre-training without the teacher's episodes to train on; a TD weight without a margin loss beside it."""
+    """Pre-training without the teacher's episodes to train on; a TD weight without a margin loss beside it; a
+    teacher that decides by a view the network does not see."""
     cfg = config("perception=ground_truth", f"world={tiny_path}", f"out={tmp_path / 'run'}", *demos)
     with pytest.raises(ValueError, match=f"demonstrations.{field}"):
         train_d3qn(cfg)

@@ -20,6 +20,7 @@ from cleannav.d3qn.replay import DEMO_KEY, EXPERT_KEY, TAUGHT_KEY
 from cleannav.navigation.contract import ReflexSet
 from cleannav.navigation.registry import make_reflexes
 from cleannav.navigation.seeker import DirtSeeker
+from cleannav.navigation.view_seeker import ViewSeeker
 
 
 @dataclass
@@ -41,15 +42,24 @@ def _seeker_with(reflex: str) -> Callable[[np.random.Generator, tuple[int, int]]
     return build
 
 
+def _view_seeker(rng: np.random.Generator, camera: tuple[int, int]) -> Driver:
+    seeker = ViewSeeker()
+    return Driver(ReflexSet(), lambda td: (seeker(td), "view_seeker"))
+
+
 TEACHERS: dict[str, Callable[[np.random.Generator, tuple[int, int]], Driver]] = {
     "seeker_explore": _seeker_with("explore"),
     "seeker_plan": _seeker_with("plan"),
+    "view_seeker": _view_seeker,
 }
 """Teachers by name, each a `dirt_seeker reflex=...` of the evaluations, so each chooses from what the robot
 perceives and remembers, as the network must: `seeker_explore` (steer at the dirt it sees; EscapeTurn,
 FrontierExplorer and MapGuard on its own map) and `seeker_plan` (the frontier explorer at every step, replanning
 each, under MapGuard: a choice its map, pose and wheel command determine, so the `map` and `motion` views hold what
-it decides by)."""
+it decides by); `view_seeker` (`ViewSeeker`: its choice a function of the `map`, `bumper` and `motion` views
+alone, which the Q-network must then see)."""
+TEACHER_VIEWS = {"view_seeker": ("map", "bumper", "motion")}
+"""The Q-network views a teacher decides by, where it reads the step's views rather than keeping its own map."""
 
 
 LABELS = ("taught", "every")

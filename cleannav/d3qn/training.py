@@ -25,7 +25,7 @@ from cleannav.checkpoints import CheckpointError, check_same_config, load_checkp
 from cleannav.configs import check_config
 from cleannav.d3qn.augment import mirror_half
 from cleannav.d3qn.config import SOURCE
-from cleannav.d3qn.demonstrations import Teacher
+from cleannav.d3qn.demonstrations import TEACHER_VIEWS, Teacher
 from cleannav.d3qn.factories import (
     RandomWarmup,
     collector_from_config,
@@ -93,8 +93,9 @@ def check_collector(cfg: DictConfig) -> None:
 
 
 def check_demonstrations(cfg: DictConfig) -> None:
-    """The teacher drives local envs only, pre-training needs its own episodes to train on, and a TD loss weighed
-    other than 1 needs a margin loss beside it (checked before anything is written)."""
+    """The teacher drives local envs only and sees the views it decides by, pre-training needs its own episodes to
+    train on, and a TD loss weighed other than 1 needs a margin loss beside it (checked before anything is
+    written)."""
     d = cfg.demonstrations
     if d.td_weight != 1.0 and (d.teacher == "none" or not d.weight):
         raise ValueError(
@@ -105,6 +106,12 @@ def check_demonstrations(cfg: DictConfig) -> None:
         raise ValueError(
             f"{SOURCE}: demonstrations.teacher ({d.teacher}) drives local envs only, but "
             f"collector.backend is {cfg.collector.backend}"
+        )
+    missing = [view for view in TEACHER_VIEWS.get(d.teacher, ()) if view not in cfg.model.views]
+    if missing:
+        raise ValueError(
+            f"{SOURCE}: demonstrations.teacher ({d.teacher}) decides by the {missing[0]} view, but model.views is "
+            f"{list(cfg.model.views)}"
         )
     if d.pretrain and (d.teacher == "none" or not d.episodes):
         raise ValueError(

@@ -66,9 +66,11 @@ loss: {function: l2}
 demonstrations: {teacher: none, episodes: 0, share: 0.0, margin: 0.8, weight: 1.0, td_weight: 1.0, pretrain: 0,
                  label: taught}
                                 #   DQfD (Hester et al. 2018): the teacher (seeker_explore: dirt_seeker
-                                #   reflex=explore; seeker_plan: dirt_seeker reflex=plan) drives the `episodes` after
-                                #   the random ones and a `share` of the later ones, its steps marked in the replay;
-                                #   the large-margin loss (l = margin, times weight) on them joins the TD loss
+                                #   reflex=explore; seeker_plan: dirt_seeker reflex=plan; view_seeker: a function of
+                                #   the map, bumper and motion views, which the network must see) drives the
+                                #   `episodes` after the random ones and a `share` of the later ones, its steps
+                                #   marked in the replay; the large-margin loss (l = margin, times weight) on them
+                                #   joins the TD loss
                                 #   (times td_weight; 0: imitation alone, no RL);
                                 #   `pretrain` updates on the replay when its own episodes end, before the network
                                 #   drives (DQfD's pre-training); `label: every` also marks the network's steps with
