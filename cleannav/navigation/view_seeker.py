@@ -1,14 +1,14 @@
 """`ViewSeeker`: a scripted teacher whose every choice is a function of what the navigator's Q-network reads, its
-`map` view, its `bumper` (this step's contact) and its `motion` (the wheel command in force), so that imitation can
-fit it exactly. The explorer teacher (`seeker_explore`) decides by its own map beyond the view's 12.8 m, its held
-path and its counters, which no view shows; its choice stays about 80 % readable from the views.
+`map` view, its `bumper` (this step's contact) and its `motion` (the wheel command in force), so that all it decides
+by is in the network's inputs. The explorer teacher (`seeker_explore`) also decides by its own map beyond the view's
+12.8 m, its held path and its counters, which no view shows.
 
-It drives pure pursuit to a carrot a few pixels along the shortest path, over the view's seen floor clear of its
-obstacles, to the nearest remembered spot; with none it can reach, to the nearest frontier; with neither, to the
-nearest seen floor its body has not covered (FCRNO2, or the camera's reach, may have missed a spot there). Pressed
-on an obstacle it turns hard, keeping a hard turn already in force, until it is free. The map view is built from
-the robot's own perception and odometry (`cleannav.navigation.map_view`); the teacher reads nothing else of the
-simulator, and it is a training aid only, as every teacher is.
+It drives pure pursuit to where the shortest path, over the view's seen floor clear of its obstacles, crosses a ring
+`CARROT_PIXELS` about the robot: the path to the nearest remembered spot; with none it can reach, to the nearest
+frontier; with neither, to the nearest seen floor its body has not covered (FCRNO2, or the camera's reach, may have
+missed a spot there). Pressed on an obstacle it turns hard, keeping a hard turn already in force, until it is free.
+The map view is built from the robot's own perception and odometry (`cleannav.navigation.map_view`); the teacher
+reads nothing else of the simulator, and it is a training aid only, as every teacher is.
 """
 
 from __future__ import annotations
@@ -27,8 +27,6 @@ from modules.d3qn import MAP_CELLS
 CARROT_PIXELS = 3
 """The carrot's distance from the robot's pixels, in view pixels (0.6 m at 0.2 m a pixel): pure pursuit's
 lookahead."""
-
-
 CLEARANCE_PIXELS = 2
 """How far a path keeps from the view's obstacle pixels where it can (0.4 m: the robot's 0.18 m radius, a pixel's
 half and a margin); then a pixel, then none (a robot pressed on a wall stands within its clearance)."""
@@ -44,18 +42,18 @@ def _layer(view: np.ndarray, name: str) -> np.ndarray:
     return view[LAYERS.index(name)] > 0
 
 
+def _grow(mask: np.ndarray, r: int = 1) -> np.ndarray:
+    """`mask` grown by a (2 r + 1)-cell square (OpenCV's dilation: beyond the edge counts as empty)."""
+    kernel = np.ones((2 * r + 1, 2 * r + 1), np.uint8)
+    return cv2.dilate(mask.view(np.uint8), kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0).view(bool)
+
+
 def spot_cores(dirt: np.ndarray) -> np.ndarray:
     """The middle of each remembered spot's reach: the cells of `dirt` whose (2 `SPOT_PIXELS` + 1)-pixel square is
     all dirt, and any dirt cell beyond such a square (a spot cut by the view's edge): steering at the reach's edge
     leaves the robot beside a spot it never cleans."""
     inner = ~_grow(~dirt, SPOT_PIXELS)
     return inner | (dirt & ~_grow(inner, SPOT_PIXELS))
-
-
-def _grow(mask: np.ndarray, r: int = 1) -> np.ndarray:
-    """`mask` grown by a (2 r + 1)-cell square (OpenCV's dilation: beyond the edge counts as empty)."""
-    kernel = np.ones((2 * r + 1, 2 * r + 1), np.uint8)
-    return cv2.dilate(mask.view(np.uint8), kernel, borderType=cv2.BORDER_CONSTANT, borderValue=0).view(bool)
 
 
 def wavefront(free: np.ndarray, sources: np.ndarray) -> np.ndarray:
