@@ -20,14 +20,14 @@ from cleannav.d3qn.factories import env_settings, make_model, model_image_size, 
 from cleannav.d3qn.policy_file import load_robot
 from cleannav.fcrno2.network import load_fcrno2
 from cleannav.navigation.contract import ReflexSet
-from cleannav.navigation.motion import follow, same, wrap_angle
+from cleannav.navigation.motion import follow, straight_on, wrap_angle
 from cleannav.navigation.planner import Planner, plan_tour
 from cleannav.navigation.reflexes import BumperTurn
 from cleannav.navigation.registry import check_views, make_reflexes
 from cleannav.navigation.seeker import DirtSeeker
 from cleannav.perception import Perception, perception_size
 from envs import VISIT_RADIUS, Camera, CleaningEnv, DirtReward, Rules, World
-from envs.robot import ACTIONS, FAST, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, apply_action, integrate
+from envs.robot import ACTIONS, LEFT, N_ACTIONS, RIGHT, SLOW, STRAIGHT, apply_action, integrate
 
 PERCEPTION_VARIANTS = ("own", "ground_truth")
 """What a trained robot may see in an evaluation: its own perception (what it was trained with), or the
@@ -184,7 +184,7 @@ class BumpTurnPolicy(ScriptedPolicy):
         turn = self.turn(td)
         if turn is not None:
             return turn
-        return FAST if same(float(td["velocity"][1]), 0.0) else STRAIGHT
+        return straight_on(float(td["velocity"][1]))
 
 
 class OraclePolicy(ScriptedPolicy):

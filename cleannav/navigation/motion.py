@@ -7,12 +7,17 @@ import math
 
 import numpy as np
 
-from envs.robot import ACTIONS, FAST, SLOW, TURNS
+from envs.robot import ACTIONS, FAST, SLOW, STRAIGHT, TURNS
 
 
 def same(a: float, b: float) -> bool:
     """Speeds arrive as float32: compare them with a tolerance."""
     return abs(a - b) < 1e-5
+
+
+def straight_on(w: float) -> int:
+    """The action towards driving straight at full speed from turn rate `w`: STRAIGHT while turning, then FAST."""
+    return FAST if same(w, 0.0) else STRAIGHT
 
 
 def wrap_angle(a: float) -> float:

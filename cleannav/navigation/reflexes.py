@@ -12,10 +12,10 @@ import torch
 from tensordict import TensorDictBase
 
 from cleannav.navigation.explorer import FrontierExplorer
-from cleannav.navigation.motion import hard_turn, same, wrap_angle
+from cleannav.navigation.motion import hard_turn, straight_on, wrap_angle
 from cleannav.navigation.own_map import camera_rays
 from cleannav.perception import BYTE_SCALES, DEPTH_SCALE_M
-from envs.robot import ACTIONS, DT, FAST, LEFT, RIGHT, STRAIGHT
+from envs.robot import ACTIONS, DT, LEFT, RIGHT
 from envs.scene import CAMERA_HEIGHT
 from envs.world import ROBOT_RADIUS
 
@@ -69,7 +69,7 @@ class Wander:
         if self.walking == 0:
             return None
         self.walking -= 1
-        return FAST if same(float(td["velocity"][1]), 0.0) else STRAIGHT
+        return straight_on(float(td["velocity"][1]))
 
 
 class DepthShield:

@@ -9,8 +9,7 @@ import math
 import torch
 from tensordict import TensorDictBase
 
-from cleannav.navigation.motion import pursue, same
-from envs.robot import FAST, STRAIGHT
+from cleannav.navigation.motion import pursue, straight_on
 from envs.scene import CAMERA_HFOV
 
 DIRT_BYTE = 127
@@ -38,4 +37,4 @@ class DirtSeeker:
         columns = torch.nonzero(dirt)[:, 1]
         if len(columns) >= self.min_pixels:
             return pursue(v, w, column_bearing(float(columns.double().mean()) + 0.5, dirt.shape[-1]))
-        return FAST if same(w, 0.0) else STRAIGHT
+        return straight_on(w)

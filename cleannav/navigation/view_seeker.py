@@ -20,8 +20,8 @@ import numpy as np
 from tensordict import TensorDictBase
 
 from cleannav.navigation.map_view import LAYERS
-from cleannav.navigation.motion import pursue, same
-from envs.robot import ACTIONS, FAST, LEFT, RIGHT, STRAIGHT
+from cleannav.navigation.motion import pursue, same, straight_on
+from envs.robot import ACTIONS, LEFT, RIGHT
 from modules.d3qn import MAP_CELLS
 
 CARROT_PIXELS = 3
@@ -85,13 +85,14 @@ def carrot_bearing(view: np.ndarray, carrot: int = CARROT_PIXELS) -> float | Non
     for free in (clear, floor & ~_grow(obstacle), floor & ~obstacle):  # less, where the robot stands within it
         free = free | start | goals[0] | goals[1]
         reach = wavefront(free, start)
-        goal = next((g & (reach >= 0) for g in goals if (g & (reach >= 0)).any()), None)
+        reached = reach >= 0
+        goal = next((g & reached for g in goals if (g & reached).any()), None)
         if goal is not None:
             break
     if goal is None or (goal & start).any():
         return None
     to_goal = wavefront(free, goal)
-    ring = _grow(start, carrot) & ~_grow(start, carrot - 1) & (to_goal >= 0) & (reach >= 0)
+    ring = _grow(start, carrot) & ~_grow(start, carrot - 1) & (to_goal >= 0) & reached
     if not ring.any():
         return None
     way = reach + to_goal  # the length of the shortest way to the goal through each cell
@@ -105,11 +106,10 @@ class ViewSeeker:
 
     def __call__(self, td: TensorDictBase) -> int:
         v, w = (float(x) for x in td["velocity"])
+        pressed = bool(td["contact"])
+        if pressed and same(abs(w), ACTIONS[LEFT]):
+            return LEFT if w > 0 else RIGHT
         bearing = carrot_bearing(td["map_stack"].numpy())
-        if bool(td["contact"]):
-            if same(abs(w), ACTIONS[LEFT]):
-                return LEFT if w > 0 else RIGHT
+        if pressed:
             return LEFT if bearing is None or bearing > 0 else RIGHT
-        if bearing is None:
-            return FAST if same(w, 0.0) else STRAIGHT
-        return pursue(v, w, bearing)
+        return straight_on(w) if bearing is None else pursue(v, w, bearing)
